@@ -1,0 +1,345 @@
+//! The controller: one state machine shared by the firmware and the
+//! simulator.
+//!
+//! ```text
+//! step(now, incoming frames, outbox)
+//! ```
+//!
+//! All state lives in [`Controller`], which the caller owns; time is passed
+//! in; outgoing frames go into a caller-owned [`Outbox`]. The same input
+//! sequence with the same instants gives the same output frames, bit for
+//! bit, on every machine.
+//!
+//! ## Behaviour
+//!
+//! * **Input**: [`PotSamples`] frames are decoded with CRC and counter
+//!   supervision, joined into complete 16-channel samples
+//!   ([`SampleAssembler`]) and calibrated in fixed point into the measured
+//!   [`Posture`].
+//! * **Output in [`Mode::Exoskeleton`]**: for every complete sample, four
+//!   [`JointCommand`] frames (thumb first) with the measured posture.
+//!   [`Mode::Idle`] commands nothing.
+//! * **Stale input**: once a sample has been accepted, if no complete sample
+//!   follows within [`ControllerConfig::input_timeout`], the controller sets
+//!   [`FaultFlags::INPUT_STALE`], sends an [`FaultCode::InputTimeout`] fault
+//!   and re-sends the *last measured* posture, flagged `held`, every
+//!   [`ControllerConfig::hold_period`]: it never extrapolates. The next
+//!   complete sample clears the condition and sends [`FaultCode::ErrorReset`].
+//! * **Bad frames** (length, CRC, reserved bits, range, counter) are dropped
+//!   and counted; the first of each fault class between two heartbeats sends
+//!   a [`Fault`] frame naming the code and the offending identifier.
+//!   Frames that are not ours (unknown or extended identifiers, remote
+//!   frames) are ignored, as any CAN node ignores foreign traffic.
+//! * **Heartbeat**: a [`Status`] frame every
+//!   [`ControllerConfig::heartbeat_period`], starting at the first step.
+//!
+//! ## Cost
+//!
+//! Per incoming frame: one decode (a CRC over 9 bytes, bounds-checked field
+//! extraction); per complete sample: 16 fixed-point multiplications and four
+//! encodes. No loop depends on anything but the number of incoming frames.
+
+mod assembler;
+mod outbox;
+
+pub use assembler::SampleAssembler;
+pub use outbox::{CapacityError, Outbox};
+
+use crate::CanFrame;
+use crate::calibration::Calibration;
+use crate::posture::Posture;
+use crate::time::{Duration, Instant};
+use crate::wire::{
+    Decoder, Encoder, Error, FINGERS, Fault, FaultCode, FaultFlags, JointCommand, Message,
+    MessageKind, Mode, PotSamples, Status,
+};
+
+/// An outbox capacity that no step of the current modes can exceed.
+pub const RECOMMENDED_OUTBOX: usize = 16;
+
+/// Settings fixed at start-up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ControllerConfig {
+    /// Per-channel gain, offset and sign.
+    pub calibration: Calibration,
+    /// Longest gap between complete samples before the input is stale.
+    pub input_timeout: Duration,
+    /// How often the held posture is re-sent while the input is stale.
+    pub hold_period: Duration,
+    /// Interval between [`Status`] frames.
+    pub heartbeat_period: Duration,
+    /// Counter steps accepted between two frames of a stream (1 = no loss).
+    pub max_counter_delta: u8,
+    /// The mode after reset.
+    pub initial_mode: Mode,
+}
+
+impl ControllerConfig {
+    /// 50 Hz input: 60 ms (three periods) timeout, 20 ms hold period, 10 Hz
+    /// heartbeat, two lost frames tolerated, nominal calibration.
+    pub const DEFAULT: ControllerConfig = ControllerConfig {
+        calibration: Calibration::NOMINAL,
+        input_timeout: Duration::from_millis(60),
+        hold_period: Duration::from_millis(20),
+        heartbeat_period: Duration::from_millis(100),
+        max_counter_delta: 3,
+        initial_mode: Mode::Exoskeleton,
+    };
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Counters since start, for diagnostics (the wire carries 16-bit copies).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Statistics {
+    /// Frames handed to the controller.
+    pub frames_received: u32,
+    /// Frames dropped by the decoder for a protocol error.
+    pub frames_rejected: u32,
+    /// Frames that were not handctl traffic.
+    pub frames_ignored: u32,
+    /// Complete samples accepted.
+    pub samples_accepted: u32,
+    /// Frames produced.
+    pub frames_sent: u32,
+    /// Frames refused by a full outbox.
+    pub frames_dropped: u32,
+}
+
+/// The controller state machine. See the [module documentation](self).
+#[derive(Clone, Debug)]
+pub struct Controller {
+    config: ControllerConfig,
+    mode: Mode,
+    decoder: Decoder,
+    encoder: Encoder,
+    assembler: SampleAssembler,
+    measured: Option<Posture>,
+    last_sample_at: Option<Instant>,
+    stale: bool,
+    next_hold_at: Instant,
+    next_heartbeat_at: Option<Instant>,
+    reported: FaultFlags,
+    statistics: Statistics,
+}
+
+impl Controller {
+    /// A controller in `config.initial_mode` with no measured posture.
+    pub const fn new(config: ControllerConfig) -> Self {
+        Controller {
+            config,
+            mode: config.initial_mode,
+            decoder: Decoder::new(config.max_counter_delta),
+            encoder: Encoder::new_const(),
+            assembler: SampleAssembler::new(),
+            measured: None,
+            last_sample_at: None,
+            stale: false,
+            next_hold_at: Instant::ZERO,
+            next_heartbeat_at: None,
+            reported: FaultFlags::NONE,
+            statistics: Statistics {
+                frames_received: 0,
+                frames_rejected: 0,
+                frames_ignored: 0,
+                samples_accepted: 0,
+                frames_sent: 0,
+                frames_dropped: 0,
+            },
+        }
+    }
+
+    /// The current mode.
+    pub const fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The last measured posture, if any sample was accepted.
+    pub const fn measured_posture(&self) -> Option<&Posture> {
+        self.measured.as_ref()
+    }
+
+    /// Active faults: the stale condition plus those seen since the last
+    /// heartbeat.
+    pub const fn faults(&self) -> FaultFlags {
+        if self.stale {
+            self.reported.union(FaultFlags::INPUT_STALE)
+        } else {
+            self.reported
+        }
+    }
+
+    /// Counters since start.
+    pub const fn statistics(&self) -> &Statistics {
+        &self.statistics
+    }
+
+    /// The configuration.
+    pub const fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// Handles every frame of `incoming` at `now`, then the timers
+    /// ([`Controller::poll`]).
+    pub fn step<const N: usize>(
+        &mut self,
+        now: Instant,
+        incoming: &[CanFrame],
+        outbox: &mut Outbox<N>,
+    ) {
+        for frame in incoming {
+            self.receive(now, frame, outbox);
+        }
+        self.poll(now, outbox);
+    }
+
+    /// Handles one frame received at `now`.
+    pub fn receive<const N: usize>(
+        &mut self,
+        now: Instant,
+        frame: &CanFrame,
+        outbox: &mut Outbox<N>,
+    ) {
+        self.statistics.frames_received = self.statistics.frames_received.wrapping_add(1);
+        match self.decoder.decode(frame) {
+            Ok(decoded) => match decoded.message {
+                Message::PotSamples(samples) => {
+                    self.accept_pot_frame(now, decoded.counter, &samples, outbox)
+                }
+                Message::ModeCommand(command) => self.mode = command.mode,
+                // Another node's output: not addressed to this controller.
+                Message::JointCommand(_) | Message::Status(_) | Message::Fault(_) => {
+                    self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
+                }
+            },
+            Err(error) => self.reject(&error, outbox),
+        }
+    }
+
+    /// Runs the timers at `now`: input timeout, held posture, heartbeat.
+    pub fn poll<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
+        if let Some(last) = self.last_sample_at
+            && !self.stale
+            && now - last > self.config.input_timeout
+        {
+            self.stale = true;
+            self.next_hold_at = now;
+            self.send_fault(
+                FaultCode::InputTimeout,
+                0,
+                MessageKind::PotSamples(0).can_id(),
+                outbox,
+            );
+        }
+        if self.stale && now >= self.next_hold_at {
+            self.next_hold_at = now + self.config.hold_period;
+            if let Some(posture) = self.measured {
+                self.command(&posture, true, outbox);
+            }
+        }
+        let due = *self.next_heartbeat_at.get_or_insert(now);
+        if now >= due {
+            let status = Status {
+                mode: self.mode,
+                faults: self.faults(),
+                samples_accepted: self.statistics.samples_accepted as u16,
+                frames_rejected: self.statistics.frames_rejected as u16,
+            };
+            self.send(&status.into(), outbox);
+            self.reported = FaultFlags::NONE;
+            let next = due + self.config.heartbeat_period;
+            self.next_heartbeat_at = Some(if next > now {
+                next
+            } else {
+                now + self.config.heartbeat_period
+            });
+        }
+    }
+
+    fn accept_pot_frame<const N: usize>(
+        &mut self,
+        now: Instant,
+        counter: crate::e2e::AliveCounter,
+        samples: &PotSamples,
+        outbox: &mut Outbox<N>,
+    ) {
+        let Some(counts) = self.assembler.insert(counter, samples) else {
+            return;
+        };
+        let posture = self.config.calibration.posture(&counts);
+        self.measured = Some(posture);
+        self.last_sample_at = Some(now);
+        self.statistics.samples_accepted = self.statistics.samples_accepted.wrapping_add(1);
+        if self.stale {
+            self.stale = false;
+            self.send_fault(FaultCode::ErrorReset, 0, 0, outbox);
+        }
+        self.command(&posture, false, outbox);
+    }
+
+    fn command<const N: usize>(&mut self, posture: &Posture, held: bool, outbox: &mut Outbox<N>) {
+        if self.mode != Mode::Exoskeleton {
+            return;
+        }
+        for (finger, angles) in (0u8..).zip(posture.angles.iter()).take(FINGERS) {
+            if let Some(command) = JointCommand::from_angles(finger, held, *angles) {
+                self.send(&command.into(), outbox);
+            }
+        }
+    }
+
+    fn reject<const N: usize>(&mut self, error: &Error, outbox: &mut Outbox<N>) {
+        let code = match error {
+            Error::ExtendedId { .. } | Error::RemoteFrame { .. } | Error::UnknownId { .. } => {
+                self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
+                return;
+            }
+            Error::WrongLength { .. } => FaultCode::LengthError,
+            Error::BadCrc { .. } => FaultCode::CrcError,
+            Error::ReservedBits { .. } => FaultCode::ReservedBits,
+            Error::OutOfRange { .. } => FaultCode::ValueOutOfRange,
+            Error::CounterRepeated { .. } | Error::CounterJump { .. } => FaultCode::SequenceError,
+        };
+        self.statistics.frames_rejected = self.statistics.frames_rejected.wrapping_add(1);
+        if !self.reported.contains(code.flag()) {
+            self.reported = self.reported.union(code.flag());
+            let detail = match *error {
+                Error::CounterJump { delta, .. } => delta,
+                Error::WrongLength { found, .. } => found,
+                _ => 0,
+            };
+            self.send_fault(code, detail, error.id(), outbox);
+        }
+    }
+
+    fn send_fault<const N: usize>(
+        &mut self,
+        code: FaultCode,
+        detail: u8,
+        source_id: u16,
+        outbox: &mut Outbox<N>,
+    ) {
+        let fault = Fault {
+            code,
+            register: self.faults().bits() as u8,
+            detail,
+            source_id,
+        };
+        self.send(&fault.into(), outbox);
+    }
+
+    fn send<const N: usize>(&mut self, message: &Message, outbox: &mut Outbox<N>) {
+        let frame = self.encoder.encode(message);
+        match outbox.push(frame) {
+            Ok(()) => self.statistics.frames_sent = self.statistics.frames_sent.wrapping_add(1),
+            Err(CapacityError(_dropped)) => {
+                self.statistics.frames_dropped = self.statistics.frames_dropped.wrapping_add(1);
+                self.reported = self.reported.union(FaultFlags::TX_OVERFLOW);
+            }
+        }
+    }
+}

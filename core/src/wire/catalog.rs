@@ -1,0 +1,140 @@
+//! The message catalogue: identifiers, data IDs and directions.
+
+use super::{FINGERS, POT_FRAMES};
+
+/// High byte shared by every data ID. Keeping it common means two data IDs
+/// differ in their low byte only, which CRC-8H2F always detects.
+pub const DATA_ID_HIGH_BYTE: u8 = 0x48;
+
+/// Who sends a message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    /// From the host or the exoskeleton to the controller.
+    ToController,
+    /// From the controller.
+    FromController,
+}
+
+/// Every message of the protocol.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MessageKind {
+    /// EMCY-like fault report, `0x081`.
+    Fault,
+    /// Mode selection, `0x0A0`.
+    ModeCommand,
+    /// Potentiometer counts of channels `4g..4g+4`, `0x110 + g`, g in 0..4.
+    PotSamples(u8),
+    /// Joint angles of finger f, `0x200 + f`, f in 0..4 (0 is the thumb).
+    JointCommand(u8),
+    /// Heartbeat with mode, fault flags and counters, `0x300`.
+    Status,
+}
+
+impl MessageKind {
+    /// Number of message kinds (counting each group and finger).
+    pub const COUNT: usize = 3 + POT_FRAMES + FINGERS;
+
+    /// Every kind, in [`MessageKind::index`] order.
+    pub const ALL: [MessageKind; Self::COUNT] = [
+        MessageKind::Fault,
+        MessageKind::ModeCommand,
+        MessageKind::Status,
+        MessageKind::PotSamples(0),
+        MessageKind::PotSamples(1),
+        MessageKind::PotSamples(2),
+        MessageKind::PotSamples(3),
+        MessageKind::JointCommand(0),
+        MessageKind::JointCommand(1),
+        MessageKind::JointCommand(2),
+        MessageKind::JointCommand(3),
+    ];
+
+    /// The kind sent on standard identifier `id`, if any.
+    pub const fn from_id(id: u16) -> Option<Self> {
+        match id {
+            0x081 => Some(MessageKind::Fault),
+            0x0A0 => Some(MessageKind::ModeCommand),
+            0x110..=0x113 => Some(MessageKind::PotSamples((id - 0x110) as u8)),
+            0x200..=0x203 => Some(MessageKind::JointCommand((id - 0x200) as u8)),
+            0x300 => Some(MessageKind::Status),
+            _ => None,
+        }
+    }
+
+    /// The 11-bit identifier. Group and finger indices are taken modulo 4.
+    pub const fn can_id(self) -> u16 {
+        match self {
+            MessageKind::Fault => 0x081,
+            MessageKind::ModeCommand => 0x0A0,
+            MessageKind::PotSamples(group) => 0x110 + (group % 4) as u16,
+            MessageKind::JointCommand(finger) => 0x200 + (finger % 4) as u16,
+            MessageKind::Status => 0x300,
+        }
+    }
+
+    /// The identifier as an [`embedded_can::StandardId`].
+    pub const fn standard_id(self) -> embedded_can::StandardId {
+        match embedded_can::StandardId::new(self.can_id()) {
+            Some(id) => id,
+            // Every catalogue identifier is below 0x800.
+            None => embedded_can::StandardId::MAX,
+        }
+    }
+
+    /// The 16-bit data ID that enters the CRC but is never transmitted.
+    pub const fn data_id(self) -> u16 {
+        let low: u8 = match self {
+            MessageKind::Fault => 0x01,
+            MessageKind::ModeCommand => 0x02,
+            MessageKind::Status => 0x03,
+            MessageKind::PotSamples(group) => 0x10 + group % 4,
+            MessageKind::JointCommand(finger) => 0x20 + finger % 4,
+        };
+        u16::from_le_bytes([low, DATA_ID_HIGH_BYTE])
+    }
+
+    /// Position in [`MessageKind::ALL`], for per-stream state arrays.
+    pub const fn index(self) -> usize {
+        match self {
+            MessageKind::Fault => 0,
+            MessageKind::ModeCommand => 1,
+            MessageKind::Status => 2,
+            MessageKind::PotSamples(group) => 3 + (group % 4) as usize,
+            MessageKind::JointCommand(finger) => 7 + (finger % 4) as usize,
+        }
+    }
+
+    /// Who sends it.
+    pub const fn direction(self) -> Direction {
+        match self {
+            MessageKind::ModeCommand | MessageKind::PotSamples(_) => Direction::ToController,
+            MessageKind::Fault | MessageKind::JointCommand(_) | MessageKind::Status => {
+                Direction::FromController
+            }
+        }
+    }
+
+    /// Data length; every message is 8 bytes.
+    pub const fn dlc(self) -> u8 {
+        8
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn catalogue_is_consistent() {
+        let mut data_ids = [0u16; MessageKind::COUNT];
+        for (i, kind) in MessageKind::ALL.iter().enumerate() {
+            assert_eq!(kind.index(), i);
+            assert_eq!(MessageKind::from_id(kind.can_id()), Some(*kind));
+            assert_eq!(kind.data_id() >> 8, u16::from(DATA_ID_HIGH_BYTE));
+            data_ids[i] = kind.data_id();
+        }
+        data_ids.sort_unstable();
+        assert!(data_ids.windows(2).all(|w| w[0] != w[1]), "data IDs unique");
+        assert_eq!(MessageKind::from_id(0x114), None);
+    }
+}

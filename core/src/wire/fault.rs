@@ -1,0 +1,179 @@
+//! Fault flags, fault codes and the EMCY-like `Fault` message, `0x081`.
+
+use super::{E2ePayload, Error, Field, MessageKind};
+
+/// A set of fault conditions, as carried by [`super::Status`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct FaultFlags(u16);
+
+impl FaultFlags {
+    /// No fault.
+    pub const NONE: FaultFlags = FaultFlags(0);
+    /// Potentiometer frames stopped: the controller holds the last measured
+    /// posture. A condition: set while it lasts.
+    pub const INPUT_STALE: FaultFlags = FaultFlags(1 << 0);
+    /// A frame failed its CRC since the previous heartbeat.
+    pub const CRC: FaultFlags = FaultFlags(1 << 1);
+    /// An alive counter repeated or jumped since the previous heartbeat.
+    pub const SEQUENCE: FaultFlags = FaultFlags(1 << 2);
+    /// A frame had a wrong length, reserved bits or an out-of-range value.
+    pub const FORMAT: FaultFlags = FaultFlags(1 << 3);
+    /// The outbox was full and frames were dropped.
+    pub const TX_OVERFLOW: FaultFlags = FaultFlags(1 << 4);
+    /// Every defined flag.
+    pub const ALL: FaultFlags = FaultFlags(0x1F);
+
+    /// `None` when an undefined bit is set.
+    pub const fn from_bits(bits: u16) -> Option<Self> {
+        if bits & !Self::ALL.0 == 0 {
+            Some(FaultFlags(bits))
+        } else {
+            None
+        }
+    }
+
+    /// The bits.
+    pub const fn bits(self) -> u16 {
+        self.0
+    }
+
+    /// True when no flag is set.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// True when every flag of `other` is set.
+    pub const fn contains(self, other: FaultFlags) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// Both sets.
+    #[must_use]
+    pub const fn union(self, other: FaultFlags) -> FaultFlags {
+        FaultFlags(self.0 | other.0)
+    }
+
+    /// `self` without `other`.
+    #[must_use]
+    pub const fn difference(self, other: FaultFlags) -> FaultFlags {
+        FaultFlags(self.0 & !other.0)
+    }
+}
+
+/// What a [`Fault`] frame reports, with codes in the manner of CANopen EMCY.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u16)]
+pub enum FaultCode {
+    /// Every condition fault has cleared.
+    ErrorReset = 0x0000,
+    /// Frames were dropped because the outbox was full (CAN overrun).
+    TxOverflow = 0x8110,
+    /// Potentiometer input timed out (life-guard error).
+    InputTimeout = 0x8130,
+    /// A frame of the wrong length.
+    LengthError = 0x8210,
+    /// A frame failed its E2E CRC.
+    CrcError = 0x8241,
+    /// An alive counter repeated or jumped.
+    SequenceError = 0x8242,
+    /// A signal out of range.
+    ValueOutOfRange = 0x8243,
+    /// Reserved bits set.
+    ReservedBits = 0x8244,
+}
+
+impl FaultCode {
+    /// Every code.
+    pub const ALL: [FaultCode; 8] = [
+        FaultCode::ErrorReset,
+        FaultCode::TxOverflow,
+        FaultCode::InputTimeout,
+        FaultCode::LengthError,
+        FaultCode::CrcError,
+        FaultCode::SequenceError,
+        FaultCode::ValueOutOfRange,
+        FaultCode::ReservedBits,
+    ];
+
+    /// The code with value `code`, if defined.
+    pub fn from_code(code: u16) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.code() == code)
+    }
+
+    /// The 16-bit code.
+    pub const fn code(self) -> u16 {
+        self as u16
+    }
+
+    /// A lower-case name for logs and files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultCode::ErrorReset => "error-reset",
+            FaultCode::TxOverflow => "tx-overflow",
+            FaultCode::InputTimeout => "input-timeout",
+            FaultCode::LengthError => "length-error",
+            FaultCode::CrcError => "crc-error",
+            FaultCode::SequenceError => "sequence-error",
+            FaultCode::ValueOutOfRange => "value-out-of-range",
+            FaultCode::ReservedBits => "reserved-bits",
+        }
+    }
+
+    /// The status flag this fault raises.
+    pub const fn flag(self) -> FaultFlags {
+        match self {
+            FaultCode::ErrorReset => FaultFlags::NONE,
+            FaultCode::TxOverflow => FaultFlags::TX_OVERFLOW,
+            FaultCode::InputTimeout => FaultFlags::INPUT_STALE,
+            FaultCode::CrcError => FaultFlags::CRC,
+            FaultCode::SequenceError => FaultFlags::SEQUENCE,
+            FaultCode::LengthError | FaultCode::ValueOutOfRange | FaultCode::ReservedBits => {
+                FaultFlags::FORMAT
+            }
+        }
+    }
+}
+
+/// An EMCY-like fault report.
+///
+/// Layout: bytes 2-3 fault code (u16 LE); byte 4 the low byte of the fault
+/// flags after this fault (the "error register"); byte 5 a detail byte
+/// (e.g. the potentiometer group); bytes 6-7 the identifier of the frame
+/// that caused it (u16 LE, 0 when none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fault {
+    /// What happened.
+    pub code: FaultCode,
+    /// Low byte of the fault flags after this fault.
+    pub register: u8,
+    /// Code-specific detail.
+    pub detail: u8,
+    /// Identifier of the offending frame, 0 when none.
+    pub source_id: u16,
+}
+
+impl Fault {
+    pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
+        let kind = MessageKind::Fault;
+        payload.check_flags(kind, 0)?;
+        let [c0, c1, register, detail, s0, s1] = payload.signals();
+        let raw = u16::from_le_bytes([c0, c1]);
+        let code = FaultCode::from_code(raw).ok_or(Error::OutOfRange {
+            id: kind.can_id(),
+            field: Field::FaultCode,
+            raw: i32::from(raw),
+        })?;
+        Ok(Fault {
+            code,
+            register,
+            detail,
+            source_id: u16::from_le_bytes([s0, s1]),
+        })
+    }
+
+    pub(super) fn emit(&self) -> E2ePayload {
+        let [c0, c1] = self.code.code().to_le_bytes();
+        let [s0, s1] = self.source_id.to_le_bytes();
+        E2ePayload::with_signals(0, [c0, c1, self.register, self.detail, s0, s1])
+    }
+}
