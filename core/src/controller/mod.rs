@@ -26,8 +26,8 @@
 //!   [`ControllerConfig::hold_period`]: it never extrapolates. The next
 //!   complete sample clears the condition and sends [`FaultCode::ErrorReset`].
 //! * **Bad frames** (length, CRC, reserved bits, range, counter) are dropped
-//!   and counted; the first of each fault class between two heartbeats sends
-//!   a [`Fault`] frame naming the code and the offending identifier.
+//!   and counted; the first of each [`FaultCode`] between two heartbeats
+//!   sends a [`Fault`] frame naming the code and the offending identifier.
 //!   Frames that are not ours (unknown or extended identifiers, remote
 //!   frames) are ignored, as any CAN node ignores foreign traffic.
 //! * **Heartbeat**: a [`Status`] frame every
@@ -124,6 +124,7 @@ pub struct Controller {
     next_hold_at: Instant,
     next_heartbeat_at: Option<Instant>,
     reported: FaultFlags,
+    reported_codes: u16,
     statistics: Statistics,
 }
 
@@ -142,6 +143,7 @@ impl Controller {
             next_hold_at: Instant::ZERO,
             next_heartbeat_at: None,
             reported: FaultFlags::NONE,
+            reported_codes: 0,
             statistics: Statistics {
                 frames_received: 0,
                 frames_rejected: 0,
@@ -249,8 +251,10 @@ impl Controller {
                 samples_accepted: self.statistics.samples_accepted as u16,
                 frames_rejected: self.statistics.frames_rejected as u16,
             };
-            self.send(&status.into(), outbox);
-            self.reported = FaultFlags::NONE;
+            if self.send(&status.into(), outbox) {
+                self.reported = FaultFlags::NONE;
+                self.reported_codes = 0;
+            }
             let next = due + self.config.heartbeat_period;
             self.next_heartbeat_at = Some(if next > now {
                 next
@@ -305,8 +309,10 @@ impl Controller {
             Error::CounterRepeated { .. } | Error::CounterJump { .. } => FaultCode::SequenceError,
         };
         self.statistics.frames_rejected = self.statistics.frames_rejected.wrapping_add(1);
-        if !self.reported.contains(code.flag()) {
-            self.reported = self.reported.union(code.flag());
+        self.reported = self.reported.union(code.flag());
+        let code_bit = 1u16 << code.index();
+        if self.reported_codes & code_bit == 0 {
+            self.reported_codes |= code_bit;
             let detail = match *error {
                 Error::CounterJump { delta, .. } => delta,
                 Error::WrongLength { found, .. } => found,
@@ -332,14 +338,22 @@ impl Controller {
         self.send(&fault.into(), outbox);
     }
 
-    fn send<const N: usize>(&mut self, message: &Message, outbox: &mut Outbox<N>) {
+    /// Encodes and queues `message`; false when the outbox was full.
+    fn send<const N: usize>(&mut self, message: &Message, outbox: &mut Outbox<N>) -> bool {
         let frame = self.encoder.encode(message);
         match outbox.push(frame) {
-            Ok(()) => self.statistics.frames_sent = self.statistics.frames_sent.wrapping_add(1),
+            Ok(()) => {
+                self.statistics.frames_sent = self.statistics.frames_sent.wrapping_add(1);
+                true
+            }
             Err(CapacityError(_dropped)) => {
                 self.statistics.frames_dropped = self.statistics.frames_dropped.wrapping_add(1);
                 self.reported = self.reported.union(FaultFlags::TX_OVERFLOW);
+                false
             }
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -95,6 +95,20 @@ impl FaultCode {
         FaultCode::ReservedBits,
     ];
 
+    /// Position in [`FaultCode::ALL`].
+    pub const fn index(self) -> usize {
+        match self {
+            FaultCode::ErrorReset => 0,
+            FaultCode::TxOverflow => 1,
+            FaultCode::InputTimeout => 2,
+            FaultCode::LengthError => 3,
+            FaultCode::CrcError => 4,
+            FaultCode::SequenceError => 5,
+            FaultCode::ValueOutOfRange => 6,
+            FaultCode::ReservedBits => 7,
+        }
+    }
+
     /// The code with value `code`, if defined.
     pub fn from_code(code: u16) -> Option<Self> {
         Self::ALL.into_iter().find(|c| c.code() == code)
@@ -175,5 +189,20 @@ impl Fault {
         let [c0, c1] = self.code.code().to_le_bytes();
         let [s0, s1] = self.source_id.to_le_bytes();
         E2ePayload::with_signals(0, [c0, c1, self.register, self.detail, s0, s1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codes_are_indexed_and_named_consistently() {
+        for (i, code) in FaultCode::ALL.iter().enumerate() {
+            assert_eq!(code.index(), i);
+            assert_eq!(FaultCode::from_code(code.code()), Some(*code));
+        }
+        assert_eq!(FaultCode::from_code(0x1234), None);
+        assert_eq!(FaultFlags::from_bits(0x20), None);
     }
 }

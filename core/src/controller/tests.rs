@@ -1,0 +1,253 @@
+use super::*;
+use crate::wire::{Encoder, ModeCommand};
+
+const MS: u64 = 1000;
+
+struct Bench {
+    controller: Controller,
+    host: Encoder,
+    outbox: Outbox<RECOMMENDED_OUTBOX>,
+}
+
+impl Bench {
+    fn new() -> Self {
+        Bench {
+            controller: Controller::new(ControllerConfig::DEFAULT),
+            host: Encoder::new(),
+            outbox: Outbox::new(),
+        }
+    }
+
+    fn sample_frames(&mut self, counts: [u16; 16]) -> [CanFrame; 4] {
+        core::array::from_fn(|g| {
+            let group: [u16; 4] = core::array::from_fn(|i| counts[4 * g + i]);
+            self.host
+                .encode(&PotSamples::new(g as u8, group).unwrap().into())
+        })
+    }
+
+    fn step(&mut self, millis: u64, frames: &[CanFrame]) -> [Option<Message>; RECOMMENDED_OUTBOX] {
+        self.outbox.clear();
+        self.controller
+            .step(Instant::from_micros(millis * MS), frames, &mut self.outbox);
+        let mut out = [None; RECOMMENDED_OUTBOX];
+        for (slot, frame) in out.iter_mut().zip(self.outbox.as_slice()) {
+            *slot = Some(Message::parse(frame).unwrap().0);
+        }
+        out
+    }
+}
+
+fn joints(out: &[Option<Message>]) -> impl Iterator<Item = JointCommand> + '_ {
+    out.iter().filter_map(|m| match m {
+        Some(Message::JointCommand(j)) => Some(*j),
+        _ => None,
+    })
+}
+
+fn faults(out: &[Option<Message>]) -> impl Iterator<Item = Fault> + '_ {
+    out.iter().filter_map(|m| match m {
+        Some(Message::Fault(f)) => Some(*f),
+        _ => None,
+    })
+}
+
+fn status(out: &[Option<Message>]) -> Option<Status> {
+    out.iter().find_map(|m| match m {
+        Some(Message::Status(s)) => Some(*s),
+        _ => None,
+    })
+}
+
+#[test]
+fn a_complete_sample_becomes_four_joint_commands() {
+    let mut bench = Bench::new();
+    let mut counts = [2048u16; 16];
+    counts[5] = 2048 + 1024; // finger 1, joint 1: +75 degrees
+    counts[15] = 2048 - 2048; // finger 3, joint 3: -150 degrees
+    let frames = bench.sample_frames(counts);
+    let out = bench.step(0, &frames);
+    let commands: [JointCommand; 4] = {
+        let mut it = joints(&out);
+        core::array::from_fn(|_| it.next().unwrap())
+    };
+    assert_eq!(commands.map(|c| c.finger()), [0, 1, 2, 3]);
+    assert_eq!(commands[1].decidegrees(), [0, 750, 0, 0]);
+    assert_eq!(commands[3].decidegrees(), [0, 0, 0, -1500]);
+    assert!(commands.iter().all(|c| !c.held()));
+    assert_eq!(faults(&out).count(), 0);
+    let heartbeat = status(&out).unwrap();
+    assert_eq!(heartbeat.samples_accepted, 1);
+    assert_eq!(heartbeat.faults, FaultFlags::NONE);
+}
+
+#[test]
+fn an_incomplete_sample_commands_nothing() {
+    let mut bench = Bench::new();
+    let frames = bench.sample_frames([2048; 16]);
+    let out = bench.step(0, &frames[..3]);
+    assert_eq!(joints(&out).count(), 0);
+}
+
+#[test]
+fn stale_input_holds_the_last_measured_posture_and_recovers() {
+    let mut bench = Bench::new();
+    let mut counts = [2048u16; 16];
+    counts[0] = 3000;
+    let frames = bench.sample_frames(counts);
+    bench.step(0, &frames);
+    let measured: [i16; 4] = joints(&bench.step(0, &[]))
+        .next()
+        .map_or([0; 4], |c| c.decidegrees());
+    assert_eq!(measured, [0; 4], "no new sample, no new command");
+    // 60 ms is still within the timeout; 61 ms is not.
+    assert_eq!(faults(&bench.step(60, &[])).count(), 0);
+    let out = bench.step(61, &[]);
+    let fault = faults(&out).next().unwrap();
+    assert_eq!(fault.code, FaultCode::InputTimeout);
+    let held: [JointCommand; 4] = {
+        let mut it = joints(&out);
+        core::array::from_fn(|_| it.next().unwrap())
+    };
+    assert!(held.iter().all(|c| c.held()));
+    assert_eq!(
+        held[0].decidegrees()[0],
+        JointCommand::from_angles(
+            0,
+            true,
+            [ControllerConfig::DEFAULT.calibration.channels[0].angle(3000); 4]
+        )
+        .unwrap()
+        .decidegrees()[0]
+    );
+    // Re-sent every hold period, never extrapolated.
+    assert_eq!(joints(&bench.step(70, &[])).count(), 0);
+    let again: [JointCommand; 4] = {
+        let out = bench.step(81, &[]);
+        let mut it = joints(&out);
+        core::array::from_fn(|_| it.next().unwrap())
+    };
+    assert_eq!(again, held);
+    assert!(
+        status(&bench.step(100, &[]))
+            .unwrap()
+            .faults
+            .contains(FaultFlags::INPUT_STALE)
+    );
+    // Fresh input clears the condition.
+    let frames = bench.sample_frames(counts);
+    let out = bench.step(120, &frames);
+    assert!(faults(&out).any(|f| f.code == FaultCode::ErrorReset));
+    assert!(joints(&out).all(|c| !c.held()));
+    assert_eq!(joints(&out).count(), 4);
+}
+
+#[test]
+fn a_bad_crc_is_reported_once_per_heartbeat_and_dropped() {
+    let mut bench = Bench::new();
+    bench.step(0, &[]);
+    let mut frames = bench.sample_frames([2048; 16]);
+    let mut bytes = [0u8; 8];
+    bytes.copy_from_slice(frames[2].data());
+    bytes[4] ^= 0x10;
+    frames[2] = CanFrame::standard(0x112, &bytes).unwrap();
+    let out = bench.step(10, &frames);
+    assert_eq!(
+        joints(&out).count(),
+        0,
+        "a corrupted frame never drives joints"
+    );
+    let fault = faults(&out).next().unwrap();
+    assert_eq!(fault.code, FaultCode::CrcError);
+    assert_eq!(fault.source_id, 0x112);
+    assert_eq!(u16::from(fault.register), FaultFlags::CRC.bits());
+    let out = bench.step(20, &[frames[2]]);
+    assert_eq!(faults(&out).count(), 0, "already reported this period");
+    let heartbeat = status(&bench.step(100, &[])).unwrap();
+    assert!(heartbeat.faults.contains(FaultFlags::CRC));
+    assert_eq!(heartbeat.frames_rejected, 2);
+    assert!(
+        status(&bench.step(200, &[])).unwrap().faults.is_empty(),
+        "cleared after it was reported"
+    );
+}
+
+#[test]
+fn each_decoder_error_maps_to_its_fault_code() {
+    let mut bench = Bench::new();
+    let good = bench.sample_frames([2048; 16]);
+    let short = CanFrame::standard(0x110, &[0; 7]).unwrap();
+    let mut reserved = [0u8; 8];
+    reserved.copy_from_slice(good[1].data());
+    reserved[1] |= 0x80;
+    crate::e2e::protect(
+        MessageKind::PotSamples(1).data_id(),
+        crate::e2e::AliveCounter::from_low_nibble(reserved[1]),
+        &mut reserved,
+    );
+    let reserved = CanFrame::standard(0x111, &reserved).unwrap();
+    let mut mode = Encoder::new();
+    let bad_mode = {
+        let frame = mode.encode(&ModeCommand { mode: Mode::Idle }.into());
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(frame.data());
+        bytes[2] = 9;
+        crate::e2e::protect(
+            MessageKind::ModeCommand.data_id(),
+            crate::e2e::AliveCounter::from_low_nibble(bytes[1]),
+            &mut bytes,
+        );
+        CanFrame::standard(0x0A0, &bytes).unwrap()
+    };
+    let out = bench.step(0, &[good[0], good[0], short, reserved, bad_mode]);
+    let codes: [FaultCode; 4] = {
+        let mut it = faults(&out).map(|f| f.code);
+        core::array::from_fn(|_| it.next().unwrap())
+    };
+    assert_eq!(
+        codes,
+        [
+            FaultCode::SequenceError,
+            FaultCode::LengthError,
+            FaultCode::ReservedBits,
+            FaultCode::ValueOutOfRange
+        ]
+    );
+    assert_eq!(bench.controller.statistics().frames_rejected, 4);
+}
+
+#[test]
+fn mode_command_selects_idle_and_back() {
+    let mut bench = Bench::new();
+    let mut host = Encoder::new();
+    let idle = host.encode(&ModeCommand { mode: Mode::Idle }.into());
+    let frames = bench.sample_frames([2048; 16]);
+    let mut input = [idle; 5];
+    input[1..].copy_from_slice(&frames);
+    let out = bench.step(0, &input);
+    assert_eq!(joints(&out).count(), 0);
+    assert_eq!(status(&out).unwrap().mode, Mode::Idle);
+    let active = host.encode(
+        &ModeCommand {
+            mode: Mode::Exoskeleton,
+        }
+        .into(),
+    );
+    let frames = bench.sample_frames([2048; 16]);
+    let mut input = [active; 5];
+    input[1..].copy_from_slice(&frames);
+    assert_eq!(joints(&bench.step(20, &input)).count(), 4);
+}
+
+#[test]
+fn a_full_outbox_is_counted_and_reported() {
+    let mut controller = Controller::new(ControllerConfig::DEFAULT);
+    let mut host = Encoder::new();
+    let frames: [CanFrame; 4] =
+        core::array::from_fn(|g| host.encode(&PotSamples::new(g as u8, [2048; 4]).unwrap().into()));
+    let mut small = Outbox::<2>::new();
+    controller.step(Instant::ZERO, &frames, &mut small);
+    assert_eq!(small.len(), 2);
+    assert_eq!(controller.statistics().frames_dropped, 3);
+    assert!(controller.faults().contains(FaultFlags::TX_OVERFLOW));
+}
