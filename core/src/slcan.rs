@@ -12,6 +12,7 @@
 //! * [`Command::parse`] decodes one line; [`encode_frame`] writes one frame.
 //! * [`Device`] is the adapter side (the firmware and `handctl serve`):
 //!   it tracks open/closed and the bit rate and says what to answer.
+//! * [`DeviceLink`] joins the two for a byte stream.
 //! * [`DeviceLine::parse`] is the host side: frames, acknowledgements, errors.
 
 use crate::CanFrame;
@@ -466,6 +467,43 @@ impl Device {
             Ok(Command::Version) => reply(Reply::Version),
             Ok(Command::SerialNumber) => reply(Reply::SerialNumber),
             Ok(Command::ReadStatus) => reply(Reply::Status),
+        }
+    }
+}
+
+/// The adapter side of a serial link: a [`LineBuffer`] feeding a [`Device`].
+/// The firmware and `handctl serve` both run one; `N` is the line capacity.
+#[derive(Clone, Debug, Default)]
+pub struct DeviceLink<const N: usize = MAX_LINE> {
+    device: Device,
+    lines: LineBuffer<N>,
+}
+
+impl<const N: usize> DeviceLink<N> {
+    /// A closed link with an empty buffer.
+    pub const fn new() -> Self {
+        DeviceLink {
+            device: Device::new(),
+            lines: LineBuffer::new(),
+        }
+    }
+
+    /// True while the channel is open: only then are frames sent up.
+    pub const fn is_open(&self) -> bool {
+        self.device.is_open()
+    }
+
+    /// Feeds one byte from the host. At the end of a line, returns the reply
+    /// to send and the frame to deliver, if any. An overlong line is
+    /// answered with [`Reply::Error`]; a stray BEL is ignored.
+    pub fn feed(&mut self, byte: u8) -> Option<DeviceAction> {
+        match self.lines.push(byte)? {
+            LineEvent::Line(line) => Some(self.device.handle(line)),
+            LineEvent::Overflow => Some(DeviceAction {
+                reply: Reply::Error,
+                frame: None,
+            }),
+            LineEvent::Bell => None,
         }
     }
 }

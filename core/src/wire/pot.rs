@@ -24,6 +24,15 @@ impl PotSamples {
             .then_some(PotSamples { group, counts })
     }
 
+    /// Infallible: the group is taken modulo 4 and counts above
+    /// [`COUNTS_MAX`] are clamped to it.
+    pub fn saturating(group: u8, counts: [u16; CHANNELS_PER_POT_FRAME]) -> Self {
+        PotSamples {
+            group: group % POT_FRAMES as u8,
+            counts: counts.map(|c| c.min(COUNTS_MAX)),
+        }
+    }
+
     /// Which four channels: 0 to 3.
     pub const fn group(&self) -> u8 {
         self.group

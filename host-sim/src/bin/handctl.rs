@@ -1,0 +1,282 @@
+//! `handctl`: run the hand controller against a virtual exoskeleton, expose
+//! it as an SLCAN device, or replay a candump log.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use handctl_core::calibration::Calibration;
+use handctl_core::controller::ControllerConfig;
+use handctl_host_sim::candump::{self, FrameLog};
+use handctl_host_sim::hand::Hand;
+use handctl_host_sim::replay;
+use handctl_host_sim::scenario::Scenario;
+use handctl_host_sim::sim;
+use handctl_host_sim::target::Target;
+use handctl_host_sim::target::inproc::InProcess;
+use handctl_host_sim::target::qemu::{self, Qemu, QemuOptions};
+use handctl_host_sim::transport::slcan_tcp::{ServeOptions, serve_controller};
+use std::net::TcpListener;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+#[derive(Parser)]
+#[command(
+    name = "handctl",
+    version,
+    about = "Hand controller simulator: virtual exoskeleton, CAN transports, firmware in QEMU"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum TargetKind {
+    /// The core's controller in this process, on simulated time.
+    Inproc,
+    /// The release firmware ELF in QEMU mps2-an386, over SLCAN on its UART.
+    Qemu,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario (default: the built-in open-close) and check every joint command.
+    Sim {
+        /// Scenario TOML file; the built-in scenarios/open-close.toml when absent.
+        scenario: Option<PathBuf>,
+        /// Where the controller runs.
+        #[arg(long, value_enum, default_value = "inproc")]
+        target: TargetKind,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write every frame, both directions, to this candump log.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Firmware ELF for --target qemu (default: build firmware/ in release and use it).
+        #[arg(long)]
+        elf: Option<PathBuf>,
+        /// The QEMU binary.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: String,
+        /// Override the scenario's noise seed.
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Expose the controller as an SLCAN device on a TCP address.
+    Serve {
+        /// Address to listen on, e.g. 127.0.0.1:20100 (port 0 picks a free one).
+        #[arg(long)]
+        slcan: String,
+        /// Hand file whose sensors set the calibration (default: nominal).
+        #[arg(long)]
+        hand: Option<PathBuf>,
+        /// Exit when the first client disconnects.
+        #[arg(long)]
+        once: bool,
+        /// Write every frame, both directions, to this candump log.
+        #[arg(long)]
+        log: Option<PathBuf>,
+    },
+    /// Feed a candump log to an in-process controller.
+    Replay {
+        /// The candump log (`(time) iface ID#DATA` lines).
+        file: PathBuf,
+        /// Hand file whose sensors set the calibration (default: nominal).
+        #[arg(long)]
+        hand: Option<PathBuf>,
+        /// Write the controller's frames to this candump log.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("handctl: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
+
+fn calibration_of(hand: Option<&PathBuf>) -> Result<Calibration> {
+    Ok(match hand {
+        Some(path) => Hand::load(path)?.calibration(),
+        None => Calibration::NOMINAL,
+    })
+}
+
+fn open_log(path: Option<&PathBuf>) -> Result<Option<FrameLog>> {
+    path.map(|p| FrameLog::create(p, "can0").with_context(|| format!("creating {}", p.display())))
+        .transpose()
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Sim {
+            scenario,
+            target,
+            json,
+            log,
+            elf,
+            qemu: program,
+            seed,
+        } => {
+            let mut scenario = match scenario {
+                Some(path) => Scenario::load(&path)?,
+                None => Scenario::builtin()?,
+            };
+            if let Some(seed) = seed {
+                scenario.seed = seed;
+            }
+            let stop = interrupt_flag()?;
+            let mut log = open_log(log.as_ref())?;
+            let calibration = scenario.hand.calibration();
+            let mut target: Box<dyn Target> = match target {
+                TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
+                    calibration,
+                    ..ControllerConfig::DEFAULT
+                })),
+                TargetKind::Qemu => {
+                    if calibration != Calibration::NOMINAL {
+                        eprintln!(
+                            "handctl: warning: the firmware runs the nominal calibration; {}'s sensors differ",
+                            scenario.hand.name
+                        );
+                    }
+                    let elf = match elf {
+                        Some(elf) => elf,
+                        None => {
+                            if !json {
+                                eprintln!("handctl: building the firmware (release)...");
+                            }
+                            qemu::build_firmware()?
+                        }
+                    };
+                    let options = QemuOptions {
+                        program,
+                        ..QemuOptions::default()
+                    };
+                    Box::new(
+                        Qemu::launch(&elf, &options)
+                            .with_context(|| format!("starting {}", elf.display()))?,
+                    )
+                }
+            };
+            let bar = if json || target.name() == "inproc" {
+                indicatif::ProgressBar::hidden()
+            } else {
+                indicatif::ProgressBar::new(scenario.samples() as u64)
+            };
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} {msg} [{bar:30}] {pos}/{len} samples",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            bar.set_message(format!("{} on {}", scenario.name, target.name()));
+            let mut progress = |done: usize, _total: usize| {
+                bar.set_position(done as u64);
+                !stop.load(Ordering::Relaxed)
+            };
+            let report = sim::run(&scenario, target.as_mut(), log.as_mut(), &mut progress);
+            bar.finish_and_clear();
+            drop(target);
+            let report = report?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.summary());
+            }
+            Ok(if report.passed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
+        Command::Serve {
+            slcan,
+            hand,
+            once,
+            log,
+        } => {
+            let calibration = calibration_of(hand.as_ref())?;
+            let listener =
+                TcpListener::bind(&slcan).with_context(|| format!("listening on {slcan}"))?;
+            let address = listener.local_addr()?;
+            if !address.ip().is_loopback() {
+                bail!(
+                    "{address} is not a loopback address: handctl serves on 127.0.0.0/8 or [::1] only"
+                );
+            }
+            println!("handctl: SLCAN device on {address}");
+            let stop = interrupt_flag()?;
+            let mut log = open_log(log.as_ref())?;
+            let options = ServeOptions {
+                config: ControllerConfig {
+                    calibration,
+                    ..ControllerConfig::DEFAULT
+                },
+                once,
+            };
+            let counters = serve_controller(&listener, &options, &stop, log.as_mut())?;
+            eprintln!(
+                "handctl: served {} client(s), {} frames in, {} frames out",
+                counters.sessions, counters.frames_in, counters.frames_out
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay {
+            file,
+            hand,
+            log,
+            json,
+        } => {
+            let calibration = calibration_of(hand.as_ref())?;
+            let entries = candump::read_log(&file)?;
+            let mut log = open_log(log.as_ref())?;
+            let report = replay::replay(
+                &entries,
+                ControllerConfig {
+                    calibration,
+                    ..ControllerConfig::DEFAULT
+                },
+                log.as_mut(),
+            );
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!(
+                    "replayed {} entries ({} fed, {} skipped) over {:.2} s\n\
+                     samples accepted {}, frames rejected {}\n\
+                     produced {} joint frames, {} heartbeats, faults {:?}",
+                    report.entries,
+                    report.frames_fed,
+                    report.frames_skipped,
+                    report.duration_s,
+                    report.samples_accepted,
+                    report.frames_rejected,
+                    report.joint_frames,
+                    report.heartbeats,
+                    report.faults
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

@@ -1,0 +1,225 @@
+//! The candump log format of can-utils (`candump -l`), which python-can,
+//! cantools and `canplayer` read:
+//!
+//! ```text
+//! (1735270496.916858) can0 110#00112233
+//! ```
+//!
+//! A standard identifier has 3 hex digits, an extended one 8; `#R` marks a
+//! remote frame (optionally followed by its DLC digit).
+
+use handctl_core::CanFrame;
+use std::fmt::Write as _;
+use std::io::{BufRead, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+/// One line of a log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LogEntry {
+    /// Microseconds since the Unix epoch.
+    pub timestamp_micros: u64,
+    /// The frame.
+    pub frame: CanFrame,
+}
+
+/// A line that is not candump log format.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}:{line}: {what}")]
+pub struct CandumpError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line number.
+    pub line: usize,
+    /// What is wrong.
+    pub what: String,
+}
+
+/// Formats one frame as a log line, without newline.
+pub fn format_line(timestamp_micros: u64, interface: &str, frame: &CanFrame) -> String {
+    let mut line = format!(
+        "({}.{:06}) {interface} ",
+        timestamp_micros / 1_000_000,
+        timestamp_micros % 1_000_000
+    );
+    if frame.is_extended() {
+        let _ = write!(line, "{:08X}#", frame.raw_id());
+    } else {
+        let _ = write!(line, "{:03X}#", frame.raw_id());
+    }
+    if frame.is_remote() {
+        let _ = write!(line, "R{}", frame.dlc());
+    } else {
+        for byte in frame.data() {
+            let _ = write!(line, "{byte:02X}");
+        }
+    }
+    line
+}
+
+/// Parses one log line.
+pub fn parse_line(line: &str) -> Result<LogEntry, String> {
+    let mut fields = line.split_whitespace();
+    let stamp = fields.next().ok_or("empty line")?;
+    let stamp = stamp
+        .strip_prefix('(')
+        .and_then(|s| s.strip_suffix(')'))
+        .ok_or("timestamp must look like (seconds.micros)")?;
+    let (seconds, fraction) = stamp
+        .split_once('.')
+        .ok_or("timestamp needs a fractional part")?;
+    let seconds: u64 = seconds.parse().map_err(|_| "bad timestamp seconds")?;
+    let micros: u64 = format!("{fraction:0<6}")
+        .get(..6)
+        .and_then(|f| f.parse().ok())
+        .ok_or("bad timestamp fraction")?;
+    let _interface = fields.next().ok_or("missing interface name")?;
+    let frame = fields.next().ok_or("missing frame")?;
+    let (id, data) = frame
+        .split_once('#')
+        .ok_or("frame must look like ID#DATA")?;
+    let raw_id = u32::from_str_radix(id, 16).map_err(|_| format!("bad identifier {id:?}"))?;
+    let frame = if let Some(dlc) = data.strip_prefix('R') {
+        let dlc = if dlc.is_empty() {
+            0
+        } else {
+            dlc.parse().map_err(|_| "bad remote DLC")?
+        };
+        let id = if id.len() > 3 {
+            embedded_can::ExtendedId::new(raw_id).map(embedded_can::Id::Extended)
+        } else {
+            u16::try_from(raw_id)
+                .ok()
+                .and_then(embedded_can::StandardId::new)
+                .map(embedded_can::Id::Standard)
+        };
+        id.and_then(|id| CanFrame::remote(id, dlc))
+    } else {
+        if data.len() % 2 != 0 || data.len() > 16 {
+            return Err(format!("bad data {data:?}"));
+        }
+        let bytes: Result<Vec<u8>, _> = (0..data.len())
+            .step_by(2)
+            .map(|i| u8::from_str_radix(data.get(i..i + 2).unwrap_or("?"), 16))
+            .collect();
+        let bytes = bytes.map_err(|_| format!("bad data {data:?}"))?;
+        if id.len() > 3 {
+            CanFrame::extended(raw_id, &bytes)
+        } else {
+            u16::try_from(raw_id)
+                .ok()
+                .and_then(|id| CanFrame::standard(id, &bytes))
+        }
+    }
+    .ok_or_else(|| format!("identifier {id} out of range"))?;
+    Ok(LogEntry {
+        timestamp_micros: seconds * 1_000_000 + micros,
+        frame,
+    })
+}
+
+/// Reads a whole log file.
+pub fn read_log(path: &Path) -> Result<Vec<LogEntry>, CandumpError> {
+    let error = |line, what: String| CandumpError {
+        path: path.to_path_buf(),
+        line,
+        what,
+    };
+    let file = std::fs::File::open(path).map_err(|e| error(0, e.to_string()))?;
+    let mut entries = Vec::new();
+    for (index, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let line = line.map_err(|e| error(index + 1, e.to_string()))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        entries.push(parse_line(&line).map_err(|what| error(index + 1, what))?);
+    }
+    Ok(entries)
+}
+
+/// Writes frames to a candump log file.
+pub struct FrameLog {
+    out: BufWriter<std::fs::File>,
+    interface: String,
+    epoch_micros: u64,
+}
+
+impl FrameLog {
+    /// Creates (truncates) `path`. Simulated times are counted from now.
+    pub fn create(path: &Path, interface: &str) -> std::io::Result<Self> {
+        let epoch = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .unwrap_or_default();
+        Ok(FrameLog {
+            out: BufWriter::new(std::fs::File::create(path)?),
+            interface: interface.to_string(),
+            epoch_micros: epoch.as_micros() as u64,
+        })
+    }
+
+    /// Logs `frame` at the current wall-clock time.
+    pub fn record(&mut self, frame: &CanFrame) {
+        let now = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .unwrap_or_default();
+        self.write(now.as_micros() as u64, frame);
+    }
+
+    /// Logs `frame` at `offset` after the log was created (simulated time).
+    pub fn record_at(&mut self, offset: Duration, frame: &CanFrame) {
+        self.write(self.epoch_micros + offset.as_micros() as u64, frame);
+    }
+
+    fn write(&mut self, timestamp_micros: u64, frame: &CanFrame) {
+        // A log is diagnostics: a full disk must not stop the simulation.
+        let _ = writeln!(
+            self.out,
+            "{}",
+            format_line(timestamp_micros, &self.interface, frame)
+        );
+    }
+
+    /// Flushes to disk.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+impl Drop for FrameLog {
+    fn drop(&mut self) {
+        let _ = self.out.flush();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_like_candump() {
+        let frame = CanFrame::standard(0x110, &[0x00, 0x11, 0x22, 0x33]).unwrap();
+        assert_eq!(
+            format_line(1_735_270_496_916_858, "can0", &frame),
+            "(1735270496.916858) can0 110#00112233"
+        );
+        let frame = CanFrame::extended(0x1ABCDE, &[]).unwrap();
+        assert_eq!(
+            format_line(5, "vcan0", &frame),
+            "(0.000005) vcan0 001ABCDE#"
+        );
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn lines_round_trip(ts in 0u64..4_000_000_000_000_000, id in 0u16..0x800, data in proptest::collection::vec(proptest::num::u8::ANY, 0..=8)) {
+            let frame = CanFrame::standard(id, &data).unwrap();
+            let entry = parse_line(&format_line(ts, "can0", &frame)).unwrap();
+            proptest::prop_assert_eq!(entry, LogEntry { timestamp_micros: ts, frame });
+        }
+
+        #[test]
+        fn arbitrary_text_never_panics(line in ".{0,64}") {
+            let _ = parse_line(&line);
+        }
+    }
+}

@@ -1,0 +1,19 @@
+//! # handctl-host-sim
+//!
+//! The host side of handctl: a virtual exoskeleton that streams
+//! potentiometer frames over CAN to a controller and checks every frame it
+//! answers, with the controller either in this process
+//! ([`target::inproc`]) or as the real firmware ELF in QEMU
+//! ([`target::qemu`]); the CAN transports of the host shim
+//! ([`transport`]); candump logs ([`candump`]) and their replay
+//! ([`replay`]). The `handctl` binary is its command line.
+
+pub mod candump;
+pub mod config;
+pub mod hand;
+pub mod operator;
+pub mod replay;
+pub mod scenario;
+pub mod sim;
+pub mod target;
+pub mod transport;

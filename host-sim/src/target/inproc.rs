@@ -1,0 +1,76 @@
+//! The controller in this process, behind the in-process bus.
+
+use super::Target;
+use crate::transport::{TransportError, virtual_bus};
+use embedded_can::nb::Can;
+use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::{CanFrame, Instant};
+use std::time::Duration;
+
+/// A controller stepped on simulated time: every [`Target::advance`] is one
+/// `Controller::step` with the frames the bus delivered since the last one.
+pub struct InProcess {
+    host: virtual_bus::Endpoint,
+    device: virtual_bus::Endpoint,
+    controller: Controller,
+    outbox: Outbox<RECOMMENDED_OUTBOX>,
+}
+
+impl InProcess {
+    /// A fresh controller with `config`.
+    pub fn new(config: ControllerConfig) -> Self {
+        let (host, device) = virtual_bus::pair();
+        InProcess {
+            host,
+            device,
+            controller: Controller::new(config),
+            outbox: Outbox::new(),
+        }
+    }
+
+    /// The controller, for inspection.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+}
+
+impl Target for InProcess {
+    fn name(&self) -> &'static str {
+        "inproc"
+    }
+
+    fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
+        self.host.transmit(frame).map_err(nb_error)?;
+        Ok(())
+    }
+
+    fn advance(&mut self, at: Duration) -> Result<(), TransportError> {
+        let incoming = self.device.drain();
+        self.outbox.clear();
+        let now = Instant::from_micros(at.as_micros() as u64);
+        self.controller.step(now, &incoming, &mut self.outbox);
+        for frame in self.outbox.as_slice() {
+            self.device.transmit(frame).map_err(nb_error)?;
+        }
+        Ok(())
+    }
+
+    fn receive(&mut self, _wait: Duration) -> Result<Option<CanFrame>, TransportError> {
+        match self.host.receive() {
+            Ok(frame) => Ok(Some(frame)),
+            Err(nb::Error::WouldBlock) => Ok(None),
+            Err(nb::Error::Other(error)) => Err(error),
+        }
+    }
+
+    fn response_timeout(&self) -> Duration {
+        Duration::ZERO
+    }
+}
+
+pub(crate) fn nb_error(error: nb::Error<TransportError>) -> TransportError {
+    match error {
+        nb::Error::Other(error) => error,
+        nb::Error::WouldBlock => TransportError::Timeout(Duration::ZERO),
+    }
+}

@@ -1,0 +1,35 @@
+//! Where the controller under test runs.
+//!
+//! * [`inproc::InProcess`]: the core's [`handctl_core::controller::Controller`]
+//!   in this process, behind the in-process bus, on simulated time.
+//! * [`qemu::Qemu`]: the firmware ELF in an emulated Cortex-M4F (QEMU
+//!   `mps2-an386`), reached over SLCAN on its UART, on the wall clock.
+
+pub mod inproc;
+pub mod qemu;
+
+use crate::transport::TransportError;
+use handctl_core::CanFrame;
+use std::time::Duration;
+
+/// A controller the simulator can talk to.
+pub trait Target {
+    /// `"inproc"` or `"qemu"`.
+    fn name(&self) -> &'static str;
+
+    /// Puts `frame` on the bus towards the controller.
+    fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError>;
+
+    /// Lets the controller run up to `at` after the start of the scenario:
+    /// an in-process controller steps at that simulated instant; an emulated
+    /// one runs on its own clock while this waits for the wall clock to get
+    /// there.
+    fn advance(&mut self, at: Duration) -> Result<(), TransportError>;
+
+    /// The next frame from the controller, waiting at most `wait`.
+    fn receive(&mut self, wait: Duration) -> Result<Option<CanFrame>, TransportError>;
+
+    /// How long an answer may take to arrive (zero when answers are
+    /// synchronous).
+    fn response_timeout(&self) -> Duration;
+}

@@ -1,0 +1,257 @@
+//! The firmware ELF in QEMU's `mps2-an386` (Cortex-M4F), reached over SLCAN
+//! on CMSDK UART0, which QEMU connects to a TCP socket this side listens on.
+//!
+//! The QEMU process is killed and reaped when [`Qemu`] is dropped, so every
+//! exit path (success, error, panic, Ctrl-C handled by the caller) shuts it
+//! down.
+
+use super::Target;
+use crate::transport::slcan_tcp::SlcanClient;
+use crate::transport::{TransportError, receive_timeout};
+use embedded_can::nb::Can;
+use handctl_core::CanFrame;
+use handctl_core::slcan::Bitrate;
+use std::io::ErrorKind;
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Why the emulated target could not be started.
+#[derive(Debug, thiserror::Error)]
+pub enum QemuError {
+    /// `qemu-system-arm` is not installed or could not start.
+    #[error(
+        "could not start {program}: {source} (install it with `apt-get install -y qemu-system-arm`)"
+    )]
+    Spawn {
+        /// The program.
+        program: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The firmware ELF does not exist.
+    #[error("firmware ELF {0} not found")]
+    MissingElf(PathBuf),
+    /// Building the firmware failed.
+    #[error("building the firmware failed: {0}")]
+    Build(String),
+    /// QEMU exited before the firmware connected.
+    #[error("QEMU exited early ({status}); its output is in {log}")]
+    Exited {
+        /// Its exit status.
+        status: String,
+        /// Where its output went.
+        log: PathBuf,
+    },
+    /// The UART never connected.
+    #[error("the firmware's UART did not connect within {0:?}")]
+    ConnectTimeout(Duration),
+    /// The SLCAN link failed.
+    #[error("SLCAN link: {0}")]
+    Link(#[from] TransportError),
+    /// Local I/O.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// Options for [`Qemu::launch`].
+#[derive(Clone, Debug)]
+pub struct QemuOptions {
+    /// The `qemu-system-arm` binary.
+    pub program: String,
+    /// The machine (`mps2-an386`).
+    pub machine: String,
+    /// Where QEMU's own output goes.
+    pub log: PathBuf,
+    /// Pace the scenario on the wall clock (the firmware's clock is real time).
+    pub realtime: bool,
+}
+
+impl Default for QemuOptions {
+    fn default() -> Self {
+        QemuOptions {
+            program: "qemu-system-arm".into(),
+            machine: "mps2-an386".into(),
+            log: std::env::temp_dir().join("handctl-qemu.log"),
+            realtime: true,
+        }
+    }
+}
+
+/// The root of the source tree this binary was built from.
+pub fn repository_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The release firmware ELF's path in the source tree.
+pub fn default_elf() -> PathBuf {
+    repository_root().join("firmware/target/thumbv7em-none-eabihf/release/handctl-firmware")
+}
+
+/// Builds the release firmware (`cargo build --release` in `firmware/`) and
+/// returns its ELF. Cargo makes this a no-op when it is up to date.
+pub fn build_firmware() -> Result<PathBuf, QemuError> {
+    let firmware = repository_root().join("firmware");
+    let output = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+        .args(["build", "--release", "--quiet"])
+        .current_dir(&firmware)
+        .env_remove("CARGO_TARGET_DIR")
+        .env_remove("CARGO_BUILD_TARGET")
+        .output()
+        .map_err(|source| QemuError::Spawn {
+            program: "cargo".into(),
+            source,
+        })?;
+    if !output.status.success() {
+        return Err(QemuError::Build(
+            String::from_utf8_lossy(&output.stderr).into_owned(),
+        ));
+    }
+    let elf = default_elf();
+    if elf.exists() {
+        Ok(elf)
+    } else {
+        Err(QemuError::MissingElf(elf))
+    }
+}
+
+/// A running QEMU with the firmware, and the SLCAN link to it.
+pub struct Qemu {
+    child: Child,
+    link: SlcanClient,
+    started: Instant,
+    realtime: bool,
+}
+
+impl Qemu {
+    /// Starts QEMU with `elf`, waits for its UART to connect (up to 20 s)
+    /// and opens the SLCAN channel at 500 kbit/s.
+    pub fn launch(elf: &Path, options: &QemuOptions) -> Result<Self, QemuError> {
+        if !elf.exists() {
+            return Err(QemuError::MissingElf(elf.to_path_buf()));
+        }
+        let listener = TcpListener::bind("127.0.0.1:0")?;
+        listener.set_nonblocking(true)?;
+        let port = listener.local_addr()?.port();
+        let log = std::fs::File::create(&options.log)?;
+        let child = Command::new(&options.program)
+            .args([
+                "-M",
+                &options.machine,
+                "-display",
+                "none",
+                "-monitor",
+                "none",
+                "-nodefaults",
+            ])
+            .args(["-serial", &format!("tcp:127.0.0.1:{port}")])
+            .arg("-kernel")
+            .arg(elf)
+            .stdin(Stdio::null())
+            .stdout(log.try_clone()?)
+            .stderr(log)
+            .spawn()
+            .map_err(|source| QemuError::Spawn {
+                program: options.program.clone(),
+                source,
+            })?;
+        // From here on `guard` kills QEMU if anything fails.
+        let mut guard = ChildGuard(Some(child));
+        let timeout = Duration::from_secs(20);
+        let deadline = Instant::now() + timeout;
+        let stream = loop {
+            match listener.accept() {
+                Ok((stream, _)) => break stream,
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    if let Some(status) = guard.try_wait()? {
+                        return Err(QemuError::Exited {
+                            status: status.to_string(),
+                            log: options.log.clone(),
+                        });
+                    }
+                    if Instant::now() >= deadline {
+                        return Err(QemuError::ConnectTimeout(timeout));
+                    }
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                Err(e) => return Err(e.into()),
+            }
+        };
+        let mut link = SlcanClient::from_stream(stream)?;
+        link.open(Bitrate::K500, Duration::from_secs(5))?;
+        let child = guard
+            .0
+            .take()
+            .ok_or_else(|| std::io::Error::other("QEMU process lost"))?;
+        Ok(Qemu {
+            child,
+            link,
+            started: Instant::now(),
+            realtime: options.realtime,
+        })
+    }
+
+    /// The SLCAN link's reply counters.
+    pub fn link_counters(&self) -> crate::transport::slcan_tcp::ClientCounters {
+        self.link.counters()
+    }
+}
+
+struct ChildGuard(Option<Child>);
+
+impl ChildGuard {
+    fn try_wait(&mut self) -> std::io::Result<Option<std::process::ExitStatus>> {
+        match self.0.as_mut() {
+            Some(child) => child.try_wait(),
+            None => Ok(None),
+        }
+    }
+}
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+impl Drop for Qemu {
+    fn drop(&mut self) {
+        let _ = self.link.close(Duration::from_millis(200));
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Target for Qemu {
+    fn name(&self) -> &'static str {
+        "qemu"
+    }
+
+    fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
+        self.link.transmit(frame).map_err(super::inproc::nb_error)?;
+        Ok(())
+    }
+
+    fn advance(&mut self, at: Duration) -> Result<(), TransportError> {
+        if self.realtime {
+            let target = self.started + at;
+            let now = Instant::now();
+            if target > now {
+                std::thread::sleep(target - now);
+            }
+        }
+        Ok(())
+    }
+
+    fn receive(&mut self, wait: Duration) -> Result<Option<CanFrame>, TransportError> {
+        receive_timeout(&mut self.link, wait)
+    }
+
+    fn response_timeout(&self) -> Duration {
+        Duration::from_secs(2)
+    }
+}

@@ -1,0 +1,69 @@
+//! The host shim: every way the simulator reaches a controller, each one an
+//! [`embedded_can::nb::Can`] (and [`embedded_can::blocking::Can`]) over
+//! [`CanFrame`], the ecosystem's standard interface.
+//!
+//! * [`virtual_bus`]: an in-process bus, the embedded default.
+//! * [`slcan_tcp`]: SLCAN (Lawicel ASCII) over TCP on 127.0.0.1, as a
+//!   client of a device ([`slcan_tcp::SlcanClient`]: the firmware in QEMU,
+//!   `handctl serve`) and as a device for other tools
+//!   ([`slcan_tcp::serve_controller`]).
+//! * `socketcan` (cargo feature `socketcan`): Linux SocketCAN.
+
+pub mod slcan_tcp;
+#[cfg(feature = "socketcan")]
+pub mod socketcan;
+pub mod virtual_bus;
+
+use handctl_core::CanFrame;
+use std::time::{Duration, Instant};
+
+/// Why a transport failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportError {
+    /// The operating system refused an I/O operation.
+    #[error("{context}: {source}")]
+    Io {
+        /// What was being done.
+        context: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The peer closed the connection.
+    #[error("the peer closed the connection")]
+    Closed,
+    /// The device answered a command with an error (BEL).
+    #[error("the device refused `{command}`")]
+    Refused {
+        /// The command line.
+        command: String,
+    },
+    /// The run was interrupted (Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
+    /// No answer in time.
+    #[error("no answer within {0:?}")]
+    Timeout(Duration),
+}
+
+impl embedded_can::Error for TransportError {
+    fn kind(&self) -> embedded_can::ErrorKind {
+        embedded_can::ErrorKind::Other
+    }
+}
+
+/// Receives with a deadline on any non-blocking CAN interface: polls every
+/// 200 microseconds until a frame arrives or `timeout` passes.
+pub fn receive_timeout<C>(can: &mut C, timeout: Duration) -> Result<Option<CanFrame>, C::Error>
+where
+    C: embedded_can::nb::Can<Frame = CanFrame>,
+{
+    let deadline = Instant::now() + timeout;
+    loop {
+        match can.receive() {
+            Ok(frame) => return Ok(Some(frame)),
+            Err(nb::Error::Other(error)) => return Err(error),
+            Err(nb::Error::WouldBlock) if Instant::now() >= deadline => return Ok(None),
+            Err(nb::Error::WouldBlock) => std::thread::sleep(Duration::from_micros(200)),
+        }
+    }
+}
