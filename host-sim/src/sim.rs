@@ -357,7 +357,9 @@ pub fn run(
     let end = period * samples as u32;
     target.advance(end)?;
     received.clear();
-    let linger = target.response_timeout().min(Duration::from_millis(250));
+    // Long enough for the last heartbeat, shorter than the input timeout:
+    // the controller would rightly report the end of the stream as a fault.
+    let linger = target.response_timeout().min(Duration::from_millis(30));
     collect(target, false, linger, end, &mut received, &mut log)?;
     checker.report.frames_received += received.len();
     checker.check_period(samples, None, &received);

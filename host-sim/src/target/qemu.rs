@@ -145,7 +145,9 @@ impl Qemu {
                 "none",
                 "-nodefaults",
             ])
-            .args(["-serial", &format!("tcp:127.0.0.1:{port}")])
+            // nodelay: without it Nagle's algorithm holds QEMU's small writes
+            // for a delayed ACK, 40 ms per exchange.
+            .args(["-serial", &format!("tcp:127.0.0.1:{port},nodelay=on")])
             .arg("-kernel")
             .arg(elf)
             .stdin(Stdio::null())

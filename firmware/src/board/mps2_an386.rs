@@ -1,0 +1,175 @@
+//! QEMU's `mps2-an386`: a Cortex-M4F at 25 MHz with CMSDK UARTs.
+//!
+//! CAN frames travel as SLCAN lines over UART0, which QEMU connects to a TCP
+//! socket (`-serial tcp:...`); the SLCAN adapter logic is the core's
+//! [`handctl_core::slcan::DeviceLink`]. The clock is SysTick on the core
+//! clock, free-running and polled.
+
+use super::Board;
+use cortex_m::peripheral::SYST;
+use cortex_m::peripheral::syst::SystClkSource;
+use handctl_core::slcan::{self, DeviceLink};
+use handctl_core::{CanFrame, Instant};
+
+/// Core clock of the board.
+const CORE_CLOCK_HZ: u64 = 25_000_000;
+const SYSTICK_RELOAD: u32 = 0x00FF_FFFF;
+const TICKS_PER_MICROSECOND: u64 = CORE_CLOCK_HZ / 1_000_000;
+
+/// The board: clock and SLCAN-over-UART CAN port.
+pub struct Mps2An386 {
+    clock: SysTickClock,
+    can: SlcanUart,
+}
+
+impl Mps2An386 {
+    /// Starts SysTick and enables UART0.
+    pub fn new(syst: SYST) -> Self {
+        Mps2An386 {
+            clock: SysTickClock::new(syst),
+            can: SlcanUart::new(CmsdkUart::UART0),
+        }
+    }
+}
+
+impl Board for Mps2An386 {
+    type Can = SlcanUart;
+
+    fn now(&mut self) -> Instant {
+        self.clock.now()
+    }
+
+    fn can(&mut self) -> &mut SlcanUart {
+        &mut self.can
+    }
+}
+
+/// SysTick counting down from 2^24 - 1 at the core clock, extended to 64 bits
+/// by accumulating the distance between reads.
+struct SysTickClock {
+    /// Owned so that nothing else reconfigures the timer.
+    _syst: SYST,
+    last: u32,
+    ticks: u64,
+}
+
+impl SysTickClock {
+    fn new(mut syst: SYST) -> Self {
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(SYSTICK_RELOAD);
+        syst.clear_current();
+        syst.enable_counter();
+        SysTickClock {
+            _syst: syst,
+            last: SYST::get_current(),
+            ticks: 0,
+        }
+    }
+
+    fn now(&mut self) -> Instant {
+        let current = SYST::get_current();
+        let elapsed = self.last.wrapping_sub(current) & SYSTICK_RELOAD;
+        self.last = current;
+        self.ticks += u64::from(elapsed);
+        Instant::from_micros(self.ticks / TICKS_PER_MICROSECOND)
+    }
+}
+
+/// The registers of an Arm CMSDK APB UART.
+#[derive(Clone, Copy)]
+struct CmsdkUart {
+    base: usize,
+}
+
+impl CmsdkUart {
+    /// UART0 of the MPS2 images.
+    const UART0: CmsdkUart = CmsdkUart { base: 0x4000_4000 };
+    const DATA: usize = 0x00;
+    const STATE: usize = 0x04;
+    const CTRL: usize = 0x08;
+    const BAUDDIV: usize = 0x10;
+    const STATE_TX_FULL: u32 = 1 << 0;
+    const STATE_RX_FULL: u32 = 1 << 1;
+    const CTRL_TX_RX_ENABLE: u32 = 0b11;
+
+    fn read(self, offset: usize) -> u32 {
+        // SAFETY: `base + offset` is a register of the CMSDK UART on this
+        // board's memory map; reading it has no side effect but popping RX
+        // data, which is what the caller asks for.
+        unsafe { core::ptr::read_volatile((self.base + offset) as *const u32) }
+    }
+
+    fn write(self, offset: usize, value: u32) {
+        // SAFETY: as in `read`; the UART is owned by this driver alone.
+        unsafe { core::ptr::write_volatile((self.base + offset) as *mut u32, value) }
+    }
+
+    fn enable(self) {
+        self.write(Self::BAUDDIV, 16);
+        self.write(Self::CTRL, Self::CTRL_TX_RX_ENABLE);
+    }
+
+    fn try_read_byte(self) -> Option<u8> {
+        (self.read(Self::STATE) & Self::STATE_RX_FULL != 0).then(|| self.read(Self::DATA) as u8)
+    }
+
+    fn write_bytes(self, bytes: &[u8]) {
+        for &byte in bytes {
+            while self.read(Self::STATE) & Self::STATE_TX_FULL != 0 {}
+            self.write(Self::DATA, u32::from(byte));
+        }
+    }
+}
+
+/// An SLCAN adapter on a UART, as an `embedded_can::nb::Can` port.
+pub struct SlcanUart {
+    uart: CmsdkUart,
+    link: DeviceLink,
+}
+
+impl SlcanUart {
+    fn new(uart: CmsdkUart) -> Self {
+        uart.enable();
+        SlcanUart {
+            uart,
+            link: DeviceLink::new(),
+        }
+    }
+}
+
+/// The UART port cannot fail; frames sent while the SLCAN channel is closed
+/// are discarded, as an adapter that is not open passes nothing.
+#[derive(Debug)]
+pub enum Never {}
+
+impl embedded_can::Error for Never {
+    fn kind(&self) -> embedded_can::ErrorKind {
+        match *self {}
+    }
+}
+
+impl embedded_can::nb::Can for SlcanUart {
+    type Frame = CanFrame;
+    type Error = Never;
+
+    fn transmit(&mut self, frame: &CanFrame) -> nb::Result<Option<CanFrame>, Never> {
+        if self.link.is_open() {
+            let mut line = [0u8; slcan::MAX_LINE];
+            let len = slcan::encode_frame(frame, &mut line);
+            self.uart.write_bytes(line.get(..len).unwrap_or(&[]));
+        }
+        Ok(None)
+    }
+
+    fn receive(&mut self) -> nb::Result<CanFrame, Never> {
+        while let Some(byte) = self.uart.try_read_byte() {
+            if let Some(action) = self.link.feed(byte) {
+                self.uart.write_bytes(action.reply.bytes());
+                if let Some(frame) = action.frame {
+                    return Ok(frame);
+                }
+            }
+        }
+        Err(nb::Error::WouldBlock)
+    }
+}

@@ -1,0 +1,58 @@
+//! handctl firmware: the core's controller on a Cortex-M4F.
+//!
+//! The main loop is the whole program: read the clock, hand every received
+//! CAN frame to the controller, run its timers, send what it produced. No
+//! heap, no interrupts, no global state: the controller, its outbox and the
+//! board live on the stack of `main`, which never returns.
+//!
+//! The board sits behind [`board::Board`]; `board::mps2_an386` carries CAN
+//! frames as SLCAN over the UART that QEMU wires to a TCP socket.
+#![no_std]
+#![no_main]
+
+mod board;
+mod panic;
+
+use board::Board;
+use embedded_can::nb::Can;
+use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+
+#[cortex_m_rt::entry]
+fn main() -> ! {
+    let Some(peripherals) = cortex_m::Peripherals::take() else {
+        // `take` succeeds on the first call, which this is.
+        halt()
+    };
+    let mut board = board::mps2_an386::Mps2An386::new(peripherals.SYST);
+    let mut controller = Controller::new(ControllerConfig::DEFAULT);
+    let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+    run(&mut board, &mut controller, &mut outbox)
+}
+
+/// The control loop, for any board.
+fn run<B: Board, const N: usize>(board: &mut B, controller: &mut Controller, outbox: &mut Outbox<N>) -> ! {
+    loop {
+        let now = board.now();
+        while let Ok(frame) = board.can().receive() {
+            controller.receive(now, &frame, outbox);
+            flush(board, outbox);
+        }
+        controller.poll(now, outbox);
+        flush(board, outbox);
+    }
+}
+
+fn flush<B: Board, const N: usize>(board: &mut B, outbox: &mut Outbox<N>) {
+    for frame in outbox.as_slice() {
+        // A board whose transmit fails has lost its bus; the controller's
+        // next heartbeat will report what it can. Nothing to retry here.
+        let _ = nb::block!(board.can().transmit(frame));
+    }
+    outbox.clear();
+}
+
+fn halt() -> ! {
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
