@@ -346,7 +346,7 @@ pub fn run(
         }
         target.advance(at)?;
         received.clear();
-        collect(target, !paused, Duration::ZERO, at, &mut received, &mut log)?;
+        collect(target, !paused, period, Duration::ZERO, at, &mut received, &mut log)?;
         checker.report.frames_received += received.len();
         checker.check_period(sample, (!paused).then_some(&truth), &received);
         if !progress(sample + 1, samples) {
@@ -360,7 +360,7 @@ pub fn run(
     // Long enough for the last heartbeat, shorter than the input timeout:
     // the controller would rightly report the end of the stream as a fault.
     let linger = target.response_timeout().min(Duration::from_millis(30));
-    collect(target, false, linger, end, &mut received, &mut log)?;
+    collect(target, false, period, linger, end, &mut received, &mut log)?;
     checker.report.frames_received += received.len();
     checker.check_period(samples, None, &received);
 
@@ -386,12 +386,17 @@ pub fn run(
     Ok(report)
 }
 
-/// Collects what the controller sends: when a sample was sent, until its
-/// four joint commands are in or the target's response timeout passes; then
-/// whatever else has arrived, waiting `linger` more for stragglers.
+/// Collects what the controller sends after one sample.
+///
+/// When a sample was sent, waits for its four fresh (not `held`) joint
+/// commands: up to one sample period for the first of them (a sample the
+/// controller refuses gets no answer, and the next sample is due), then up to
+/// the target's response timeout for the rest. Then takes whatever else has
+/// arrived, waiting `linger` more for stragglers.
 fn collect(
     target: &mut dyn Target,
     expect_answer: bool,
+    period: Duration,
     linger: Duration,
     at: Duration,
     received: &mut Vec<CanFrame>,
@@ -399,10 +404,12 @@ fn collect(
 ) -> Result<(), TransportError> {
     let timeout = target.response_timeout();
     let started = Instant::now();
-    let mut joint_frames = 0;
+    let mut fresh = 0;
     loop {
         let elapsed = started.elapsed();
-        let wait = if expect_answer && joint_frames < FINGERS {
+        let wait = if expect_answer && fresh == 0 {
+            timeout.min(period).saturating_sub(elapsed)
+        } else if expect_answer && fresh < FINGERS {
             timeout.saturating_sub(elapsed)
         } else {
             linger.saturating_sub(elapsed)
@@ -412,8 +419,8 @@ fn collect(
                 if let Some(log) = log.as_deref_mut() {
                     log.record_at(at, &frame);
                 }
-                if matches!(Message::parse(&frame), Ok((Message::JointCommand(_), _))) {
-                    joint_frames += 1;
+                if matches!(Message::parse(&frame), Ok((Message::JointCommand(c), _)) if !c.held()) {
+                    fresh += 1;
                 }
                 received.push(frame);
             }
