@@ -346,7 +346,15 @@ pub fn run(
         }
         target.advance(at)?;
         received.clear();
-        collect(target, !paused, period, Duration::ZERO, at, &mut received, &mut log)?;
+        collect(
+            target,
+            !paused,
+            period,
+            Duration::ZERO,
+            at,
+            &mut received,
+            &mut log,
+        )?;
         checker.report.frames_received += received.len();
         checker.check_period(sample, (!paused).then_some(&truth), &received);
         if !progress(sample + 1, samples) {
@@ -419,7 +427,8 @@ fn collect(
                 if let Some(log) = log.as_deref_mut() {
                     log.record_at(at, &frame);
                 }
-                if matches!(Message::parse(&frame), Ok((Message::JointCommand(c), _)) if !c.held()) {
+                if matches!(Message::parse(&frame), Ok((Message::JointCommand(c), _)) if !c.held())
+                {
                     fresh += 1;
                 }
                 received.push(frame);

@@ -1,0 +1,54 @@
+//! The release firmware ELF in QEMU answers the default scenario with the
+//! same joint frames, byte for byte, as the in-process core.
+//!
+//! Needs `qemu-system-arm`. Where it is missing the test says so and passes,
+//! unless `HANDCTL_REQUIRE_QEMU=1` (set by `.ci/run`), which makes it fail.
+
+use handctl_core::controller::ControllerConfig;
+use handctl_host_sim::scenario::Scenario;
+use handctl_host_sim::sim;
+use handctl_host_sim::target::inproc::InProcess;
+use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
+
+fn qemu_available() -> bool {
+    let found = std::process::Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        assert!(
+            std::env::var("HANDCTL_REQUIRE_QEMU").as_deref() != Ok("1"),
+            "HANDCTL_REQUIRE_QEMU=1 but qemu-system-arm is not installed"
+        );
+        eprintln!("skipped: qemu-system-arm not found (apt-get install -y qemu-system-arm)");
+    }
+    found
+}
+
+#[test]
+fn firmware_in_qemu_matches_the_in_process_core() {
+    if !qemu_available() {
+        return;
+    }
+    let scenario = Scenario::builtin().unwrap();
+    let elf = build_firmware().unwrap();
+    let options = QemuOptions {
+        log: std::env::temp_dir().join(format!("handctl-qemu-test-{}.log", std::process::id())),
+        ..QemuOptions::default()
+    };
+    let mut qemu = Qemu::launch(&elf, &options).unwrap();
+    let on_target = sim::run(&scenario, &mut qemu, None, &mut |_, _| true).unwrap();
+    assert_eq!(qemu.link_counters().errors, 0);
+    drop(qemu);
+    let mut inproc = InProcess::new(ControllerConfig::DEFAULT);
+    let in_process = sim::run(&scenario, &mut inproc, None, &mut |_, _| true).unwrap();
+    assert!(on_target.passed, "{}", on_target.summary());
+    assert_eq!(on_target.joint_frames_checked, 800);
+    assert!(on_target.faults.is_empty(), "{:?}", on_target.faults);
+    assert!(on_target.heartbeats > 0);
+    assert_eq!(
+        on_target.joint_frames_digest,
+        in_process.joint_frames_digest
+    );
+    let _ = std::fs::remove_file(&options.log);
+}

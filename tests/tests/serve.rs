@@ -1,0 +1,66 @@
+//! `serve_controller` as an SLCAN device, driven by the SLCAN client over TCP.
+
+use embedded_can::nb::Can;
+use handctl_core::controller::ControllerConfig;
+use handctl_core::slcan::Bitrate;
+use handctl_core::wire::{Encoder, Message, Mode, ModeCommand, PotSamples};
+use handctl_host_sim::transport::receive_timeout;
+use handctl_host_sim::transport::slcan_tcp::{ServeOptions, SlcanClient, serve_controller};
+use std::net::TcpListener;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+#[test]
+fn a_client_gets_joint_commands_and_heartbeats() {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let server = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let options = ServeOptions {
+                config: ControllerConfig::DEFAULT,
+                once: true,
+            };
+            serve_controller(&listener, &options, &stop, None).unwrap()
+        })
+    };
+    let mut client = SlcanClient::connect(address).unwrap();
+    // Frames are refused while the channel is closed.
+    assert!(client.command("t1100", Duration::from_secs(2)).is_err());
+    client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
+    let mut encoder = Encoder::new();
+    client
+        .transmit(
+            &encoder.encode(
+                &ModeCommand {
+                    mode: Mode::Exoskeleton,
+                }
+                .into(),
+            ),
+        )
+        .unwrap();
+    for group in 0..4 {
+        let frame = encoder.encode(&PotSamples::new(group, [2048 + 1024; 4]).unwrap().into());
+        client.transmit(&frame).unwrap();
+    }
+    let mut joints = Vec::new();
+    let mut heartbeats = 0;
+    while joints.len() < 4 || heartbeats == 0 {
+        let frame = receive_timeout(&mut client, Duration::from_secs(5))
+            .unwrap()
+            .expect("an answer");
+        match Message::parse(&frame).unwrap().0 {
+            Message::JointCommand(command) => joints.push(command),
+            Message::Status(_) => heartbeats += 1,
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+    assert!(joints.iter().all(|j| j.decidegrees() == [750; 4]));
+    assert_eq!(client.counters().transmit_acks, 5);
+    drop(client);
+    let counters = server.join().unwrap();
+    assert_eq!(counters.sessions, 1);
+    assert_eq!(counters.frames_in, 5);
+}

@@ -1,0 +1,232 @@
+//! Property tests of the CAN protocol: round trips of every message, no
+//! panic on any input, one test per decoder error, and CRC detection.
+
+use handctl_core::CanFrame;
+use handctl_core::e2e::AliveCounter;
+use handctl_core::wire::{
+    Decoder, Encoder, Error, Fault, FaultCode, FaultFlags, Field, JointCommand, Message,
+    MessageKind, Mode, ModeCommand, PotSamples, Status,
+};
+use handctl_tests::sealed;
+use proptest::prelude::*;
+
+fn any_message() -> impl Strategy<Value = Message> {
+    prop_oneof![
+        (0u8..4, proptest::array::uniform4(0u16..4096))
+            .prop_map(|(g, c)| Message::PotSamples(PotSamples::new(g, c).unwrap())),
+        (
+            0u8..4,
+            any::<bool>(),
+            proptest::array::uniform4(-1800i16..=1800)
+        )
+            .prop_map(|(f, h, a)| Message::JointCommand(JointCommand::new(f, h, a).unwrap())),
+        prop_oneof![Just(Mode::Idle), Just(Mode::Exoskeleton)]
+            .prop_map(|mode| Message::ModeCommand(ModeCommand { mode })),
+        (
+            prop_oneof![Just(Mode::Idle), Just(Mode::Exoskeleton)],
+            0u16..32,
+            any::<u16>(),
+            any::<u16>()
+        )
+            .prop_map(
+                |(mode, faults, samples_accepted, frames_rejected)| Message::Status(Status {
+                    mode,
+                    faults: FaultFlags::from_bits(faults).unwrap(),
+                    samples_accepted,
+                    frames_rejected,
+                })
+            ),
+        (0usize..8, any::<u8>(), any::<u8>(), any::<u16>()).prop_map(
+            |(c, register, detail, source_id)| {
+                Message::Fault(Fault {
+                    code: FaultCode::ALL[c],
+                    register,
+                    detail,
+                    source_id,
+                })
+            }
+        ),
+    ]
+}
+
+fn any_frame() -> impl Strategy<Value = CanFrame> {
+    prop_oneof![
+        (0u16..0x800, proptest::collection::vec(any::<u8>(), 0..=8))
+            .prop_map(|(id, data)| CanFrame::standard(id, &data).unwrap()),
+        // Identifiers of the catalogue, to get past the ID check often.
+        (
+            proptest::sample::select(MessageKind::ALL.to_vec()),
+            proptest::collection::vec(any::<u8>(), 0..=8)
+        )
+            .prop_map(|(kind, data)| CanFrame::standard(kind.can_id(), &data).unwrap()),
+        (
+            0u32..0x2000_0000,
+            proptest::collection::vec(any::<u8>(), 0..=8)
+        )
+            .prop_map(|(id, data)| CanFrame::extended(id, &data).unwrap()),
+    ]
+}
+
+proptest! {
+    #[test]
+    fn every_message_round_trips(message in any_message(), counter in 0u8..16) {
+        let frame = message.emit(AliveCounter::new(counter).unwrap());
+        prop_assert_eq!(frame.dlc(), 8);
+        prop_assert_eq!(frame.raw_id(), u32::from(message.kind().can_id()));
+        let (parsed, parsed_counter) = Message::parse(&frame).unwrap();
+        prop_assert_eq!(parsed, message);
+        prop_assert_eq!(parsed_counter.value(), counter);
+    }
+
+    #[test]
+    fn arbitrary_frames_never_panic_the_decoders(frames in proptest::collection::vec(any_frame(), 1..20)) {
+        let mut decoder = Decoder::new(3);
+        for frame in &frames {
+            let _ = Message::parse(frame);
+            let _ = decoder.decode(frame);
+        }
+    }
+
+    /// Every single-bit error in any byte of any message is detected.
+    #[test]
+    fn every_single_bit_flip_is_detected(message in any_message(), bit in 0usize..64) {
+        let frame = message.emit(AliveCounter::default());
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(frame.data());
+        bytes[bit / 8] ^= 1 << (bit % 8);
+        let corrupted = CanFrame::standard(frame.raw_id() as u16, &bytes).unwrap();
+        let detected = matches!(Message::parse(&corrupted), Err(Error::BadCrc { .. }));
+        prop_assert!(detected);
+    }
+
+    /// A payload sent on another message's identifier fails the CRC: data IDs
+    /// differ in one byte only, which a CRC always detects.
+    #[test]
+    fn a_payload_on_the_wrong_identifier_is_rejected(message in any_message(), other in proptest::sample::select(MessageKind::ALL.to_vec())) {
+        prop_assume!(other != message.kind());
+        let frame = message.emit(AliveCounter::default());
+        let moved = CanFrame::standard(other.can_id(), frame.data()).unwrap();
+        let rejected = matches!(Message::parse(&moved), Err(Error::BadCrc { .. }));
+        prop_assert!(rejected);
+    }
+}
+
+#[test]
+fn each_error_kind_has_its_cause() {
+    let pot =
+        Message::from(PotSamples::new(0, [1, 2, 3, 4]).unwrap()).emit(AliveCounter::default());
+
+    let extended = CanFrame::extended(0x110, pot.data()).unwrap();
+    assert_eq!(
+        Message::parse(&extended),
+        Err(Error::ExtendedId { raw: 0x110 })
+    );
+
+    let remote = CanFrame::remote(pot.id(), 8).unwrap();
+    assert_eq!(
+        Message::parse(&remote),
+        Err(Error::RemoteFrame { id: 0x110 })
+    );
+
+    let unknown = CanFrame::standard(0x555, pot.data()).unwrap();
+    assert_eq!(
+        Message::parse(&unknown),
+        Err(Error::UnknownId { id: 0x555 })
+    );
+
+    let short = CanFrame::standard(0x110, &pot.data()[..7]).unwrap();
+    assert_eq!(
+        Message::parse(&short),
+        Err(Error::WrongLength {
+            id: 0x110,
+            expected: 8,
+            found: 7
+        })
+    );
+
+    let mut bytes = [0u8; 8];
+    bytes.copy_from_slice(pot.data());
+    bytes[0] ^= 0xFF;
+    let bad_crc = CanFrame::standard(0x110, &bytes).unwrap();
+    assert!(matches!(
+        Message::parse(&bad_crc),
+        Err(Error::BadCrc { id: 0x110, .. })
+    ));
+
+    let reserved = sealed(MessageKind::PotSamples(0), 0, [0, 0x40, 0, 0, 0, 0, 0, 0]);
+    assert_eq!(
+        Message::parse(&reserved),
+        Err(Error::ReservedBits { id: 0x110, byte: 1 })
+    );
+    let mode_reserved = sealed(MessageKind::ModeCommand, 0, [0, 0, 1, 0, 0, 0, 7, 0]);
+    assert_eq!(
+        Message::parse(&mode_reserved),
+        Err(Error::ReservedBits { id: 0x0A0, byte: 6 })
+    );
+
+    let bad_mode = sealed(MessageKind::ModeCommand, 0, [0, 0, 9, 0, 0, 0, 0, 0]);
+    assert_eq!(
+        Message::parse(&bad_mode),
+        Err(Error::OutOfRange {
+            id: 0x0A0,
+            field: Field::Mode,
+            raw: 9
+        })
+    );
+    // 1801 = 0x709 in joint 1 (bits 12..24): 180.1 degrees.
+    let too_far = sealed(
+        MessageKind::JointCommand(2),
+        0,
+        [0, 0, 0x00, 0x90, 0x70, 0, 0, 0],
+    );
+    assert_eq!(
+        Message::parse(&too_far),
+        Err(Error::OutOfRange {
+            id: 0x202,
+            field: Field::JointAngle { joint: 1 },
+            raw: 1801
+        })
+    );
+    let bad_code = sealed(MessageKind::Fault, 0, [0, 0, 0x34, 0x12, 0, 0, 0, 0]);
+    assert!(matches!(
+        Message::parse(&bad_code),
+        Err(Error::OutOfRange {
+            field: Field::FaultCode,
+            ..
+        })
+    ));
+
+    let mut decoder = Decoder::new(3);
+    let mut encoder = Encoder::new();
+    let message: Message = PotSamples::new(1, [0; 4]).unwrap().into();
+    let first = encoder.encode(&message);
+    assert!(decoder.decode(&first).is_ok());
+    assert_eq!(
+        decoder.decode(&first),
+        Err(Error::CounterRepeated {
+            id: 0x111,
+            counter: 0
+        })
+    );
+    for _ in 0..4 {
+        encoder.encode(&message);
+    }
+    let jumped = encoder.encode(&message);
+    assert_eq!(
+        decoder.decode(&jumped),
+        Err(Error::CounterJump {
+            id: 0x111,
+            delta: 5
+        })
+    );
+    assert!(
+        decoder.decode(&encoder.encode(&message)).is_ok(),
+        "resynchronised"
+    );
+    for error in [
+        Error::CounterJump { id: 1, delta: 5 },
+        Error::UnknownId { id: 2 },
+    ] {
+        assert!(!error.to_string().is_empty());
+    }
+}
