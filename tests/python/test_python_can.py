@@ -1,0 +1,95 @@
+"""python-can, as an outside client, drives `handctl serve` over SLCAN/TCP."""
+
+import re
+import subprocess
+import time
+
+import can
+import pytest
+
+from conftest import e2e_crc, encode
+
+
+@pytest.fixture
+def device(handctl):
+    process = subprocess.Popen(
+        [handctl, "serve", "--slcan", "127.0.0.1:0", "--once"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    line = process.stdout.readline()
+    match = re.search(r"on 127\.0\.0\.1:(\d+)", line)
+    assert match, f"unexpected banner {line!r}"
+    yield int(match.group(1))
+    try:
+        process.wait(timeout=10)
+    finally:
+        process.kill()
+
+
+def receive_until(bus, predicate, timeout=5.0):
+    """Messages until `predicate` holds for the list, or fail after `timeout`."""
+    received = []
+    deadline = time.monotonic() + timeout
+    while not predicate(received):
+        assert time.monotonic() < deadline, f"timed out with {received}"
+        message = bus.recv(timeout=0.1)
+        if message is not None:
+            received.append(message)
+    return received
+
+
+def pot_frames(db, counter, counts):
+    return [
+        encode(db, f"PotSamples{g}", counter, **{f"Pot{4 * g + i:02d}": counts[4 * g + i] for i in range(4)})
+        for g in range(4)
+    ]
+
+
+def test_pot_frames_in_joint_frames_out(db, device):
+    bus = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{device}", bitrate=500000)
+    try:
+        frame_id, data = encode(db, "ModeCommand", 0, ModeCommand_Mode=1)
+        bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        # Channel c at 2048 + 100 * c counts: 7.32421875 * c degrees nominally.
+        counts = [2048 + 100 * c for c in range(16)]
+        for frame_id, data in pot_frames(db, 0, counts):
+            bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        joints = lambda ms: [m for m in ms if 0x200 <= m.arbitration_id <= 0x203]
+        received = receive_until(bus, lambda ms: len(joints(ms)) >= 4)
+        for message in joints(received):
+            assert message.dlc == 8
+            assert message.data[0] == e2e_crc(db, message.arbitration_id, bytes(message.data))
+            decoded = db.decode_message(message.arbitration_id, message.data)
+            finger = message.arbitration_id - 0x200
+            name = ["Thumb", "Index", "Middle", "Ring"][finger]
+            assert decoded[f"JointCommand{name}_Held"] == 0
+            for joint in range(4):
+                channel = 4 * finger + joint
+                expected = round(100 * channel * 73.2421875 / 100) / 10  # rounded to 0.1 degree
+                assert decoded[f"{name}Joint{joint}"] == pytest.approx(expected, abs=0.051)
+        heartbeats = [m for m in received if m.arbitration_id == 0x300]
+        for message in heartbeats:
+            assert db.decode_message(0x300, message.data)["Status_Faults"] == 0
+    finally:
+        bus.shutdown()
+
+
+def test_a_corrupted_frame_is_reported_and_not_used(db, device):
+    bus = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{device}", bitrate=500000)
+    try:
+        frames = pot_frames(db, 0, [3000] * 16)
+        frame_id, data = frames[2]
+        corrupted = bytes([data[0] ^ 0x01]) + data[1:]
+        frames[2] = (frame_id, corrupted)
+        for frame_id, data in frames:
+            bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        faults = lambda ms: [m for m in ms if m.arbitration_id == 0x081]
+        received = receive_until(bus, lambda ms: faults(ms) and any(m.arbitration_id == 0x300 for m in ms))
+        fault = db.decode_message(0x081, faults(received)[0].data, decode_choices=True)
+        assert str(fault["Fault_Code"]) == "crc-error"
+        assert fault["Fault_SourceId"] == 0x112
+        assert not [m for m in received if 0x200 <= m.arbitration_id <= 0x203]
+    finally:
+        bus.shutdown()
