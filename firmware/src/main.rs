@@ -30,7 +30,11 @@ fn main() -> ! {
 }
 
 /// The control loop, for any board.
-fn run<B: Board, const N: usize>(board: &mut B, controller: &mut Controller, outbox: &mut Outbox<N>) -> ! {
+fn run<B: Board, const N: usize>(
+    board: &mut B,
+    controller: &mut Controller,
+    outbox: &mut Outbox<N>,
+) -> ! {
     loop {
         let now = board.now();
         while let Ok(frame) = board.can().receive() {

@@ -3,7 +3,7 @@
 use embedded_can::nb::Can;
 use handctl_core::controller::ControllerConfig;
 use handctl_core::slcan::Bitrate;
-use handctl_core::wire::{Encoder, Message, Mode, ModeCommand, PotSamples};
+use handctl_core::wire::{Encoder, FaultCode, Message, Mode, ModeCommand, PotSamples};
 use handctl_host_sim::transport::receive_timeout;
 use handctl_host_sim::transport::slcan_tcp::{ServeOptions, SlcanClient, serve_controller};
 use std::net::TcpListener;
@@ -54,6 +54,8 @@ fn a_client_gets_joint_commands_and_heartbeats() {
         match Message::parse(&frame).unwrap().0 {
             Message::JointCommand(command) => joints.push(command),
             Message::Status(_) => heartbeats += 1,
+            // One sample and then silence: the input goes stale after 60 ms.
+            Message::Fault(fault) => assert_eq!(fault.code, FaultCode::InputTimeout),
             other => panic!("unexpected {other:?}"),
         }
     }
