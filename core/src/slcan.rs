@@ -52,8 +52,6 @@ pub enum SlcanError {
         /// The byte after `S`.
         byte: u8,
     },
-    /// A line longer than the buffer; it was discarded up to its terminator.
-    LineTooLong,
 }
 
 impl core::fmt::Display for SlcanError {
@@ -69,7 +67,6 @@ impl core::fmt::Display for SlcanError {
             SlcanError::UnknownBitrate { byte } => {
                 write!(f, "unknown bit rate S{}", char::from(*byte))
             }
-            SlcanError::LineTooLong => write!(f, "line longer than {MAX_LINE} bytes"),
         }
     }
 }

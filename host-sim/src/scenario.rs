@@ -118,7 +118,10 @@ impl Scenario {
     }
 
     fn from_file(path: &Path, file: ScenarioFile, hand: Hand) -> Result<Self, ConfigError> {
-        config::check_range(path, "duration_s", file.duration_s, 0.0, 3600.0, "seconds")?;
+        let seconds = |field: &str, value: f64, min: f64| {
+            config::check_range(path, field, value, min, 3600.0, "seconds")
+        };
+        seconds("duration_s", file.duration_s, 0.0)?;
         config::check_range(path, "rate_hz", file.rate_hz, 1.0, 1000.0, "Hz")?;
         config::check_range(
             path,
@@ -136,49 +139,19 @@ impl Scenario {
             360.0,
             "degrees",
         )?;
-        match file.motion {
-            Motion::OpenClose {
-                period_s,
-                finger_lag_s,
-                joint_lag_s,
-            } => {
-                config::check_range(path, "motion.period_s", period_s, 0.01, 3600.0, "seconds")?;
-                config::check_range(
-                    path,
-                    "motion.finger_lag_s",
-                    finger_lag_s,
-                    0.0,
-                    3600.0,
-                    "seconds",
-                )?;
-                config::check_range(
-                    path,
-                    "motion.joint_lag_s",
-                    joint_lag_s,
-                    0.0,
-                    3600.0,
-                    "seconds",
-                )?;
-            }
-            Motion::Hold => {}
+        if let Motion::OpenClose {
+            period_s,
+            finger_lag_s,
+            joint_lag_s,
+        } = file.motion
+        {
+            seconds("motion.period_s", period_s, 0.01)?;
+            seconds("motion.finger_lag_s", finger_lag_s, 0.0)?;
+            seconds("motion.joint_lag_s", joint_lag_s, 0.0)?;
         }
         for (i, pause) in file.pauses.iter().enumerate() {
-            config::check_range(
-                path,
-                &format!("pauses[{i}].start_s"),
-                pause.start_s,
-                0.0,
-                3600.0,
-                "seconds",
-            )?;
-            config::check_range(
-                path,
-                &format!("pauses[{i}].duration_s"),
-                pause.duration_s,
-                0.0,
-                3600.0,
-                "seconds",
-            )?;
+            seconds(&format!("pauses[{i}].start_s"), pause.start_s, 0.0)?;
+            seconds(&format!("pauses[{i}].duration_s"), pause.duration_s, 0.0)?;
         }
         let expect_faults = file
             .expect_faults
