@@ -46,6 +46,8 @@ impl core::fmt::Display for CalibrationError {
     }
 }
 
+impl core::error::Error for CalibrationError {}
+
 /// Gain, offset and sign of one potentiometer channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ChannelCalibration {

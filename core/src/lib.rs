@@ -50,6 +50,7 @@
 #![forbid(unsafe_code)]
 
 pub mod calibration;
+pub mod circles;
 pub mod controller;
 pub mod e2e;
 pub mod frame;

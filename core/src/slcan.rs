@@ -71,6 +71,8 @@ impl core::fmt::Display for SlcanError {
     }
 }
 
+impl core::error::Error for SlcanError {}
+
 /// The standard bit rates `S0`..`S8`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Bitrate {

@@ -9,11 +9,15 @@
 //! ([`replay`]). The `handctl` binary is its command line.
 
 pub mod candump;
+pub mod circles_file;
 pub mod config;
 pub mod hand;
 pub mod operator;
+pub mod plot;
 pub mod replay;
 pub mod scenario;
 pub mod sim;
 pub mod target;
 pub mod transport;
+pub mod validation;
+pub mod wrap_hand;

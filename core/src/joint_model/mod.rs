@@ -13,4 +13,6 @@ pub mod surrogate;
 pub mod wrap;
 
 pub use surrogate::{FitError, Polynomial, TipSurrogate};
-pub use wrap::{Bend, FingerPosture, LinearFractional, ModelError, Phalanges, RInterval, WrapFinger};
+pub use wrap::{
+    Bend, FingerPosture, LinearFractional, ModelError, Phalanges, RInterval, WrapFinger,
+};

@@ -40,7 +40,9 @@ impl<T: Real> Polynomial<T> {
     /// A polynomial from ascending coefficients; `None` beyond degree 9.
     pub fn new(ascending: &[T]) -> Option<Self> {
         let mut coefficients = [T::zero(); MAX_COEFFICIENTS];
-        coefficients.get_mut(..ascending.len())?.copy_from_slice(ascending);
+        coefficients
+            .get_mut(..ascending.len())?
+            .copy_from_slice(ascending);
         Some(Polynomial {
             coefficients,
             len: ascending.len(),
@@ -89,7 +91,13 @@ impl Polynomial<f64> {
         degree: usize,
     ) -> Result<Self, FitError> {
         let n = degree + 1;
-        if n > MAX_COEFFICIENTS || samples < n || samples < 2 || !(lo < hi) || !lo.is_finite() || !hi.is_finite() {
+        if n > MAX_COEFFICIENTS
+            || samples < n
+            || samples < 2
+            || !(lo < hi)
+            || !lo.is_finite()
+            || !hi.is_finite()
+        {
             return Err(FitError::BadRequest);
         }
         let mid = (lo + hi) / 2.0;
@@ -125,12 +133,17 @@ impl Polynomial<f64> {
             let mut binomial = 1.0;
             for (j, slot) in raw.iter_mut().enumerate().take(k + 1) {
                 // C(k, j) alpha^j beta^(k - j)
-                *slot += ck * binomial * alpha.powi(j as i32) * beta.powi((k - j) as i32);
+                *slot += ck * binomial * power(alpha, j) * power(beta, k - j);
                 binomial = binomial * (k - j) as f64 / (j + 1) as f64;
             }
         }
         Polynomial::new(raw.get(..n).unwrap_or(&[])).ok_or(FitError::BadRequest)
     }
+}
+
+/// `x^n` by repeated multiplication (`powi` needs `std`).
+fn power(x: f64, n: usize) -> f64 {
+    (0..n).fold(1.0, |acc, _| acc * x)
 }
 
 /// Gaussian elimination with partial pivoting on the leading `n x n` block.
@@ -141,8 +154,14 @@ fn solve(
 ) -> Option<[f64; MAX_COEFFICIENTS]> {
     for column in 0..n {
         let pivot = (column..n).max_by(|&i, &j| {
-            let ai = a.get(i).and_then(|r| r.get(column)).map_or(0.0, |v| v.abs());
-            let aj = a.get(j).and_then(|r| r.get(column)).map_or(0.0, |v| v.abs());
+            let ai = a
+                .get(i)
+                .and_then(|r| r.get(column))
+                .map_or(0.0, |v| v.abs());
+            let aj = a
+                .get(j)
+                .and_then(|r| r.get(column))
+                .map_or(0.0, |v| v.abs());
             ai.total_cmp(&aj)
         })?;
         a.swap(column, pivot);
@@ -165,7 +184,13 @@ fn solve(
     let mut x = [0.0f64; MAX_COEFFICIENTS];
     for row in (0..n).rev() {
         let line = a.get(row)?;
-        let tail: f64 = line.iter().zip(&x).take(n).skip(row + 1).map(|(a, x)| a * x).sum();
+        let tail: f64 = line
+            .iter()
+            .zip(&x)
+            .take(n)
+            .skip(row + 1)
+            .map(|(a, x)| a * x)
+            .sum();
         *x.get_mut(row)? = (*b.get(row)? - tail) / *line.get(row)?;
     }
     Some(x)
@@ -233,8 +258,14 @@ mod tests {
         for (a, b) in fitted.coefficients().iter().zip(truth.coefficients()) {
             assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
         }
-        assert_eq!(Polynomial::fit(|r| Ok(r), 1.0, 1.0, 10, 2), Err(FitError::BadRequest));
-        assert_eq!(Polynomial::fit(|r| Ok(r), 0.0, 1.0, 2, 3), Err(FitError::BadRequest));
+        assert_eq!(
+            Polynomial::fit(|r| Ok(r), 1.0, 1.0, 10, 2),
+            Err(FitError::BadRequest)
+        );
+        assert_eq!(
+            Polynomial::fit(|r| Ok(r), 0.0, 1.0, 2, 3),
+            Err(FitError::BadRequest)
+        );
     }
 
     /// Eq. 11c (corrected sign) and 11d: each coefficient within one unit of
@@ -251,10 +282,31 @@ mod tests {
         .unwrap();
         let fit = TipSurrogate::fit(&finger, 25.0, 240.0, 216, 5, 3).unwrap();
         // (printed value, unit of its last digit), ascending powers.
-        let x = [(-46.0, 1.0), (3.8, 0.1), (-0.049, 0.001), (0.00032, 0.00001), (-1.1e-6, 0.1e-6), (1.4e-9, 0.1e-9)];
-        let y = [(79.0, 1.0), (-0.6, 0.1), (0.0024, 0.0001), (-3.5e-6, 0.1e-6)];
-        for (fitted, (printed, unit)) in fit.x.coefficients().iter().zip(x).chain(fit.y.coefficients().iter().zip(y)) {
-            assert!((fitted - printed).abs() <= unit, "{fitted:e} vs printed {printed:e}");
+        let x = [
+            (-46.0, 1.0),
+            (3.8, 0.1),
+            (-0.049, 0.001),
+            (0.00032, 0.00001),
+            (-1.1e-6, 0.1e-6),
+            (1.4e-9, 0.1e-9),
+        ];
+        let y = [
+            (79.0, 1.0),
+            (-0.6, 0.1),
+            (0.0024, 0.0001),
+            (-3.5e-6, 0.1e-6),
+        ];
+        for (fitted, (printed, unit)) in fit
+            .x
+            .coefficients()
+            .iter()
+            .zip(x)
+            .chain(fit.y.coefficients().iter().zip(y))
+        {
+            assert!(
+                (fitted - printed).abs() <= unit,
+                "{fitted:e} vs printed {printed:e}"
+            );
         }
         // A degree-3 y over a 10:1 interval is what eq. 11d accepts: 3.3 mm.
         assert!(fit.max_error_x < 2.0 && fit.max_error_y < 3.5, "{fit:?}");

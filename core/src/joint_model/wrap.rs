@@ -68,7 +68,11 @@ impl<T: Real> LinearFractional<T> {
         //   (p - r) R <= s - q   and   (p + r) R >= -(s + q)
         let one_side = |slope: T, bound: T, interval: &mut RInterval<T>, upper: bool| {
             if slope == T::zero() {
-                let holds = if upper { bound >= T::zero() } else { bound <= T::zero() };
+                let holds = if upper {
+                    bound >= T::zero()
+                } else {
+                    bound <= T::zero()
+                };
                 if !holds {
                     interval.empty = true;
                 }
@@ -159,6 +163,8 @@ impl core::fmt::Display for ModelError {
     }
 }
 
+impl core::error::Error for ModelError {}
+
 /// Everything the model says about one finger at one radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FingerPosture<T> {
@@ -187,12 +193,20 @@ impl<T: Real> WrapFinger<T> {
     pub fn new(phalanges: Phalanges<T>, bend: Bend) -> Result<Self, ModelError> {
         let [t0, t1, t2, t3] = phalanges.thickness;
         let [l1, l2, l3] = phalanges.length;
-        if !phalanges.thickness.iter().all(|t| t.is_finite() && *t >= T::zero()) {
+        if !phalanges
+            .thickness
+            .iter()
+            .all(|t| t.is_finite() && *t >= T::zero())
+        {
             return Err(ModelError::InvalidGeometry {
                 what: "thickness must be finite and not negative",
             });
         }
-        if !phalanges.length.iter().all(|l| l.is_finite() && *l > T::zero()) {
+        if !phalanges
+            .length
+            .iter()
+            .all(|l| l.is_finite() && *l > T::zero())
+        {
             return Err(ModelError::InvalidGeometry {
                 what: "phalanx lengths must be finite and positive",
             });
@@ -287,7 +301,12 @@ impl<T: Real> WrapFinger<T> {
         let mut points = [Point::new(T::zero(), T::zero()); 4];
         let mut heading = T::zero();
         let mut at = Point::new(T::zero(), T::zero());
-        for ((point, angle), length) in points.iter_mut().skip(1).zip(angles).zip(self.phalanges.length) {
+        for ((point, angle), length) in points
+            .iter_mut()
+            .skip(1)
+            .zip(angles)
+            .zip(self.phalanges.length)
+        {
             heading += angle;
             let (sin, cos) = heading.sin_cos();
             at = Point::new(at.x + length * cos, at.y + length * sin);
@@ -336,17 +355,28 @@ mod tests {
         // printed two-digit coefficients, multiplied by R^5 ~ 3e7, are worth
         // about 1.4 mm here; the least-squares fit itself is within 2 mm.
         let r: f64 = 31.0;
-        let x = 1.4e-9 * r.powi(5) - 1.1e-6 * r.powi(4) + 0.00032 * r.powi(3) - 0.049 * r * r + 3.8 * r - 46.0;
+        let x = 1.4e-9 * r.powi(5) - 1.1e-6 * r.powi(4) + 0.00032 * r.powi(3) - 0.049 * r * r
+            + 3.8 * r
+            - 46.0;
         let y = -3.5e-6 * r.powi(3) + 0.0024 * r * r - 0.6 * r + 79.0;
         let tip = index().tip(r).unwrap();
-        assert!((tip.x - x).abs() < 2.0 && (tip.y - y).abs() < 2.0, "{tip:?} vs ({x}, {y})");
+        assert!(
+            (tip.x - x).abs() < 2.0 && (tip.y - y).abs() < 2.0,
+            "{tip:?} vs ({x}, {y})"
+        );
     }
 
     #[test]
     fn out_of_range_and_nan_are_errors() {
         let finger = index();
-        assert!(matches!(finger.angles(-1.0), Err(ModelError::ROutOfRange { .. })));
-        assert!(matches!(finger.angles(f64::NAN), Err(ModelError::ROutOfRange { .. })));
+        assert!(matches!(
+            finger.angles(-1.0),
+            Err(ModelError::ROutOfRange { .. })
+        ));
+        assert!(matches!(
+            finger.angles(f64::NAN),
+            Err(ModelError::ROutOfRange { .. })
+        ));
         let min = finger.interval().min;
         assert!(finger.angles(min * 0.5).is_err() || min == 0.0);
         assert!(matches!(

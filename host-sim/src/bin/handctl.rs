@@ -4,8 +4,10 @@
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use handctl_core::calibration::Calibration;
+use handctl_core::circles::RootOptions;
 use handctl_core::controller::ControllerConfig;
 use handctl_host_sim::candump::{self, FrameLog};
+use handctl_host_sim::circles_file::CircleProblem;
 use handctl_host_sim::hand::Hand;
 use handctl_host_sim::replay;
 use handctl_host_sim::scenario::Scenario;
@@ -14,6 +16,8 @@ use handctl_host_sim::target::Target;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{self, Qemu, QemuOptions};
 use handctl_host_sim::transport::slcan_tcp::{ServeOptions, serve_controller};
+use handctl_host_sim::wrap_hand::WrapHand;
+use handctl_host_sim::{plot, validation};
 use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -79,6 +83,36 @@ enum Command {
         #[arg(long)]
         log: Option<PathBuf>,
     },
+    /// Joint angles and positions of one finger of a wrap-model hand at radius R.
+    Posture {
+        /// Wrap-model hand file (e.g. hands/wrap/case-study.toml).
+        hand: PathBuf,
+        /// The finger's name in the file.
+        #[arg(long)]
+        finger: String,
+        /// Radius of the virtual circle, mm.
+        #[arg(long = "r")]
+        r_mm: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Draw every finger of the hand around the virtual circle into this SVG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Every root R of eq. 3, 4 and 5 for a circle configuration file.
+    Circles {
+        /// Circle configuration file (e.g. examples/circles/trio.toml).
+        file: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Draw the configuration and each residual over R into this SVG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Print docs/validation.md: the seed's tables recomputed beside the paper's values.
+    Validation,
     /// Feed a candump log to an in-process controller.
     Replay {
         /// The candump log (`(time) iface ID#DATA` lines).
@@ -239,6 +273,83 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "handctl: served {} client(s), {} frames in, {} frames out",
                 counters.sessions, counters.frames_in, counters.frames_out
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Posture {
+            hand,
+            finger,
+            r_mm,
+            json,
+            plot,
+        } => {
+            let wrap = WrapHand::load(&hand)?;
+            let Some(model) = wrap.finger(&finger) else {
+                bail!(
+                    "{}: no finger {finger:?}; the hand has {:?}",
+                    hand.display(),
+                    wrap.finger_names()
+                );
+            };
+            let report = model
+                .report(&wrap.name, r_mm)
+                .with_context(|| format!("{}: finger {finger}", hand.display()))?;
+            if let Some(path) = plot {
+                std::fs::write(&path, plot::posture_svg(&wrap, r_mm))
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!(
+                    "{} / {} at R = {} mm (valid R: {:.3} .. {:.3} mm)",
+                    report.hand, report.finger, r_mm, report.valid_r_mm[0], report.valid_r_mm[1]
+                );
+                let [a, b, c] = report.angles_deg;
+                println!("angles (deg)   {a:.3} {b:.3} {c:.3}");
+                for (name, p) in ["MCP", "PIP", "DIP", "tip"].iter().zip(report.joints_mm) {
+                    println!("{name:<4} (mm)     {:9.3} {:9.3}", p[0], p[1]);
+                }
+                println!(
+                    "centre (mm)    {:9.3} {:9.3}",
+                    report.centre_mm[0], report.centre_mm[1]
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Circles { file, json, plot } => {
+            let problem = CircleProblem::load(&file)?;
+            let report = problem
+                .solve(&RootOptions::default())
+                .map_err(|e| anyhow::anyhow!("{}: root search failed: {e:?}", file.display()))?;
+            if let Some(path) = plot {
+                std::fs::write(&path, plot::circles_svg(&problem, &report))
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                let show = |v: &[f64]| {
+                    v.iter()
+                        .map(|r| format!("{r:.2}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
+                println!(
+                    "{} over R in [{}, {}] mm",
+                    report.configuration, report.r_range_mm[0], report.r_range_mm[1]
+                );
+                println!("eq. 3  {}", show(&report.eq3));
+                println!("eq. 4  {}", show(&report.eq4));
+                println!("eq. 5  {}", show(&report.eq5));
+                println!(
+                    "poles  {} (configuration matrix singular)",
+                    show(&report.poles)
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Validation => {
+            print!("{}", validation::markdown(&qemu::repository_root())?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay {
