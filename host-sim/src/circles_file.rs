@@ -325,7 +325,7 @@ impl CircleProblem {
                 r_range[1] = r_range[1].min(interval.max.unwrap_or(f64::INFINITY));
             }
         }
-        if !(r_range[0] < r_range[1]) {
+        if r_range[0] >= r_range[1] || r_range[0].is_nan() {
             return Err(ConfigError::invalid(
                 path,
                 "r_range_mm",

@@ -166,7 +166,7 @@ pub fn adjugate<T: Real>(m: &Matrix4<T>) -> Matrix4<T> {
         let minor = Matrix3::from_fn(|r, c| {
             let row = if r < j { r } else { r + 1 };
             let col = if c < i { c } else { c + 1 };
-            m[(row, col)]
+            m.get((row, col)).copied().unwrap_or_else(T::zero)
         });
         let sign = if (i + j) % 2 == 0 {
             T::one()
@@ -178,7 +178,7 @@ pub fn adjugate<T: Real>(m: &Matrix4<T>) -> Matrix4<T> {
 }
 
 fn quadratic<T: Real>(v: &Vector4<T>, m: &Matrix4<T>) -> T {
-    (v.transpose() * m * v)[(0, 0)]
+    v.dot(&(m * v))
 }
 
 fn columns<T: Real>(circles: &[Circle<T>; 4]) -> [Vector4<T>; 4] {
@@ -189,9 +189,9 @@ fn columns<T: Real>(circles: &[Circle<T>; 4]) -> [Vector4<T>; 4] {
 fn eq6_vectors<T: Real>(circles: &[Circle<T>; 4]) -> [Vector4<T>; 3] {
     let [a, b, c, d] = columns(circles);
     [
-        Vector4::new(a[0], b[0], c[0], d[0]),
-        Vector4::new(a[2], b[2], c[2], d[2]),
-        Vector4::new(a[3], b[3], c[3], d[3]),
+        Vector4::new(a.x, b.x, c.x, d.x),
+        Vector4::new(a.z, b.z, c.z, d.z),
+        Vector4::new(a.w, b.w, c.w, d.w),
     ]
 }
 
@@ -231,7 +231,7 @@ fn inverse<T: Real>(f: &Matrix4<T>) -> Result<Matrix4<T>, CircleError> {
     let singular = CircleError::Singular {
         relative_determinant: relative.to_f64(),
     };
-    if !(relative > T::of(SINGULAR_EPSILONS) * T::EPSILON) {
+    if !relative.is_finite() || relative <= T::of(SINGULAR_EPSILONS) * T::EPSILON {
         return Err(singular);
     }
     f.try_inverse().ok_or(singular)

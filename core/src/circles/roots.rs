@@ -191,7 +191,7 @@ impl<const N: usize> Roots<N> {
         hi: f64,
         options: &RootOptions,
     ) -> Result<Self, RootError> {
-        if !(lo < hi) || !lo.is_finite() || !hi.is_finite() || options.grid < 2 {
+        if lo >= hi || !lo.is_finite() || !hi.is_finite() || options.grid < 2 {
             return Err(RootError::BadInterval);
         }
         let n = options.grid;

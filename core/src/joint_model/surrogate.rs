@@ -94,7 +94,7 @@ impl Polynomial<f64> {
         if n > MAX_COEFFICIENTS
             || samples < n
             || samples < 2
-            || !(lo < hi)
+            || lo >= hi
             || !lo.is_finite()
             || !hi.is_finite()
         {
