@@ -259,11 +259,11 @@ mod tests {
             assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} vs {b}");
         }
         assert_eq!(
-            Polynomial::fit(|r| Ok(r), 1.0, 1.0, 10, 2),
+            Polynomial::fit(Ok, 1.0, 1.0, 10, 2),
             Err(FitError::BadRequest)
         );
         assert_eq!(
-            Polynomial::fit(|r| Ok(r), 0.0, 1.0, 2, 3),
+            Polynomial::fit(Ok, 0.0, 1.0, 2, 3),
             Err(FitError::BadRequest)
         );
     }
