@@ -106,7 +106,7 @@ proptest! {
 
     #[test]
     fn pedoe_products_of_self_and_tangent_circles(
-        x in -100.0f64..100.0, y in -100.0f64..100.0, r1 in 0.5f64..50.0, r2 in 0.5f64..50.0, angle in 0.0f64..6.28
+        x in -100.0f64..100.0, y in -100.0f64..100.0, r1 in 0.5f64..50.0, r2 in 0.5f64..50.0, angle in 0.0f64..std::f64::consts::TAU
     ) {
         let a = Circle::new(x, y, r1);
         prop_assert!((a.pedoe_product(&a) + 1.0).abs() <= 1e-9);
