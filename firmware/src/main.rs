@@ -24,7 +24,7 @@ fn main() -> ! {
         halt()
     };
     let mut board = board::mps2_an386::Mps2An386::new(peripherals.SYST);
-    let mut controller = Controller::new(ControllerConfig::DEFAULT);
+    let mut controller = Controller::new(ControllerConfig::default());
     let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
     run(&mut board, &mut controller, &mut outbox)
 }

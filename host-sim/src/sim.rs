@@ -198,7 +198,7 @@ impl Checker<'_> {
                         ));
                     }
                 }
-                Message::PotSamples(_) | Message::ModeCommand(_) => {
+                Message::PotSamples(_) | Message::ModeCommand(_) | Message::ProfileCommand(_) => {
                     self.fail(format!(
                         "sample {sample}: the controller sent an input message"
                     ));

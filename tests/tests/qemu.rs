@@ -40,7 +40,7 @@ fn firmware_in_qemu_matches_the_in_process_core() {
     let on_target = sim::run(&scenario, &mut qemu, None, &mut |_, _| true).unwrap();
     assert_eq!(qemu.link_counters().errors, 0);
     drop(qemu);
-    let mut inproc = InProcess::new(ControllerConfig::DEFAULT);
+    let mut inproc = InProcess::new(ControllerConfig::default());
     let in_process = sim::run(&scenario, &mut inproc, None, &mut |_, _| true).unwrap();
     assert!(on_target.passed, "{}", on_target.summary());
     assert_eq!(on_target.joint_frames_checked, 800);

@@ -20,7 +20,7 @@ fn a_client_gets_joint_commands_and_heartbeats() {
         let stop = stop.clone();
         std::thread::spawn(move || {
             let options = ServeOptions {
-                config: ControllerConfig::DEFAULT,
+                config: ControllerConfig::default(),
                 once: true,
             };
             serve_controller(&listener, &options, &stop, None).unwrap()

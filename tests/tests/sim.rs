@@ -12,7 +12,7 @@ use handctl_tests::repository_root;
 fn run_inproc(scenario: &Scenario, log: Option<&mut FrameLog>) -> Report {
     let mut target = InProcess::new(ControllerConfig {
         calibration: scenario.hand.calibration(),
-        ..ControllerConfig::DEFAULT
+        ..ControllerConfig::default()
     });
     sim::run(scenario, &mut target, log, &mut |_, _| true).unwrap()
 }
@@ -92,7 +92,7 @@ fn a_log_replays_to_the_same_joint_frames() {
     drop(log);
     let entries = read_log(&path).unwrap();
     assert_eq!(entries.len(), report.frames_sent + report.frames_received);
-    let replayed = replay(&entries, ControllerConfig::DEFAULT, None);
+    let replayed = replay(&entries, ControllerConfig::default(), None);
     assert_eq!(replayed.frames_fed, report.frames_sent);
     assert_eq!(replayed.samples_accepted as usize, report.samples_sent);
     assert_eq!(replayed.joint_frames, report.joint_frames);

@@ -20,8 +20,23 @@ fn any_message() -> impl Strategy<Value = Message> {
             proptest::array::uniform4(-1800i16..=1800)
         )
             .prop_map(|(f, h, a)| Message::JointCommand(JointCommand::new(f, h, a).unwrap())),
-        prop_oneof![Just(Mode::Idle), Just(Mode::Exoskeleton)]
-            .prop_map(|mode| Message::ModeCommand(ModeCommand { mode })),
+        prop_oneof![
+            Just(Mode::Idle),
+            Just(Mode::Exoskeleton),
+            Just(Mode::Profile)
+        ]
+        .prop_map(|mode| Message::ModeCommand(ModeCommand { mode })),
+        (0u8..4, 0u8..3, 1u16.., 1u16.., any::<u8>()).prop_map(
+            |(finger, shape, r_start_decimm, r_end_decimm, duration_20ms)| {
+                Message::ProfileCommand(ProfileCommand {
+                    finger,
+                    shape: ProfileShape::from_code(shape).unwrap(),
+                    r_start_decimm,
+                    r_end_decimm,
+                    duration_20ms,
+                })
+            }
+        ),
         (
             prop_oneof![Just(Mode::Idle), Just(Mode::Exoskeleton)],
             0u16..32,
@@ -36,16 +51,20 @@ fn any_message() -> impl Strategy<Value = Message> {
                     frames_rejected,
                 })
             ),
-        (0usize..8, any::<u8>(), any::<u8>(), any::<u16>()).prop_map(
-            |(c, register, detail, source_id)| {
+        (
+            0usize..FaultCode::ALL.len(),
+            any::<u8>(),
+            any::<u8>(),
+            any::<u16>()
+        )
+            .prop_map(|(c, register, detail, source_id)| {
                 Message::Fault(Fault {
                     code: FaultCode::ALL[c],
                     register,
                     detail,
                     source_id,
                 })
-            }
-        ),
+            }),
     ]
 }
 

@@ -47,18 +47,19 @@ pub use outbox::{CapacityError, Outbox};
 
 use crate::CanFrame;
 use crate::calibration::Calibration;
+use crate::joint_model::{RProfile, WrapHandModel};
 use crate::posture::Posture;
 use crate::time::{Duration, Instant};
 use crate::wire::{
     Decoder, Encoder, Error, FINGERS, Fault, FaultCode, FaultFlags, JointCommand, Message,
-    MessageKind, Mode, PotSamples, Status,
+    MessageKind, Mode, PROFILE_DURATION_UNIT_MS, PotSamples, ProfileCommand, Status,
 };
 
 /// An outbox capacity that no step of the current modes can exceed.
 pub const RECOMMENDED_OUTBOX: usize = 16;
 
 /// Settings fixed at start-up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig {
     /// Per-channel gain, offset and sign.
     pub calibration: Calibration,
@@ -72,25 +73,32 @@ pub struct ControllerConfig {
     pub max_counter_delta: u8,
     /// The mode after reset.
     pub initial_mode: Mode,
-}
-
-impl ControllerConfig {
-    /// 50 Hz input: 60 ms (three periods) timeout, 20 ms hold period, 10 Hz
-    /// heartbeat, two lost frames tolerated, nominal calibration.
-    pub const DEFAULT: ControllerConfig = ControllerConfig {
-        calibration: Calibration::NOMINAL,
-        input_timeout: Duration::from_millis(60),
-        hold_period: Duration::from_millis(20),
-        heartbeat_period: Duration::from_millis(100),
-        max_counter_delta: 3,
-        initial_mode: Mode::Exoskeleton,
-    };
+    /// The wrap-model hand of [`Mode::Profile`]; `None` refuses profiles.
+    pub hand: Option<WrapHandModel<f32>>,
 }
 
 impl Default for ControllerConfig {
+    /// 50 Hz input: 60 ms (three periods) timeout, 20 ms hold and profile
+    /// period, 10 Hz heartbeat, two lost frames tolerated, nominal
+    /// calibration, the case-study hand of seed 000 for profiles.
     fn default() -> Self {
-        Self::DEFAULT
+        ControllerConfig {
+            calibration: Calibration::NOMINAL,
+            input_timeout: Duration::from_millis(60),
+            hold_period: Duration::from_millis(20),
+            heartbeat_period: Duration::from_millis(100),
+            max_counter_delta: 3,
+            initial_mode: Mode::Exoskeleton,
+            hand: WrapHandModel::case_study().ok(),
+        }
     }
+}
+
+/// A profile running on one finger.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ActiveProfile {
+    profile: RProfile<f32>,
+    started: Instant,
 }
 
 /// Counters since start, for diagnostics (the wire carries 16-bit copies).
@@ -126,6 +134,8 @@ pub struct Controller {
     reported: FaultFlags,
     reported_codes: u16,
     statistics: Statistics,
+    profiles: [Option<ActiveProfile>; FINGERS],
+    next_profile_at: Instant,
 }
 
 impl Controller {
@@ -144,6 +154,8 @@ impl Controller {
             next_heartbeat_at: None,
             reported: FaultFlags::NONE,
             reported_codes: 0,
+            profiles: [None; FINGERS],
+            next_profile_at: Instant::ZERO,
             statistics: Statistics {
                 frames_received: 0,
                 frames_rejected: 0,
@@ -212,7 +224,8 @@ impl Controller {
                 Message::PotSamples(samples) => {
                     self.accept_pot_frame(now, decoded.counter, &samples, outbox)
                 }
-                Message::ModeCommand(command) => self.mode = command.mode,
+                Message::ModeCommand(command) => self.select_mode(now, command.mode, outbox),
+                Message::ProfileCommand(command) => self.start_profile(now, &command, outbox),
                 // Another node's output: not addressed to this controller.
                 Message::JointCommand(_) | Message::Status(_) | Message::Fault(_) => {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
@@ -224,7 +237,15 @@ impl Controller {
 
     /// Runs the timers at `now`: input timeout, held posture, heartbeat.
     pub fn poll<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
+        if self.mode == Mode::Profile && now >= self.next_profile_at {
+            self.next_profile_at = self.next_profile_at + self.config.hold_period;
+            if self.next_profile_at <= now {
+                self.next_profile_at = now + self.config.hold_period;
+            }
+            self.command_profiles(now, outbox);
+        }
         if let Some(last) = self.last_sample_at
+            && self.mode == Mode::Exoskeleton
             && !self.stale
             && now - last > self.config.input_timeout
         {
@@ -261,6 +282,98 @@ impl Controller {
             } else {
                 now + self.config.heartbeat_period
             });
+        }
+    }
+
+    fn select_mode<const N: usize>(&mut self, now: Instant, mode: Mode, outbox: &mut Outbox<N>) {
+        if mode == self.mode {
+            return;
+        }
+        self.mode = mode;
+        // Input supervision restarts with the next sample of the new mode.
+        self.last_sample_at = None;
+        if core::mem::take(&mut self.stale) {
+            self.send_fault(FaultCode::ErrorReset, 0, 0, outbox);
+        }
+        self.next_profile_at = now;
+    }
+
+    /// Checks a profile against the hand and starts it at `now`.
+    fn start_profile<const N: usize>(
+        &mut self,
+        now: Instant,
+        command: &ProfileCommand,
+        outbox: &mut Outbox<N>,
+    ) {
+        let finger = usize::from(command.finger);
+        let r_start = f32::from(command.r_start_decimm) / 10.0;
+        let r_end = f32::from(command.r_end_decimm) / 10.0;
+        let valid = self
+            .config
+            .hand
+            .as_ref()
+            .and_then(|hand| hand.fingers.get(finger))
+            .is_some_and(|model| {
+                let interval = model.interval();
+                interval.contains(r_start)
+                    && interval.contains(r_end)
+                    && r_start > interval.min
+                    && r_end > interval.min
+            });
+        let slot = self.profiles.get_mut(finger);
+        match (valid, slot) {
+            (true, Some(slot)) => {
+                *slot = Some(ActiveProfile {
+                    profile: RProfile::Shaped {
+                        shape: command.shape,
+                        r_start,
+                        r_end,
+                        duration: Duration::from_millis(
+                            u64::from(command.duration_20ms) * PROFILE_DURATION_UNIT_MS,
+                        ),
+                    },
+                    started: now,
+                });
+            }
+            _ => self.reject_command(command.finger, outbox),
+        }
+    }
+
+    fn reject_command<const N: usize>(&mut self, detail: u8, outbox: &mut Outbox<N>) {
+        self.statistics.frames_rejected = self.statistics.frames_rejected.wrapping_add(1);
+        self.reported = self.reported.union(FaultFlags::COMMAND_REJECTED);
+        let code_bit = 1u16 << FaultCode::CommandRejected.index();
+        if self.reported_codes & code_bit == 0 {
+            self.reported_codes |= code_bit;
+            self.send_fault(
+                FaultCode::CommandRejected,
+                detail,
+                MessageKind::ProfileCommand.can_id(),
+                outbox,
+            );
+        }
+    }
+
+    /// One joint command per finger from its profile (or the rest radius).
+    fn command_profiles<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
+        let Some(hand) = self.config.hand else {
+            return;
+        };
+        for (finger, active) in (0u8..).zip(self.profiles) {
+            let radii = match active {
+                Some(active) => hand.radii_at(&active.profile, now - active.started),
+                None => [hand.r_rest; 3],
+            };
+            let command = hand
+                .wire_angles(usize::from(finger), radii)
+                .ok()
+                .and_then(|angles| JointCommand::from_angles(finger, false, angles));
+            match command {
+                Some(command) => {
+                    self.send(&command.into(), outbox);
+                }
+                None => self.reject_command(finger, outbox),
+            }
         }
     }
 

@@ -12,7 +12,7 @@ struct Bench {
 impl Bench {
     fn new() -> Self {
         Bench {
-            controller: Controller::new(ControllerConfig::DEFAULT),
+            controller: Controller::new(ControllerConfig::default()),
             host: Encoder::new(),
             outbox: Outbox::new(),
         }
@@ -115,7 +115,7 @@ fn stale_input_holds_the_last_measured_posture_and_recovers() {
         JointCommand::from_angles(
             0,
             true,
-            [ControllerConfig::DEFAULT.calibration.channels[0].angle(3000); 4]
+            [ControllerConfig::default().calibration.channels[0].angle(3000); 4]
         )
         .unwrap()
         .decidegrees()[0]
@@ -241,7 +241,7 @@ fn mode_command_selects_idle_and_back() {
 
 #[test]
 fn a_full_outbox_is_counted_and_reported() {
-    let mut controller = Controller::new(ControllerConfig::DEFAULT);
+    let mut controller = Controller::new(ControllerConfig::default());
     let mut host = Encoder::new();
     let frames: [CanFrame; 4] =
         core::array::from_fn(|g| host.encode(&PotSamples::new(g as u8, [2048; 4]).unwrap().into()));

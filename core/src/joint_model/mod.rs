@@ -6,12 +6,16 @@
 //!   (thumb), its fingertip (eq. 10) and its valid `R` interval.
 //! * [`surrogate`]: least-squares polynomial fits of the fingertip over an
 //!   `R` interval, as eq. 11 does, with their maximum error.
+//! * [`profile`]: radius profiles over time, joint onset delays, and the
+//!   controller's four-finger hand.
 //!
 //! The derivation is written out in `docs/joint-model.md`.
 
+pub mod profile;
 pub mod surrogate;
 pub mod wrap;
 
+pub use profile::{ProfileShape, RProfile, WrapHandModel};
 pub use surrogate::{FitError, Polynomial, TipSurrogate};
 pub use wrap::{
     Bend, FingerPosture, LinearFractional, ModelError, Phalanges, RInterval, WrapFinger,

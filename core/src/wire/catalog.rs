@@ -22,6 +22,8 @@ pub enum MessageKind {
     Fault,
     /// Mode selection, `0x0A0`.
     ModeCommand,
+    /// A radius profile for one finger, `0x0A1`.
+    ProfileCommand,
     /// Potentiometer counts of channels `4g..4g+4`, `0x110 + g`, g in 0..4.
     PotSamples(u8),
     /// Joint angles of finger f, `0x200 + f`, f in 0..4 (0 is the thumb).
@@ -32,13 +34,14 @@ pub enum MessageKind {
 
 impl MessageKind {
     /// Number of message kinds (counting each group and finger).
-    pub const COUNT: usize = 3 + POT_FRAMES + FINGERS;
+    pub const COUNT: usize = 4 + POT_FRAMES + FINGERS;
 
     /// Every kind, in [`MessageKind::index`] order.
     pub const ALL: [MessageKind; Self::COUNT] = [
         MessageKind::Fault,
         MessageKind::ModeCommand,
         MessageKind::Status,
+        MessageKind::ProfileCommand,
         MessageKind::PotSamples(0),
         MessageKind::PotSamples(1),
         MessageKind::PotSamples(2),
@@ -54,6 +57,7 @@ impl MessageKind {
         match id {
             0x081 => Some(MessageKind::Fault),
             0x0A0 => Some(MessageKind::ModeCommand),
+            0x0A1 => Some(MessageKind::ProfileCommand),
             0x110..=0x113 => Some(MessageKind::PotSamples((id - 0x110) as u8)),
             0x200..=0x203 => Some(MessageKind::JointCommand((id - 0x200) as u8)),
             0x300 => Some(MessageKind::Status),
@@ -66,6 +70,7 @@ impl MessageKind {
         match self {
             MessageKind::Fault => 0x081,
             MessageKind::ModeCommand => 0x0A0,
+            MessageKind::ProfileCommand => 0x0A1,
             MessageKind::PotSamples(group) => 0x110 + (group % 4) as u16,
             MessageKind::JointCommand(finger) => 0x200 + (finger % 4) as u16,
             MessageKind::Status => 0x300,
@@ -87,6 +92,7 @@ impl MessageKind {
             MessageKind::Fault => 0x01,
             MessageKind::ModeCommand => 0x02,
             MessageKind::Status => 0x03,
+            MessageKind::ProfileCommand => 0x04,
             MessageKind::PotSamples(group) => 0x10 + group % 4,
             MessageKind::JointCommand(finger) => 0x20 + finger % 4,
         };
@@ -99,15 +105,18 @@ impl MessageKind {
             MessageKind::Fault => 0,
             MessageKind::ModeCommand => 1,
             MessageKind::Status => 2,
-            MessageKind::PotSamples(group) => 3 + (group % 4) as usize,
-            MessageKind::JointCommand(finger) => 7 + (finger % 4) as usize,
+            MessageKind::ProfileCommand => 3,
+            MessageKind::PotSamples(group) => 4 + (group % 4) as usize,
+            MessageKind::JointCommand(finger) => 8 + (finger % 4) as usize,
         }
     }
 
     /// Who sends it.
     pub const fn direction(self) -> Direction {
         match self {
-            MessageKind::ModeCommand | MessageKind::PotSamples(_) => Direction::ToController,
+            MessageKind::ModeCommand | MessageKind::ProfileCommand | MessageKind::PotSamples(_) => {
+                Direction::ToController
+            }
             MessageKind::Fault | MessageKind::JointCommand(_) | MessageKind::Status => {
                 Direction::FromController
             }

@@ -14,6 +14,12 @@ pub enum Field {
     Mode,
     /// Fault code.
     FaultCode,
+    /// Finger index of a profile command.
+    Finger,
+    /// Profile shape code.
+    ProfileShape,
+    /// A radius of a profile command (0.1 mm).
+    Radius,
 }
 
 /// Why a frame was not accepted. Every variant names the identifier.

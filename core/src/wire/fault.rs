@@ -20,8 +20,10 @@ impl FaultFlags {
     pub const FORMAT: FaultFlags = FaultFlags(1 << 3);
     /// The outbox was full and frames were dropped.
     pub const TX_OVERFLOW: FaultFlags = FaultFlags(1 << 4);
+    /// A command was refused (e.g. a profile outside the valid R interval).
+    pub const COMMAND_REJECTED: FaultFlags = FaultFlags(1 << 5);
     /// Every defined flag.
-    pub const ALL: FaultFlags = FaultFlags(0x1F);
+    pub const ALL: FaultFlags = FaultFlags(0x3F);
 
     /// `None` when an undefined bit is set.
     pub const fn from_bits(bits: u16) -> Option<Self> {
@@ -80,11 +82,13 @@ pub enum FaultCode {
     ValueOutOfRange = 0x8243,
     /// Reserved bits set.
     ReservedBits = 0x8244,
+    /// A valid frame asked for something the controller cannot do.
+    CommandRejected = 0x8250,
 }
 
 impl FaultCode {
     /// Every code.
-    pub const ALL: [FaultCode; 8] = [
+    pub const ALL: [FaultCode; 9] = [
         FaultCode::ErrorReset,
         FaultCode::TxOverflow,
         FaultCode::InputTimeout,
@@ -93,6 +97,7 @@ impl FaultCode {
         FaultCode::SequenceError,
         FaultCode::ValueOutOfRange,
         FaultCode::ReservedBits,
+        FaultCode::CommandRejected,
     ];
 
     /// Position in [`FaultCode::ALL`].
@@ -106,6 +111,7 @@ impl FaultCode {
             FaultCode::SequenceError => 5,
             FaultCode::ValueOutOfRange => 6,
             FaultCode::ReservedBits => 7,
+            FaultCode::CommandRejected => 8,
         }
     }
 
@@ -130,6 +136,7 @@ impl FaultCode {
             FaultCode::SequenceError => "sequence-error",
             FaultCode::ValueOutOfRange => "value-out-of-range",
             FaultCode::ReservedBits => "reserved-bits",
+            FaultCode::CommandRejected => "command-rejected",
         }
     }
 
@@ -138,6 +145,7 @@ impl FaultCode {
         match self {
             FaultCode::ErrorReset => FaultFlags::NONE,
             FaultCode::TxOverflow => FaultFlags::TX_OVERFLOW,
+            FaultCode::CommandRejected => FaultFlags::COMMAND_REJECTED,
             FaultCode::InputTimeout => FaultFlags::INPUT_STALE,
             FaultCode::CrcError => FaultFlags::CRC,
             FaultCode::SequenceError => FaultFlags::SEQUENCE,
@@ -203,6 +211,6 @@ mod tests {
             assert_eq!(FaultCode::from_code(code.code()), Some(*code));
         }
         assert_eq!(FaultCode::from_code(0x1234), None);
-        assert_eq!(FaultFlags::from_bits(0x20), None);
+        assert_eq!(FaultFlags::from_bits(0x40), None);
     }
 }

@@ -1,6 +1,9 @@
 //! Any handctl message: stateless `parse` and `emit`.
 
-use super::{E2ePayload, Error, Fault, JointCommand, MessageKind, ModeCommand, PotSamples, Status};
+use super::{
+    E2ePayload, Error, Fault, JointCommand, MessageKind, ModeCommand, PotSamples, ProfileCommand,
+    Status,
+};
 use crate::CanFrame;
 use crate::e2e::AliveCounter;
 
@@ -11,6 +14,8 @@ pub enum Message {
     Fault(Fault),
     /// See [`ModeCommand`].
     ModeCommand(ModeCommand),
+    /// See [`ProfileCommand`].
+    ProfileCommand(ProfileCommand),
     /// See [`PotSamples`].
     PotSamples(PotSamples),
     /// See [`JointCommand`].
@@ -25,6 +30,7 @@ impl Message {
         match self {
             Message::Fault(_) => MessageKind::Fault,
             Message::ModeCommand(_) => MessageKind::ModeCommand,
+            Message::ProfileCommand(_) => MessageKind::ProfileCommand,
             Message::PotSamples(m) => m.kind(),
             Message::JointCommand(m) => m.kind(),
             Message::Status(_) => MessageKind::Status,
@@ -47,6 +53,9 @@ impl Message {
         let message = match kind {
             MessageKind::Fault => Message::Fault(Fault::parse(&payload)?),
             MessageKind::ModeCommand => Message::ModeCommand(ModeCommand::parse(&payload)?),
+            MessageKind::ProfileCommand => {
+                Message::ProfileCommand(ProfileCommand::parse(&payload)?)
+            }
             MessageKind::PotSamples(group) => {
                 Message::PotSamples(PotSamples::parse(&payload, group)?)
             }
@@ -63,6 +72,7 @@ impl Message {
         let payload = match self {
             Message::Fault(m) => m.emit(),
             Message::ModeCommand(m) => m.emit(),
+            Message::ProfileCommand(m) => m.emit(),
             Message::PotSamples(m) => m.emit(),
             Message::JointCommand(m) => m.emit(),
             Message::Status(m) => m.emit(),
@@ -79,6 +89,11 @@ impl From<Fault> for Message {
 impl From<ModeCommand> for Message {
     fn from(m: ModeCommand) -> Self {
         Message::ModeCommand(m)
+    }
+}
+impl From<ProfileCommand> for Message {
+    fn from(m: ProfileCommand) -> Self {
+        Message::ProfileCommand(m)
     }
 }
 impl From<PotSamples> for Message {

@@ -24,6 +24,7 @@ mod message;
 mod mode;
 mod payload;
 mod pot;
+mod profile;
 mod status;
 
 pub use catalog::{DATA_ID_HIGH_BYTE, Direction, MessageKind};
@@ -35,6 +36,7 @@ pub use message::Message;
 pub use mode::{Mode, ModeCommand};
 pub use payload::E2ePayload;
 pub use pot::{COUNTS_MAX, PotSamples};
+pub use profile::{PROFILE_DURATION_UNIT_MS, ProfileCommand};
 pub use status::Status;
 
 /// Number of potentiometer channels of the exoskeleton.

@@ -12,6 +12,9 @@ pub enum Mode {
     /// commands. The mode after reset.
     #[default]
     Exoskeleton = 1,
+    /// Stream joint commands from radius profiles of the wrap model
+    /// ([`super::ProfileCommand`]).
+    Profile = 2,
 }
 
 impl Mode {
@@ -20,6 +23,7 @@ impl Mode {
         match code {
             0 => Some(Mode::Idle),
             1 => Some(Mode::Exoskeleton),
+            2 => Some(Mode::Profile),
             _ => None,
         }
     }
@@ -34,6 +38,7 @@ impl Mode {
         match self {
             Mode::Idle => "idle",
             Mode::Exoskeleton => "exoskeleton",
+            Mode::Profile => "profile",
         }
     }
 }

@@ -183,7 +183,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let mut target: Box<dyn Target> = match target {
                 TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
                     calibration,
-                    ..ControllerConfig::DEFAULT
+                    ..ControllerConfig::default()
                 })),
                 TargetKind::Qemu => {
                     if calibration != Calibration::NOMINAL {
@@ -264,7 +264,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let options = ServeOptions {
                 config: ControllerConfig {
                     calibration,
-                    ..ControllerConfig::DEFAULT
+                    ..ControllerConfig::default()
                 },
                 once,
             };
@@ -365,7 +365,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 &entries,
                 ControllerConfig {
                     calibration,
-                    ..ControllerConfig::DEFAULT
+                    ..ControllerConfig::default()
                 },
                 log.as_mut(),
             );
