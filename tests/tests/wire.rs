@@ -3,9 +3,10 @@
 
 use handctl_core::CanFrame;
 use handctl_core::e2e::AliveCounter;
+use handctl_core::joint_model::ProfileShape;
 use handctl_core::wire::{
     Decoder, Encoder, Error, Fault, FaultCode, FaultFlags, Field, JointCommand, Message,
-    MessageKind, Mode, ModeCommand, PotSamples, Status,
+    MessageKind, Mode, ModeCommand, PotSamples, ProfileCommand, Status,
 };
 use handctl_tests::sealed;
 use proptest::prelude::*;
