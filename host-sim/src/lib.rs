@@ -14,6 +14,7 @@ pub mod config;
 pub mod hand;
 pub mod operator;
 pub mod plot;
+pub mod profile_run;
 pub mod replay;
 pub mod scenario;
 pub mod sim;

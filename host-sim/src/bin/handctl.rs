@@ -9,6 +9,7 @@ use handctl_core::controller::ControllerConfig;
 use handctl_host_sim::candump::{self, FrameLog};
 use handctl_host_sim::circles_file::CircleProblem;
 use handctl_host_sim::hand::Hand;
+use handctl_host_sim::profile_run::{self, ProfileScenario};
 use handctl_host_sim::replay;
 use handctl_host_sim::scenario::Scenario;
 use handctl_host_sim::sim;
@@ -111,6 +112,20 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Send radius profiles in profile mode and check every joint command against the wrap model.
+    Profile {
+        /// Profile scenario file; the built-in profiles/grasp.toml when absent.
+        file: Option<PathBuf>,
+        /// Where the controller runs.
+        #[arg(long, value_enum, default_value = "inproc")]
+        target: TargetKind,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Firmware ELF for --target qemu (default: build firmware/ in release and use it).
+        #[arg(long)]
+        elf: Option<PathBuf>,
+    },
     /// Print docs/validation.md: the seed's tables recomputed beside the paper's values.
     Validation,
     /// Feed a candump log to an in-process controller.
@@ -159,6 +174,42 @@ fn open_log(path: Option<&PathBuf>) -> Result<Option<FrameLog>> {
         .transpose()
 }
 
+/// The controller under test: in process with `calibration`, or the
+/// firmware in QEMU (built unless `elf` is given).
+fn make_target(
+    kind: TargetKind,
+    elf: Option<PathBuf>,
+    program: String,
+    quiet: bool,
+    calibration: Calibration,
+) -> Result<Box<dyn Target>> {
+    Ok(match kind {
+        TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
+            calibration,
+            ..ControllerConfig::default()
+        })),
+        TargetKind::Qemu => {
+            let elf = match elf {
+                Some(elf) => elf,
+                None => {
+                    if !quiet {
+                        eprintln!("handctl: building the firmware (release)...");
+                    }
+                    qemu::build_firmware()?
+                }
+            };
+            let options = QemuOptions {
+                program,
+                ..QemuOptions::default()
+            };
+            Box::new(
+                Qemu::launch(&elf, &options)
+                    .with_context(|| format!("starting {}", elf.display()))?,
+            )
+        }
+    })
+}
+
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Sim {
@@ -180,37 +231,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let stop = interrupt_flag()?;
             let mut log = open_log(log.as_ref())?;
             let calibration = scenario.hand.calibration();
-            let mut target: Box<dyn Target> = match target {
-                TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
-                    calibration,
-                    ..ControllerConfig::default()
-                })),
-                TargetKind::Qemu => {
-                    if calibration != Calibration::NOMINAL {
-                        eprintln!(
-                            "handctl: warning: the firmware runs the nominal calibration; {}'s sensors differ",
-                            scenario.hand.name
-                        );
-                    }
-                    let elf = match elf {
-                        Some(elf) => elf,
-                        None => {
-                            if !json {
-                                eprintln!("handctl: building the firmware (release)...");
-                            }
-                            qemu::build_firmware()?
-                        }
-                    };
-                    let options = QemuOptions {
-                        program,
-                        ..QemuOptions::default()
-                    };
-                    Box::new(
-                        Qemu::launch(&elf, &options)
-                            .with_context(|| format!("starting {}", elf.display()))?,
-                    )
-                }
-            };
+            if target == TargetKind::Qemu && calibration != Calibration::NOMINAL {
+                eprintln!(
+                    "handctl: warning: the firmware runs the nominal calibration; {}'s sensors differ",
+                    scenario.hand.name
+                );
+            }
+            let mut target = make_target(target, elf, program, json, calibration)?;
             let bar = if json || target.name() == "inproc" {
                 indicatif::ProgressBar::hidden()
             } else {
@@ -347,6 +374,37 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Profile {
+            file,
+            target,
+            json,
+            elf,
+        } => {
+            let scenario = match file {
+                Some(path) => ProfileScenario::load(&path)?,
+                None => ProfileScenario::builtin()?,
+            };
+            let mut target = make_target(
+                target,
+                elf,
+                "qemu-system-arm".into(),
+                json,
+                Calibration::NOMINAL,
+            )?;
+            let report = profile_run::run(&scenario, target.as_mut());
+            drop(target);
+            let report = report?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.summary());
+            }
+            Ok(if report.passed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
         }
         Command::Validation => {
             print!("{}", validation::markdown(&qemu::repository_root())?);
