@@ -1,0 +1,45 @@
+//! Host benchmarks of the seed-000 models: `cargo bench -p handctl-tests`.
+//! Target instruction counts are measured separately, under QEMU.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use handctl_core::circles::RootOptions;
+use handctl_core::joint_model::{Bend, Phalanges, TipSurrogate, WrapFinger};
+use handctl_host_sim::circles_file::CircleProblem;
+use std::hint::black_box;
+
+fn case_index<T: handctl_core::real::Real>() -> WrapFinger<T> {
+    let p = Phalanges {
+        thickness: [15.1, 13.1, 9.4, 4.9].map(T::of),
+        length: [45.4, 22.9, 17.6].map(T::of),
+    };
+    WrapFinger::new(p, Bend::Flexion).expect("the case-study finger is valid")
+}
+
+fn models(c: &mut Criterion) {
+    let f64_finger = case_index::<f64>();
+    let f32_finger = case_index::<f32>();
+    c.bench_function("wrap model: angles + joints + tip, f64", |b| {
+        b.iter(|| f64_finger.posture(black_box(31.0)))
+    });
+    c.bench_function("wrap model: angles + joints + tip, f32", |b| {
+        b.iter(|| f32_finger.posture(black_box(31.0f32)))
+    });
+    let surrogate = TipSurrogate::fit(&f64_finger, 25.0, 240.0, 216, 5, 3).expect("fit");
+    c.bench_function("surrogate: tip x (degree 5) + y (degree 3), f64", |b| {
+        b.iter(|| {
+            let r = black_box(31.0);
+            (surrogate.x.eval(r), surrogate.y.eval(r))
+        })
+    });
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let trio = CircleProblem::load(&root.join("examples/circles/trio.toml")).expect("example");
+    let mut group = c.benchmark_group("circles");
+    group.sample_size(10);
+    group.bench_function("TRIO: every root of eq. 3-5 in [1, 240] mm", |b| {
+        b.iter(|| trio.solve(black_box(&RootOptions::default())))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, models);
+criterion_main!(benches);
