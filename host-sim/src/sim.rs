@@ -16,8 +16,8 @@ use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
 use handctl_core::wire::{
-    CHANNELS_PER_POT_FRAME, Encoder, FINGERS, FaultCode, JointCommand, Message, Mode, ModeCommand,
-    POT_FRAMES, PotSamples,
+    CHANNELS_PER_POT_FRAME, Encoder, FINGERS, JointCommand, Message, Mode, ModeCommand, POT_FRAMES,
+    PotSamples,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -161,7 +161,16 @@ impl Checker<'_> {
 
     /// Checks every frame of one sample period; `truth` is the true posture
     /// when the exoskeleton sent this sample.
-    fn check_period(&mut self, sample: usize, truth: Option<&[f64; 16]>, frames: &[CanFrame]) {
+    /// Checks every frame of one sample period. `truth` is the true posture
+    /// when the exoskeleton sent this sample; `refused` says the controller
+    /// must drop it (its counters jumped past the tolerated loss).
+    fn check_period(
+        &mut self,
+        sample: usize,
+        truth: Option<&[f64; 16]>,
+        refused: bool,
+        frames: &[CanFrame],
+    ) {
         let mut answered = [false; FINGERS];
         for frame in frames {
             let message = match Message::parse(frame) {
@@ -205,20 +214,16 @@ impl Checker<'_> {
                 }
             }
         }
-        if truth.is_some() && !answered.iter().all(|&a| a) && !self.expects_refusals() {
+        if refused && answered.iter().any(|&a| a) {
+            self.fail(format!(
+                "sample {sample}: answered, but its alive counters jumped and it must be refused"
+            ));
+        } else if truth.is_some() && !refused && !answered.iter().all(|&a| a) {
             self.report.missing_responses += 1;
             self.fail(format!(
                 "sample {sample}: joint commands missing for fingers {answered:?}"
             ));
         }
-    }
-
-    /// A scenario that provokes sequence errors expects some samples to go
-    /// unanswered (those refused by the counter check).
-    fn expects_refusals(&self) -> bool {
-        self.scenario
-            .expect_faults
-            .contains(&FaultCode::SequenceError)
     }
 
     fn check_joint(
@@ -322,6 +327,8 @@ pub fn run(
     checker.report.frames_sent += 1;
 
     let samples = scenario.samples();
+    let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
+    let mut lost = 0usize;
     let mut received = Vec::new();
     for sample in 0..samples {
         let at = period * sample as u32;
@@ -336,6 +343,10 @@ pub fn run(
             exoskeleton.encode(&PotSamples::saturating(group as u8, channels).into())
         });
         let paused = scenario.paused(t_s);
+        // The first sample after `lost` lost ones arrives with its counters
+        // `lost + 1` ahead: beyond the tolerated delta the controller drops it.
+        let refused = !paused && lost > 0 && lost + 1 > usize::from(max_counter_delta);
+        lost = if paused { lost + 1 } else { 0 };
         if !paused {
             target.advance(at)?;
             for frame in &frames {
@@ -348,15 +359,14 @@ pub fn run(
         received.clear();
         collect(
             target,
-            !paused,
-            period,
+            !paused && !refused,
             Duration::ZERO,
             at,
             &mut received,
             &mut log,
         )?;
         checker.report.frames_received += received.len();
-        checker.check_period(sample, (!paused).then_some(&truth), &received);
+        checker.check_period(sample, (!paused).then_some(&truth), refused, &received);
         if !progress(sample + 1, samples) {
             return Err(TransportError::Interrupted);
         }
@@ -368,9 +378,9 @@ pub fn run(
     // Long enough for the last heartbeat, shorter than the input timeout:
     // the controller would rightly report the end of the stream as a fault.
     let linger = target.response_timeout().min(Duration::from_millis(30));
-    collect(target, false, period, linger, end, &mut received, &mut log)?;
+    collect(target, false, linger, end, &mut received, &mut log)?;
     checker.report.frames_received += received.len();
-    checker.check_period(samples, None, &received);
+    checker.check_period(samples, None, false, &received);
 
     let mut report = checker.report;
     if checker.errors_counted > 0 {
@@ -394,17 +404,13 @@ pub fn run(
     Ok(report)
 }
 
-/// Collects what the controller sends after one sample.
-///
-/// When a sample was sent, waits for its four fresh (not `held`) joint
-/// commands: up to one sample period for the first of them (a sample the
-/// controller refuses gets no answer, and the next sample is due), then up to
-/// the target's response timeout for the rest. Then takes whatever else has
-/// arrived, waiting `linger` more for stragglers.
+/// Collects what the controller sends after one sample: when an answer is
+/// expected, until its four fresh (not `held`) joint commands are in or the
+/// target's response timeout passes; then whatever else has arrived, waiting
+/// `linger` more for stragglers.
 fn collect(
     target: &mut dyn Target,
     expect_answer: bool,
-    period: Duration,
     linger: Duration,
     at: Duration,
     received: &mut Vec<CanFrame>,
@@ -415,9 +421,7 @@ fn collect(
     let mut fresh = 0;
     loop {
         let elapsed = started.elapsed();
-        let wait = if expect_answer && fresh == 0 {
-            timeout.min(period).saturating_sub(elapsed)
-        } else if expect_answer && fresh < FINGERS {
+        let wait = if expect_answer && fresh < FINGERS {
             timeout.saturating_sub(elapsed)
         } else {
             linger.saturating_sub(elapsed)
