@@ -4,7 +4,9 @@
 //! examples.
 
 use crate::config::{self, ConfigError};
-use handctl_core::joint_model::{Bend, FingerPosture, ModelError, Phalanges, WrapFinger};
+use handctl_core::joint_model::{
+    Bend, EllipseError, EllipticFinger, FingerPosture, ModelError, Phalanges, WrapFinger,
+};
 use handctl_core::real::Point;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -190,6 +192,40 @@ impl WrapHandFinger {
     pub fn tip(&self, r_mm: f64) -> Result<Point<f64>, ModelError> {
         let [.., tip] = self.posture(r_mm)?.points;
         Ok(tip)
+    }
+
+    /// The report of `handctl posture --eccentricity`: the finger on an
+    /// ellipse with semi-axis `a_mm` along the palm and eccentricity `e`
+    /// (section 2.2). `valid_r_mm` is the wrap model's.
+    pub fn report_elliptic(
+        &self,
+        hand: &str,
+        a_mm: f64,
+        eccentricity: f64,
+    ) -> Result<PostureReport, EllipseError> {
+        let posture =
+            EllipticFinger::new(*self.model.phalanges())?.posture_eccentric(a_mm, eccentricity)?;
+        let interval = self.model.interval();
+        let xy = |p: Point<f64>| {
+            let q = self.base.apply(p);
+            [q.x, q.y]
+        };
+        let [.., tip] = posture.points;
+        let mirror = if self.model.bend() == Bend::Mirrored {
+            -1.0
+        } else {
+            1.0
+        };
+        Ok(PostureReport {
+            hand: hand.to_string(),
+            finger: self.name.clone(),
+            r_mm: a_mm,
+            valid_r_mm: [interval.min, interval.max.unwrap_or(f64::INFINITY)],
+            angles_deg: posture.angles.map(|a| mirror * a.to_degrees()),
+            joints_mm: posture.points.map(|p| xy(Point::new(p.x, mirror * p.y))),
+            tip_mm: xy(Point::new(tip.x, mirror * tip.y)),
+            centre_mm: xy(Point::new(posture.centre.x, mirror * posture.centre.y)),
+        })
     }
 
     /// The report of `handctl posture`.

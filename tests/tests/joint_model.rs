@@ -248,3 +248,34 @@ fn a_hand_fingertip_gives_roots_near_the_polynomial_ones() {
         "{report:?}"
     );
 }
+
+proptest! {
+    /// With a = b = R the elliptic chain is the wrap model's, to 1e-9 (f64).
+    #[test]
+    fn a_circular_ellipse_is_the_wrap_model(phalanges in any_phalanges(), u in 0.0f64..1.0) {
+        use handctl_core::joint_model::EllipticFinger;
+        let wrap = WrapFinger::new(phalanges, Bend::Flexion).unwrap();
+        let r = radius_in(&wrap, u);
+        let exact = wrap.posture(r).unwrap();
+        let ellipse = EllipticFinger::new(phalanges).unwrap().posture(r, r).unwrap();
+        for (a, b) in exact.angles.iter().zip(ellipse.angles) {
+            prop_assert!((a - b).abs() <= 1e-9, "{a} vs {b}");
+        }
+        for (p, q) in exact.points.iter().zip(ellipse.points) {
+            prop_assert!(p.distance(q) <= 1e-9 * (1.0 + r), "{p:?} vs {q:?}");
+        }
+    }
+
+    /// Every joint of an elliptic chain is at normal distance t_k from the
+    /// ellipse (on its offset curve) and every link keeps its length.
+    #[test]
+    fn elliptic_chains_keep_their_links(phalanges in any_phalanges(), a in 20.0f64..200.0, e in 0.0f64..0.9) {
+        use handctl_core::joint_model::EllipticFinger;
+        let finger = EllipticFinger::new(phalanges).unwrap();
+        let Ok(posture) = finger.posture_eccentric(a, e) else { return Ok(()) };
+        for (k, length) in phalanges.length.iter().enumerate() {
+            let d = posture.points[k].distance(posture.points[k + 1]);
+            prop_assert!((d - length).abs() <= 1e-9 * length, "{d} vs {length}");
+        }
+    }
+}

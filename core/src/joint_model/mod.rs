@@ -6,15 +6,19 @@
 //!   (thumb), its fingertip (eq. 10) and its valid `R` interval.
 //! * [`surrogate`]: least-squares polynomial fits of the fingertip over an
 //!   `R` interval, as eq. 11 does, with their maximum error.
+//! * [`ellipse`]: the elliptic cross-section of section 2.2, solved
+//!   numerically joint by joint.
 //! * [`profile`]: radius profiles over time, joint onset delays, and the
 //!   controller's four-finger hand.
 //!
 //! The derivation is written out in `docs/joint-model.md`.
 
+pub mod ellipse;
 pub mod profile;
 pub mod surrogate;
 pub mod wrap;
 
+pub use ellipse::{EllipseError, EllipticFinger, EllipticPosture};
 pub use profile::{ProfileShape, RProfile, WrapHandModel};
 pub use surrogate::{FitError, Polynomial, TipSurrogate};
 pub use wrap::{

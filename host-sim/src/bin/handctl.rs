@@ -91,9 +91,12 @@ enum Command {
         /// The finger's name in the file.
         #[arg(long)]
         finger: String,
-        /// Radius of the virtual circle, mm.
+        /// Radius of the virtual circle, mm (with --eccentricity: the ellipse's semi-axis along the palm).
         #[arg(long = "r")]
         r_mm: f64,
+        /// Wrap an ellipse of this eccentricity instead of a circle (section 2.2).
+        #[arg(long)]
+        eccentricity: Option<f64>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -306,6 +309,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             hand,
             finger,
             r_mm,
+            eccentricity,
             json,
             plot,
         } => {
@@ -317,9 +321,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     wrap.finger_names()
                 );
             };
-            let report = model
-                .report(&wrap.name, r_mm)
-                .with_context(|| format!("{}: finger {finger}", hand.display()))?;
+            let report = match eccentricity {
+                None => model.report(&wrap.name, r_mm).map_err(anyhow::Error::from),
+                Some(e) => model
+                    .report_elliptic(&wrap.name, r_mm, e)
+                    .map_err(anyhow::Error::from),
+            }
+            .with_context(|| format!("{}: finger {finger}", hand.display()))?;
             if let Some(path) = plot {
                 std::fs::write(&path, plot::posture_svg(&wrap, r_mm))
                     .with_context(|| format!("writing {}", path.display()))?;
