@@ -49,6 +49,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod acquisition;
 pub mod calibration;
 pub mod circles;
 pub mod controller;

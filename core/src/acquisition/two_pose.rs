@@ -1,0 +1,240 @@
+//! Two-pose calibration: the operator puts the exoskeleton on a jig in the
+//! zero pose (every joint at 0 degrees), then in a known second pose; the
+//! host commands a capture of each. Every channel gets
+//!
+//! ```text
+//! offset = mean counts in the zero pose            (rounded to a count)
+//! gain   = angle_B / (mean_B - mean_A)             (millidegrees per count, Q16.16)
+//! sign   = inverted when the counts fall as the joint flexes
+//! ```
+//!
+//! Means are kept in 1/256 count, so averaging N samples really gains the
+//! precision the noise allows. A channel whose counts move by fewer than
+//! [`MIN_TRAVEL_COUNTS`] between the poses cannot be calibrated: its wiring
+//! or its jig position is wrong.
+
+use crate::calibration::{Calibration, ChannelCalibration};
+use crate::posture::JointAngle;
+use crate::wire::CHANNELS;
+
+/// Fewest counts a channel must travel between the two poses.
+pub const MIN_TRAVEL_COUNTS: i64 = 16;
+
+/// The jig: the second pose's angle of every channel (the first is zero).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Jig {
+    /// Angle of each channel in the second pose.
+    pub pose_b: [JointAngle; CHANNELS],
+}
+
+impl Jig {
+    /// Every joint at 30 degrees in the second pose.
+    pub const DEFAULT: Jig = Jig {
+        pose_b: [JointAngle::from_millidegrees(30_000); CHANNELS],
+    };
+}
+
+/// Why a calibration was not computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CalibrationFailure {
+    /// The second pose was captured before the zero pose.
+    NoZeroPose,
+    /// A channel barely moved between the poses (or the jig angle is zero).
+    NoTravel {
+        /// The channel.
+        channel: u8,
+    },
+    /// The computed gain is not representable.
+    InvalidGain {
+        /// The channel.
+        channel: u8,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Idle,
+    Zero,
+    Jig,
+}
+
+/// Accumulates the captures and computes the calibration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TwoPoseCalibrator {
+    phase: Phase,
+    wanted: u16,
+    count: u16,
+    sums: [u32; CHANNELS],
+    zero: Option<[i64; CHANNELS]>,
+    jig_pose: Option<[i64; CHANNELS]>,
+}
+
+impl Default for TwoPoseCalibrator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// What a completed capture produced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CaptureDone {
+    /// The zero pose is captured.
+    Zero,
+    /// The second pose is captured: here is the result.
+    Calibrated(Result<Calibration, CalibrationFailure>),
+}
+
+impl TwoPoseCalibrator {
+    /// No capture in progress.
+    pub const fn new() -> Self {
+        TwoPoseCalibrator {
+            phase: Phase::Idle,
+            wanted: 0,
+            count: 0,
+            sums: [0; CHANNELS],
+            zero: None,
+            jig_pose: None,
+        }
+    }
+
+    /// True while a capture collects samples.
+    pub fn capturing(&self) -> bool {
+        self.phase != Phase::Idle
+    }
+
+    /// Starts averaging `samples` samples (at least 1) of the zero pose.
+    pub fn capture_zero(&mut self, samples: u8) {
+        self.start(Phase::Zero, samples);
+        self.zero = None;
+    }
+
+    /// Starts averaging `samples` samples of the jig's second pose.
+    pub fn capture_jig(&mut self, samples: u8) {
+        self.start(Phase::Jig, samples);
+    }
+
+    fn start(&mut self, phase: Phase, samples: u8) {
+        self.phase = phase;
+        self.wanted = u16::from(samples.max(1));
+        self.count = 0;
+        self.sums = [0; CHANNELS];
+    }
+
+    /// Feeds one complete sample; says when a capture completes.
+    pub fn feed(&mut self, counts: &[u16; CHANNELS], jig: &Jig) -> Option<CaptureDone> {
+        if self.phase == Phase::Idle {
+            return None;
+        }
+        for (sum, &c) in self.sums.iter_mut().zip(counts) {
+            *sum += u32::from(c);
+        }
+        self.count += 1;
+        if self.count < self.wanted {
+            return None;
+        }
+        let n = i64::from(self.count);
+        let means = self.sums.map(|s| (i64::from(s) * 256 + n / 2) / n);
+        let phase = core::mem::replace(&mut self.phase, Phase::Idle);
+        match phase {
+            Phase::Zero => {
+                self.zero = Some(means);
+                Some(CaptureDone::Zero)
+            }
+            Phase::Jig => {
+                self.jig_pose = Some(means);
+                Some(CaptureDone::Calibrated(self.compute(jig)))
+            }
+            Phase::Idle => None,
+        }
+    }
+
+    /// The calibration from the two captures.
+    pub fn compute(&self, jig: &Jig) -> Result<Calibration, CalibrationFailure> {
+        let zero = self.zero.ok_or(CalibrationFailure::NoZeroPose)?;
+        let pose = self.jig_pose.ok_or(CalibrationFailure::NoZeroPose)?;
+        let mut calibration = Calibration::NOMINAL;
+        for (channel, (((slot, a), b), angle)) in (0u8..).zip(
+            calibration
+                .channels
+                .iter_mut()
+                .zip(zero)
+                .zip(pose)
+                .zip(jig.pose_b),
+        ) {
+            let travel_256 = b - a;
+            let angle = i64::from(angle.millidegrees());
+            if travel_256.abs() < MIN_TRAVEL_COUNTS * 256 || angle == 0 {
+                return Err(CalibrationFailure::NoTravel { channel });
+            }
+            // gain_q16 = angle / (travel_256 / 256) * 2^16, rounded.
+            let numerator = angle * 65_536 * 256;
+            let gain = (numerator + travel_256.signum() * travel_256.abs() / 2) / travel_256;
+            let inverted = gain < 0;
+            let gain = i32::try_from(gain.abs())
+                .map_err(|_| CalibrationFailure::InvalidGain { channel })?;
+            let offset = u16::try_from((a + 128) / 256)
+                .map_err(|_| CalibrationFailure::InvalidGain { channel })?;
+            *slot = ChannelCalibration::new(offset, gain, inverted)
+                .map_err(|_| CalibrationFailure::InvalidGain { channel })?;
+        }
+        Ok(calibration)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_exact_poses_recover_the_sensor() {
+        // Channel c: offset 1500 + 10 c, 80 mdeg/count, odd channels inverted.
+        let truth = |c: usize, angle_mdeg: f64| {
+            let sign = if c % 2 == 1 { -1.0 } else { 1.0 };
+            (1500.0 + 10.0 * c as f64 + sign * angle_mdeg / 80.0).round() as u16
+        };
+        let jig = Jig::DEFAULT;
+        let mut calibrator = TwoPoseCalibrator::new();
+        calibrator.capture_zero(4);
+        let zero: [u16; CHANNELS] = core::array::from_fn(|c| truth(c, 0.0));
+        let pose: [u16; CHANNELS] = core::array::from_fn(|c| truth(c, 30_000.0));
+        for _ in 0..3 {
+            assert_eq!(calibrator.feed(&zero, &jig), None);
+        }
+        assert_eq!(calibrator.feed(&zero, &jig), Some(CaptureDone::Zero));
+        calibrator.capture_jig(1);
+        let Some(CaptureDone::Calibrated(Ok(calibration))) = calibrator.feed(&pose, &jig) else {
+            panic!("no calibration");
+        };
+        for c in 0..CHANNELS {
+            let channel = calibration.channels[c];
+            assert_eq!(channel.inverted(), c % 2 == 1);
+            assert_eq!(channel.angle(zero[c]).millidegrees(), 0);
+            assert!(
+                (channel.angle(pose[c]).millidegrees() - 30_000).abs() <= 1,
+                "{c}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_channel_that_does_not_move_fails() {
+        let jig = Jig::DEFAULT;
+        let mut calibrator = TwoPoseCalibrator::new();
+        calibrator.capture_jig(1);
+        assert_eq!(
+            calibrator.feed(&[2000; CHANNELS], &jig),
+            Some(CaptureDone::Calibrated(Err(CalibrationFailure::NoZeroPose)))
+        );
+        calibrator.capture_zero(1);
+        calibrator.feed(&[2000; CHANNELS], &jig);
+        calibrator.capture_jig(1);
+        let mut pose = [2400u16; CHANNELS];
+        pose[5] = 2005;
+        assert_eq!(
+            calibrator.feed(&pose, &jig),
+            Some(CaptureDone::Calibrated(Err(CalibrationFailure::NoTravel {
+                channel: 5
+            })))
+        );
+    }
+}
