@@ -15,6 +15,8 @@ mod panic;
 
 use board::Board;
 use embedded_can::nb::Can;
+use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
+use handctl_core::calibration::Calibration;
 use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
 
 #[cortex_m_rt::entry]
@@ -24,7 +26,11 @@ fn main() -> ! {
         halt()
     };
     let mut board = board::mps2_an386::Mps2An386::new(peripherals.SYST);
-    let mut controller = Controller::new(ControllerConfig::default());
+    let calibration = stored_calibration(board.store());
+    let mut controller = Controller::new(ControllerConfig {
+        calibration,
+        ..ControllerConfig::default()
+    });
     let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
     run(&mut board, &mut controller, &mut outbox)
 }
@@ -43,6 +49,22 @@ fn run<B: Board, const N: usize>(
         }
         controller.poll(now, outbox);
         flush(board, outbox);
+        if let Some(record) = controller.take_pending_save() {
+            // A failed write leaves the old record; the next save retries.
+            let _ = board.store().save(&record.emit());
+        }
+    }
+}
+
+/// The calibration kept in the store, or the nominal one when the store is
+/// empty or its record is corrupt.
+fn stored_calibration<S: CalibrationStore>(store: &mut S) -> Calibration {
+    let mut bytes = [0u8; RECORD_LEN];
+    match store.load(&mut bytes) {
+        Ok(true) => {
+            CalibrationRecord::parse(&bytes).map_or(Calibration::NOMINAL, |r| r.calibration)
+        }
+        _ => Calibration::NOMINAL,
     }
 }
 

@@ -207,7 +207,12 @@ impl Checker<'_> {
                         ));
                     }
                 }
-                Message::PotSamples(_) | Message::ModeCommand(_) | Message::ProfileCommand(_) => {
+                // Answers to calibration steps, which this simulation does not send.
+                Message::CalibrationResult(_) => {}
+                Message::PotSamples(_)
+                | Message::ModeCommand(_)
+                | Message::ProfileCommand(_)
+                | Message::CalibrationCommand(_) => {
                     self.fail(format!(
                         "sample {sample}: the controller sent an input message"
                     ));

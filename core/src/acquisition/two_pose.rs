@@ -133,7 +133,10 @@ impl TwoPoseCalibrator {
             return None;
         }
         let n = i64::from(self.count);
-        let means = self.sums.map(|s| (i64::from(s) * 256 + n / 2) / n);
+        // `count >= 1` here; `checked_div` keeps the division panic-free.
+        let means = self
+            .sums
+            .map(|s| (i64::from(s) * 256 + n / 2).checked_div(n).unwrap_or(0));
         let phase = core::mem::replace(&mut self.phase, Phase::Idle);
         match phase {
             Phase::Zero => {
@@ -168,7 +171,9 @@ impl TwoPoseCalibrator {
             }
             // gain_q16 = angle / (travel_256 / 256) * 2^16, rounded.
             let numerator = angle * 65_536 * 256;
-            let gain = (numerator + travel_256.signum() * travel_256.abs() / 2) / travel_256;
+            let gain = (numerator + travel_256.signum() * travel_256.abs() / 2)
+                .checked_div(travel_256)
+                .ok_or(CalibrationFailure::InvalidGain { channel })?;
             let inverted = gain < 0;
             let gain = i32::try_from(gain.abs())
                 .map_err(|_| CalibrationFailure::InvalidGain { channel })?;

@@ -46,17 +46,23 @@ pub use assembler::SampleAssembler;
 pub use outbox::{CapacityError, Outbox};
 
 use crate::CanFrame;
+use crate::acquisition::{
+    CalibrationFailure, CalibrationRecord, CaptureDone, ChannelFault, Jig, PlausibilityLimits,
+    PlausibilityMonitor, TwoPoseCalibrator,
+};
 use crate::calibration::Calibration;
 use crate::joint_model::{RProfile, WrapHandModel};
+use crate::posture::JointAngle;
 use crate::posture::Posture;
 use crate::time::{Duration, Instant};
 use crate::wire::{
-    Decoder, Encoder, Error, FINGERS, Fault, FaultCode, FaultFlags, JointCommand, Message,
-    MessageKind, Mode, PROFILE_DURATION_UNIT_MS, PotSamples, ProfileCommand, Status,
+    CHANNELS, CalibrationAction, CalibrationCommand, CalibrationResult, Decoder, Encoder, Error,
+    FINGERS, Fault, FaultCode, FaultFlags, JOINTS_PER_FINGER, JointCommand, Message, MessageKind,
+    Mode, PROFILE_DURATION_UNIT_MS, PotSamples, ProfileCommand, Status,
 };
 
 /// An outbox capacity that no step of the current modes can exceed.
-pub const RECOMMENDED_OUTBOX: usize = 16;
+pub const RECOMMENDED_OUTBOX: usize = 32;
 
 /// Settings fixed at start-up.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,6 +81,10 @@ pub struct ControllerConfig {
     pub initial_mode: Mode,
     /// The wrap-model hand of [`Mode::Profile`]; `None` refuses profiles.
     pub hand: Option<WrapHandModel<f32>>,
+    /// The calibration jig's second pose.
+    pub jig: Jig,
+    /// Limits of the per-channel plausibility checks.
+    pub limits: PlausibilityLimits,
 }
 
 impl Default for ControllerConfig {
@@ -90,6 +100,8 @@ impl Default for ControllerConfig {
             max_counter_delta: 3,
             initial_mode: Mode::Exoskeleton,
             hand: WrapHandModel::case_study().ok(),
+            jig: Jig::DEFAULT,
+            limits: PlausibilityLimits::DEFAULT,
         }
     }
 }
@@ -136,6 +148,11 @@ pub struct Controller {
     statistics: Statistics,
     profiles: [Option<ActiveProfile>; FINGERS],
     next_profile_at: Instant,
+    calibrator: TwoPoseCalibrator,
+    plausibility: PlausibilityMonitor,
+    channel_faults: [Option<ChannelFault>; CHANNELS],
+    last_good: [Option<JointAngle>; CHANNELS],
+    pending_save: Option<CalibrationRecord>,
 }
 
 impl Controller {
@@ -156,6 +173,11 @@ impl Controller {
             reported_codes: 0,
             profiles: [None; FINGERS],
             next_profile_at: Instant::ZERO,
+            calibrator: TwoPoseCalibrator::new(),
+            plausibility: PlausibilityMonitor::new(),
+            channel_faults: [None; CHANNELS],
+            last_good: [None; CHANNELS],
+            pending_save: None,
             statistics: Statistics {
                 frames_received: 0,
                 frames_rejected: 0,
@@ -177,14 +199,33 @@ impl Controller {
         self.measured.as_ref()
     }
 
-    /// Active faults: the stale condition plus those seen since the last
-    /// heartbeat.
-    pub const fn faults(&self) -> FaultFlags {
+    /// Active faults: the stale and channel conditions plus those seen
+    /// since the last heartbeat.
+    pub fn faults(&self) -> FaultFlags {
+        let mut flags = self.reported;
         if self.stale {
-            self.reported.union(FaultFlags::INPUT_STALE)
-        } else {
-            self.reported
+            flags = flags.union(FaultFlags::INPUT_STALE);
         }
+        if self.channel_faults.iter().any(Option::is_some) {
+            flags = flags.union(FaultFlags::CHANNEL);
+        }
+        flags
+    }
+
+    /// The calibration in use.
+    pub const fn calibration(&self) -> &Calibration {
+        &self.config.calibration
+    }
+
+    /// Each channel's plausibility fault in the last sample.
+    pub const fn channel_faults(&self) -> &[Option<ChannelFault>; CHANNELS] {
+        &self.channel_faults
+    }
+
+    /// The record a `Save` command asked to write, once: the caller owns the
+    /// store ([`crate::acquisition::CalibrationStore`]) and writes it.
+    pub fn take_pending_save(&mut self) -> Option<CalibrationRecord> {
+        self.pending_save.take()
     }
 
     /// Counters since start.
@@ -226,8 +267,12 @@ impl Controller {
                 }
                 Message::ModeCommand(command) => self.select_mode(now, command.mode, outbox),
                 Message::ProfileCommand(command) => self.start_profile(now, &command, outbox),
+                Message::CalibrationCommand(command) => self.calibration_step(&command, outbox),
                 // Another node's output: not addressed to this controller.
-                Message::JointCommand(_) | Message::Status(_) | Message::Fault(_) => {
+                Message::JointCommand(_)
+                | Message::Status(_)
+                | Message::Fault(_)
+                | Message::CalibrationResult(_) => {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 }
             },
@@ -387,7 +432,70 @@ impl Controller {
         let Some(counts) = self.assembler.insert(counter, samples) else {
             return;
         };
-        let posture = self.config.calibration.posture(&counts);
+        if let Some(done) = self.calibrator.feed(&counts, &self.config.jig) {
+            self.finish_capture(done, outbox);
+        }
+        let angles = self.config.calibration.posture(&counts).channels();
+        let faults = self
+            .plausibility
+            .check(&counts, &angles, &self.config.limits);
+        let mut used = angles;
+        let mut held = [false; FINGERS];
+        let mut usable = [true; FINGERS];
+        let mut onsets = [None; CHANNELS];
+        let mut previous_faults = self.channel_faults;
+        let mut last_good = self.last_good;
+        for (channel, ((angle, fault), ((previous, good), onset))) in (0u8..).zip(
+            used.iter_mut().zip(faults).zip(
+                previous_faults
+                    .iter_mut()
+                    .zip(last_good.iter_mut())
+                    .zip(onsets.iter_mut()),
+            ),
+        ) {
+            let finger = usize::from(channel) / JOINTS_PER_FINGER;
+            match fault {
+                None => *good = Some(*angle),
+                Some(kind) => {
+                    // Never used as if it were good: the last good angle, or
+                    // no command for the finger until there is one.
+                    match *good {
+                        Some(last) => *angle = last,
+                        None => {
+                            if let Some(u) = usable.get_mut(finger) {
+                                *u = false;
+                            }
+                        }
+                    }
+                    if let Some(h) = held.get_mut(finger) {
+                        *h = true;
+                    }
+                    if *previous != Some(kind) {
+                        *onset = Some(kind);
+                    }
+                }
+            }
+            *previous = fault;
+        }
+        self.channel_faults = previous_faults;
+        self.last_good = last_good;
+        for (channel, onset) in (0u8..).zip(onsets) {
+            let Some(kind) = onset else { continue };
+            let code = match kind {
+                ChannelFault::WiperOpenOrShorted => FaultCode::SensorOpenOrShorted,
+                ChannelFault::OutOfRange => FaultCode::SensorOutOfRange,
+                ChannelFault::Stuck => FaultCode::SensorStuck,
+            };
+            // The heartbeat carries the new condition in this same step.
+            self.next_heartbeat_at = Some(now);
+            self.send_fault(
+                code,
+                channel,
+                MessageKind::PotSamples(channel / 4).can_id(),
+                outbox,
+            );
+        }
+        let posture = Posture::from_channels(used);
         self.measured = Some(posture);
         self.last_sample_at = Some(now);
         self.statistics.samples_accepted = self.statistics.samples_accepted.wrapping_add(1);
@@ -395,7 +503,19 @@ impl Controller {
             self.stale = false;
             self.send_fault(FaultCode::ErrorReset, 0, 0, outbox);
         }
-        self.command(&posture, false, outbox);
+        if self.mode != Mode::Exoskeleton {
+            return;
+        }
+        for (finger, angles) in (0u8..).zip(posture.angles.iter()).take(FINGERS) {
+            let index = usize::from(finger);
+            if !usable.get(index).copied().unwrap_or(false) {
+                continue;
+            }
+            let held = held.get(index).copied().unwrap_or(true);
+            if let Some(command) = JointCommand::from_angles(finger, held, *angles) {
+                self.send(&command.into(), outbox);
+            }
+        }
     }
 
     fn command<const N: usize>(&mut self, posture: &Posture, held: bool, outbox: &mut Outbox<N>) {
@@ -406,6 +526,67 @@ impl Controller {
             if let Some(command) = JointCommand::from_angles(finger, held, *angles) {
                 self.send(&command.into(), outbox);
             }
+        }
+    }
+
+    fn calibration_step<const N: usize>(
+        &mut self,
+        command: &CalibrationCommand,
+        outbox: &mut Outbox<N>,
+    ) {
+        match command.action {
+            CalibrationAction::CaptureZero => self.calibrator.capture_zero(command.samples),
+            CalibrationAction::CaptureJig => self.calibrator.capture_jig(command.samples),
+            CalibrationAction::Save => {
+                self.pending_save = Some(CalibrationRecord {
+                    calibration: self.config.calibration,
+                });
+            }
+            CalibrationAction::RestoreNominal => {
+                self.config.calibration = Calibration::NOMINAL;
+                self.report_calibration(outbox);
+            }
+        }
+    }
+
+    fn finish_capture<const N: usize>(&mut self, done: CaptureDone, outbox: &mut Outbox<N>) {
+        match done {
+            CaptureDone::Zero => {}
+            CaptureDone::Calibrated(Ok(calibration)) => {
+                self.config.calibration = calibration;
+                self.report_calibration(outbox);
+            }
+            CaptureDone::Calibrated(Err(failure)) => {
+                let detail = match failure {
+                    CalibrationFailure::NoZeroPose => 0xFF,
+                    CalibrationFailure::NoTravel { channel }
+                    | CalibrationFailure::InvalidGain { channel } => channel,
+                };
+                self.reported = self.reported.union(FaultFlags::CALIBRATION);
+                self.send_fault(
+                    FaultCode::CalibrationFailed,
+                    detail,
+                    MessageKind::CalibrationCommand.can_id(),
+                    outbox,
+                );
+            }
+        }
+    }
+
+    /// One [`CalibrationResult`] per channel.
+    fn report_calibration<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
+        let channels = self.config.calibration.channels;
+        for (channel, c) in (0u8..).zip(channels) {
+            let gain = u32::try_from(c.gain_q16()).unwrap_or(0);
+            let result = CalibrationResult {
+                channel,
+                applied: true,
+                inverted: c.inverted(),
+                saturated: gain > 0x00FF_FFFF,
+                offset_counts: c.offset_counts(),
+                gain_q16: gain.min(0x00FF_FFFF),
+            };
+            self.send(&result.into(), outbox);
         }
     }
 
@@ -454,6 +635,10 @@ impl Controller {
     /// Encodes and queues `message`; false when the outbox was full.
     fn send<const N: usize>(&mut self, message: &Message, outbox: &mut Outbox<N>) -> bool {
         let frame = self.encoder.encode(message);
+        self.push(frame, outbox)
+    }
+
+    fn push<const N: usize>(&mut self, frame: CanFrame, outbox: &mut Outbox<N>) -> bool {
         match outbox.push(frame) {
             Ok(()) => {
                 self.statistics.frames_sent = self.statistics.frames_sent.wrapping_add(1);

@@ -64,7 +64,7 @@ fn a_complete_sample_becomes_four_joint_commands() {
     let mut bench = Bench::new();
     let mut counts = [2048u16; 16];
     counts[5] = 2048 + 1024; // finger 1, joint 1: +75 degrees
-    counts[15] = 2048 - 2048; // finger 3, joint 3: -150 degrees
+    counts[15] = 2048 - 512; // finger 3, joint 3: -37.5 degrees
     let frames = bench.sample_frames(counts);
     let out = bench.step(0, &frames);
     let commands: [JointCommand; 4] = {
@@ -73,7 +73,7 @@ fn a_complete_sample_becomes_four_joint_commands() {
     };
     assert_eq!(commands.map(|c| c.finger()), [0, 1, 2, 3]);
     assert_eq!(commands[1].decidegrees(), [0, 750, 0, 0]);
-    assert_eq!(commands[3].decidegrees(), [0, 0, 0, -1500]);
+    assert_eq!(commands[3].decidegrees(), [0, 0, 0, -375]);
     assert!(commands.iter().all(|c| !c.held()));
     assert_eq!(faults(&out).count(), 0);
     let heartbeat = status(&out).unwrap();

@@ -24,6 +24,10 @@ pub enum MessageKind {
     ModeCommand,
     /// A radius profile for one finger, `0x0A1`.
     ProfileCommand,
+    /// A calibration step, `0x0A2`.
+    CalibrationCommand,
+    /// One channel's calibration, `0x310`.
+    CalibrationResult,
     /// Potentiometer counts of channels `4g..4g+4`, `0x110 + g`, g in 0..4.
     PotSamples(u8),
     /// Joint angles of finger f, `0x200 + f`, f in 0..4 (0 is the thumb).
@@ -34,7 +38,7 @@ pub enum MessageKind {
 
 impl MessageKind {
     /// Number of message kinds (counting each group and finger).
-    pub const COUNT: usize = 4 + POT_FRAMES + FINGERS;
+    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS;
 
     /// Every kind, in [`MessageKind::index`] order.
     pub const ALL: [MessageKind; Self::COUNT] = [
@@ -42,6 +46,8 @@ impl MessageKind {
         MessageKind::ModeCommand,
         MessageKind::Status,
         MessageKind::ProfileCommand,
+        MessageKind::CalibrationCommand,
+        MessageKind::CalibrationResult,
         MessageKind::PotSamples(0),
         MessageKind::PotSamples(1),
         MessageKind::PotSamples(2),
@@ -58,6 +64,8 @@ impl MessageKind {
             0x081 => Some(MessageKind::Fault),
             0x0A0 => Some(MessageKind::ModeCommand),
             0x0A1 => Some(MessageKind::ProfileCommand),
+            0x0A2 => Some(MessageKind::CalibrationCommand),
+            0x310 => Some(MessageKind::CalibrationResult),
             0x110..=0x113 => Some(MessageKind::PotSamples((id - 0x110) as u8)),
             0x200..=0x203 => Some(MessageKind::JointCommand((id - 0x200) as u8)),
             0x300 => Some(MessageKind::Status),
@@ -71,6 +79,8 @@ impl MessageKind {
             MessageKind::Fault => 0x081,
             MessageKind::ModeCommand => 0x0A0,
             MessageKind::ProfileCommand => 0x0A1,
+            MessageKind::CalibrationCommand => 0x0A2,
+            MessageKind::CalibrationResult => 0x310,
             MessageKind::PotSamples(group) => 0x110 + (group % 4) as u16,
             MessageKind::JointCommand(finger) => 0x200 + (finger % 4) as u16,
             MessageKind::Status => 0x300,
@@ -93,6 +103,8 @@ impl MessageKind {
             MessageKind::ModeCommand => 0x02,
             MessageKind::Status => 0x03,
             MessageKind::ProfileCommand => 0x04,
+            MessageKind::CalibrationCommand => 0x05,
+            MessageKind::CalibrationResult => 0x06,
             MessageKind::PotSamples(group) => 0x10 + group % 4,
             MessageKind::JointCommand(finger) => 0x20 + finger % 4,
         };
@@ -106,20 +118,24 @@ impl MessageKind {
             MessageKind::ModeCommand => 1,
             MessageKind::Status => 2,
             MessageKind::ProfileCommand => 3,
-            MessageKind::PotSamples(group) => 4 + (group % 4) as usize,
-            MessageKind::JointCommand(finger) => 8 + (finger % 4) as usize,
+            MessageKind::CalibrationCommand => 4,
+            MessageKind::CalibrationResult => 5,
+            MessageKind::PotSamples(group) => 6 + (group % 4) as usize,
+            MessageKind::JointCommand(finger) => 10 + (finger % 4) as usize,
         }
     }
 
     /// Who sends it.
     pub const fn direction(self) -> Direction {
         match self {
-            MessageKind::ModeCommand | MessageKind::ProfileCommand | MessageKind::PotSamples(_) => {
-                Direction::ToController
-            }
-            MessageKind::Fault | MessageKind::JointCommand(_) | MessageKind::Status => {
-                Direction::FromController
-            }
+            MessageKind::ModeCommand
+            | MessageKind::ProfileCommand
+            | MessageKind::CalibrationCommand
+            | MessageKind::PotSamples(_) => Direction::ToController,
+            MessageKind::Fault
+            | MessageKind::JointCommand(_)
+            | MessageKind::Status
+            | MessageKind::CalibrationResult => Direction::FromController,
         }
     }
 

@@ -20,6 +20,12 @@ pub enum Field {
     ProfileShape,
     /// A radius of a profile command (0.1 mm).
     Radius,
+    /// The action of a calibration command.
+    CalibrationAction,
+    /// A sample count of zero.
+    Samples,
+    /// A channel number above 15.
+    Channel,
 }
 
 /// Why a frame was not accepted. Every variant names the identifier.

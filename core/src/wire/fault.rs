@@ -22,8 +22,13 @@ impl FaultFlags {
     pub const TX_OVERFLOW: FaultFlags = FaultFlags(1 << 4);
     /// A command was refused (e.g. a profile outside the valid R interval).
     pub const COMMAND_REJECTED: FaultFlags = FaultFlags(1 << 5);
+    /// A potentiometer channel is implausible (condition: set while it
+    /// lasts); its joint is held at its last good angle.
+    pub const CHANNEL: FaultFlags = FaultFlags(1 << 6);
+    /// A calibration step failed since the previous heartbeat.
+    pub const CALIBRATION: FaultFlags = FaultFlags(1 << 7);
     /// Every defined flag.
-    pub const ALL: FaultFlags = FaultFlags(0x3F);
+    pub const ALL: FaultFlags = FaultFlags(0xFF);
 
     /// `None` when an undefined bit is set.
     pub const fn from_bits(bits: u16) -> Option<Self> {
@@ -84,11 +89,19 @@ pub enum FaultCode {
     ReservedBits = 0x8244,
     /// A valid frame asked for something the controller cannot do.
     CommandRejected = 0x8250,
+    /// A potentiometer wiper reads at a rail: open or shorted (detail: channel).
+    SensorOpenOrShorted = 0x5010,
+    /// A calibrated angle outside its joint's range (detail: channel).
+    SensorOutOfRange = 0x5020,
+    /// A channel stuck on one code (detail: channel).
+    SensorStuck = 0x5030,
+    /// A two-pose calibration failed (detail: channel, 0xFF: no zero pose).
+    CalibrationFailed = 0x6300,
 }
 
 impl FaultCode {
     /// Every code.
-    pub const ALL: [FaultCode; 9] = [
+    pub const ALL: [FaultCode; 13] = [
         FaultCode::ErrorReset,
         FaultCode::TxOverflow,
         FaultCode::InputTimeout,
@@ -98,6 +111,10 @@ impl FaultCode {
         FaultCode::ValueOutOfRange,
         FaultCode::ReservedBits,
         FaultCode::CommandRejected,
+        FaultCode::SensorOpenOrShorted,
+        FaultCode::SensorOutOfRange,
+        FaultCode::SensorStuck,
+        FaultCode::CalibrationFailed,
     ];
 
     /// Position in [`FaultCode::ALL`].
@@ -112,6 +129,10 @@ impl FaultCode {
             FaultCode::ValueOutOfRange => 6,
             FaultCode::ReservedBits => 7,
             FaultCode::CommandRejected => 8,
+            FaultCode::SensorOpenOrShorted => 9,
+            FaultCode::SensorOutOfRange => 10,
+            FaultCode::SensorStuck => 11,
+            FaultCode::CalibrationFailed => 12,
         }
     }
 
@@ -137,6 +158,10 @@ impl FaultCode {
             FaultCode::ValueOutOfRange => "value-out-of-range",
             FaultCode::ReservedBits => "reserved-bits",
             FaultCode::CommandRejected => "command-rejected",
+            FaultCode::SensorOpenOrShorted => "sensor-open-or-shorted",
+            FaultCode::SensorOutOfRange => "sensor-out-of-range",
+            FaultCode::SensorStuck => "sensor-stuck",
+            FaultCode::CalibrationFailed => "calibration-failed",
         }
     }
 
@@ -146,6 +171,10 @@ impl FaultCode {
             FaultCode::ErrorReset => FaultFlags::NONE,
             FaultCode::TxOverflow => FaultFlags::TX_OVERFLOW,
             FaultCode::CommandRejected => FaultFlags::COMMAND_REJECTED,
+            FaultCode::SensorOpenOrShorted
+            | FaultCode::SensorOutOfRange
+            | FaultCode::SensorStuck => FaultFlags::CHANNEL,
+            FaultCode::CalibrationFailed => FaultFlags::CALIBRATION,
             FaultCode::InputTimeout => FaultFlags::INPUT_STALE,
             FaultCode::CrcError => FaultFlags::CRC,
             FaultCode::SequenceError => FaultFlags::SEQUENCE,
@@ -211,6 +240,6 @@ mod tests {
             assert_eq!(FaultCode::from_code(code.code()), Some(*code));
         }
         assert_eq!(FaultCode::from_code(0x1234), None);
-        assert_eq!(FaultFlags::from_bits(0x40), None);
+        assert_eq!(FaultFlags::from_bits(0x100), None);
     }
 }

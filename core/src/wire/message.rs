@@ -1,8 +1,8 @@
 //! Any handctl message: stateless `parse` and `emit`.
 
 use super::{
-    E2ePayload, Error, Fault, JointCommand, MessageKind, ModeCommand, PotSamples, ProfileCommand,
-    Status,
+    CalibrationCommand, CalibrationResult, E2ePayload, Error, Fault, JointCommand, MessageKind,
+    ModeCommand, PotSamples, ProfileCommand, Status,
 };
 use crate::CanFrame;
 use crate::e2e::AliveCounter;
@@ -16,6 +16,10 @@ pub enum Message {
     ModeCommand(ModeCommand),
     /// See [`ProfileCommand`].
     ProfileCommand(ProfileCommand),
+    /// See [`CalibrationCommand`].
+    CalibrationCommand(CalibrationCommand),
+    /// See [`CalibrationResult`].
+    CalibrationResult(CalibrationResult),
     /// See [`PotSamples`].
     PotSamples(PotSamples),
     /// See [`JointCommand`].
@@ -31,6 +35,8 @@ impl Message {
             Message::Fault(_) => MessageKind::Fault,
             Message::ModeCommand(_) => MessageKind::ModeCommand,
             Message::ProfileCommand(_) => MessageKind::ProfileCommand,
+            Message::CalibrationCommand(_) => MessageKind::CalibrationCommand,
+            Message::CalibrationResult(_) => MessageKind::CalibrationResult,
             Message::PotSamples(m) => m.kind(),
             Message::JointCommand(m) => m.kind(),
             Message::Status(_) => MessageKind::Status,
@@ -56,6 +62,12 @@ impl Message {
             MessageKind::ProfileCommand => {
                 Message::ProfileCommand(ProfileCommand::parse(&payload)?)
             }
+            MessageKind::CalibrationCommand => {
+                Message::CalibrationCommand(CalibrationCommand::parse(&payload)?)
+            }
+            MessageKind::CalibrationResult => {
+                Message::CalibrationResult(CalibrationResult::parse(&payload)?)
+            }
             MessageKind::PotSamples(group) => {
                 Message::PotSamples(PotSamples::parse(&payload, group)?)
             }
@@ -73,6 +85,8 @@ impl Message {
             Message::Fault(m) => m.emit(),
             Message::ModeCommand(m) => m.emit(),
             Message::ProfileCommand(m) => m.emit(),
+            Message::CalibrationCommand(m) => m.emit(),
+            Message::CalibrationResult(m) => m.emit(),
             Message::PotSamples(m) => m.emit(),
             Message::JointCommand(m) => m.emit(),
             Message::Status(m) => m.emit(),
@@ -94,6 +108,16 @@ impl From<ModeCommand> for Message {
 impl From<ProfileCommand> for Message {
     fn from(m: ProfileCommand) -> Self {
         Message::ProfileCommand(m)
+    }
+}
+impl From<CalibrationCommand> for Message {
+    fn from(m: CalibrationCommand) -> Self {
+        Message::CalibrationCommand(m)
+    }
+}
+impl From<CalibrationResult> for Message {
+    fn from(m: CalibrationResult) -> Self {
+        Message::CalibrationResult(m)
     }
 }
 impl From<PotSamples> for Message {

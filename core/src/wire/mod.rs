@@ -15,6 +15,7 @@
 //!
 //! [`Encoder`] is the sending side: it keeps one alive counter per message.
 
+mod calibration;
 mod catalog;
 mod decoder;
 mod error;
@@ -27,6 +28,7 @@ mod pot;
 mod profile;
 mod status;
 
+pub use calibration::{CalibrationAction, CalibrationCommand, CalibrationResult};
 pub use catalog::{DATA_ID_HIGH_BYTE, Direction, MessageKind};
 pub use decoder::{Decoded, Decoder, Encoder};
 pub use error::{Error, ErrorKind, Field};

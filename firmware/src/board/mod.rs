@@ -8,6 +8,7 @@
 
 pub mod mps2_an386;
 
+use handctl_core::acquisition::CalibrationStore;
 use handctl_core::{CanFrame, Instant};
 
 /// A hand-controller board.
@@ -20,4 +21,10 @@ pub trait Board {
 
     /// The CAN port.
     fn can(&mut self) -> &mut Self::Can;
+
+    /// Where the calibration record lives across restarts.
+    type Store: CalibrationStore;
+
+    /// The calibration store.
+    fn store(&mut self) -> &mut Self::Store;
 }

@@ -8,6 +8,7 @@
 use super::Board;
 use cortex_m::peripheral::SYST;
 use cortex_m::peripheral::syst::SystClkSource;
+use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
 use handctl_core::slcan::{self, DeviceLink};
 use handctl_core::{CanFrame, Instant};
 
@@ -16,10 +17,11 @@ const CORE_CLOCK_HZ: u64 = 25_000_000;
 const SYSTICK_RELOAD: u32 = 0x00FF_FFFF;
 const TICKS_PER_MICROSECOND: u64 = CORE_CLOCK_HZ / 1_000_000;
 
-/// The board: clock and SLCAN-over-UART CAN port.
+/// The board: clock, SLCAN-over-UART CAN port, retained-RAM store.
 pub struct Mps2An386 {
     clock: SysTickClock,
     can: SlcanUart,
+    store: RetainedRam,
 }
 
 impl Mps2An386 {
@@ -28,6 +30,7 @@ impl Mps2An386 {
         Mps2An386 {
             clock: SysTickClock::new(syst),
             can: SlcanUart::new(CmsdkUart::UART0),
+            store: RetainedRam,
         }
     }
 }
@@ -41,6 +44,47 @@ impl Board for Mps2An386 {
 
     fn can(&mut self) -> &mut SlcanUart {
         &mut self.can
+    }
+
+    type Store = RetainedRam;
+
+    fn store(&mut self) -> &mut RetainedRam {
+        &mut self.store
+    }
+}
+
+/// The calibration record's bytes, in a `.uninit` section that the start-up
+/// code neither loads nor zeroes, so a warm restart keeps them (a flash page
+/// plays this part on a real board). Cold, they hold garbage, which the
+/// record's magic and CRC reject.
+#[unsafe(link_section = ".uninit.handctl_calibration")]
+static mut RETAINED: core::mem::MaybeUninit<[u8; RECORD_LEN]> = core::mem::MaybeUninit::uninit();
+
+/// The store over [`RETAINED`]; only one exists (the board owns it).
+pub struct RetainedRam;
+
+impl CalibrationStore for RetainedRam {
+    type Error = core::convert::Infallible;
+
+    fn load(&mut self, out: &mut [u8; RECORD_LEN]) -> Result<bool, Self::Error> {
+        // SAFETY: the board owns the only `RetainedRam`, so nothing else
+        // accesses the static; a volatile read of plain bytes, whatever they
+        // hold, is what a retained-RAM store is for.
+        *out = unsafe {
+            core::ptr::read_volatile(core::ptr::addr_of!(RETAINED).cast::<[u8; RECORD_LEN]>())
+        };
+        Ok(true)
+    }
+
+    fn save(&mut self, record: &[u8; RECORD_LEN]) -> Result<(), Self::Error> {
+        // SAFETY: as in `load`.
+        unsafe {
+            core::ptr::write_volatile(
+                core::ptr::addr_of_mut!(RETAINED).cast::<[u8; RECORD_LEN]>(),
+                *record,
+            )
+        };
+        Ok(())
     }
 }
 

@@ -1,0 +1,250 @@
+//! The exoskeleton's acquisition path through the controller: two-pose
+//! calibration by command, the record surviving a restart, and every
+//! plausibility fault reported in the same step and never used.
+
+use handctl_core::acquisition::{
+    CalibrationRecord, CalibrationStore, PlausibilityLimits, RECORD_LEN, RamStore,
+};
+use handctl_core::calibration::Calibration;
+use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::wire::{
+    CalibrationAction, CalibrationCommand, Encoder, FaultCode, FaultFlags, Message, PotSamples,
+};
+use handctl_core::{CanFrame, Instant};
+
+struct Rig {
+    controller: Controller,
+    host: Encoder,
+    exoskeleton: Encoder,
+    now_ms: u64,
+}
+
+impl Rig {
+    fn new(config: ControllerConfig) -> Self {
+        Rig {
+            controller: Controller::new(config),
+            host: Encoder::new(),
+            exoskeleton: Encoder::new(),
+            now_ms: 0,
+        }
+    }
+
+    fn step(&mut self, frames: &[CanFrame]) -> Vec<Message> {
+        let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+        self.controller
+            .step(Instant::from_millis(self.now_ms), frames, &mut outbox);
+        self.now_ms += 20;
+        assert_eq!(self.controller.statistics().frames_dropped, 0);
+        outbox
+            .as_slice()
+            .iter()
+            .map(|f| Message::parse(f).unwrap().0)
+            .collect()
+    }
+
+    fn sample(&mut self, counts: [u16; 16]) -> Vec<Message> {
+        let frames: Vec<CanFrame> = (0..4)
+            .map(|g| {
+                let group: [u16; 4] = core::array::from_fn(|i| counts[4 * g + i]);
+                self.exoskeleton
+                    .encode(&PotSamples::new(g as u8, group).unwrap().into())
+            })
+            .collect();
+        self.step(&frames)
+    }
+
+    fn command(&mut self, action: CalibrationAction, samples: u8) -> Vec<Message> {
+        let frame = self
+            .host
+            .encode(&CalibrationCommand { action, samples }.into());
+        self.step(&[frame])
+    }
+}
+
+fn faults(messages: &[Message]) -> Vec<(FaultCode, u8)> {
+    messages
+        .iter()
+        .filter_map(|m| match m {
+            Message::Fault(f) => Some((f.code, f.detail)),
+            _ => None,
+        })
+        .collect()
+}
+
+fn status_flags(messages: &[Message]) -> Option<FaultFlags> {
+    messages.iter().find_map(|m| match m {
+        Message::Status(s) => Some(s.faults),
+        _ => None,
+    })
+}
+
+/// A sensor with offset 1200 + 20 c counts and 90 mdeg/count, channel 7
+/// inverted; `noise` alternates +-1 count.
+fn counts_for(angle_mdeg: f64, k: u32) -> [u16; 16] {
+    core::array::from_fn(|c| {
+        let sign = if c == 7 { -1.0 } else { 1.0 };
+        let noise = if (k + c as u32).is_multiple_of(2) { 0.5 } else { -0.5 };
+        (1200.0 + 20.0 * c as f64 + sign * angle_mdeg / 90.0 + noise).round() as u16
+    })
+}
+
+#[test]
+fn two_pose_calibration_by_command_and_survival_across_a_restart() {
+    let mut rig = Rig::new(ControllerConfig::default());
+    rig.command(CalibrationAction::CaptureZero, 8);
+    for k in 0..8 {
+        rig.sample(counts_for(0.0, k));
+    }
+    rig.command(CalibrationAction::CaptureJig, 8);
+    let mut results = Vec::new();
+    for k in 0..8 {
+        let out = rig.sample(counts_for(30_000.0, k));
+        results.extend(out.iter().filter_map(|m| match m {
+            Message::CalibrationResult(r) => Some(*r),
+            _ => None,
+        }));
+    }
+    assert_eq!(results.len(), 16, "one result per channel");
+    assert!(results.iter().all(|r| r.applied));
+    assert!(results[7].inverted && !results[6].inverted);
+    // 90 mdeg/count is 5 898 240 in Q16.16; the noise averages out.
+    for r in &results {
+        assert!(
+            (f64::from(r.gain_q16) / 65536.0 - 90.0).abs() < 0.5,
+            "{r:?}"
+        );
+        // The +-1 count noise averages to half a count: the offset rounds either way.
+        assert!(
+            r.offset_counts.abs_diff(1200 + 20 * u16::from(r.channel)) <= 1,
+            "{r:?}"
+        );
+    }
+    // The new calibration reads the jig pose as 30 degrees.
+    let out = rig.sample(counts_for(30_000.0, 0));
+    for m in &out {
+        if let Message::JointCommand(j) = m {
+            for d in j.decidegrees() {
+                assert!((i32::from(d) - 300).abs() <= 1, "{j:?}");
+            }
+        }
+    }
+    // Save, restart from the store, same calibration.
+    rig.command(CalibrationAction::Save, 1);
+    let record = rig
+        .controller
+        .take_pending_save()
+        .expect("a save was asked");
+    let mut store = RamStore::new();
+    store.save(&record.emit()).unwrap();
+    let mut bytes = [0u8; RECORD_LEN];
+    assert!(store.load(&mut bytes).unwrap());
+    let loaded = CalibrationRecord::parse(&bytes).unwrap();
+    let restarted = Controller::new(ControllerConfig {
+        calibration: loaded.calibration,
+        ..ControllerConfig::default()
+    });
+    assert_eq!(restarted.calibration(), rig.controller.calibration());
+    // A corrupt store is refused, and the controller would boot nominal.
+    store.bytes_mut()[40] ^= 1;
+    store.load(&mut bytes).unwrap();
+    assert!(CalibrationRecord::parse(&bytes).is_err());
+    // Restore nominal reports sixteen results too.
+    let out = rig.command(CalibrationAction::RestoreNominal, 1);
+    assert_eq!(
+        out.iter()
+            .filter(|m| matches!(m, Message::CalibrationResult(_)))
+            .count(),
+        16
+    );
+    assert_eq!(*rig.controller.calibration(), Calibration::NOMINAL);
+}
+
+#[test]
+fn a_channel_that_does_not_move_fails_the_calibration() {
+    let mut rig = Rig::new(ControllerConfig::default());
+    rig.command(CalibrationAction::CaptureZero, 1);
+    rig.sample(counts_for(0.0, 0));
+    rig.command(CalibrationAction::CaptureJig, 1);
+    let mut pose = counts_for(30_000.0, 0);
+    pose[9] = counts_for(0.0, 0)[9];
+    let out = rig.sample(pose);
+    assert!(
+        faults(&out).contains(&(FaultCode::CalibrationFailed, 9)),
+        "{out:?}"
+    );
+    assert_eq!(
+        *rig.controller.calibration(),
+        Calibration::NOMINAL,
+        "nothing applied"
+    );
+}
+
+#[test]
+fn every_plausibility_fault_is_reported_at_once_and_never_used() {
+    let limits = PlausibilityLimits {
+        stuck_samples: 5,
+        ..PlausibilityLimits::DEFAULT
+    };
+    let mut rig = Rig::new(ControllerConfig {
+        limits,
+        ..ControllerConfig::default()
+    });
+    let moving = |k: u16| -> [u16; 16] { core::array::from_fn(|c| 2048 + (k + c as u16) % 3) };
+    for k in 0..3 {
+        let out = rig.sample(moving(k));
+        assert!(faults(&out).is_empty(), "{out:?}");
+    }
+    let good = rig.controller.measured_posture().unwrap().channels();
+
+    // Open wiper on channel 2, far out of range on channel 5: both in this step.
+    let mut bad = moving(3);
+    bad[2] = 2;
+    bad[5] = 4000; // +142 degrees at the nominal calibration, above 135
+    let out = rig.sample(bad);
+    let reported = faults(&out);
+    assert!(
+        reported.contains(&(FaultCode::SensorOpenOrShorted, 2)),
+        "{reported:?}"
+    );
+    assert!(
+        reported.contains(&(FaultCode::SensorOutOfRange, 5)),
+        "{reported:?}"
+    );
+    assert!(
+        status_flags(&out).unwrap().contains(FaultFlags::CHANNEL),
+        "status in the same step"
+    );
+    for m in &out {
+        if let Message::JointCommand(j) = m {
+            match j.finger() {
+                0 => {
+                    assert!(j.held());
+                    assert_eq!(
+                        j.decidegrees()[2],
+                        good[2].to_wire_decidegrees(),
+                        "last good angle"
+                    );
+                }
+                1 => {
+                    assert!(j.held());
+                    assert_eq!(j.decidegrees()[1], good[5].to_wire_decidegrees());
+                }
+                _ => assert!(!j.held()),
+            }
+        }
+    }
+
+    // Channel 11 stuck: same code for 5 samples while the others move.
+    let mut stuck_seen = false;
+    for k in 4..12 {
+        let mut counts = moving(k);
+        counts[11] = 2100;
+        stuck_seen |= faults(&rig.sample(counts)).contains(&(FaultCode::SensorStuck, 11));
+    }
+    assert!(stuck_seen);
+    // All good again: the condition clears.
+    let out = rig.sample(moving(13));
+    let out2 = rig.sample(moving(14));
+    assert!(rig.controller.channel_faults().iter().all(Option::is_none));
+    assert!(faults(&out).is_empty() && faults(&out2).is_empty());
+}
