@@ -56,6 +56,7 @@ pub mod controller;
 pub mod e2e;
 pub mod frame;
 pub mod joint_model;
+pub mod kinematics;
 pub mod posture;
 pub mod real;
 pub mod slcan;

@@ -12,6 +12,7 @@ pub mod candump;
 pub mod circles_file;
 pub mod config;
 pub mod hand;
+pub mod lms_hand;
 pub mod operator;
 pub mod plot;
 pub mod profile_run;

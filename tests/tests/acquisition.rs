@@ -83,7 +83,11 @@ fn status_flags(messages: &[Message]) -> Option<FaultFlags> {
 fn counts_for(angle_mdeg: f64, k: u32) -> [u16; 16] {
     core::array::from_fn(|c| {
         let sign = if c == 7 { -1.0 } else { 1.0 };
-        let noise = if (k + c as u32).is_multiple_of(2) { 0.5 } else { -0.5 };
+        let noise = if (k + c as u32).is_multiple_of(2) {
+            0.5
+        } else {
+            -0.5
+        };
         (1200.0 + 20.0 * c as f64 + sign * angle_mdeg / 90.0 + noise).round() as u16
     })
 }

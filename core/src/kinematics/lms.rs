@@ -1,0 +1,197 @@
+//! One finger of the LMS hand, in the palm frame `P`.
+//!
+//! **Fingers** (flexion, abduction, flexion, flexion): the appendix's
+//! `^P A_T`, with entry (1,2) corrected to `-C0 S1` (printed `-S0 S1`, which
+//! is not a rotation; notes.md), factors as
+//! `A_T = R_y(q0) R_z(q1) R_y(q2 + q3)`: the first and the two distal joints
+//! flex about `y`, the second abducts about the once-rotated `z`.
+//! **Thumb** (abduction first): `A_T = R_x(q0) R_z(q1 + q2 + q3)`.
+//! A finger's base is turned by `gamma` about `z` (`A_gamma`), so the
+//! orientation in the palm frame is `A_gamma A_T`.
+//!
+//! The phalanges lie along each frame's `x` axis: the fingertip frame's
+//! origin is `O_F + A_gamma R_0 (L1 x + R_2 (L2 x + R_3 L3 x))` with the
+//! chain's rotations `R_k` (the abduction sits at the first joint).
+//!
+//! The rotational Jacobian follows from the same chain: column `k` is joint
+//! `k`'s axis in the palm frame (`omega = sum q_k' axis_k`). For a finger
+//! `(y, R_y(q0) z, R_y(q0) R_z(q1) y, same)`, i.e.
+//!
+//! ```text
+//! J_w = [ 0   S0  -C0 S1  -C0 S1 ]
+//!       [ 1   0    C1      C1    ]
+//!       [ 0   C0   S0 S1   S0 S1 ]
+//! ```
+//!
+//! and for the thumb `(x, R_x(q0) z, same, same)`. The printed `J_w` has the
+//! same axis directions with their components permuted (it belongs to a
+//! chain that flexes about `z`); it does not match the printed `A_T`.
+
+use crate::real::Real;
+use nalgebra::{Matrix3, Matrix3x4, Vector3};
+
+/// Which chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FingerKind {
+    /// Flexion, abduction, flexion, flexion.
+    Finger,
+    /// Abduction, then three flexions.
+    Thumb,
+}
+
+/// Geometry of one finger.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerGeometry<T: Real> {
+    /// The chain.
+    pub kind: FingerKind,
+    /// The first joint's position in the palm frame.
+    pub base: Vector3<T>,
+    /// Rotation of the base about the palm's `z`, radians.
+    pub gamma: T,
+    /// Phalanx lengths.
+    pub lengths: [T; 3],
+    /// Radius of the hemispherical fingertip.
+    pub fingertip_radius: T,
+}
+
+fn rx<T: Real>(a: T) -> Matrix3<T> {
+    let (s, c) = a.sin_cos();
+    let (o, z) = (T::one(), T::zero());
+    Matrix3::new(o, z, z, z, c, -s, z, s, c)
+}
+
+fn ry<T: Real>(a: T) -> Matrix3<T> {
+    let (s, c) = a.sin_cos();
+    let (o, z) = (T::one(), T::zero());
+    Matrix3::new(c, z, s, z, o, z, -s, z, c)
+}
+
+fn rz<T: Real>(a: T) -> Matrix3<T> {
+    let (s, c) = a.sin_cos();
+    let (o, z) = (T::one(), T::zero());
+    Matrix3::new(c, -s, z, s, c, z, z, z, o)
+}
+
+impl<T: Real> FingerGeometry<T> {
+    /// `A_gamma`.
+    pub fn base_rotation(&self) -> Matrix3<T> {
+        rz(self.gamma)
+    }
+
+    /// `A_T` in the finger's base frame: the appendix's matrix (corrected).
+    pub fn orientation_in_base(&self, q: [T; 4]) -> Matrix3<T> {
+        let [q0, q1, q2, q3] = q;
+        match self.kind {
+            FingerKind::Finger => ry(q0) * rz(q1) * ry(q2 + q3),
+            FingerKind::Thumb => rx(q0) * rz(q1 + q2 + q3),
+        }
+    }
+
+    /// `^P A_T = A_gamma A_T`.
+    pub fn orientation(&self, q: [T; 4]) -> Matrix3<T> {
+        self.base_rotation() * self.orientation_in_base(q)
+    }
+
+    /// The appendix's finger matrix written out entry by entry (with the
+    /// correction), for comparison with [`FingerGeometry::orientation_in_base`].
+    pub fn printed_finger_orientation(q: [T; 4]) -> Matrix3<T> {
+        let [q0, q1, q2, q3] = q;
+        let (s0, c0) = q0.sin_cos();
+        let (s1, c1) = q1.sin_cos();
+        let (s23, c23) = (q2 + q3).sin_cos();
+        Matrix3::new(
+            c0 * c1 * c23 - s0 * s23,
+            -c0 * s1,
+            c0 * c1 * s23 + s0 * c23,
+            s1 * c23,
+            c1,
+            s1 * s23,
+            -s0 * c1 * c23 - c0 * s23,
+            s0 * s1,
+            -s0 * c1 * s23 + c0 * c23,
+        )
+    }
+
+    /// The fingertip frame's origin `O_T` in the palm frame.
+    pub fn fingertip_origin(&self, q: [T; 4]) -> Vector3<T> {
+        let [q0, q1, q2, q3] = q;
+        let [l1, l2, l3] = self.lengths;
+        let x = |l: T| Vector3::new(l, T::zero(), T::zero());
+        let local = match self.kind {
+            FingerKind::Finger => ry(q0) * rz(q1) * (x(l1) + ry(q2) * (x(l2) + ry(q3) * x(l3))),
+            FingerKind::Thumb => rx(q0) * rz(q1) * (x(l1) + rz(q2) * (x(l2) + rz(q3) * x(l3))),
+        };
+        self.base + self.base_rotation() * local
+    }
+
+    /// `^P J_w = A_gamma J_w`: column `k` is joint `k`'s axis.
+    pub fn rotational_jacobian(&self, q: [T; 4]) -> Matrix3x4<T> {
+        let [q0, q1, ..] = q;
+        let (e_x, e_y, e_z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        let columns = match self.kind {
+            FingerKind::Finger => {
+                let abduction = ry(q0) * e_z;
+                let flexion = ry(q0) * rz(q1) * e_y;
+                [e_y, abduction, flexion, flexion]
+            }
+            FingerKind::Thumb => {
+                let flexion = rx(q0) * e_z;
+                [e_x, flexion, flexion, flexion]
+            }
+        };
+        let [c0, c1, c2, c3] = columns.map(|c| self.base_rotation() * c);
+        Matrix3x4::from_columns(&[c0, c1, c2, c3])
+    }
+
+    /// The contact point and normal on the hemispherical fingertip at
+    /// latitude `alpha` and longitude `beta` (appendix, frame T), in the palm
+    /// frame: `O_T + A r (Ca Cb, Ca Sb, Sa)` and `A (Ca Cb, Ca Sb, Sa)`.
+    pub fn contact(&self, q: [T; 4], alpha: T, beta: T) -> (Vector3<T>, Vector3<T>) {
+        let (sa, ca) = alpha.sin_cos();
+        let (sb, cb) = beta.sin_cos();
+        let normal_t = Vector3::new(ca * cb, ca * sb, sa);
+        let a = self.orientation(q);
+        let normal = a * normal_t;
+        (
+            self.fingertip_origin(q) + normal * self.fingertip_radius,
+            normal,
+        )
+    }
+}
+
+/// The hand: thumb, then three fingers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LmsHand<T: Real> {
+    /// Thumb first.
+    pub fingers: [FingerGeometry<T>; 4],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn finger() -> FingerGeometry<f64> {
+        FingerGeometry {
+            kind: FingerKind::Finger,
+            base: Vector3::new(90.0, 20.0, 0.0),
+            gamma: 0.1,
+            lengths: [45.0, 25.0, 20.0],
+            fingertip_radius: 9.0,
+        }
+    }
+
+    #[test]
+    fn the_corrected_printed_matrix_is_the_chain() {
+        let q = [0.3, -0.2, 0.7, 0.4];
+        let printed = FingerGeometry::<f64>::printed_finger_orientation(q);
+        assert!((printed - finger().orientation_in_base(q)).abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn a_straight_finger_points_along_its_base_direction() {
+        let f = finger();
+        let tip = f.fingertip_origin([0.0; 4]);
+        let expected = f.base + f.base_rotation() * Vector3::new(90.0, 0.0, 0.0);
+        assert!((tip - expected).norm() < 1e-12);
+    }
+}
