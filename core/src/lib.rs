@@ -60,6 +60,7 @@ pub mod kinematics;
 pub mod posture;
 pub mod real;
 pub mod slcan;
+pub mod solver;
 pub mod time;
 pub mod wire;
 

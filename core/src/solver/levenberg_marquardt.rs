@@ -1,0 +1,191 @@
+//! Levenberg-Marquardt: `x <- x - (J^T J + lambda diag(J^T J))^-1 J^T r`,
+//! `lambda` divided by 3 after a step that lowers `|r|` and multiplied by 4
+//! (the step refused) otherwise. The Jacobian is by central differences with
+//! step `1e-6 max(1, |x_i|)` (f64; `3e-3` scale in f32).
+//!
+//! Stops when `|r| <= residual_tolerance` (converged), or when a step
+//! shorter than `step_tolerance (1 + |x|)` no longer lowers `|r|` (then
+//! converged only if `|r|` is within tolerance), or after `max_iterations`:
+//! [`SolveError::NonConvergence`] with the count and the residual.
+//! Cost per iteration: `2N + 1` evaluations of the residual and one `N x N`
+//! LU solve.
+
+use super::linear::solve_linear;
+use crate::real::Real;
+use nalgebra::{SMatrix, SVector};
+
+/// Settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LmOptions {
+    /// Iterations at most.
+    pub max_iterations: u32,
+    /// Converged when the residual's norm is at most this.
+    pub residual_tolerance: f64,
+    /// Relative step below which the iteration has stalled.
+    pub step_tolerance: f64,
+    /// Initial damping.
+    pub initial_lambda: f64,
+}
+
+impl Default for LmOptions {
+    fn default() -> Self {
+        LmOptions {
+            max_iterations: 100,
+            residual_tolerance: 1e-9,
+            step_tolerance: 1e-14,
+            initial_lambda: 1e-3,
+        }
+    }
+}
+
+/// How a solve went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LmReport {
+    /// Iterations used.
+    pub iterations: u32,
+    /// Final residual norm.
+    pub residual: f64,
+}
+
+/// Why a solve failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SolveError {
+    /// No convergence within the limits.
+    NonConvergence {
+        /// Iterations used.
+        iterations: u32,
+        /// Residual norm reached.
+        residual: f64,
+    },
+    /// The residual is not finite at the start.
+    NotFinite,
+}
+
+impl core::fmt::Display for SolveError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SolveError::NonConvergence { iterations, residual } => {
+                write!(f, "no convergence after {iterations} iterations (residual {residual:e})")
+            }
+            SolveError::NotFinite => write!(f, "the residual is not finite at the initial guess"),
+        }
+    }
+}
+
+impl core::error::Error for SolveError {}
+
+fn norm<T: Real, const M: usize>(r: &SVector<T, M>) -> T {
+    r.norm()
+}
+
+/// Minimises `|f(x)|` from `x0`.
+pub fn solve<T: Real, const M: usize, const N: usize>(
+    f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+    x0: SVector<T, N>,
+    options: &LmOptions,
+) -> Result<(SVector<T, N>, LmReport), SolveError> {
+    let mut x = x0;
+    let mut r = f(&x);
+    let mut cost = norm(&r);
+    if !cost.is_finite() {
+        return Err(SolveError::NotFinite);
+    }
+    let mut lambda = T::of(options.initial_lambda);
+    let relative_step = if T::EPSILON > T::of(1e-10) { T::of(3e-3) } else { T::of(1e-6) };
+    let tolerance = T::of(options.residual_tolerance);
+    for iteration in 0..options.max_iterations {
+        if cost <= tolerance {
+            return Ok((x, LmReport { iterations: iteration, residual: cost.to_f64() }));
+        }
+        let mut jacobian = SMatrix::<T, M, N>::zeros();
+        for (k, mut column) in jacobian.column_iter_mut().enumerate() {
+            let xk = x.get(k).copied().unwrap_or_else(T::zero);
+            let h = relative_step * xk.abs().max(T::one());
+            let (mut plus, mut minus) = (x, x);
+            if let (Some(p), Some(m)) = (plus.get_mut(k), minus.get_mut(k)) {
+                *p += h;
+                *m -= h;
+            }
+            column.copy_from(&((f(&plus) - f(&minus)) / (h + h)));
+        }
+        let jtj = jacobian.transpose() * jacobian;
+        let gradient = jacobian.transpose() * r;
+        let mut accepted = false;
+        for _ in 0..16 {
+            let mut damped = jtj;
+            for i in 0..N {
+                if let Some(d) = damped.get_mut((i, i)) {
+                    *d += lambda * (*d).max(T::of(1e-12));
+                }
+            }
+            let Some(step) = solve_linear(damped, gradient) else {
+                lambda *= T::of(4.0);
+                continue;
+            };
+            let candidate = x - step;
+            let r_new = f(&candidate);
+            let cost_new = norm(&r_new);
+            if cost_new.is_finite() && cost_new < cost {
+                let small = step.norm() <= T::of(options.step_tolerance) * (T::one() + x.norm());
+                x = candidate;
+                r = r_new;
+                cost = cost_new;
+                lambda = (lambda / T::of(3.0)).max(T::of(1e-12));
+                accepted = true;
+                if small {
+                    // Stalled on a tiny step: done, converged or not.
+                    let report = LmReport {
+                        iterations: iteration + 1,
+                        residual: cost.to_f64(),
+                    };
+                    return if cost <= tolerance {
+                        Ok((x, report))
+                    } else {
+                        Err(SolveError::NonConvergence {
+                            iterations: report.iterations,
+                            residual: report.residual,
+                        })
+                    };
+                }
+                break;
+            }
+            lambda *= T::of(4.0);
+        }
+        if !accepted {
+            // Stalled: no damped step lowers the residual.
+            return if cost <= tolerance {
+                Ok((x, LmReport { iterations: iteration + 1, residual: cost.to_f64() }))
+            } else {
+                Err(SolveError::NonConvergence { iterations: iteration + 1, residual: cost.to_f64() })
+            };
+        }
+    }
+    if cost <= tolerance {
+        Ok((x, LmReport { iterations: options.max_iterations, residual: cost.to_f64() }))
+    } else {
+        Err(SolveError::NonConvergence { iterations: options.max_iterations, residual: cost.to_f64() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Vector2, Vector3};
+
+    #[test]
+    fn rosenbrock_as_residuals_converges() {
+        let f = |x: &Vector2<f64>| Vector2::new(10.0 * (x[1] - x[0] * x[0]), 1.0 - x[0]);
+        let (x, report) = solve(&f, Vector2::new(-1.2, 1.0), &LmOptions::default()).unwrap();
+        assert!((x[0] - 1.0).abs() < 1e-8 && (x[1] - 1.0).abs() < 1e-8, "{x} {report:?}");
+    }
+
+    #[test]
+    fn an_inconsistent_system_reports_non_convergence() {
+        // x = 1 and x = 2 at once.
+        let f = |x: &nalgebra::Vector1<f64>| Vector3::new(x[0] - 1.0, x[0] - 2.0, 0.0);
+        let result = solve(&f, nalgebra::Vector1::new(0.0), &LmOptions::default());
+        assert!(matches!(result, Err(SolveError::NonConvergence { residual, .. }) if residual > 0.5));
+        let nan = |_: &nalgebra::Vector1<f64>| Vector3::new(f64::NAN, 0.0, 0.0);
+        assert_eq!(solve(&nan, nalgebra::Vector1::new(0.0), &LmOptions::default()), Err(SolveError::NotFinite));
+    }
+}
