@@ -55,6 +55,7 @@ pub mod circles;
 pub mod controller;
 pub mod e2e;
 pub mod frame;
+pub mod grasp;
 pub mod joint_model;
 pub mod kinematics;
 pub mod posture;

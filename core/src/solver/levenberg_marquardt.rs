@@ -64,8 +64,14 @@ pub enum SolveError {
 impl core::fmt::Display for SolveError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            SolveError::NonConvergence { iterations, residual } => {
-                write!(f, "no convergence after {iterations} iterations (residual {residual:e})")
+            SolveError::NonConvergence {
+                iterations,
+                residual,
+            } => {
+                write!(
+                    f,
+                    "no convergence after {iterations} iterations (residual {residual:e})"
+                )
             }
             SolveError::NotFinite => write!(f, "the residual is not finite at the initial guess"),
         }
@@ -91,11 +97,21 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
         return Err(SolveError::NotFinite);
     }
     let mut lambda = T::of(options.initial_lambda);
-    let relative_step = if T::EPSILON > T::of(1e-10) { T::of(3e-3) } else { T::of(1e-6) };
+    let relative_step = if T::EPSILON > T::of(1e-10) {
+        T::of(3e-3)
+    } else {
+        T::of(1e-6)
+    };
     let tolerance = T::of(options.residual_tolerance);
     for iteration in 0..options.max_iterations {
         if cost <= tolerance {
-            return Ok((x, LmReport { iterations: iteration, residual: cost.to_f64() }));
+            return Ok((
+                x,
+                LmReport {
+                    iterations: iteration,
+                    residual: cost.to_f64(),
+                },
+            ));
         }
         let mut jacobian = SMatrix::<T, M, N>::zeros();
         for (k, mut column) in jacobian.column_iter_mut().enumerate() {
@@ -154,16 +170,34 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
         if !accepted {
             // Stalled: no damped step lowers the residual.
             return if cost <= tolerance {
-                Ok((x, LmReport { iterations: iteration + 1, residual: cost.to_f64() }))
+                Ok((
+                    x,
+                    LmReport {
+                        iterations: iteration + 1,
+                        residual: cost.to_f64(),
+                    },
+                ))
             } else {
-                Err(SolveError::NonConvergence { iterations: iteration + 1, residual: cost.to_f64() })
+                Err(SolveError::NonConvergence {
+                    iterations: iteration + 1,
+                    residual: cost.to_f64(),
+                })
             };
         }
     }
     if cost <= tolerance {
-        Ok((x, LmReport { iterations: options.max_iterations, residual: cost.to_f64() }))
+        Ok((
+            x,
+            LmReport {
+                iterations: options.max_iterations,
+                residual: cost.to_f64(),
+            },
+        ))
     } else {
-        Err(SolveError::NonConvergence { iterations: options.max_iterations, residual: cost.to_f64() })
+        Err(SolveError::NonConvergence {
+            iterations: options.max_iterations,
+            residual: cost.to_f64(),
+        })
     }
 }
 
@@ -176,7 +210,10 @@ mod tests {
     fn rosenbrock_as_residuals_converges() {
         let f = |x: &Vector2<f64>| Vector2::new(10.0 * (x[1] - x[0] * x[0]), 1.0 - x[0]);
         let (x, report) = solve(&f, Vector2::new(-1.2, 1.0), &LmOptions::default()).unwrap();
-        assert!((x[0] - 1.0).abs() < 1e-8 && (x[1] - 1.0).abs() < 1e-8, "{x} {report:?}");
+        assert!(
+            (x[0] - 1.0).abs() < 1e-8 && (x[1] - 1.0).abs() < 1e-8,
+            "{x} {report:?}"
+        );
     }
 
     #[test]
@@ -184,8 +221,13 @@ mod tests {
         // x = 1 and x = 2 at once.
         let f = |x: &nalgebra::Vector1<f64>| Vector3::new(x[0] - 1.0, x[0] - 2.0, 0.0);
         let result = solve(&f, nalgebra::Vector1::new(0.0), &LmOptions::default());
-        assert!(matches!(result, Err(SolveError::NonConvergence { residual, .. }) if residual > 0.5));
+        assert!(
+            matches!(result, Err(SolveError::NonConvergence { residual, .. }) if residual > 0.5)
+        );
         let nan = |_: &nalgebra::Vector1<f64>| Vector3::new(f64::NAN, 0.0, 0.0);
-        assert_eq!(solve(&nan, nalgebra::Vector1::new(0.0), &LmOptions::default()), Err(SolveError::NotFinite));
+        assert_eq!(
+            solve(&nan, nalgebra::Vector1::new(0.0), &LmOptions::default()),
+            Err(SolveError::NotFinite)
+        );
     }
 }

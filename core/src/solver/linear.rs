@@ -6,7 +6,10 @@ use crate::real::Real;
 use nalgebra::{SMatrix, SVector};
 
 /// The solution, or `None` when a pivot is zero (singular `A`) or not finite.
-pub fn solve_linear<T: Real, const N: usize>(mut a: SMatrix<T, N, N>, mut b: SVector<T, N>) -> Option<SVector<T, N>> {
+pub fn solve_linear<T: Real, const N: usize>(
+    mut a: SMatrix<T, N, N>,
+    mut b: SVector<T, N>,
+) -> Option<SVector<T, N>> {
     for column in 0..N {
         let mut pivot = column;
         let mut best = T::zero();

@@ -1,0 +1,274 @@
+//! The initial grasp (seed 003, section 3.2).
+//!
+//! Three fingertips (thumb, index, middle) touch an object whose shape is
+//! known up to one dimension, at contact points known in part (their
+//! heights `a`, `b`, `c` on the object, and for the parallelepiped the
+//! thumb's offset `e` from the end). Unknowns, 15: the object's position
+//! `O_B` and pitch-yaw-roll angles `phi` (6), each fingertip's contact
+//! coordinates `(alpha, beta)` (6), and three shape unknowns: `(l, x2, x3)`
+//! for the parallelepiped, `(R, psi2, psi3)` for the cylinder and the sphere.
+//! Equations per finger: (1') the contact point reached through the finger
+//! equals the one on the object (3), and (2') the normals agree (2
+//! independent of 3): 15 in all.
+//!
+//! The normals: the appendix writes `^P A_T ^T n = ^P A_B ^B n`; with both
+//! normals pointing out of their bodies (as the appendix's fingertip normal
+//! and the object normals of section 3.2 do), at a contact they are
+//! opposite, so the equation solved is `^P A_T ^T n + ^P A_B ^B n = 0`. All
+//! three components are kept, and the 18 residuals are minimised by
+//! Levenberg-Marquardt ([`crate::solver`]), which is Newton-Raphson with
+//! damping on a system of rank 15.
+
+use crate::kinematics::FingerGeometry;
+use crate::real::Real;
+use crate::solver::{LmOptions, LmReport, SolveError, solve};
+use nalgebra::{Matrix3, SVector, Vector3};
+
+/// Known geometry of the grasped object and of its contact points.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ObjectShape<T> {
+    /// A box of length `length` (x), width `l` (y, unknown) and height
+    /// `height` (z), centred on `O_B`. The thumb (contact 1) touches the
+    /// `+y` face at `x = length/2 - e`, height `a`; index and middle the
+    /// `-y` face at heights `b`, `c` (from the bottom), `x2`, `x3` unknown.
+    Parallelepiped {
+        /// `L`, along x.
+        length: T,
+        /// `H`, along z.
+        height: T,
+        /// Thumb contact's distance from the `+x` end.
+        e: T,
+        /// Contact heights from the bottom face.
+        a: T,
+        /// See `a`.
+        b: T,
+        /// See `a`.
+        c: T,
+    },
+    /// A cylinder about `z` through `O_B`, radius `R` unknown; contact 1 at
+    /// angle 0, height `a`; contacts 2 and 3 at heights `b`, `c` and angles
+    /// `psi2`, `psi3` unknown.
+    Cylinder {
+        /// Contact heights along the axis.
+        a: T,
+        /// See `a`.
+        b: T,
+        /// See `a`.
+        c: T,
+    },
+    /// A sphere about `O_B`, radius `R` unknown; contacts at heights `a`,
+    /// `b`, `c` (z in `B`), contact 1 in the `xz` plane, 2 and 3 at azimuths
+    /// `psi2`, `psi3`.
+    Sphere {
+        /// Contact heights.
+        a: T,
+        /// See `a`.
+        b: T,
+        /// See `a`.
+        c: T,
+    },
+}
+
+impl<T: Real> ObjectShape<T> {
+    /// Contact point and outward normal of contact `i` (0, 1, 2) in frame
+    /// `B`, for shape unknowns `s`.
+    pub fn contact(&self, i: usize, s: [T; 3]) -> (Vector3<T>, Vector3<T>) {
+        let half = T::of(0.5);
+        let [s0, s1, s2] = s;
+        match *self {
+            ObjectShape::Parallelepiped {
+                length,
+                height,
+                e,
+                a,
+                b,
+                c,
+            } => {
+                let l = s0;
+                match i {
+                    0 => (
+                        Vector3::new(length * half - e, l * half, a - height * half),
+                        Vector3::y(),
+                    ),
+                    1 => (
+                        Vector3::new(s1, -l * half, b - height * half),
+                        -Vector3::y(),
+                    ),
+                    _ => (
+                        Vector3::new(s2, -l * half, c - height * half),
+                        -Vector3::y(),
+                    ),
+                }
+            }
+            ObjectShape::Cylinder { a, b, c } => {
+                let r = s0;
+                let (psi, z) = match i {
+                    0 => (T::zero(), a),
+                    1 => (s1, b),
+                    _ => (s2, c),
+                };
+                let (sp, cp) = psi.sin_cos();
+                (
+                    Vector3::new(r * cp, r * sp, z),
+                    Vector3::new(cp, sp, T::zero()),
+                )
+            }
+            ObjectShape::Sphere { a, b, c } => {
+                let r = s0;
+                let (psi, z) = match i {
+                    0 => (T::zero(), a),
+                    1 => (s1, b),
+                    _ => (s2, c),
+                };
+                // sqrt of a negative (|z| > R) is clamped to 0: the residual
+                // then stays finite and the solver moves R back up.
+                let rho = (r * r - z * z).max(T::zero()).sqrt();
+                let (sp, cp) = psi.sin_cos();
+                let point = Vector3::new(rho * cp, rho * sp, z);
+                let normal = if r.abs() > T::zero() {
+                    point / r
+                } else {
+                    Vector3::z()
+                };
+                (point, normal)
+            }
+        }
+    }
+}
+
+/// `^P A_B` from pitch, yaw and roll (appendix): `R_x(phi1) R_y(phi2) R_z(phi3)`.
+pub fn pitch_yaw_roll<T: Real>(phi: [T; 3]) -> Matrix3<T> {
+    let [p1, p2, p3] = phi;
+    let (s1, c1) = p1.sin_cos();
+    let (s2, c2) = p2.sin_cos();
+    let (s3, c3) = p3.sin_cos();
+    Matrix3::new(
+        c2 * c3,
+        -c2 * s3,
+        s2,
+        c1 * s3 + s1 * s2 * c3,
+        c1 * c3 - s1 * s2 * s3,
+        -s1 * c2,
+        s1 * s3 - c1 * s2 * c3,
+        s1 * c3 + c1 * s2 * s3,
+        c1 * c2,
+    )
+}
+
+/// A solved initial grasp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InitialGrasp<T> {
+    /// `^P O_B`.
+    pub position: Vector3<T>,
+    /// Pitch, yaw, roll.
+    pub angles: [T; 3],
+    /// `(alpha, beta)` of each fingertip.
+    pub fingertip_contacts: [(T, T); 3],
+    /// `(l, x2, x3)` or `(R, psi2, psi3)`.
+    pub shape_unknowns: [T; 3],
+    /// Iterations and residual.
+    pub report: LmReport,
+}
+
+/// The unknowns packed for the solver.
+type Unknowns<T> = SVector<T, 15>;
+
+fn unpack<T: Real>(x: &Unknowns<T>) -> InitialGrasp<T> {
+    let v = |i: usize| x.get(i).copied().unwrap_or_else(T::zero);
+    InitialGrasp {
+        position: Vector3::new(v(0), v(1), v(2)),
+        angles: [v(3), v(4), v(5)],
+        fingertip_contacts: [(v(6), v(7)), (v(8), v(9)), (v(10), v(11))],
+        shape_unknowns: [v(12), v(13), v(14)],
+        report: LmReport {
+            iterations: 0,
+            residual: 0.0,
+        },
+    }
+}
+
+/// The 18 residuals of (1') and (2') for three fingers at joint angles `q`.
+pub fn residuals<T: Real>(
+    fingers: &[FingerGeometry<T>; 3],
+    q: &[[T; 4]; 3],
+    shape: &ObjectShape<T>,
+    x: &Unknowns<T>,
+) -> SVector<T, 18> {
+    let InitialGrasp {
+        position,
+        angles,
+        fingertip_contacts: contacts,
+        shape_unknowns: s,
+        ..
+    } = unpack(x);
+    let a_b = pitch_yaw_roll(angles);
+    let mut out = SVector::<T, 18>::zeros();
+    for (i, ((finger, q), (alpha, beta))) in fingers.iter().zip(q).zip(contacts).enumerate() {
+        let (on_finger, finger_normal) = finger.contact(*q, alpha, beta);
+        let (c_b, n_b) = shape.contact(i, s);
+        let on_object = position + a_b * c_b;
+        let d = on_finger - on_object;
+        let n = finger_normal + a_b * n_b;
+        for (k, v) in [d.x, d.y, d.z, n.x, n.y, n.z].into_iter().enumerate() {
+            if let Some(slot) = out.get_mut(6 * i + k) {
+                *slot = v;
+            }
+        }
+    }
+    out
+}
+
+/// Solves the initial grasp from an initial guess of the unknowns (the
+/// object roughly where the fingertips are; shape unknowns roughly right).
+pub fn solve_initial_grasp<T: Real>(
+    fingers: &[FingerGeometry<T>; 3],
+    q: &[[T; 4]; 3],
+    shape: &ObjectShape<T>,
+    guess: &InitialGrasp<T>,
+    options: &LmOptions,
+) -> Result<InitialGrasp<T>, SolveError> {
+    let mut x0 = Unknowns::<T>::zeros();
+    let values = [
+        guess.position.x,
+        guess.position.y,
+        guess.position.z,
+        guess.angles[0],
+        guess.angles[1],
+        guess.angles[2],
+        guess.fingertip_contacts[0].0,
+        guess.fingertip_contacts[0].1,
+        guess.fingertip_contacts[1].0,
+        guess.fingertip_contacts[1].1,
+        guess.fingertip_contacts[2].0,
+        guess.fingertip_contacts[2].1,
+        guess.shape_unknowns[0],
+        guess.shape_unknowns[1],
+        guess.shape_unknowns[2],
+    ];
+    for (slot, v) in x0.iter_mut().zip(values) {
+        *slot = v;
+    }
+    let f = |x: &Unknowns<T>| residuals(fingers, q, shape, x);
+    let (x, report) = solve(&f, x0, options)?;
+    Ok(InitialGrasp {
+        report,
+        ..unpack(&x)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pitch_yaw_roll_is_the_product_of_axis_rotations() {
+        let phi = [0.3f64, -0.5, 1.1];
+        let (rx, ry, rz) = (
+            nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), phi[0]),
+            nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), phi[1]),
+            nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), phi[2]),
+        );
+        let product = (rx * ry * rz).into_inner();
+        assert!((product - pitch_yaw_roll(phi)).abs().max() < 1e-12);
+    }
+}

@@ -1,0 +1,9 @@
+//! The grasped object of the exoskeleton reader (seed 003, section 3).
+//!
+//! * [`initial`]: the initial grasp, the static equations (1') and (2')
+//!   with partial knowledge of the contact points, for a parallelepiped, a
+//!   cylinder and a sphere.
+
+pub mod initial;
+
+pub use initial::{InitialGrasp, ObjectShape, pitch_yaw_roll, solve_initial_grasp};
