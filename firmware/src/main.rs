@@ -25,7 +25,7 @@ fn main() -> ! {
         // `take` succeeds on the first call, which this is.
         halt()
     };
-    let mut board = board::mps2_an386::Mps2An386::new(peripherals.SYST);
+    let mut board = board::mps2_an386::Mps2An386::new(peripherals.SYST, peripherals.NVIC);
     let calibration = stored_calibration(board.store());
     let mut controller = Controller::new(ControllerConfig {
         calibration,
@@ -43,15 +43,20 @@ fn run<B: Board, const N: usize>(
 ) -> ! {
     loop {
         let now = board.now();
+        let mut busy = false;
         while let Ok(frame) = board.can().receive() {
             controller.receive(now, &frame, outbox);
             flush(board, outbox);
+            busy = true;
         }
         controller.poll(now, outbox);
         flush(board, outbox);
         if let Some(record) = controller.take_pending_save() {
             // A failed write leaves the old record; the next save retries.
             let _ = board.store().save(&record.emit());
+        }
+        if !busy {
+            board.idle();
         }
     }
 }

@@ -65,6 +65,9 @@ pub struct Report {
     /// FNV-1a 64 of every joint command frame (identifier and bytes), in
     /// order: equal digests mean equal joint frames.
     pub joint_frames_digest: String,
+    /// Longest wait for a sample's four joint commands, milliseconds (0 in
+    /// process, where answers are synchronous).
+    pub max_response_ms: f64,
     /// Wall time of the run, seconds.
     pub wall_time_s: f64,
     /// Every check passed.
@@ -93,6 +96,7 @@ impl Report {
              angle error    max {:.3} deg, rms {:.3} deg\n\
              faults         {}\n\
              digest         {}\n\
+             response       {:.1} ms at most\n\
              wall time      {:.2} s\n\
              result         {}\n",
             self.scenario,
@@ -112,6 +116,7 @@ impl Report {
             self.rms_error_deg,
             faults,
             self.joint_frames_digest,
+            self.max_response_ms,
             self.wall_time_s,
             if self.passed { "PASS" } else { "FAIL" },
         );
@@ -143,6 +148,13 @@ pub type Progress<'a> = &'a mut dyn FnMut(usize, usize) -> bool;
 
 const MAX_LISTED_FAILURES: usize = 10;
 
+/// A sample the controller must answer, waiting for its joint commands.
+struct Outstanding {
+    sample: usize,
+    truth: [f64; 16],
+    answered: [bool; FINGERS],
+}
+
 struct Checker<'s> {
     scenario: &'s Scenario,
     report: Report,
@@ -150,6 +162,9 @@ struct Checker<'s> {
     errors_counted: usize,
     last_commanded: [Option<[i16; 4]>; FINGERS],
     digest: Fnv1a,
+    /// Samples sent and not yet fully answered, oldest first. Answers come
+    /// in order, so the oldest is the one the next fresh commands are for.
+    outstanding: std::collections::VecDeque<Outstanding>,
 }
 
 impl Checker<'_> {
@@ -159,85 +174,64 @@ impl Checker<'_> {
         }
     }
 
-    /// Checks every frame of one sample period; `truth` is the true posture
-    /// when the exoskeleton sent this sample.
-    /// Checks every frame of one sample period. `truth` is the true posture
-    /// when the exoskeleton sent this sample; `refused` says the controller
-    /// must drop it (its counters jumped past the tolerated loss).
-    fn check_period(
-        &mut self,
-        sample: usize,
-        truth: Option<&[f64; 16]>,
-        refused: bool,
-        frames: &[CanFrame],
-    ) {
-        let mut answered = [false; FINGERS];
-        for frame in frames {
-            let message = match Message::parse(frame) {
-                Ok((message, _)) => message,
-                Err(error) => {
-                    self.report.undecodable_frames += 1;
-                    self.fail(format!("sample {sample}: undecodable frame: {error}"));
-                    continue;
-                }
-            };
-            match message {
-                Message::JointCommand(command) => {
-                    self.digest.update(&frame.raw_id().to_le_bytes());
-                    self.digest.update(frame.data());
-                    self.check_joint(sample, truth, &command, &mut answered);
-                }
-                Message::Status(_) => self.report.heartbeats += 1,
-                Message::Fault(fault) => {
-                    *self
-                        .report
-                        .faults
-                        .entry(fault.code.name().to_string())
-                        .or_default() += 1;
-                    if !self.scenario.expect_faults.contains(&fault.code) {
-                        let name = fault.code.name().to_string();
-                        if !self.report.unexpected_faults.contains(&name) {
-                            self.report.unexpected_faults.push(name);
-                        }
-                        self.fail(format!(
-                            "sample {sample}: unexpected fault {} (source {:#05x}, detail {})",
-                            fault.code.name(),
-                            fault.source_id,
-                            fault.detail
-                        ));
+    /// A sample that went out and must be answered.
+    fn expect(&mut self, sample: usize, truth: [f64; 16]) {
+        self.outstanding.push_back(Outstanding {
+            sample,
+            truth,
+            answered: [false; FINGERS],
+        });
+    }
+
+    /// Checks one frame from the controller, whenever it arrives.
+    fn check_frame(&mut self, frame: &CanFrame) {
+        let message = match Message::parse(frame) {
+            Ok((message, _)) => message,
+            Err(error) => {
+                self.report.undecodable_frames += 1;
+                self.fail(format!("undecodable frame: {error}"));
+                return;
+            }
+        };
+        match message {
+            Message::JointCommand(command) => {
+                self.digest.update(&frame.raw_id().to_le_bytes());
+                self.digest.update(frame.data());
+                self.check_joint(&command);
+            }
+            Message::Status(_) => self.report.heartbeats += 1,
+            Message::Fault(fault) => {
+                *self
+                    .report
+                    .faults
+                    .entry(fault.code.name().to_string())
+                    .or_default() += 1;
+                if !self.scenario.expect_faults.contains(&fault.code) {
+                    let name = fault.code.name().to_string();
+                    if !self.report.unexpected_faults.contains(&name) {
+                        self.report.unexpected_faults.push(name);
                     }
-                }
-                // Answers to calibration steps, which this simulation does not send.
-                Message::CalibrationResult(_) => {}
-                Message::PotSamples(_)
-                | Message::ModeCommand(_)
-                | Message::ProfileCommand(_)
-                | Message::CalibrationCommand(_) => {
+                    let at = self.outstanding.front().map_or(usize::MAX, |o| o.sample);
                     self.fail(format!(
-                        "sample {sample}: the controller sent an input message"
+                        "near sample {at}: unexpected fault {} (source {:#05x}, detail {})",
+                        fault.code.name(),
+                        fault.source_id,
+                        fault.detail
                     ));
                 }
             }
-        }
-        if refused && answered.iter().any(|&a| a) {
-            self.fail(format!(
-                "sample {sample}: answered, but its alive counters jumped and it must be refused"
-            ));
-        } else if truth.is_some() && !refused && !answered.iter().all(|&a| a) {
-            self.report.missing_responses += 1;
-            self.fail(format!(
-                "sample {sample}: joint commands missing for fingers {answered:?}"
-            ));
+            // Answers to calibration steps, which this simulation does not send.
+            Message::CalibrationResult(_) => {}
+            Message::PotSamples(_)
+            | Message::ModeCommand(_)
+            | Message::ProfileCommand(_)
+            | Message::CalibrationCommand(_) => {
+                self.fail("the controller sent an input message".into())
+            }
         }
     }
 
-    fn check_joint(
-        &mut self,
-        sample: usize,
-        truth: Option<&[f64; 16]>,
-        command: &JointCommand,
-        answered: &mut [bool; FINGERS],
-    ) {
+    fn check_joint(&mut self, command: &JointCommand) {
         self.report.joint_frames += 1;
         let finger = usize::from(command.finger());
         let mut ok = true;
@@ -247,36 +241,58 @@ impl Checker<'_> {
             if last != Some(command.decidegrees()) {
                 ok = false;
                 self.fail(format!(
-                    "sample {sample}: finger {finger} held {:?}, last commanded {last:?}",
+                    "finger {finger} held {:?}, last commanded {last:?}",
                     command.decidegrees()
                 ));
             }
-        } else if let Some(truth) = truth {
-            if let Some(slot) = answered.get_mut(finger) {
-                *slot = true;
+        } else {
+            // A finger answered twice: the oldest sample lost the rest of its
+            // answer.
+            if self
+                .outstanding
+                .front()
+                .is_some_and(|o| o.answered.get(finger).copied().unwrap_or(false))
+            {
+                self.close_oldest();
             }
-            for (joint, &decidegrees) in command.decidegrees().iter().enumerate() {
-                let expected = truth.get(finger * 4 + joint).copied().unwrap_or(f64::NAN);
-                let error = (f64::from(decidegrees) / 10.0 - expected).abs();
-                self.squared_error_sum += error * error;
-                self.errors_counted += 1;
-                self.report.max_error_deg = self.report.max_error_deg.max(error);
-                if error.is_nan() || error > self.scenario.tolerance_deg {
+            match self.outstanding.front_mut() {
+                None => {
                     ok = false;
                     self.fail(format!(
-                        "sample {sample}: finger {finger} joint {joint}: {:.1} deg commanded, {expected:.3} true",
-                        f64::from(decidegrees) / 10.0
+                        "finger {finger} commanded without an input sample and not held"
                     ));
                 }
+                Some(head) => {
+                    if let Some(slot) = head.answered.get_mut(finger) {
+                        *slot = true;
+                    }
+                    let (sample, truth) = (head.sample, head.truth);
+                    for (joint, &decidegrees) in command.decidegrees().iter().enumerate() {
+                        let expected = truth.get(finger * 4 + joint).copied().unwrap_or(f64::NAN);
+                        let error = (f64::from(decidegrees) / 10.0 - expected).abs();
+                        self.squared_error_sum += error * error;
+                        self.errors_counted += 1;
+                        self.report.max_error_deg = self.report.max_error_deg.max(error);
+                        if error.is_nan() || error > self.scenario.tolerance_deg {
+                            ok = false;
+                            self.fail(format!(
+                                "sample {sample}: finger {finger} joint {joint}: {:.1} deg commanded, {expected:.3} true",
+                                f64::from(decidegrees) / 10.0
+                            ));
+                        }
+                    }
+                    if let Some(slot) = self.last_commanded.get_mut(finger) {
+                        *slot = Some(command.decidegrees());
+                    }
+                    if self
+                        .outstanding
+                        .front()
+                        .is_some_and(|o| o.answered.iter().all(|&a| a))
+                    {
+                        self.outstanding.pop_front();
+                    }
+                }
             }
-            if let Some(slot) = self.last_commanded.get_mut(finger) {
-                *slot = Some(command.decidegrees());
-            }
-        } else {
-            ok = false;
-            self.fail(format!(
-                "sample {sample}: finger {finger} commanded without input and not held"
-            ));
         }
         if ok {
             self.report.joint_frames_checked += 1;
@@ -284,10 +300,27 @@ impl Checker<'_> {
             self.report.joint_frames_failed += 1;
         }
     }
+
+    /// Gives up on the oldest outstanding sample.
+    fn close_oldest(&mut self) {
+        if let Some(head) = self.outstanding.pop_front() {
+            self.report.missing_responses += 1;
+            self.fail(format!(
+                "sample {}: joint commands missing for fingers {:?}",
+                head.sample, head.answered
+            ));
+        }
+    }
 }
 
 /// Runs `scenario` against `target`. Frames in both directions go to `log`
 /// (timestamped with simulated time) when given.
+///
+/// The exoskeleton sends on its own schedule, as a real one does: a sample
+/// every period whatever the controller answers, and every frame the
+/// controller sends is checked as it arrives. Answers are matched to samples
+/// in order; a sample the controller must refuse (its alive counters jumped
+/// past the tolerated loss after a pause) expects no answer.
 pub fn run(
     scenario: &Scenario,
     target: &mut dyn Target,
@@ -308,19 +341,42 @@ pub fn run(
         errors_counted: 0,
         last_commanded: [None; FINGERS],
         digest: Fnv1a::new(),
+        outstanding: std::collections::VecDeque::new(),
     };
     let mut rng = SplitMix64::new(scenario.seed);
     let mut exoskeleton = Encoder::new();
     let mut host = Encoder::new();
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
-    let send = |target: &mut dyn Target,
-                log: &mut Option<&mut FrameLog>,
-                at: Duration,
-                frame: &CanFrame| {
-        if let Some(log) = log.as_deref_mut() {
-            log.record_at(at, frame);
+    let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
+    let mut lost = 0usize;
+    let mut sent_at: std::collections::VecDeque<Instant> = std::collections::VecDeque::new();
+    let drain = |target: &mut dyn Target,
+                 checker: &mut Checker<'_>,
+                 log: &mut Option<&mut FrameLog>,
+                 sent_at: &mut std::collections::VecDeque<Instant>,
+                 at: Duration,
+                 wait: Duration|
+     -> Result<(), TransportError> {
+        let deadline = Instant::now() + wait;
+        loop {
+            let remaining = deadline.saturating_duration_since(Instant::now());
+            let Some(frame) = target.receive(remaining)? else {
+                return Ok(());
+            };
+            if let Some(log) = log.as_deref_mut() {
+                log.record_at(at, &frame);
+            }
+            checker.report.frames_received += 1;
+            let before = checker.outstanding.len();
+            checker.check_frame(&frame);
+            // A sample fully answered: how long it took.
+            for _ in checker.outstanding.len()..before {
+                if let Some(sent) = sent_at.pop_front() {
+                    let ms = sent.elapsed().as_secs_f64() * 1e3;
+                    checker.report.max_response_ms = checker.report.max_response_ms.max(ms);
+                }
+            }
         }
-        target.send(frame)
     };
     let select = host.encode(
         &ModeCommand {
@@ -328,13 +384,13 @@ pub fn run(
         }
         .into(),
     );
-    send(target, &mut log, Duration::ZERO, &select)?;
+    if let Some(log) = log.as_deref_mut() {
+        log.record_at(Duration::ZERO, &select);
+    }
+    target.send(&select)?;
     checker.report.frames_sent += 1;
 
     let samples = scenario.samples();
-    let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
-    let mut lost = 0usize;
-    let mut received = Vec::new();
     for sample in 0..samples {
         let at = period * sample as u32;
         let t_s = at.as_secs_f64();
@@ -352,40 +408,62 @@ pub fn run(
         // `lost + 1` ahead: beyond the tolerated delta the controller drops it.
         let refused = !paused && lost > 0 && lost + 1 > usize::from(max_counter_delta);
         lost = if paused { lost + 1 } else { 0 };
+        target.advance(at)?;
         if !paused {
-            target.advance(at)?;
             for frame in &frames {
-                send(target, &mut log, at, frame)?;
+                if let Some(log) = log.as_deref_mut() {
+                    log.record_at(at, frame);
+                }
+                target.send(frame)?;
                 checker.report.frames_sent += 1;
             }
             checker.report.samples_sent += 1;
+            if !refused {
+                checker.expect(sample, truth);
+                sent_at.push_back(Instant::now());
+            }
         }
         target.advance(at)?;
-        received.clear();
-        collect(
+        drain(
             target,
-            !paused && !refused,
-            Duration::ZERO,
-            at,
-            &mut received,
+            &mut checker,
             &mut log,
+            &mut sent_at,
+            at,
+            Duration::ZERO,
         )?;
-        checker.report.frames_received += received.len();
-        checker.check_period(sample, (!paused).then_some(&truth), refused, &received);
         if !progress(sample + 1, samples) {
             return Err(TransportError::Interrupted);
         }
     }
-    // Let the last heartbeat and any late frame arrive.
+    // The last answers, then the last heartbeat. Not longer than the input
+    // timeout after the last sample: the controller would rightly report
+    // the end of the stream as a fault.
     let end = period * samples as u32;
     target.advance(end)?;
-    received.clear();
-    // Long enough for the last heartbeat, shorter than the input timeout:
-    // the controller would rightly report the end of the stream as a fault.
-    let linger = target.response_timeout().min(Duration::from_millis(30));
-    collect(target, false, linger, end, &mut received, &mut log)?;
-    checker.report.frames_received += received.len();
-    checker.check_period(samples, None, false, &received);
+    let timeout = target.response_timeout();
+    let started = Instant::now();
+    while !checker.outstanding.is_empty() && started.elapsed() < timeout {
+        drain(
+            target,
+            &mut checker,
+            &mut log,
+            &mut sent_at,
+            end,
+            Duration::from_millis(5),
+        )?;
+    }
+    drain(
+        target,
+        &mut checker,
+        &mut log,
+        &mut sent_at,
+        end,
+        timeout.min(Duration::from_millis(30)),
+    )?;
+    while !checker.outstanding.is_empty() {
+        checker.close_oldest();
+    }
 
     let mut report = checker.report;
     if checker.errors_counted > 0 {
@@ -407,42 +485,4 @@ pub fn run(
         && report.undecodable_frames == 0
         && report.joint_frames_checked > 0;
     Ok(report)
-}
-
-/// Collects what the controller sends after one sample: when an answer is
-/// expected, until its four fresh (not `held`) joint commands are in or the
-/// target's response timeout passes; then whatever else has arrived, waiting
-/// `linger` more for stragglers.
-fn collect(
-    target: &mut dyn Target,
-    expect_answer: bool,
-    linger: Duration,
-    at: Duration,
-    received: &mut Vec<CanFrame>,
-    log: &mut Option<&mut FrameLog>,
-) -> Result<(), TransportError> {
-    let timeout = target.response_timeout();
-    let started = Instant::now();
-    let mut fresh = 0;
-    loop {
-        let elapsed = started.elapsed();
-        let wait = if expect_answer && fresh < FINGERS {
-            timeout.saturating_sub(elapsed)
-        } else {
-            linger.saturating_sub(elapsed)
-        };
-        match target.receive(wait)? {
-            Some(frame) => {
-                if let Some(log) = log.as_deref_mut() {
-                    log.record_at(at, &frame);
-                }
-                if matches!(Message::parse(&frame), Ok((Message::JointCommand(c), _)) if !c.held())
-                {
-                    fresh += 1;
-                }
-                received.push(frame);
-            }
-            None => return Ok(()),
-        }
-    }
 }

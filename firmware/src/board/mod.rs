@@ -27,4 +27,8 @@ pub trait Board {
 
     /// The calibration store.
     fn store(&mut self) -> &mut Self::Store;
+
+    /// Waits, at most about a millisecond, for something to do (a byte, a
+    /// tick). A board may simply return.
+    fn idle(&mut self) {}
 }

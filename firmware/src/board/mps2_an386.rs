@@ -6,8 +6,8 @@
 //! clock, free-running and polled.
 
 use super::Board;
-use cortex_m::peripheral::SYST;
 use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::{NVIC, SYST};
 use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
 use handctl_core::slcan::{self, DeviceLink};
 use handctl_core::{CanFrame, Instant};
@@ -25,8 +25,17 @@ pub struct Mps2An386 {
 }
 
 impl Mps2An386 {
-    /// Starts SysTick and enables UART0.
-    pub fn new(syst: SYST) -> Self {
+    /// Starts SysTick, TIMER0 (the 1 kHz wake-up) and UART0, and unmasks
+    /// their interrupts in the NVIC with PRIMASK set: a pending interrupt
+    /// wakes `wfi` without running a handler.
+    pub fn new(syst: SYST, nvic: NVIC) -> Self {
+        cortex_m::interrupt::disable();
+        CmsdkTimer::TIMER0.start_millisecond_ticks();
+        // SAFETY: with PRIMASK set no handler can run, so unmasking the two
+        // lines only lets them wake `wfi`; nothing else touches the NVIC.
+        unsafe {
+            nvic.iser[0].write((1 << UART0_RX_IRQ) | (1 << TIMER0_IRQ));
+        }
         Mps2An386 {
             clock: SysTickClock::new(syst),
             can: SlcanUart::new(CmsdkUart::UART0),
@@ -50,6 +59,56 @@ impl Board for Mps2An386 {
 
     fn store(&mut self) -> &mut RetainedRam {
         &mut self.store
+    }
+
+    /// Clears the wake-up sources, then sleeps unless a byte is already
+    /// waiting. Sleeping keeps the emulator's I/O thread unstarved (a busy
+    /// loop delays UART bytes by tens of milliseconds under QEMU) and
+    /// saves power on hardware.
+    fn idle(&mut self) {
+        self.can.uart.clear_rx_interrupt();
+        CmsdkTimer::TIMER0.clear_interrupt();
+        // SAFETY: write-one-to-clear of the two pending bits this board owns.
+        unsafe {
+            (*NVIC::PTR).icpr[0].write((1 << UART0_RX_IRQ) | (1 << TIMER0_IRQ));
+        }
+        if !self.can.uart.rx_full() {
+            cortex_m::asm::wfi();
+        }
+    }
+}
+
+/// UART0's receive interrupt line on the MPS2 images.
+const UART0_RX_IRQ: u32 = 0;
+/// TIMER0's interrupt line.
+const TIMER0_IRQ: u32 = 8;
+
+/// An Arm CMSDK APB timer, here only a periodic wake-up.
+#[derive(Clone, Copy)]
+struct CmsdkTimer {
+    base: usize,
+}
+
+impl CmsdkTimer {
+    const TIMER0: CmsdkTimer = CmsdkTimer { base: 0x4000_0000 };
+    const CTRL: usize = 0x00;
+    const RELOAD: usize = 0x08;
+    const INTCLEAR: usize = 0x0C;
+
+    fn write(self, offset: usize, value: u32) {
+        // SAFETY: a register of the CMSDK timer on this board's memory map,
+        // owned by this driver alone.
+        unsafe { core::ptr::write_volatile((self.base + offset) as *mut u32, value) }
+    }
+
+    fn start_millisecond_ticks(self) {
+        self.write(Self::RELOAD, (CORE_CLOCK_HZ / 1000) as u32 - 1);
+        // Enable, interrupt enable.
+        self.write(Self::CTRL, 0b1001);
+    }
+
+    fn clear_interrupt(self) {
+        self.write(Self::INTCLEAR, 1);
     }
 }
 
@@ -134,7 +193,9 @@ impl CmsdkUart {
     const BAUDDIV: usize = 0x10;
     const STATE_TX_FULL: u32 = 1 << 0;
     const STATE_RX_FULL: u32 = 1 << 1;
-    const CTRL_TX_RX_ENABLE: u32 = 0b11;
+    const INTCLEAR: usize = 0x0C;
+    /// TX enable, RX enable, RX interrupt enable.
+    const CTRL_TX_RX_ENABLE: u32 = 0b1011;
 
     fn read(self, offset: usize) -> u32 {
         // SAFETY: `base + offset` is a register of the CMSDK UART on this
@@ -151,6 +212,14 @@ impl CmsdkUart {
     fn enable(self) {
         self.write(Self::BAUDDIV, 16);
         self.write(Self::CTRL, Self::CTRL_TX_RX_ENABLE);
+    }
+
+    fn rx_full(self) -> bool {
+        self.read(Self::STATE) & Self::STATE_RX_FULL != 0
+    }
+
+    fn clear_rx_interrupt(self) {
+        self.write(Self::INTCLEAR, 1 << 1);
     }
 
     fn try_read_byte(self) -> Option<u8> {

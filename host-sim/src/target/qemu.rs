@@ -66,6 +66,8 @@ pub struct QemuOptions {
     pub log: PathBuf,
     /// Pace the scenario on the wall clock (the firmware's clock is real time).
     pub realtime: bool,
+    /// More QEMU arguments (from `HANDCTL_QEMU_ARGS`, split on spaces).
+    pub extra_args: Vec<String>,
 }
 
 impl Default for QemuOptions {
@@ -75,6 +77,9 @@ impl Default for QemuOptions {
             machine: "mps2-an386".into(),
             log: std::env::temp_dir().join("handctl-qemu.log"),
             realtime: true,
+            extra_args: std::env::var("HANDCTL_QEMU_ARGS")
+                .map(|a| a.split_whitespace().map(String::from).collect())
+                .unwrap_or_default(),
         }
     }
 }
@@ -148,6 +153,7 @@ impl Qemu {
             // nodelay: without it Nagle's algorithm holds QEMU's small writes
             // for a delayed ACK, 40 ms per exchange.
             .args(["-serial", &format!("tcp:127.0.0.1:{port},nodelay=on")])
+            .args(options.extra_args.iter())
             .arg("-kernel")
             .arg(elf)
             .stdin(Stdio::null())
