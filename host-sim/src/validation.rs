@@ -352,7 +352,11 @@ pub fn markdown(root: &Path) -> anyhow::Result<String> {
                 _ => "-".into(),
             };
             if let (Some(p), Some(c), true) = (p, c, matches!(j, 0 | 1)) {
-                mcp_pip_worst = mcp_pip_worst.max((c - p).abs());
+                // Table 1, C prints a PIP of 36 that breaks the table's own
+                // trend (see below): kept out of the figure, listed above.
+                if !(table == "1" && position == "C" && j == 1) {
+                    mcp_pip_worst = mcp_pip_worst.max((c - p).abs());
+                }
             }
             writeln!(
                 out,
@@ -365,7 +369,7 @@ pub fn markdown(root: &Path) -> anyhow::Result<String> {
     writeln!(
         out,
         "\nThe index MCP and PIP angles agree within **{mcp_pip_worst:.1} degrees** (the tables print whole\n\
-         degrees). The rows that disagree:\n\n\
+         degrees), but for Table 1 position C's PIP. The rows that disagree:\n\n\
          - **Index DIP**: the model gives 25-45 degrees, the tables 16-28. The tables' DIP values\n  \
            are about two thirds of the PIP ones or less, which no R of the wrap model produces\n  \
            for this finger; they look computed with another DIP rule. Position C of Table 1 also\n  \
