@@ -21,7 +21,7 @@
 //!
 //! A hand controller runs for hours in a loop whose memory use must be known
 //! before it is flashed. Fixed arrays make the worst case visible in the
-//! types (`Outbox<16>` can hold sixteen frames, not "some"), remove
+//! types (`Outbox<32>` holds thirty-two frames, not "some"), remove
 //! allocation failure as a run-time fault, and keep the cost of each call
 //! proportional to its inputs. When a fixed buffer is full, the operation
 //! hands the value back ([`controller::CapacityError`]) so the caller decides

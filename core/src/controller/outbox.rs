@@ -10,9 +10,12 @@ pub struct CapacityError<T>(pub T);
 ///
 /// A full outbox refuses further frames with [`CapacityError`], which holds
 /// the refused frame. The controller counts such drops and reports them with
-/// [`crate::wire::FaultFlags::TX_OVERFLOW`]. Sixteen frames cover the worst
-/// step of the current modes (4 joint commands, a heartbeat and a fault frame
-/// per fault kind); see [`crate::controller::RECOMMENDED_OUTBOX`].
+/// [`crate::wire::FaultFlags::TX_OVERFLOW`]. Thirty-two frames cover every
+/// step of the current modes (4 joint commands, a heartbeat, up to 16
+/// channel faults and a few others, or 16 calibration results) except one
+/// that completes a calibration while every channel faults at once: then the
+/// overflow is counted and flagged; see
+/// [`crate::controller::RECOMMENDED_OUTBOX`].
 #[derive(Clone, Debug)]
 pub struct Outbox<const N: usize> {
     frames: [CanFrame; N],
