@@ -19,3 +19,20 @@ pub fn sealed(kind: MessageKind, counter: u8, mut payload: [u8; 8]) -> CanFrame 
 pub fn repository_root() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
+
+/// True when `qemu-system-arm` runs. Where it does not, says the test is
+/// skipped, unless `HANDCTL_REQUIRE_QEMU=1` (set by `.ci/run`): then panics.
+pub fn qemu_available() -> bool {
+    let found = std::process::Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        assert!(
+            std::env::var("HANDCTL_REQUIRE_QEMU").as_deref() != Ok("1"),
+            "HANDCTL_REQUIRE_QEMU=1 but qemu-system-arm is not installed"
+        );
+        eprintln!("skipped: qemu-system-arm not found (apt-get install -y qemu-system-arm)");
+    }
+    found
+}

@@ -58,6 +58,38 @@ fn place(
     ([x[0], x[1], x[2], x[3]], (x[4], x[5]))
 }
 
+/// Every finger on its contact: joint angles and fingertip coordinates.
+fn place_all(
+    points: [Vector3<f64>; 3],
+    outward: [Vector3<f64>; 3],
+) -> ([[f64; 4]; 3], [(f64, f64); 3]) {
+    let f = fingers();
+    let mut q = [[0.0; 4]; 3];
+    let mut contacts = [(0.0, 0.0); 3];
+    for i in 0..3 {
+        (q[i], contacts[i]) = place(&f[i], NOMINAL[i], points[i], outward[i]);
+    }
+    (q, contacts)
+}
+
+fn truth(
+    position: Vector3<f64>,
+    angles: [f64; 3],
+    contacts: [(f64, f64); 3],
+    shape_unknowns: [f64; 3],
+) -> InitialGrasp<f64> {
+    InitialGrasp {
+        position,
+        angles,
+        fingertip_contacts: contacts,
+        shape_unknowns,
+        report: LmReport {
+            iterations: 0,
+            residual: 0.0,
+        },
+    }
+}
+
 fn angles_of(a: &Matrix3<f64>) -> [f64; 3] {
     // The paper's identification (section 3.1), away from gimbal lock.
     let p2 = a[(0, 2)].asin();
@@ -138,23 +170,8 @@ fn a_sphere_is_recovered() {
     };
     let psi = [0.0, c_b[1].y.atan2(c_b[1].x), c_b[2].y.atan2(c_b[2].x)];
     assert!(c_b[0].y.abs() < 1e-9);
-    let mut q = [[0.0; 4]; 3];
-    let mut contacts = [(0.0, 0.0); 3];
-    for i in 0..3 {
-        let (qi, ab) = place(&f[i], NOMINAL[i], centre + u[i] * radius, u[i]);
-        q[i] = qi;
-        contacts[i] = ab;
-    }
-    let truth = InitialGrasp {
-        position: centre,
-        angles: phi,
-        fingertip_contacts: contacts,
-        shape_unknowns: [radius, psi[1], psi[2]],
-        report: LmReport {
-            iterations: 0,
-            residual: 0.0,
-        },
-    };
+    let (q, contacts) = place_all(u.map(|ui| centre + ui * radius), u);
+    let truth = truth(centre, phi, contacts, [radius, psi[1], psi[2]]);
     check(&Planted { shape, truth, q }, 1e-6);
 }
 
@@ -186,28 +203,15 @@ fn a_cylinder_is_recovered() {
         b: heights[1],
         c: heights[2],
     };
-    let mut q = [[0.0; 4]; 3];
-    let mut contacts = [(0.0, 0.0); 3];
-    let mut psi = [0.0; 3];
-    for i in 0..3 {
-        let u = radial[i].normalize();
-        let local = a_b.transpose() * u;
-        psi[i] = local.y.atan2(local.x);
-        let point = centre + axis * heights[i] + u * radius;
-        let (qi, ab) = place(&f[i], NOMINAL[i], point, u);
-        q[i] = qi;
-        contacts[i] = ab;
-    }
-    let truth = InitialGrasp {
-        position: centre,
-        angles: phi,
-        fingertip_contacts: contacts,
-        shape_unknowns: [radius, psi[1], psi[2]],
-        report: LmReport {
-            iterations: 0,
-            residual: 0.0,
-        },
-    };
+    let u = radial.map(|d| d.normalize());
+    let psi = u.map(|ui| {
+        let local = a_b.transpose() * ui;
+        local.y.atan2(local.x)
+    });
+    let points: [Vector3<f64>; 3] =
+        core::array::from_fn(|i| centre + axis * heights[i] + u[i] * radius);
+    let (q, contacts) = place_all(points, u);
+    let truth = truth(centre, phi, contacts, [radius, psi[1], psi[2]]);
     check(&Planted { shape, truth, q }, 1e-6);
 }
 
@@ -246,24 +250,8 @@ fn a_parallelepiped_is_recovered() {
         b: local[1].z + height / 2.0,
         c: local[2].z + height / 2.0,
     };
-    let mut q = [[0.0; 4]; 3];
-    let mut contacts = [(0.0, 0.0); 3];
-    let normals = [y, -y, -y];
-    for i in 0..3 {
-        let (qi, ab) = place(&f[i], NOMINAL[i], contact_points[i], normals[i]);
-        q[i] = qi;
-        contacts[i] = ab;
-    }
-    let truth = InitialGrasp {
-        position: origin,
-        angles: phi,
-        fingertip_contacts: contacts,
-        shape_unknowns: [width, local[1].x, local[2].x],
-        report: LmReport {
-            iterations: 0,
-            residual: 0.0,
-        },
-    };
+    let (q, contacts) = place_all(contact_points, [y, -y, -y]);
+    let truth = truth(origin, phi, contacts, [width, local[1].x, local[2].x]);
     check(&Planted { shape, truth, q }, 1e-6);
 }
 

@@ -67,16 +67,7 @@ fn a_profile_outside_the_valid_interval_is_rejected_with_a_fault() {
 
 #[test]
 fn the_firmware_streams_the_same_final_posture() {
-    let found = std::process::Command::new("qemu-system-arm")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !found {
-        assert!(
-            std::env::var("HANDCTL_REQUIRE_QEMU").as_deref() != Ok("1"),
-            "qemu-system-arm missing"
-        );
-        eprintln!("skipped: qemu-system-arm not found");
+    if !handctl_tests::qemu_available() {
         return;
     }
     let scenario = ProfileScenario::builtin().unwrap();

@@ -9,21 +9,7 @@ use handctl_host_sim::scenario::Scenario;
 use handctl_host_sim::sim;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
-
-fn qemu_available() -> bool {
-    let found = std::process::Command::new("qemu-system-arm")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !found {
-        assert!(
-            std::env::var("HANDCTL_REQUIRE_QEMU").as_deref() != Ok("1"),
-            "HANDCTL_REQUIRE_QEMU=1 but qemu-system-arm is not installed"
-        );
-        eprintln!("skipped: qemu-system-arm not found (apt-get install -y qemu-system-arm)");
-    }
-    found
-}
+use handctl_tests::qemu_available;
 
 #[test]
 fn firmware_in_qemu_matches_the_in_process_core() {

@@ -213,6 +213,26 @@ fn make_target(
     })
 }
 
+/// Prints a checking run's report (JSON or summary); fails the process when
+/// a check failed.
+fn finish<R: serde::Serialize>(
+    report: &R,
+    json: bool,
+    summary: &str,
+    passed: bool,
+) -> Result<ExitCode> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(report)?);
+    } else {
+        print!("{summary}");
+    }
+    Ok(if passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Sim {
@@ -262,16 +282,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             bar.finish_and_clear();
             drop(target);
             let report = report?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
-            } else {
-                print!("{}", report.summary());
-            }
-            Ok(if report.passed {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            })
+            finish(&report, json, &report.summary(), report.passed)
         }
         Command::Serve {
             slcan,
@@ -403,16 +414,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let report = profile_run::run(&scenario, target.as_mut());
             drop(target);
             let report = report?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
-            } else {
-                print!("{}", report.summary());
-            }
-            Ok(if report.passed {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            })
+            finish(&report, json, &report.summary(), report.passed)
         }
         Command::Validation => {
             print!("{}", validation::markdown(&qemu::repository_root())?);
