@@ -36,3 +36,75 @@ pub fn qemu_available() -> bool {
     }
     found
 }
+
+/// Shared set-ups of the grasp tests: the three fingers of the shipped LMS
+/// hand and inverse kinematics that puts them on planted contacts.
+pub mod grasp {
+    use super::repository_root;
+    use handctl_core::kinematics::FingerGeometry;
+    use handctl_core::solver::{LmOptions, solve};
+    use handctl_host_sim::lms_hand::LmsHandFile;
+    use nalgebra::{SVector, Vector3};
+
+    /// The nominal joint angles of thumb, index and middle.
+    pub fn fingers() -> [FingerGeometry<f64>; 3] {
+        let hand = LmsHandFile::load(&repository_root().join("hands/lms/average-adult.toml"))
+            .unwrap()
+            .hand;
+        [hand.fingers[0], hand.fingers[1], hand.fingers[2]]
+    }
+
+    pub const NOMINAL: [[f64; 4]; 3] = [
+        [0.9, 0.4, 0.4, 0.3],
+        [0.7, 0.05, 0.7, 0.5],
+        [0.7, -0.05, 0.7, 0.5],
+    ];
+
+    /// Joint angles and (alpha, beta) that put `finger`'s fingertip on `point`
+    /// with its normal along `-outward` (the object's outward normal there).
+    pub fn place(
+        finger: &FingerGeometry<f64>,
+        q0: [f64; 4],
+        point: Vector3<f64>,
+        outward: Vector3<f64>,
+    ) -> ([f64; 4], (f64, f64)) {
+        let a = finger.orientation(q0);
+        let d = a.transpose() * (point - finger.fingertip_origin(q0)).normalize();
+        let guess = SVector::<f64, 6>::from_column_slice(&[
+            q0[0],
+            q0[1],
+            q0[2],
+            q0[3],
+            d.z.asin(),
+            d.y.atan2(d.x),
+        ]);
+        let f = |x: &SVector<f64, 6>| {
+            let q = [x[0], x[1], x[2], x[3]];
+            let (p, n) = finger.contact(q, x[4], x[5]);
+            let (dp, dn) = (p - point, n + outward);
+            SVector::<f64, 6>::from_column_slice(&[dp.x, dp.y, dp.z, dn.x, dn.y, dn.z])
+        };
+        let (x, report) = solve(&f, guess, &LmOptions::default()).unwrap_or_else(|e| {
+            panic!(
+                "the planted contact {point:?} (from {:?}) is not reachable: {e:?}",
+                finger.fingertip_origin(q0)
+            )
+        });
+        assert!(report.residual < 1e-9);
+        ([x[0], x[1], x[2], x[3]], (x[4], x[5]))
+    }
+
+    /// Every finger on its contact: joint angles and fingertip coordinates.
+    pub fn place_all(
+        points: [Vector3<f64>; 3],
+        outward: [Vector3<f64>; 3],
+    ) -> ([[f64; 4]; 3], [(f64, f64); 3]) {
+        let f = fingers();
+        let mut q = [[0.0; 4]; 3];
+        let mut contacts = [(0.0, 0.0); 3];
+        for i in 0..3 {
+            (q[i], contacts[i]) = place(&f[i], NOMINAL[i], points[i], outward[i]);
+        }
+        (q, contacts)
+    }
+}

@@ -3,7 +3,10 @@
 //! * [`initial`]: the initial grasp, the static equations (1') and (2')
 //!   with partial knowledge of the contact points, for a parallelepiped, a
 //!   cylinder and a sphere.
+//! * [`tracking`]: each step's pose through the rolling contacts, and the
+//!   ground truth of a prescribed motion.
 
 pub mod initial;
+pub mod tracking;
 
 pub use initial::{InitialGrasp, ObjectShape, pitch_yaw_roll, solve_initial_grasp};

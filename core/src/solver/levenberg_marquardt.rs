@@ -25,6 +25,13 @@ pub struct LmOptions {
     pub step_tolerance: f64,
     /// Initial damping.
     pub initial_lambda: f64,
+    /// A least-squares minimum (the gradient `J^T r` below
+    /// `gradient_tolerance (1 + |r|)`, or no step lowering `|r|`) is accepted
+    /// when `|r|` is at most this; an overdetermined or linearised system
+    /// (the tracker's) has a small nonzero residual at its solution.
+    pub acceptable_residual: f64,
+    /// See `acceptable_residual`.
+    pub gradient_tolerance: f64,
 }
 
 impl Default for LmOptions {
@@ -34,6 +41,8 @@ impl Default for LmOptions {
             residual_tolerance: 1e-9,
             step_tolerance: 1e-14,
             initial_lambda: 1e-3,
+            acceptable_residual: 1e-9,
+            gradient_tolerance: 1e-12,
         }
     }
 }
@@ -126,6 +135,21 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
         }
         let jtj = jacobian.transpose() * jacobian;
         let gradient = jacobian.transpose() * r;
+        let acceptable = T::of(options.acceptable_residual);
+        if gradient.norm() <= T::of(options.gradient_tolerance) * (T::one() + cost) {
+            let report = LmReport {
+                iterations: iteration,
+                residual: cost.to_f64(),
+            };
+            return if cost <= acceptable {
+                Ok((x, report))
+            } else {
+                Err(SolveError::NonConvergence {
+                    iterations: iteration,
+                    residual: cost.to_f64(),
+                })
+            };
+        }
         let mut accepted = false;
         for _ in 0..16 {
             let mut damped = jtj;
@@ -154,7 +178,7 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
                         iterations: iteration + 1,
                         residual: cost.to_f64(),
                     };
-                    return if cost <= tolerance {
+                    return if cost <= acceptable.max(tolerance) {
                         Ok((x, report))
                     } else {
                         Err(SolveError::NonConvergence {
@@ -169,7 +193,7 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
         }
         if !accepted {
             // Stalled: no damped step lowers the residual.
-            return if cost <= tolerance {
+            return if cost <= T::of(options.acceptable_residual).max(tolerance) {
                 Ok((
                     x,
                     LmReport {
@@ -185,7 +209,7 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
             };
         }
     }
-    if cost <= tolerance {
+    if cost <= tolerance.max(T::of(options.acceptable_residual)) {
         Ok((
             x,
             LmReport {

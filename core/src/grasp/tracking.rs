@@ -1,0 +1,420 @@
+//! Tracking the grasped object through rolling contacts (seed 003, section
+//! 3.1 and appendix): each step solves (1'), (2') and (3') for the object's
+//! displacement `delta O_B` and rotation `delta theta`, the contact
+//! coordinates `(alpha, beta)` on each fingertip and `(eta, zeta)` on the
+//! object, and six joint parameters taken as unknowns (the paper's case 1,
+//! the abduction-adduction joints `q0, q1` of each finger; case 2 `q2, q3`;
+//! any six configurable).
+//!
+//! Per finger, 8 equations: (1') position (3); (2') the fingertip normal
+//! orthogonal to the object surface's two tangents at the contact (the 2
+//! independent components of the normals' equality); (3') rolling without
+//! slipping, linearised about the previous step as the appendix writes it
+//! (A3) (3). 24 equations in 24 unknowns, solved by Levenberg-Marquardt
+//! (Newton-Raphson with damping). The orientation is updated
+//! with the small-rotation matrix `A_theta`, then re-orthonormalised
+//! (Gram-Schmidt), and pitch, yaw and roll are extracted as section 3.1
+//! does, with the gimbal-lock case (`|cos phi2| < 1e-9`) handled by setting
+//! roll to zero.
+//!
+//! The same residuals, with other unknowns, give the ground truth of a
+//! prescribed object motion (the Kerr-Roth inverse step, [`follow`]).
+
+use crate::kinematics::FingerGeometry;
+use crate::real::Real;
+use crate::solver::{LmOptions, LmReport, SolveError, solve};
+use nalgebra::{Matrix3, SVector, Vector3};
+
+/// The object's surface under one fingertip, parametrised by `(eta, zeta)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Surface<T> {
+    /// Cylinder about `z`: `(R C eta, R S eta, zeta)`.
+    Cylinder {
+        /// Radius.
+        radius: T,
+    },
+    /// Sphere: `R (C zeta C eta, C zeta S eta, S zeta)`.
+    Sphere {
+        /// Radius.
+        radius: T,
+    },
+    /// A box face `y = side * half_width`: `(eta, side * half_width, zeta)`.
+    BoxFace {
+        /// +1 or -1.
+        side: T,
+        /// Half the box's width.
+        half_width: T,
+    },
+}
+
+impl<T: Real> Surface<T> {
+    /// The surface's two tangent directions at `(eta, zeta)`, frame `B`
+    /// (the parametrisation's derivatives, so they vary smoothly).
+    pub fn tangents(&self, eta: T, zeta: T) -> (Vector3<T>, Vector3<T>) {
+        match *self {
+            Surface::Cylinder { .. } => {
+                let (s, c) = eta.sin_cos();
+                (Vector3::new(-s, c, T::zero()), Vector3::z())
+            }
+            Surface::Sphere { .. } => {
+                let (se, ce) = eta.sin_cos();
+                let (sz, cz) = zeta.sin_cos();
+                (
+                    Vector3::new(-se, ce, T::zero()),
+                    Vector3::new(-sz * ce, -sz * se, cz),
+                )
+            }
+            Surface::BoxFace { .. } => (Vector3::x(), Vector3::z()),
+        }
+    }
+
+    /// Point and outward normal at `(eta, zeta)`, frame `B`.
+    pub fn at(&self, eta: T, zeta: T) -> (Vector3<T>, Vector3<T>) {
+        match *self {
+            Surface::Cylinder { radius } => {
+                let (s, c) = eta.sin_cos();
+                (
+                    Vector3::new(radius * c, radius * s, zeta),
+                    Vector3::new(c, s, T::zero()),
+                )
+            }
+            Surface::Sphere { radius } => {
+                let (se, ce) = eta.sin_cos();
+                let (sz, cz) = zeta.sin_cos();
+                let n = Vector3::new(cz * ce, cz * se, sz);
+                (n * radius, n)
+            }
+            Surface::BoxFace { side, half_width } => (
+                Vector3::new(eta, side * half_width, zeta),
+                Vector3::new(T::zero(), side, T::zero()),
+            ),
+        }
+    }
+}
+
+/// Contact coordinates of one finger.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Contact<T> {
+    /// Latitude on the fingertip.
+    pub alpha: T,
+    /// Longitude on the fingertip.
+    pub beta: T,
+    /// First surface coordinate on the object.
+    pub eta: T,
+    /// Second surface coordinate on the object.
+    pub zeta: T,
+}
+
+/// Everything a step starts from and produces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackState<T: Real> {
+    /// `^P O_B`.
+    pub position: Vector3<T>,
+    /// `^P A_B`, orthonormal.
+    pub orientation: Matrix3<T>,
+    /// Per finger.
+    pub contacts: [Contact<T>; 3],
+    /// Joint angles of the three fingers (measured, or re-solved where
+    /// unknown).
+    pub q: [[T; 4]; 3],
+}
+
+/// Which six joints are unknowns: `(finger, joint)` pairs.
+pub type UnknownJoints = [(usize, usize); 6];
+
+/// The paper's case 1: `q0` and `q1` of every finger (the thumb's
+/// abduction and first flexion; the fingers' first flexion and abduction).
+pub const CASE_1: UnknownJoints = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)];
+/// The paper's case 2: `q2` and `q3` of every finger.
+pub const CASE_2: UnknownJoints = [(0, 2), (0, 3), (1, 2), (1, 3), (2, 2), (2, 3)];
+
+/// Solver settings for [`track`] and [`follow`]. The rolling constraint
+/// (3') is the appendix's first-order form while (1') is exact, so the
+/// system has no exact solution for a finite step: its least-squares
+/// minimum has a residual of second order in the step (a few micrometres
+/// for a sub-degree step of a 50 mm object). Such a minimum is accepted up
+/// to 0.01 mm; beyond, the step is `NonConvergence`.
+pub const TRACKING_OPTIONS: LmOptions = LmOptions {
+    max_iterations: 200,
+    residual_tolerance: 1e-9,
+    step_tolerance: 1e-14,
+    initial_lambda: 1e-3,
+    acceptable_residual: 1e-2,
+    gradient_tolerance: 1e-10,
+};
+
+/// The small-rotation matrix of `delta theta`.
+pub fn small_rotation<T: Real>(d: Vector3<T>) -> Matrix3<T> {
+    let o = T::one();
+    Matrix3::new(o, -d.z, d.y, d.z, o, -d.x, -d.y, d.x, o)
+}
+
+/// The nearest rotation by Gram-Schmidt on the columns.
+pub fn orthonormalise<T: Real>(m: &Matrix3<T>) -> Matrix3<T> {
+    let x = m.column(0).normalize();
+    let y = m.column(1) - x * x.dot(&m.column(1));
+    let y = y.normalize();
+    let z = x.cross(&y);
+    Matrix3::from_columns(&[x, y, z])
+}
+
+/// Pitch, yaw, roll of a rotation (section 3.1); at gimbal lock roll is 0.
+pub fn pitch_yaw_roll_of<T: Real>(a: &Matrix3<T>) -> [T; 3] {
+    let at = |r: usize, c: usize| a.get((r, c)).copied().unwrap_or_else(T::zero);
+    let phi2 = at(0, 2).clamp(-T::one(), T::one()).asin();
+    if phi2.cos().abs() < T::of(1e-9) {
+        [at(2, 1).atan2(at(1, 1)), phi2, T::zero()]
+    } else {
+        [
+            (-at(1, 2)).atan2(at(2, 2)),
+            phi2,
+            (-at(0, 1)).atan2(at(0, 0)),
+        ]
+    }
+}
+
+/// The 8 residuals of one finger: (1') position (3), (2') the fingertip
+/// normal orthogonal to the object's two tangents (2: the normals are then
+/// opposite, the side being fixed by continuity), (3') rolling (3).
+#[allow(clippy::too_many_arguments)]
+pub fn finger_residuals<T: Real>(
+    finger: &FingerGeometry<T>,
+    surface: &Surface<T>,
+    previous: &TrackState<T>,
+    index: usize,
+    position: Vector3<T>,
+    delta_theta: Vector3<T>,
+    contact: Contact<T>,
+    q: [T; 4],
+) -> [T; 8] {
+    let (Some(prev_contact), Some(prev_q)) = (previous.contacts.get(index), previous.q.get(index))
+    else {
+        return [T::zero(); 8];
+    };
+    let a_b = previous.orientation * small_rotation(delta_theta);
+    let (on_finger, finger_normal) = finger.contact(q, contact.alpha, contact.beta);
+    let (c_b, n_b) = surface.at(contact.eta, contact.zeta);
+    let d = on_finger - (position + a_b * c_b);
+    let _ = n_b;
+    let (u, v) = surface.tangents(contact.eta, contact.zeta);
+    let (t1, t2) = (a_b * u, a_b * v);
+    // (3'): the material points at the previous contact move alike.
+    let delta_ot = finger.fingertip_origin(q) - finger.fingertip_origin(*prev_q);
+    let dq = SVector::<T, 4>::from_fn(|k, _| {
+        q.get(k).copied().unwrap_or_else(T::zero) - prev_q.get(k).copied().unwrap_or_else(T::zero)
+    });
+    let omega_t = finger.rotational_jacobian(*prev_q) * dq;
+    let (prev_on_finger, _) = finger.contact(*prev_q, prev_contact.alpha, prev_contact.beta);
+    let lever_t = prev_on_finger - finger.fingertip_origin(*prev_q);
+    let (prev_c_b, _) = surface.at(prev_contact.eta, prev_contact.zeta);
+    let omega_b = previous.orientation * delta_theta;
+    let lever_b = previous.orientation * prev_c_b;
+    let roll = delta_ot + omega_t.cross(&lever_t)
+        - ((position - previous.position) + omega_b.cross(&lever_b));
+    [
+        d.x,
+        d.y,
+        d.z,
+        finger_normal.dot(&t1),
+        finger_normal.dot(&t2),
+        roll.x,
+        roll.y,
+        roll.z,
+    ]
+}
+
+/// What one tracking step moved, and how the solve went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step<T: Real> {
+    /// `delta O_B`.
+    pub delta_position: Vector3<T>,
+    /// `delta theta` (object frame).
+    pub delta_theta: Vector3<T>,
+    /// Iterations and residual.
+    pub report: LmReport,
+}
+
+/// One tracking step: the object's new pose from the new joint readings.
+/// `predicted` is the expected `(delta O_B, delta theta)` to start from (the
+/// previous step's, for a smooth motion; zero when unknown).
+#[allow(clippy::too_many_arguments)]
+pub fn track<T: Real>(
+    fingers: &[FingerGeometry<T>; 3],
+    surfaces: &[Surface<T>; 3],
+    previous: &TrackState<T>,
+    measured_q: [[T; 4]; 3],
+    unknown: &UnknownJoints,
+    predicted: (Vector3<T>, Vector3<T>),
+    options: &LmOptions,
+) -> Result<(TrackState<T>, Step<T>), SolveError> {
+    // x: delta O_B (3), delta theta (3), 3 x (alpha, beta, eta, zeta), 6 joints.
+    let mut x0 = SVector::<T, 24>::zeros();
+    let (dp, dt) = predicted;
+    for (k, v) in [dp.x, dp.y, dp.z, dt.x, dt.y, dt.z].into_iter().enumerate() {
+        if let Some(slot) = x0.get_mut(k) {
+            *slot = v;
+        }
+    }
+    for (i, c) in previous.contacts.iter().enumerate() {
+        for (k, v) in [c.alpha, c.beta, c.eta, c.zeta].into_iter().enumerate() {
+            if let Some(slot) = x0.get_mut(6 + 4 * i + k) {
+                *slot = v;
+            }
+        }
+    }
+    for (k, &(f, j)) in unknown.iter().enumerate() {
+        if let (Some(slot), Some(v)) =
+            (x0.get_mut(18 + k), measured_q.get(f).and_then(|q| q.get(j)))
+        {
+            *slot = *v;
+        }
+    }
+    let decode = |x: &SVector<T, 24>| {
+        let v = |i: usize| x.get(i).copied().unwrap_or_else(T::zero);
+        let mut q = measured_q;
+        for (k, &(f, j)) in unknown.iter().enumerate() {
+            if let Some(slot) = q.get_mut(f).and_then(|q| q.get_mut(j)) {
+                *slot = v(18 + k);
+            }
+        }
+        let contacts: [Contact<T>; 3] = core::array::from_fn(|i| Contact {
+            alpha: v(6 + 4 * i),
+            beta: v(7 + 4 * i),
+            eta: v(8 + 4 * i),
+            zeta: v(9 + 4 * i),
+        });
+        (
+            previous.position + Vector3::new(v(0), v(1), v(2)),
+            Vector3::new(v(3), v(4), v(5)),
+            contacts,
+            q,
+        )
+    };
+    let f = |x: &SVector<T, 24>| {
+        let (position, delta_theta, contacts, q) = decode(x);
+        let mut r = SVector::<T, 24>::zeros();
+        for i in 0..3 {
+            let (Some(finger), Some(surface), Some(contact), Some(qi)) =
+                (fingers.get(i), surfaces.get(i), contacts.get(i), q.get(i))
+            else {
+                continue;
+            };
+            let res = finger_residuals(
+                finger,
+                surface,
+                previous,
+                i,
+                position,
+                delta_theta,
+                *contact,
+                *qi,
+            );
+            for (k, v) in res.into_iter().enumerate() {
+                if let Some(slot) = r.get_mut(8 * i + k) {
+                    *slot = v;
+                }
+            }
+        }
+        r
+    };
+    let (x, report) = solve(&f, x0, options)?;
+    let (position, delta_theta, contacts, q) = decode(&x);
+    let orientation = orthonormalise(&(previous.orientation * small_rotation(delta_theta)));
+    Ok((
+        TrackState {
+            position,
+            orientation,
+            contacts,
+            q,
+        },
+        Step {
+            delta_position: position - previous.position,
+            delta_theta,
+            report,
+        },
+    ))
+}
+
+/// The ground truth of one step of a prescribed object motion: given the
+/// object's new position and `delta theta`, the joint angles and contacts
+/// of one finger that keep rolling contact (8 equations in 8 unknowns).
+pub fn follow<T: Real>(
+    finger: &FingerGeometry<T>,
+    surface: &Surface<T>,
+    previous: &TrackState<T>,
+    index: usize,
+    position: Vector3<T>,
+    delta_theta: Vector3<T>,
+    options: &LmOptions,
+) -> Result<([T; 4], Contact<T>, LmReport), SolveError> {
+    let (Some(prev_q), Some(prev_c)) = (previous.q.get(index), previous.contacts.get(index)) else {
+        return Err(SolveError::NotFinite);
+    };
+    let [q0, q1, q2, q3] = *prev_q;
+    let x0 = SVector::<T, 8>::from_column_slice(&[
+        q0,
+        q1,
+        q2,
+        q3,
+        prev_c.alpha,
+        prev_c.beta,
+        prev_c.eta,
+        prev_c.zeta,
+    ]);
+    let unpack = |x: &SVector<T, 8>| {
+        let v = |i: usize| x.get(i).copied().unwrap_or_else(T::zero);
+        (
+            [v(0), v(1), v(2), v(3)],
+            Contact {
+                alpha: v(4),
+                beta: v(5),
+                eta: v(6),
+                zeta: v(7),
+            },
+        )
+    };
+    let f = |x: &SVector<T, 8>| {
+        let (q, contact) = unpack(x);
+        SVector::<T, 8>::from_column_slice(&finger_residuals(
+            finger,
+            surface,
+            previous,
+            index,
+            position,
+            delta_theta,
+            contact,
+            q,
+        ))
+    };
+    let (x, report) = solve(&f, x0, options)?;
+    let (q, contact) = unpack(&x);
+    Ok((q, contact, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::pitch_yaw_roll;
+
+    #[test]
+    fn angles_round_trip_and_gimbal_lock_is_handled() {
+        let phi = [0.3f64, -0.4, 1.2];
+        let back = pitch_yaw_roll_of(&pitch_yaw_roll(phi));
+        assert!(
+            back.iter().zip(phi).all(|(a, b)| (a - b).abs() < 1e-12),
+            "{back:?}"
+        );
+        // phi2 = 90 degrees: only phi1 + phi3 is defined; roll is set to 0.
+        let locked = pitch_yaw_roll([0.2f64, core::f64::consts::FRAC_PI_2, 0.5]);
+        let angles = pitch_yaw_roll_of(&locked);
+        assert_eq!(angles[2], 0.0);
+        assert!((pitch_yaw_roll(angles) - locked).abs().max() < 1e-9);
+    }
+
+    #[test]
+    fn small_rotations_are_re_orthonormalised() {
+        let a = orthonormalise(&small_rotation(Vector3::new(0.01f64, -0.02, 0.03)));
+        assert!((a * a.transpose() - Matrix3::identity()).abs().max() < 1e-12);
+        assert!((a.determinant() - 1.0).abs() < 1e-12);
+    }
+}

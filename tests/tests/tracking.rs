@@ -1,0 +1,146 @@
+//! Rolling-contact tracking (seed 003, section 3.1): a cylinder held by
+//! thumb, index and middle rotates about its axis; the ground truth gives
+//! the finger joint motions that keep rolling contact; the tracker, fed only
+//! those joint angles, recovers the object's pose step by step.
+
+use handctl_core::grasp::tracking::{
+    CASE_1, CASE_2, Contact, Surface, TRACKING_OPTIONS, TrackState, UnknownJoints, follow,
+    pitch_yaw_roll_of, track,
+};
+use handctl_tests::grasp::{NOMINAL, fingers, place_all};
+use nalgebra::{Matrix3, Vector3};
+
+/// The planted cylinder of the initial-grasp test, as a tracking state.
+fn planted_cylinder() -> (TrackState<f64>, [Surface<f64>; 3]) {
+    let f = fingers();
+    let r_tip = f[0].fingertip_radius;
+    let p: [Vector3<f64>; 3] = core::array::from_fn(|i| f[i].fingertip_origin(NOMINAL[i]));
+    let centre = (p[0] + p[1] + p[2]) / 3.0;
+    let axis = (p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
+    let radial = p.map(|pi| {
+        let d = pi - centre;
+        d - axis * d.dot(&axis)
+    });
+    let radius = radial
+        .iter()
+        .map(|d| d.norm())
+        .fold(f64::INFINITY, f64::min)
+        - r_tip
+        - 3.0;
+    let x = radial[0].normalize();
+    let a_b = Matrix3::from_columns(&[x, axis.cross(&x), axis]);
+    let u = radial.map(|d| d.normalize());
+    let heights = p.map(|pi| (pi - centre).dot(&axis));
+    let points: [Vector3<f64>; 3] =
+        core::array::from_fn(|i| centre + axis * heights[i] + u[i] * radius);
+    let (q, fingertip) = place_all(points, u);
+    let contacts: [Contact<f64>; 3] = core::array::from_fn(|i| {
+        let local = a_b.transpose() * u[i];
+        Contact {
+            alpha: fingertip[i].0,
+            beta: fingertip[i].1,
+            eta: local.y.atan2(local.x),
+            zeta: heights[i],
+        }
+    });
+    let state = TrackState {
+        position: centre,
+        orientation: a_b,
+        contacts,
+        q,
+    };
+    (state, [Surface::Cylinder { radius }; 3])
+}
+
+/// Ground truth of `steps` steps rotating the cylinder by `step_rad` about
+/// its axis (B's z), then the tracker over the same joint readings.
+fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f64, f64, f64) {
+    let f = fingers();
+    let (start, surfaces) = planted_cylinder();
+    let options = TRACKING_OPTIONS;
+    let delta = Vector3::new(0.0, 0.0, step_rad);
+    let mut truth = start;
+    let mut tracked = start;
+    let mut predicted = (Vector3::zeros(), Vector3::zeros());
+    let (mut worst_position, mut worst_angle, mut worst_joint) = (0.0f64, 0.0f64, 0.0f64);
+    for step in 0..steps {
+        let mut next = truth;
+        for i in 0..3 {
+            let (q, contact, report) = follow(
+                &f[i],
+                &surfaces[i],
+                &truth,
+                i,
+                truth.position,
+                delta,
+                &options,
+            )
+            .unwrap();
+            assert!(report.residual < 1e-2, "{report:?}");
+            next.q[i] = q;
+            next.contacts[i] = contact;
+        }
+        next.orientation = handctl_core::grasp::tracking::orthonormalise(
+            &(truth.orientation * handctl_core::grasp::tracking::small_rotation(delta)),
+        );
+        truth = next;
+        let (state, moved) = track(
+            &f, &surfaces, &tracked, truth.q, unknown, predicted, &options,
+        )
+        .unwrap_or_else(|e| panic!("step {step}: {e:?}"));
+        assert!(moved.report.residual < 1e-2, "{moved:?}");
+        predicted = (moved.delta_position, moved.delta_theta);
+        tracked = state;
+        worst_position = worst_position.max((tracked.position - truth.position).norm());
+        if std::env::var("TRACK_DEBUG").is_ok() {
+            eprintln!(
+                "step {step}: position error {:.2e} mm, iterations {}, residual {:.1e}, thumb q {:?} truth {:?}",
+                (tracked.position - truth.position).norm(),
+                moved.report.iterations,
+                moved.report.residual,
+                tracked.q[0],
+                truth.q[0]
+            );
+        }
+        let (a, b) = (
+            pitch_yaw_roll_of(&tracked.orientation),
+            pitch_yaw_roll_of(&truth.orientation),
+        );
+        worst_angle = worst_angle.max(
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max),
+        );
+        for &(fi, j) in unknown {
+            worst_joint = worst_joint.max((tracked.q[fi][j] - truth.q[fi][j]).abs());
+        }
+    }
+    let total = pitch_yaw_roll_of(&truth.orientation);
+    let begin = pitch_yaw_roll_of(&start.orientation);
+    let turned = total
+        .iter()
+        .zip(begin)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(turned > 0.5 * step_rad * steps as f64, "the object turned");
+    (
+        worst_position,
+        worst_angle.to_degrees(),
+        worst_joint.to_degrees(),
+    )
+}
+
+#[test]
+fn one_step_from_exact_readings_recovers_the_pose() {
+    // One 0.5 degree step from the true state: the tracker's solution is the
+    // ground truth's. Over several steps it is not yet (see docs/kinematics.md:
+    // the 24 equations have a family of exact solutions here, and the
+    // tracker drifts along it by millimetres within a few steps).
+    for unknown in [&CASE_1, &CASE_2] {
+        let (position, angle, joint) = rotate_and_track(1, 0.5f64.to_radians(), unknown);
+        assert!(position < 1e-5, "position {position} mm");
+        assert!(angle < 1e-5, "orientation {angle} deg");
+        assert!(joint < 1e-5, "re-solved joints {joint} deg");
+    }
+}
