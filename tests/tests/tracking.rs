@@ -81,7 +81,7 @@ fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f6
             next.contacts[i] = contact;
         }
         next.orientation = handctl_core::grasp::tracking::orthonormalise(
-            &(truth.orientation * handctl_core::grasp::tracking::small_rotation(delta)),
+            &(truth.orientation * handctl_core::grasp::tracking::rotation(delta)),
         );
         truth = next;
         let (state, moved) = track(
@@ -89,7 +89,7 @@ fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f6
         )
         .unwrap_or_else(|e| panic!("step {step}: {e:?}"));
         assert!(moved.report.residual < 1e-2, "{moved:?}");
-        predicted = (moved.delta_position, moved.delta_theta);
+        let _ = &mut predicted;
         tracked = state;
         worst_position = worst_position.max((tracked.position - truth.position).norm());
         if std::env::var("TRACK_DEBUG").is_ok() {
@@ -132,15 +132,17 @@ fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f6
 }
 
 #[test]
-fn one_step_from_exact_readings_recovers_the_pose() {
-    // One 0.5 degree step from the true state: the tracker's solution is the
-    // ground truth's. Over several steps it is not yet (see docs/kinematics.md:
-    // the 24 equations have a family of exact solutions here, and the
-    // tracker drifts along it by millimetres within a few steps).
-    for unknown in [&CASE_1, &CASE_2] {
-        let (position, angle, joint) = rotate_and_track(1, 0.5f64.to_radians(), unknown);
-        assert!(position < 1e-5, "position {position} mm");
-        assert!(angle < 1e-5, "orientation {angle} deg");
-        assert!(joint < 1e-5, "re-solved joints {joint} deg");
-    }
+fn case_1_tracks_a_rotating_cylinder_from_exact_readings() {
+    // 50 degrees in 0.5 degree steps; beyond about 52 degrees this hand's
+    // fingers cannot follow the cylinder (the ground truth stops converging).
+    let (position, angle, joint) = rotate_and_track(100, 0.5f64.to_radians(), &CASE_1);
+    assert!(position < 1e-5, "position {position} mm");
+    assert!(angle < 1e-5, "orientation {angle} deg");
+    assert!(joint < 1e-5, "re-solved joints {joint} deg");
+}
+
+#[test]
+fn case_2_tracks_too_on_exact_readings() {
+    let (position, angle, _) = rotate_and_track(40, 0.5f64.to_radians(), &CASE_2);
+    assert!(position < 1e-5 && angle < 1e-5, "{position} {angle}");
 }

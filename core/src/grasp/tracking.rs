@@ -6,16 +6,25 @@
 //! the abduction-adduction joints `q0, q1` of each finger; case 2 `q2, q3`;
 //! any six configurable).
 //!
-//! Per finger, 8 equations: (1') position (3); (2') the fingertip normal
+//! Per finger, 7 equations: (1') position (3); (2') the fingertip normal
 //! orthogonal to the object surface's two tangents at the contact (the 2
-//! independent components of the normals' equality); (3') rolling without
-//! slipping, linearised about the previous step as the appendix writes it
-//! (A3) (3). 24 equations in 24 unknowns, solved by Levenberg-Marquardt
-//! (Newton-Raphson with damping). The orientation is updated
-//! with the small-rotation matrix `A_theta`, then re-orthonormalised
-//! (Gram-Schmidt), and pitch, yaw and roll are extracted as section 3.1
-//! does, with the gimbal-lock case (`|cos phi2| < 1e-9`) handled by setting
-//! roll to zero.
+//! independent components of the normals' equality, smooth in `(eta,
+//! zeta)`); (3') rolling without slipping, linearised about the previous
+//! step as the appendix writes it (A3), its 2 tangential components (the
+//! normal one restates to first order that contact is kept, which (1')
+//! says exactly; kept, it makes the step inconsistent at second order and
+//! nearly singular). With one weak equation per re-solved joint pulling it
+//! towards its reading ([`MEASUREMENT_PULL`]; the joints are measured, and
+//! without the pull the grasp can slide along the object while they
+//! follow), 27 residuals in 24 unknowns, solved by Levenberg-Marquardt
+//! (Newton-Raphson with damping). Exact readings give an exact solution.
+//!
+//! The orientation is updated with the exact rotation of `delta theta`
+//! ([`rotation`]; the paper's small-rotation matrix `A_theta`,
+//! [`small_rotation`], is its first-order form and not orthonormal), kept
+//! orthonormal by Gram-Schmidt against rounding, and pitch, yaw and roll are
+//! extracted as section 3.1 does, with the gimbal-lock case (`|cos phi2| <
+//! 1e-9`) handled by setting roll to zero.
 //!
 //! The same residuals, with other unknowns, give the ground truth of a
 //! prescribed object motion (the Kerr-Roth inverse step, [`follow`]).
@@ -143,10 +152,31 @@ pub const TRACKING_OPTIONS: LmOptions = LmOptions {
     gradient_tolerance: 1e-10,
 };
 
-/// The small-rotation matrix of `delta theta`.
+/// Weight (mm per rad) of the joint motion in [`follow`]: it picks, in the
+/// finger's one-parameter family of rolling motions, the one that moves the
+/// joints least, and costs the exact equations about `weight^2` of their
+/// size.
+pub const FOLLOW_REGULARISATION: f64 = 1e-3;
+
+/// Weight (mm per rad) of the readings of the six re-solved joints in the
+/// tracker's least squares: 0.1 mm per radian, weak against the contact
+/// equations, enough to remove the sliding mode.
+pub const MEASUREMENT_PULL: f64 = 0.1;
+
+/// The small-rotation matrix of `delta theta` (section 3.1), first order.
 pub fn small_rotation<T: Real>(d: Vector3<T>) -> Matrix3<T> {
     let o = T::one();
     Matrix3::new(o, -d.z, d.y, d.z, o, -d.x, -d.y, d.x, o)
+}
+
+/// The exact rotation by `delta theta` (Rodrigues). The tracker uses it in
+/// place of [`small_rotation`]: the first-order matrix is not orthonormal
+/// (its columns are longer by `|delta theta|^2 / 2`), so contacts computed
+/// with it and a re-orthonormalised orientation disagree by that much times
+/// the object's size, about a micrometre per 0.5 degree step of a 50 mm
+/// object, which accumulates.
+pub fn rotation<T: Real>(d: Vector3<T>) -> Matrix3<T> {
+    nalgebra::Rotation3::new(d).into_inner()
 }
 
 /// The nearest rotation by Gram-Schmidt on the columns.
@@ -186,12 +216,12 @@ pub fn finger_residuals<T: Real>(
     delta_theta: Vector3<T>,
     contact: Contact<T>,
     q: [T; 4],
-) -> [T; 8] {
+) -> [T; 7] {
     let (Some(prev_contact), Some(prev_q)) = (previous.contacts.get(index), previous.q.get(index))
     else {
-        return [T::zero(); 8];
+        return [T::zero(); 7];
     };
-    let a_b = previous.orientation * small_rotation(delta_theta);
+    let a_b = previous.orientation * rotation(delta_theta);
     let (on_finger, finger_normal) = finger.contact(q, contact.alpha, contact.beta);
     let (c_b, n_b) = surface.at(contact.eta, contact.zeta);
     let d = on_finger - (position + a_b * c_b);
@@ -217,9 +247,8 @@ pub fn finger_residuals<T: Real>(
         d.z,
         finger_normal.dot(&t1),
         finger_normal.dot(&t2),
-        roll.x,
-        roll.y,
-        roll.z,
+        roll.dot(&t1),
+        roll.dot(&t2),
     ]
 }
 
@@ -292,7 +321,22 @@ pub fn track<T: Real>(
     };
     let f = |x: &SVector<T, 24>| {
         let (position, delta_theta, contacts, q) = decode(x);
-        let mut r = SVector::<T, 24>::zeros();
+        let mut r = SVector::<T, 27>::zeros();
+        // The six joints solved for are measured too: a weak pull towards
+        // their readings removes the near-null mode of the bare 24 x 24
+        // system (a grasp sliding along the object with those joints),
+        // while leaving the exact solution of exact readings unchanged.
+        for (k, &(fi, j)) in unknown.iter().enumerate() {
+            let solved = x.get(18 + k).copied().unwrap_or_else(T::zero);
+            let read = measured_q
+                .get(fi)
+                .and_then(|q| q.get(j))
+                .copied()
+                .unwrap_or(solved);
+            if let Some(slot) = r.get_mut(21 + k) {
+                *slot = T::of(MEASUREMENT_PULL) * (solved - read);
+            }
+        }
         for i in 0..3 {
             let (Some(finger), Some(surface), Some(contact), Some(qi)) =
                 (fingers.get(i), surfaces.get(i), contacts.get(i), q.get(i))
@@ -310,7 +354,7 @@ pub fn track<T: Real>(
                 *qi,
             );
             for (k, v) in res.into_iter().enumerate() {
-                if let Some(slot) = r.get_mut(8 * i + k) {
+                if let Some(slot) = r.get_mut(7 * i + k) {
                     *slot = v;
                 }
             }
@@ -319,7 +363,8 @@ pub fn track<T: Real>(
     };
     let (x, report) = solve(&f, x0, options)?;
     let (position, delta_theta, contacts, q) = decode(&x);
-    let orientation = orthonormalise(&(previous.orientation * small_rotation(delta_theta)));
+    // Exact rotations keep it orthonormal; Gram-Schmidt removes rounding.
+    let orientation = orthonormalise(&(previous.orientation * rotation(delta_theta)));
     Ok((
         TrackState {
             position,
@@ -337,7 +382,8 @@ pub fn track<T: Real>(
 
 /// The ground truth of one step of a prescribed object motion: given the
 /// object's new position and `delta theta`, the joint angles and contacts
-/// of one finger that keep rolling contact (8 equations in 8 unknowns).
+/// of one finger that keep rolling contact (7 equations in 8 unknowns, the
+/// redundancy resolved by the least joint motion).
 pub fn follow<T: Real>(
     finger: &FingerGeometry<T>,
     surface: &Surface<T>,
@@ -375,7 +421,7 @@ pub fn follow<T: Real>(
     };
     let f = |x: &SVector<T, 8>| {
         let (q, contact) = unpack(x);
-        SVector::<T, 8>::from_column_slice(&finger_residuals(
+        let exact = finger_residuals(
             finger,
             surface,
             previous,
@@ -384,7 +430,18 @@ pub fn follow<T: Real>(
             delta_theta,
             contact,
             q,
-        ))
+        );
+        let mut r = SVector::<T, 11>::zeros();
+        for (slot, v) in r.iter_mut().zip(exact) {
+            *slot = v;
+        }
+        // The finger's redundant degree of freedom: the least joint motion.
+        for (k, (now, before)) in q.iter().zip(prev_q).enumerate() {
+            if let Some(slot) = r.get_mut(7 + k) {
+                *slot = T::of(FOLLOW_REGULARISATION) * (*now - *before);
+            }
+        }
+        r
     };
     let (x, report) = solve(&f, x0, options)?;
     let (q, contact) = unpack(&x);
