@@ -55,6 +55,18 @@ fn planted_cylinder() -> (TrackState<f64>, [Surface<f64>; 3]) {
 /// Ground truth of `steps` steps rotating the cylinder by `step_rad` about
 /// its axis (B's z), then the tracker over the same joint readings.
 fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f64, f64, f64) {
+    rotate_and_track_noisy(steps, step_rad, unknown, 0.0)
+}
+
+/// As [`rotate_and_track`], the joint readings with Gaussian noise of
+/// `noise_rad` (one 12-bit LSB of the nominal calibration is 0.0732 degree).
+fn rotate_and_track_noisy(
+    steps: usize,
+    step_rad: f64,
+    unknown: &UnknownJoints,
+    noise_rad: f64,
+) -> (f64, f64, f64) {
+    let mut rng = handctl_host_sim::operator::SplitMix64::new(7);
     let f = fingers();
     let (start, surfaces) = planted_cylinder();
     let options = TRACKING_OPTIONS;
@@ -84,12 +96,17 @@ fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f6
             &(truth.orientation * handctl_core::grasp::tracking::rotation(delta)),
         );
         truth = next;
+        let readings = truth
+            .q
+            .map(|q| q.map(|v| v + noise_rad * rng.next_gaussian()));
         let (state, moved) = track(
-            &f, &surfaces, &tracked, truth.q, unknown, predicted, &options,
+            &f, &surfaces, &tracked, readings, unknown, predicted, &options,
         )
         .unwrap_or_else(|e| panic!("step {step}: {e:?}"));
-        assert!(moved.report.residual < 1e-2, "{moved:?}");
-        let _ = &mut predicted;
+        if noise_rad == 0.0 {
+            assert!(moved.report.residual < 1e-6, "{moved:?}");
+        }
+        predicted = (moved.delta_position, moved.delta_theta);
         tracked = state;
         worst_position = worst_position.max((tracked.position - truth.position).norm());
         if std::env::var("TRACK_DEBUG").is_ok() {
@@ -145,4 +162,19 @@ fn case_1_tracks_a_rotating_cylinder_from_exact_readings() {
 fn case_2_tracks_too_on_exact_readings() {
     let (position, angle, _) = rotate_and_track(40, 0.5f64.to_radians(), &CASE_2);
     assert!(position < 1e-5 && angle < 1e-5, "{position} {angle}");
+}
+
+/// One LSB of noise on every reading (the accuracy condition): the
+/// errors over 20 degrees of rotation, printed for docs/kinematics.md.
+#[test]
+fn one_lsb_of_noise_on_the_readings() {
+    let lsb = (300.0f64 / 4096.0).to_radians();
+    for (name, unknown) in [("case 1", &CASE_1), ("case 2", &CASE_2)] {
+        let (position, angle, joint) =
+            rotate_and_track_noisy(40, 0.5f64.to_radians(), unknown, lsb);
+        println!(
+            "{name}: worst position {position:.3} mm, orientation {angle:.3} deg, re-solved joints {joint:.3} deg"
+        );
+        assert!(position.is_finite() && angle.is_finite());
+    }
 }
