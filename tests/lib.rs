@@ -107,4 +107,61 @@ pub mod grasp {
         }
         (q, contacts)
     }
+
+    /// A cylinder among the nominal fingertips, its axis normal to their
+    /// plane, 3 mm smaller than they reach, and the fingers put on it.
+    pub struct PlantedCylinder {
+        /// A point of the axis (the fingertips' centroid).
+        pub centre: Vector3<f64>,
+        /// The axis.
+        pub axis: Vector3<f64>,
+        /// Frame B: x towards the thumb's contact, z along the axis.
+        pub orientation: nalgebra::Matrix3<f64>,
+        /// Radius.
+        pub radius: f64,
+        /// Outward normals at the three contacts.
+        pub normals: [Vector3<f64>; 3],
+        /// Contact heights along the axis.
+        pub heights: [f64; 3],
+        /// Joint angles touching it.
+        pub q: [[f64; 4]; 3],
+        /// Fingertip contact coordinates (alpha, beta).
+        pub fingertip: [(f64, f64); 3],
+    }
+
+    /// See [`PlantedCylinder`].
+    pub fn planted_cylinder() -> PlantedCylinder {
+        let f = fingers();
+        let r_tip = f[0].fingertip_radius;
+        let p: [Vector3<f64>; 3] = core::array::from_fn(|i| f[i].fingertip_origin(NOMINAL[i]));
+        let centre = (p[0] + p[1] + p[2]) / 3.0;
+        let axis = (p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
+        let radial = p.map(|pi| {
+            let d = pi - centre;
+            d - axis * d.dot(&axis)
+        });
+        let radius = radial
+            .iter()
+            .map(|d| d.norm())
+            .fold(f64::INFINITY, f64::min)
+            - r_tip
+            - 3.0;
+        let x = radial[0].normalize();
+        let orientation = nalgebra::Matrix3::from_columns(&[x, axis.cross(&x), axis]);
+        let normals = radial.map(|d| d.normalize());
+        let heights = p.map(|pi| (pi - centre).dot(&axis));
+        let points: [Vector3<f64>; 3] =
+            core::array::from_fn(|i| centre + axis * heights[i] + normals[i] * radius);
+        let (q, fingertip) = place_all(points, normals);
+        PlantedCylinder {
+            centre,
+            axis,
+            orientation,
+            radius,
+            normals,
+            heights,
+            q,
+            fingertip,
+        }
+    }
 }

@@ -114,42 +114,27 @@ fn a_sphere_is_recovered() {
 
 #[test]
 fn a_cylinder_is_recovered() {
-    let f = fingers();
-    let r_tip = f[0].fingertip_radius;
-    let p = fingertips();
-    let centre = (p[0] + p[1] + p[2]) / 3.0;
-    let axis = (p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
-    let radial = p.map(|pi| {
-        let d = pi - centre;
-        d - axis * d.dot(&axis)
-    });
-    let radius = radial
-        .iter()
-        .map(|d| d.norm())
-        .fold(f64::INFINITY, f64::min)
-        - r_tip
-        - 3.0;
-    let x = radial[0].normalize();
-    let y = axis.cross(&x);
-    let a_b = Matrix3::from_columns(&[x, y, axis]);
-    let phi = angles_of(&a_b);
-    assert!((pitch_yaw_roll(phi) - a_b).abs().max() < 1e-9);
-    let heights = p.map(|pi| (pi - centre).dot(&axis));
+    let c = handctl_tests::grasp::planted_cylinder();
+    let phi = angles_of(&c.orientation);
+    assert!((pitch_yaw_roll(phi) - c.orientation).abs().max() < 1e-9);
     let shape = ObjectShape::Cylinder {
-        a: heights[0],
-        b: heights[1],
-        c: heights[2],
+        a: c.heights[0],
+        b: c.heights[1],
+        c: c.heights[2],
     };
-    let u = radial.map(|d| d.normalize());
-    let psi = u.map(|ui| {
-        let local = a_b.transpose() * ui;
+    let psi = c.normals.map(|ui| {
+        let local = c.orientation.transpose() * ui;
         local.y.atan2(local.x)
     });
-    let points: [Vector3<f64>; 3] =
-        core::array::from_fn(|i| centre + axis * heights[i] + u[i] * radius);
-    let (q, contacts) = place_all(points, u);
-    let truth = truth(centre, phi, contacts, [radius, psi[1], psi[2]]);
-    check(&Planted { shape, truth, q }, 1e-6);
+    let truth = truth(c.centre, phi, c.fingertip, [c.radius, psi[1], psi[2]]);
+    check(
+        &Planted {
+            shape,
+            truth,
+            q: c.q,
+        },
+        1e-6,
+    );
 }
 
 #[test]

@@ -7,49 +7,28 @@ use handctl_core::grasp::tracking::{
     CASE_1, CASE_2, Contact, Surface, TRACKING_OPTIONS, TrackState, UnknownJoints, follow,
     pitch_yaw_roll_of, track,
 };
-use handctl_tests::grasp::{NOMINAL, fingers, place_all};
-use nalgebra::{Matrix3, Vector3};
+use handctl_tests::grasp::fingers;
+use nalgebra::Vector3;
 
-/// The planted cylinder of the initial-grasp test, as a tracking state.
+/// The planted cylinder, as a tracking state.
 fn planted_cylinder() -> (TrackState<f64>, [Surface<f64>; 3]) {
-    let f = fingers();
-    let r_tip = f[0].fingertip_radius;
-    let p: [Vector3<f64>; 3] = core::array::from_fn(|i| f[i].fingertip_origin(NOMINAL[i]));
-    let centre = (p[0] + p[1] + p[2]) / 3.0;
-    let axis = (p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
-    let radial = p.map(|pi| {
-        let d = pi - centre;
-        d - axis * d.dot(&axis)
-    });
-    let radius = radial
-        .iter()
-        .map(|d| d.norm())
-        .fold(f64::INFINITY, f64::min)
-        - r_tip
-        - 3.0;
-    let x = radial[0].normalize();
-    let a_b = Matrix3::from_columns(&[x, axis.cross(&x), axis]);
-    let u = radial.map(|d| d.normalize());
-    let heights = p.map(|pi| (pi - centre).dot(&axis));
-    let points: [Vector3<f64>; 3] =
-        core::array::from_fn(|i| centre + axis * heights[i] + u[i] * radius);
-    let (q, fingertip) = place_all(points, u);
+    let c = handctl_tests::grasp::planted_cylinder();
     let contacts: [Contact<f64>; 3] = core::array::from_fn(|i| {
-        let local = a_b.transpose() * u[i];
+        let local = c.orientation.transpose() * c.normals[i];
         Contact {
-            alpha: fingertip[i].0,
-            beta: fingertip[i].1,
+            alpha: c.fingertip[i].0,
+            beta: c.fingertip[i].1,
             eta: local.y.atan2(local.x),
-            zeta: heights[i],
+            zeta: c.heights[i],
         }
     });
     let state = TrackState {
-        position: centre,
-        orientation: a_b,
+        position: c.centre,
+        orientation: c.orientation,
         contacts,
-        q,
+        q: c.q,
     };
-    (state, [Surface::Cylinder { radius }; 3])
+    (state, [Surface::Cylinder { radius: c.radius }; 3])
 }
 
 /// Ground truth of `steps` steps rotating the cylinder by `step_rad` about

@@ -203,9 +203,10 @@ pub fn pitch_yaw_roll_of<T: Real>(a: &Matrix3<T>) -> [T; 3] {
     }
 }
 
-/// The 8 residuals of one finger: (1') position (3), (2') the fingertip
-/// normal orthogonal to the object's two tangents (2: the normals are then
-/// opposite, the side being fixed by continuity), (3') rolling (3).
+/// The 7 residuals of one finger: (1') position (3); (2') the fingertip
+/// normal orthogonal to the object's two tangents at the contact (2: the
+/// normals are then opposite, the side fixed by continuity); (3') rolling,
+/// its two tangential components (2).
 #[allow(clippy::too_many_arguments)]
 pub fn finger_residuals<T: Real>(
     finger: &FingerGeometry<T>,
