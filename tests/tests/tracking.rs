@@ -157,3 +157,73 @@ fn one_lsb_of_noise_on_the_readings() {
         assert!(position.is_finite() && angle.is_finite());
     }
 }
+
+/// A step that cannot converge (a reading lost, here a NaN; then readings
+/// that contradict the contacts) holds the last pose and says so; the next
+/// good readings recover.
+#[test]
+fn a_failed_step_holds_the_pose_and_the_next_good_one_recovers() {
+    use handctl_core::grasp::tracking::Tracker;
+    let f = fingers();
+    let (start, surfaces) = planted_cylinder();
+    let delta = Vector3::new(0.0, 0.0, 0.5f64.to_radians());
+    let mut tracker = Tracker::new(f, surfaces, CASE_1, start);
+    let mut truth = start;
+    for step in 0..6 {
+        let mut next = truth;
+        for i in 0..3 {
+            let (q, contact, _) = follow(
+                &f[i],
+                &surfaces[i],
+                &truth,
+                i,
+                truth.position,
+                delta,
+                &TRACKING_OPTIONS,
+            )
+            .unwrap();
+            next.q[i] = q;
+            next.contacts[i] = contact;
+        }
+        next.orientation = handctl_core::grasp::tracking::orthonormalise(
+            &(truth.orientation * handctl_core::grasp::tracking::rotation(delta)),
+        );
+        let before = *tracker.state();
+        let outcome = match step {
+            2 => {
+                let mut lost = next.q;
+                lost[1][2] = f64::NAN;
+                tracker.step(lost)
+            }
+            3 => {
+                // The index's distal joints 30 degrees off: no pose fits.
+                let mut wrong = next.q;
+                wrong[1][2] += 0.5;
+                wrong[1][3] -= 0.5;
+                tracker.step(wrong)
+            }
+            _ => tracker.step(next.q),
+        };
+        match step {
+            2 | 3 => {
+                assert!(outcome.held, "step {step}: {outcome:?}");
+                assert_eq!(outcome.position, before.position);
+                assert_eq!(outcome.failures_in_a_row, step as u32 - 1);
+                // The held state is the last good one; the truth moves on.
+                truth = next;
+                continue;
+            }
+            _ => assert!(!outcome.held, "step {step}: {outcome:?}"),
+        }
+        truth = next;
+        if step == 4 {
+            // Two steps were skipped: this one spans three, from the held pose.
+            assert_eq!(outcome.failures_in_a_row, 0);
+        }
+        // The recovery step spans the skipped motion too (1.5 degrees): the
+        // linearised rolling's second-order error, about a micrometre here,
+        // stays in the pose afterwards.
+        let error = (outcome.position - truth.position).norm();
+        assert!(error < 1e-2, "step {step}: {error} mm");
+    }
+}

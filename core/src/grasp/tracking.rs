@@ -449,6 +449,101 @@ pub fn follow<T: Real>(
     Ok((q, contact, report))
 }
 
+/// The tracker over a motion: the state, and what happens when a step does
+/// not converge.
+///
+/// A step that fails (no convergence within [`TRACKING_OPTIONS`], or a
+/// reading that is not finite) leaves the state as it was: the last pose is
+/// held and [`TrackOutcome::held`] says so; the next step starts again from
+/// that last good state with its new readings, so the tracker recovers as
+/// soon as a step converges. Consecutive failures are counted.
+#[derive(Clone, Copy, Debug)]
+pub struct Tracker<T: Real> {
+    fingers: [FingerGeometry<T>; 3],
+    surfaces: [Surface<T>; 3],
+    unknown: UnknownJoints,
+    state: TrackState<T>,
+    predicted: (Vector3<T>, Vector3<T>),
+    failures_in_a_row: u32,
+}
+
+/// The result of [`Tracker::step`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackOutcome<T: Real> {
+    /// The pose after the step (the last good one when `held`).
+    pub position: Vector3<T>,
+    /// See `position`.
+    pub orientation: Matrix3<T>,
+    /// The step did not converge: the pose is held.
+    pub held: bool,
+    /// Why, when held.
+    pub error: Option<SolveError>,
+    /// Failed steps in a row (0 after a good one).
+    pub failures_in_a_row: u32,
+}
+
+impl<T: Real> Tracker<T> {
+    /// A tracker starting from `initial` (e.g. an initial grasp).
+    pub fn new(
+        fingers: [FingerGeometry<T>; 3],
+        surfaces: [Surface<T>; 3],
+        unknown: UnknownJoints,
+        initial: TrackState<T>,
+    ) -> Self {
+        Tracker {
+            fingers,
+            surfaces,
+            unknown,
+            state: initial,
+            predicted: (Vector3::zeros(), Vector3::zeros()),
+            failures_in_a_row: 0,
+        }
+    }
+
+    /// The current (last good) state.
+    pub fn state(&self) -> &TrackState<T> {
+        &self.state
+    }
+
+    /// One step with new joint readings.
+    pub fn step(&mut self, readings: [[T; 4]; 3]) -> TrackOutcome<T> {
+        let finite = readings.iter().flatten().all(|v| v.is_finite());
+        let result = if finite {
+            track(
+                &self.fingers,
+                &self.surfaces,
+                &self.state,
+                readings,
+                &self.unknown,
+                self.predicted,
+                &TRACKING_OPTIONS,
+            )
+        } else {
+            Err(SolveError::NotFinite)
+        };
+        let error = match result {
+            Ok((state, moved)) => {
+                self.state = state;
+                self.predicted = (moved.delta_position, moved.delta_theta);
+                self.failures_in_a_row = 0;
+                None
+            }
+            Err(error) => {
+                self.predicted = (Vector3::zeros(), Vector3::zeros());
+                self.failures_in_a_row = self.failures_in_a_row.saturating_add(1);
+                Some(error)
+            }
+        };
+        TrackOutcome {
+            position: self.state.position,
+            orientation: self.state.orientation,
+            held: error.is_some(),
+            error,
+            failures_in_a_row: self.failures_in_a_row,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
