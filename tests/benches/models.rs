@@ -39,6 +39,65 @@ fn models(c: &mut Criterion) {
         b.iter(|| trio.solve(black_box(&RootOptions::default())))
     });
     group.finish();
+
+    // One tracking step of a cylinder held by three fingertips (24 unknowns).
+    use handctl_core::grasp::tracking::{
+        CASE_1, Contact, Surface, TRACKING_OPTIONS, TrackState, follow, track,
+    };
+    let cyl = handctl_tests::grasp::planted_cylinder();
+    let f = handctl_tests::grasp::fingers();
+    let contacts: [Contact<f64>; 3] = core::array::from_fn(|i| {
+        let local = cyl.orientation.transpose() * cyl.normals[i];
+        Contact {
+            alpha: cyl.fingertip[i].0,
+            beta: cyl.fingertip[i].1,
+            eta: local.y.atan2(local.x),
+            zeta: cyl.heights[i],
+        }
+    });
+    let start = TrackState {
+        position: cyl.centre,
+        orientation: cyl.orientation,
+        contacts,
+        q: cyl.q,
+    };
+    let surfaces = [Surface::Cylinder { radius: cyl.radius }; 3];
+    let delta = nalgebra::Vector3::new(0.0, 0.0, 0.5f64.to_radians());
+    let mut readings = start.q;
+    for (i, reading) in readings.iter_mut().enumerate() {
+        *reading = follow(
+            &f[i],
+            &surfaces[i],
+            &start,
+            i,
+            start.position,
+            delta,
+            &TRACKING_OPTIONS,
+        )
+        .expect("the ground truth step converges")
+        .0;
+    }
+    let mut group = c_group(c);
+    group.bench_function("tracking: one 0.5 degree step, 24 unknowns, f64", |b| {
+        b.iter(|| {
+            track(
+                &f,
+                &surfaces,
+                black_box(&start),
+                readings,
+                &CASE_1,
+                (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros()),
+                &TRACKING_OPTIONS,
+            )
+        })
+    });
+    group.finish();
+}
+
+fn c_group(c: &mut Criterion) -> criterion::BenchmarkGroup<'_, criterion::measurement::WallTime> {
+    let mut group = c.benchmark_group("tracking");
+    group.sample_size(20);
+    group
 }
 
 criterion_group!(benches, models);

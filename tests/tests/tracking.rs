@@ -34,7 +34,8 @@ fn planted_cylinder() -> (TrackState<f64>, [Surface<f64>; 3]) {
 /// Ground truth of `steps` steps rotating the cylinder by `step_rad` about
 /// its axis (B's z), then the tracker over the same joint readings.
 fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f64, f64, f64) {
-    rotate_and_track_noisy(steps, step_rad, unknown, 0.0)
+    let (position, angle, joint, _) = rotate_and_track_noisy(steps, step_rad, unknown, 0.0);
+    (position, angle, joint)
 }
 
 /// As [`rotate_and_track`], the joint readings with Gaussian noise of
@@ -44,7 +45,8 @@ fn rotate_and_track_noisy(
     step_rad: f64,
     unknown: &UnknownJoints,
     noise_rad: f64,
-) -> (f64, f64, f64) {
+) -> (f64, f64, f64, Vec<u32>) {
+    let mut iterations = Vec::new();
     let mut rng = handctl_host_sim::operator::SplitMix64::new(7);
     let f = fingers();
     let (start, surfaces) = planted_cylinder();
@@ -86,6 +88,7 @@ fn rotate_and_track_noisy(
             assert!(moved.report.residual < 1e-6, "{moved:?}");
         }
         predicted = (moved.delta_position, moved.delta_theta);
+        iterations.push(moved.report.iterations);
         tracked = state;
         worst_position = worst_position.max((tracked.position - truth.position).norm());
         if std::env::var("TRACK_DEBUG").is_ok() {
@@ -124,6 +127,7 @@ fn rotate_and_track_noisy(
         worst_position,
         worst_angle.to_degrees(),
         worst_joint.to_degrees(),
+        iterations,
     )
 }
 
@@ -149,10 +153,14 @@ fn case_2_tracks_too_on_exact_readings() {
 fn one_lsb_of_noise_on_the_readings() {
     let lsb = (300.0f64 / 4096.0).to_radians();
     for (name, unknown) in [("case 1", &CASE_1), ("case 2", &CASE_2)] {
-        let (position, angle, joint) =
+        let (position, angle, joint, mut iterations) =
             rotate_and_track_noisy(40, 0.5f64.to_radians(), unknown, lsb);
+        iterations.sort_unstable();
         println!(
-            "{name}: worst position {position:.3} mm, orientation {angle:.3} deg, re-solved joints {joint:.3} deg"
+            "{name}: worst position {position:.3} mm, orientation {angle:.3} deg, re-solved joints {joint:.3} deg; \
+             iterations per step: median {}, worst {}",
+            iterations[iterations.len() / 2],
+            iterations[iterations.len() - 1]
         );
         assert!(position.is_finite() && angle.is_finite());
     }
