@@ -129,6 +129,39 @@ pub mod grasp {
         pub fingertip: [(f64, f64); 3],
     }
 
+    impl PlantedCylinder {
+        /// The grasp as a tracking state and the three contacts' surface.
+        pub fn tracking_start(
+            &self,
+        ) -> (
+            handctl_core::grasp::tracking::TrackState<f64>,
+            [handctl_core::grasp::tracking::Surface<f64>; 3],
+        ) {
+            use handctl_core::grasp::tracking::{Contact, Surface, TrackState};
+            let contacts: [Contact<f64>; 3] = core::array::from_fn(|i| {
+                let local = self.orientation.transpose() * self.normals[i];
+                Contact {
+                    alpha: self.fingertip[i].0,
+                    beta: self.fingertip[i].1,
+                    eta: local.y.atan2(local.x),
+                    zeta: self.heights[i],
+                }
+            });
+            let state = TrackState {
+                position: self.centre,
+                orientation: self.orientation,
+                contacts,
+                q: self.q,
+            };
+            (
+                state,
+                [Surface::Cylinder {
+                    radius: self.radius,
+                }; 3],
+            )
+        }
+    }
+
     /// See [`PlantedCylinder`].
     pub fn planted_cylinder() -> PlantedCylinder {
         let f = fingers();

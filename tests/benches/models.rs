@@ -41,27 +41,9 @@ fn models(c: &mut Criterion) {
     group.finish();
 
     // One tracking step of a cylinder held by three fingertips (24 unknowns).
-    use handctl_core::grasp::tracking::{
-        CASE_1, Contact, Surface, TRACKING_OPTIONS, TrackState, follow, track,
-    };
-    let cyl = handctl_tests::grasp::planted_cylinder();
+    use handctl_core::grasp::tracking::{CASE_1, TRACKING_OPTIONS, follow, track};
+    let (start, surfaces) = handctl_tests::grasp::planted_cylinder().tracking_start();
     let f = handctl_tests::grasp::fingers();
-    let contacts: [Contact<f64>; 3] = core::array::from_fn(|i| {
-        let local = cyl.orientation.transpose() * cyl.normals[i];
-        Contact {
-            alpha: cyl.fingertip[i].0,
-            beta: cyl.fingertip[i].1,
-            eta: local.y.atan2(local.x),
-            zeta: cyl.heights[i],
-        }
-    });
-    let start = TrackState {
-        position: cyl.centre,
-        orientation: cyl.orientation,
-        contacts,
-        q: cyl.q,
-    };
-    let surfaces = [Surface::Cylinder { radius: cyl.radius }; 3];
     let delta = nalgebra::Vector3::new(0.0, 0.0, 0.5f64.to_radians());
     let mut readings = start.q;
     for (i, reading) in readings.iter_mut().enumerate() {

@@ -4,7 +4,7 @@
 //! those joint angles, recovers the object's pose step by step.
 
 use handctl_core::grasp::tracking::{
-    CASE_1, CASE_2, Contact, Surface, TRACKING_OPTIONS, TrackState, UnknownJoints, follow,
+    CASE_1, CASE_2, Surface, TRACKING_OPTIONS, TrackState, UnknownJoints, follow,
     pitch_yaw_roll_of, track,
 };
 use handctl_tests::grasp::fingers;
@@ -12,23 +12,7 @@ use nalgebra::Vector3;
 
 /// The planted cylinder, as a tracking state.
 fn planted_cylinder() -> (TrackState<f64>, [Surface<f64>; 3]) {
-    let c = handctl_tests::grasp::planted_cylinder();
-    let contacts: [Contact<f64>; 3] = core::array::from_fn(|i| {
-        let local = c.orientation.transpose() * c.normals[i];
-        Contact {
-            alpha: c.fingertip[i].0,
-            beta: c.fingertip[i].1,
-            eta: local.y.atan2(local.x),
-            zeta: c.heights[i],
-        }
-    });
-    let state = TrackState {
-        position: c.centre,
-        orientation: c.orientation,
-        contacts,
-        q: c.q,
-    };
-    (state, [Surface::Cylinder { radius: c.radius }; 3])
+    handctl_tests::grasp::planted_cylinder().tracking_start()
 }
 
 /// Ground truth of `steps` steps rotating the cylinder by `step_rad` about
