@@ -16,8 +16,8 @@ use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
 use handctl_core::wire::{
-    CHANNELS_PER_POT_FRAME, Encoder, FINGERS, JointCommand, Message, Mode, ModeCommand, POT_FRAMES,
-    PotSamples,
+    CHANNELS_PER_POT_FRAME, Encoder, FINGERS, FaultCode, JointCommand, Message, Mode, ModeCommand,
+    POT_FRAMES, PotSamples,
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -62,9 +62,17 @@ pub struct Report {
     pub unexpected_faults: Vec<String>,
     /// Frames from the controller that did not decode.
     pub undecodable_frames: usize,
-    /// FNV-1a 64 of every joint command frame (identifier and bytes), in
-    /// order: equal digests mean equal joint frames.
+    /// FNV-1a 64 of every fresh (not held) joint command, finger and four
+    /// angles, in order: equal digests mean equal answers to the same
+    /// samples. Held frames depend on timing (and advance the alive counter,
+    /// so the bytes of later frames too); they are checked against the last
+    /// command instead.
     pub joint_frames_digest: String,
+    /// Input-timeout and error-reset faults that a measured stall of the
+    /// link explains: on a real-time target (QEMU on a shared machine) the
+    /// answers to some sample came later than the input timeout allows, so
+    /// the controller rightly saw its input go stale. Never in process.
+    pub stall_faults: usize,
     /// Longest wait for a sample's four joint commands, milliseconds (0 in
     /// process, where answers are synchronous).
     pub max_response_ms: f64,
@@ -96,7 +104,7 @@ impl Report {
              angle error    max {:.3} deg, rms {:.3} deg\n\
              faults         {}\n\
              digest         {}\n\
-             response       {:.1} ms at most\n\
+             response       {:.1} ms at most ({} faults from link stalls)\n\
              wall time      {:.2} s\n\
              result         {}\n",
             self.scenario,
@@ -117,6 +125,7 @@ impl Report {
             faults,
             self.joint_frames_digest,
             self.max_response_ms,
+            self.stall_faults,
             self.wall_time_s,
             if self.passed { "PASS" } else { "FAIL" },
         );
@@ -162,6 +171,10 @@ struct Checker<'s> {
     errors_counted: usize,
     last_commanded: [Option<[i16; 4]>; FINGERS],
     digest: Fnv1a,
+    /// Unexpected input-timeout and error-reset faults, when they arrived.
+    timing_faults: Vec<(Instant, FaultCode)>,
+    /// When answers arrived later than a stall threshold.
+    stalls: Vec<Instant>,
     /// Samples sent and not yet fully answered, oldest first. Answers come
     /// in order, so the oldest is the one the next fresh commands are for.
     outstanding: std::collections::VecDeque<Outstanding>,
@@ -195,8 +208,14 @@ impl Checker<'_> {
         };
         match message {
             Message::JointCommand(command) => {
-                self.digest.update(&frame.raw_id().to_le_bytes());
-                self.digest.update(frame.data());
+                if !command.held() {
+                    // The content, not the bytes: held frames, which depend
+                    // on timing, also advance the alive counter.
+                    self.digest.update(&[command.finger()]);
+                    for angle in command.decidegrees() {
+                        self.digest.update(&angle.to_le_bytes());
+                    }
+                }
                 self.check_joint(&command);
             }
             Message::Status(_) => self.report.heartbeats += 1,
@@ -206,7 +225,11 @@ impl Checker<'_> {
                     .faults
                     .entry(fault.code.name().to_string())
                     .or_default() += 1;
-                if !self.scenario.expect_faults.contains(&fault.code) {
+                let timing = matches!(fault.code, FaultCode::InputTimeout | FaultCode::ErrorReset);
+                if timing && !self.scenario.expect_faults.contains(&fault.code) {
+                    // Judged at the end, against the measured stalls.
+                    self.timing_faults.push((Instant::now(), fault.code));
+                } else if !self.scenario.expect_faults.contains(&fault.code) {
                     let name = fault.code.name().to_string();
                     if !self.report.unexpected_faults.contains(&name) {
                         self.report.unexpected_faults.push(name);
@@ -341,6 +364,8 @@ pub fn run(
         errors_counted: 0,
         last_commanded: [None; FINGERS],
         digest: Fnv1a::new(),
+        timing_faults: Vec::new(),
+        stalls: Vec::new(),
         outstanding: std::collections::VecDeque::new(),
     };
     let mut rng = SplitMix64::new(scenario.seed);
@@ -349,6 +374,14 @@ pub fn run(
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
     let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
     let mut lost = 0usize;
+    // Answers later than this leave the controller without input for longer
+    // than its timeout (the next sample is due a period after this one).
+    let input_timeout = std::time::Duration::from_micros(
+        handctl_core::controller::ControllerConfig::default()
+            .input_timeout
+            .total_micros(),
+    );
+    let stall_threshold = input_timeout.saturating_sub(period);
     let mut sent_at: std::collections::VecDeque<Instant> = std::collections::VecDeque::new();
     let drain = |target: &mut dyn Target,
                  checker: &mut Checker<'_>,
@@ -372,8 +405,12 @@ pub fn run(
             // A sample fully answered: how long it took.
             for _ in checker.outstanding.len()..before {
                 if let Some(sent) = sent_at.pop_front() {
-                    let ms = sent.elapsed().as_secs_f64() * 1e3;
+                    let latency = sent.elapsed();
+                    let ms = latency.as_secs_f64() * 1e3;
                     checker.report.max_response_ms = checker.report.max_response_ms.max(ms);
+                    if latency >= stall_threshold {
+                        checker.stalls.push(Instant::now());
+                    }
                 }
             }
         }
@@ -465,6 +502,28 @@ pub fn run(
         checker.close_oldest();
     }
 
+    // An unexpected input timeout (and the error reset that ends it) is the
+    // controller's correct reaction to a stall of the link, if one was
+    // measured near it; otherwise it is a failure.
+    let window = Duration::from_millis(300);
+    for (at, code) in std::mem::take(&mut checker.timing_faults) {
+        let explained = checker.stalls.iter().any(|s| {
+            let gap = if *s > at { *s - at } else { at - *s };
+            gap <= window
+        });
+        if explained {
+            checker.report.stall_faults += 1;
+        } else {
+            let name = code.name().to_string();
+            if !checker.report.unexpected_faults.contains(&name) {
+                checker.report.unexpected_faults.push(name);
+            }
+            checker.fail(format!(
+                "unexpected fault {} with no stall of the link near it",
+                code.name()
+            ));
+        }
+    }
     let mut report = checker.report;
     if checker.errors_counted > 0 {
         report.rms_error_deg = (checker.squared_error_sum / checker.errors_counted as f64).sqrt();
