@@ -11,6 +11,7 @@
 pub mod candump;
 pub mod circles_file;
 pub mod config;
+pub mod grasp;
 pub mod hand;
 pub mod lms_hand;
 pub mod operator;

@@ -221,3 +221,111 @@ pub fn circles_svg(problem: &CircleProblem, report: &CircleReport) -> String {
     );
     out
 }
+
+/// One curve of a [`line_chart`].
+pub struct Series<'a> {
+    /// Legend text.
+    pub name: &'a str,
+    /// Points `(x, y)`.
+    pub points: Vec<(f64, f64)>,
+    /// Drawn dashed (e.g. the truth under an estimate).
+    pub dashed: bool,
+    /// Colour index.
+    pub colour: usize,
+}
+
+/// A line chart with axes, ticks and a legend, 640 x 360 user units.
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
+    let (w, h, left, right, top, bottom) = (640.0, 360.0, 60.0, 150.0, 30.0, 40.0);
+    let points = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|(x, y)| x.is_finite() && y.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in points {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0.is_nan() || x0 >= x1 {
+        x1 = x0 + 1.0;
+    }
+    if y0.is_nan() || y0 >= y1 {
+        y0 -= 0.5;
+        y1 = y0 + 1.0;
+    }
+    let pad = 0.05 * (y1 - y0);
+    let (y0, y1) = (y0 - pad, y1 + pad);
+    let sx = |x: f64| left + (x - x0) / (x1 - x0) * (w - left - right);
+    let sy = |y: f64| top + (y1 - y) / (y1 - y0) * (h - top - bottom);
+    let mut out = format!(
+        r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}" font-family="sans-serif" font-size="11">
+<rect width="{w}" height="{h}" fill="white"/>
+<text x="{:.1}" y="18" text-anchor="middle" font-size="13">{title}</text>
+<rect x="{left}" y="{top}" width="{:.1}" height="{:.1}" fill="none" stroke="#444"/>
+"##,
+        (left + w - right) / 2.0,
+        w - left - right,
+        h - top - bottom
+    );
+    for k in 0..=4 {
+        let fx = x0 + (x1 - x0) * f64::from(k) / 4.0;
+        let fy = y0 + (y1 - y0) * f64::from(k) / 4.0;
+        let _ = writeln!(
+            out,
+            r##"<text x="{:.1}" y="{:.1}" text-anchor="middle">{fx:.3}</text><text x="{:.1}" y="{:.1}" text-anchor="end">{fy:.3}</text><line x1="{left}" x2="{:.1}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/>"##,
+            sx(fx),
+            h - bottom + 14.0,
+            left - 4.0,
+            sy(fy) + 4.0,
+            w - right,
+            sy(fy),
+            sy(fy)
+        );
+    }
+    let _ = writeln!(
+        out,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{x_label}</text><text x="14" y="{:.1}" transform="rotate(-90 14 {:.1})" text-anchor="middle">{y_label}</text>"#,
+        (left + w - right) / 2.0,
+        h - 6.0,
+        (top + h - bottom) / 2.0,
+        (top + h - bottom) / 2.0
+    );
+    for (i, s) in series.iter().enumerate() {
+        let colour = COLOURS[s.colour % COLOURS.len()];
+        let path: Vec<String> = s
+            .points
+            .iter()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y)))
+            .collect();
+        let dash = if s.dashed {
+            r#" stroke-dasharray="4 3""#
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="1.2"{dash}/>"#,
+            path.join(" ")
+        );
+        let ly = top + 14.0 * i as f64 + 8.0;
+        let _ = writeln!(
+            out,
+            r#"<line x1="{:.1}" x2="{:.1}" y1="{ly:.1}" y2="{ly:.1}" stroke="{colour}" stroke-width="1.5"{dash}/><text x="{:.1}" y="{:.1}">{}</text>"#,
+            w - right + 8.0,
+            w - right + 28.0,
+            w - right + 32.0,
+            ly + 4.0,
+            s.name
+        );
+    }
+    out.push_str("</svg>\n");
+    out
+}

@@ -243,14 +243,20 @@ impl Checker<'_> {
                     ));
                 }
             }
-            // Answers to calibration steps, which this simulation does not send.
-            Message::CalibrationResult(_) => {}
+            // Answers to calibration and grasp steps, which this simulation
+            // does not send.
+            Message::CalibrationResult(_)
+            | Message::GraspResult(_)
+            | Message::ObjectPosition(_)
+            | Message::ObjectOrientation(_)
+            | Message::SolvedJoints(_) => {}
             Message::PotSamples(_)
             | Message::ModeCommand(_)
             | Message::ProfileCommand(_)
-            | Message::CalibrationCommand(_) => {
-                self.fail("the controller sent an input message".into())
-            }
+            | Message::CalibrationCommand(_)
+            | Message::GraspHeights(_)
+            | Message::GraspBox(_)
+            | Message::GraspCommand(_) => self.fail("the controller sent an input message".into()),
         }
     }
 

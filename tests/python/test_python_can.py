@@ -52,8 +52,9 @@ def test_pot_frames_in_joint_frames_out(db, device):
     try:
         frame_id, data = encode(db, "ModeCommand", 0, ModeCommand_Mode=1)
         bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
-        # Channel c at 2048 + 100 * c counts: 7.32421875 * c degrees nominally.
-        counts = [2048 + 100 * c for c in range(16)]
+        # Channel c at 2048 + 30 * c counts: 2.197265625 * c degrees nominally
+        # (within every joint's plausible range).
+        counts = [2048 + 30 * c for c in range(16)]
         for frame_id, data in pot_frames(db, 0, counts):
             bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
         joints = lambda ms: [m for m in ms if 0x200 <= m.arbitration_id <= 0x203]
@@ -67,7 +68,7 @@ def test_pot_frames_in_joint_frames_out(db, device):
             assert decoded[f"JointCommand{name}_Held"] == 0
             for joint in range(4):
                 channel = 4 * finger + joint
-                expected = round(100 * channel * 73.2421875 / 100) / 10  # rounded to 0.1 degree
+                expected = round(30 * channel * 73.2421875 / 100) / 10  # rounded to 0.1 degree
                 assert decoded[f"{name}Joint{joint}"] == pytest.approx(expected, abs=0.051)
         heartbeats = [m for m in received if m.arbitration_id == 0x300]
         for message in heartbeats:

@@ -42,7 +42,7 @@ fn a_client_gets_joint_commands_and_heartbeats() {
         )
         .unwrap();
     for group in 0..4 {
-        let frame = encoder.encode(&PotSamples::new(group, [2048 + 1024; 4]).unwrap().into());
+        let frame = encoder.encode(&PotSamples::new(group, [2048 + 512; 4]).unwrap().into());
         client.transmit(&frame).unwrap();
     }
     let mut joints = Vec::new();
@@ -59,7 +59,7 @@ fn a_client_gets_joint_commands_and_heartbeats() {
             other => panic!("unexpected {other:?}"),
         }
     }
-    assert!(joints.iter().all(|j| j.decidegrees() == [750; 4]));
+    assert!(joints.iter().all(|j| j.decidegrees() == [375; 4]));
     assert_eq!(client.counters().transmit_acks, 5);
     drop(client);
     let counters = server.join().unwrap();

@@ -89,6 +89,23 @@ fn rotate_and_track_noisy(
             pitch_yaw_roll_of(&tracked.orientation),
             pitch_yaw_roll_of(&truth.orientation),
         );
+        if std::env::var("ROT_DEBUG").is_ok() {
+            let e = nalgebra::Rotation3::from_matrix_unchecked(
+                truth.orientation.transpose() * tracked.orientation,
+            );
+            let v = e.scaled_axis();
+            eprintln!(
+                "step {step}: rot err {:.3} deg axis(B) {:.3} {:.3} {:.3}; pyr err {:?}",
+                v.norm().to_degrees(),
+                v.x.to_degrees(),
+                v.y.to_degrees(),
+                v.z.to_degrees(),
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| (x - y).to_degrees())
+                    .collect::<Vec<_>>()
+            );
+        }
         worst_angle = worst_angle.max(
             a.iter()
                 .zip(b)

@@ -9,13 +9,17 @@
 //! * [`store`]: where the record lives across restarts, behind a trait.
 //! * [`plausibility`]: open or shorted wipers, readings outside the joint's
 //!   range, channels stuck on one code.
+//! * [`smoothing`]: an alpha-beta filter over the joint angles for the
+//!   object tracker.
 
 pub mod plausibility;
 pub mod record;
+pub mod smoothing;
 pub mod store;
 pub mod two_pose;
 
 pub use plausibility::{ChannelFault, PlausibilityLimits, PlausibilityMonitor};
 pub use record::{CalibrationRecord, RECORD_LEN, RecordError};
+pub use smoothing::{AlphaBeta, Smoother};
 pub use store::{CalibrationStore, RamStore};
 pub use two_pose::{CalibrationFailure, CaptureDone, Jig, TwoPoseCalibrator};

@@ -36,14 +36,31 @@ pub struct PlausibilityLimits {
 }
 
 impl PlausibilityLimits {
-    /// 16 counts from the rails, -45 to +135 degrees for every joint, stuck
-    /// after 50 samples (one second at 50 Hz).
+    /// 16 counts from the rails; flexions -45 to +135 degrees, the
+    /// fingers' abductions (channels 5, 9, 13) -45 to +45, the thumb's
+    /// abduction (channel 0, which turns its flexion plane towards the
+    /// fingers) -135 to +90; stuck after 50 samples (one second at 50 Hz).
     pub const DEFAULT: PlausibilityLimits = PlausibilityLimits {
         rail_margin: 16,
-        joint_range: [(
-            JointAngle::from_millidegrees(-45_000),
-            JointAngle::from_millidegrees(135_000),
-        ); CHANNELS],
+        joint_range: {
+            let flexion = (
+                JointAngle::from_millidegrees(-45_000),
+                JointAngle::from_millidegrees(135_000),
+            );
+            let abduction = (
+                JointAngle::from_millidegrees(-45_000),
+                JointAngle::from_millidegrees(45_000),
+            );
+            let mut range = [flexion; CHANNELS];
+            range[0] = (
+                JointAngle::from_millidegrees(-135_000),
+                JointAngle::from_millidegrees(90_000),
+            );
+            range[5] = abduction;
+            range[9] = abduction;
+            range[13] = abduction;
+            range
+        },
         stuck_samples: 50,
     };
 }

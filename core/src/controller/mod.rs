@@ -40,9 +40,11 @@
 //! encodes. No loop depends on anything but the number of incoming frames.
 
 mod assembler;
+pub mod grasp;
 mod outbox;
 
 pub use assembler::SampleAssembler;
+pub use grasp::{GraspConfig, GraspEvent, GraspSession};
 pub use outbox::{CapacityError, Outbox};
 
 use crate::CanFrame;
@@ -57,9 +59,11 @@ use crate::posture::Posture;
 use crate::time::{Duration, Instant};
 use crate::wire::{
     CHANNELS, CalibrationAction, CalibrationCommand, CalibrationResult, Decoder, Encoder, Error,
-    FINGERS, Fault, FaultCode, FaultFlags, JOINTS_PER_FINGER, JointCommand, Message, MessageKind,
-    Mode, PROFILE_DURATION_UNIT_MS, PotSamples, ProfileCommand, Status,
+    FINGERS, Fault, FaultCode, FaultFlags, GraspCommand, GraspOutcome, JOINTS_PER_FINGER,
+    JointCommand, Message, MessageKind, Mode, PROFILE_DURATION_UNIT_MS, PotSamples, ProfileCommand,
+    Status,
 };
+use grasp::PoseFrames;
 
 /// An outbox capacity that no step of the current modes can exceed.
 pub const RECOMMENDED_OUTBOX: usize = 32;
@@ -85,6 +89,8 @@ pub struct ControllerConfig {
     pub jig: Jig,
     /// Limits of the per-channel plausibility checks.
     pub limits: PlausibilityLimits,
+    /// The grasp tracker of [`Mode::Exoskeleton`]; `None` refuses grasps.
+    pub grasp: Option<GraspConfig>,
 }
 
 impl Default for ControllerConfig {
@@ -102,6 +108,7 @@ impl Default for ControllerConfig {
             hand: WrapHandModel::case_study().ok(),
             jig: Jig::DEFAULT,
             limits: PlausibilityLimits::DEFAULT,
+            grasp: Some(GraspConfig::average_adult()),
         }
     }
 }
@@ -153,12 +160,16 @@ pub struct Controller {
     channel_faults: [Option<ChannelFault>; CHANNELS],
     last_good: [Option<JointAngle>; CHANNELS],
     pending_save: Option<CalibrationRecord>,
+    grasp: Option<GraspSession>,
+    tracking_failures_reported: bool,
 }
 
 impl Controller {
     /// A controller in `config.initial_mode` with no measured posture.
-    pub const fn new(config: ControllerConfig) -> Self {
+    pub fn new(config: ControllerConfig) -> Self {
         Controller {
+            grasp: config.grasp.map(GraspSession::new),
+            tracking_failures_reported: false,
             config,
             mode: config.initial_mode,
             decoder: Decoder::new(config.max_counter_delta),
@@ -208,6 +219,9 @@ impl Controller {
         }
         if self.channel_faults.iter().any(Option::is_some) {
             flags = flags.union(FaultFlags::CHANNEL);
+        }
+        if self.tracking_failures_reported {
+            flags = flags.union(FaultFlags::TRACKING_HELD);
         }
         flags
     }
@@ -268,11 +282,26 @@ impl Controller {
                 Message::ModeCommand(command) => self.select_mode(now, command.mode, outbox),
                 Message::ProfileCommand(command) => self.start_profile(now, &command, outbox),
                 Message::CalibrationCommand(command) => self.calibration_step(&command, outbox),
+                Message::GraspHeights(heights) => {
+                    if let Some(grasp) = self.grasp.as_mut() {
+                        grasp.set_heights(&heights);
+                    }
+                }
+                Message::GraspBox(dims) => {
+                    if let Some(grasp) = self.grasp.as_mut() {
+                        grasp.set_box(&dims);
+                    }
+                }
+                Message::GraspCommand(command) => self.grasp_command(&command, outbox),
                 // Another node's output: not addressed to this controller.
                 Message::JointCommand(_)
                 | Message::Status(_)
                 | Message::Fault(_)
-                | Message::CalibrationResult(_) => {
+                | Message::CalibrationResult(_)
+                | Message::GraspResult(_)
+                | Message::ObjectPosition(_)
+                | Message::ObjectOrientation(_)
+                | Message::SolvedJoints(_) => {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 }
             },
@@ -335,6 +364,9 @@ impl Controller {
             return;
         }
         self.mode = mode;
+        if let Some(grasp) = self.grasp.as_mut() {
+            grasp.stop();
+        }
         // Input supervision restarts with the next sample of the new mode.
         self.last_sample_at = None;
         if core::mem::take(&mut self.stale) {
@@ -385,17 +417,21 @@ impl Controller {
     }
 
     fn reject_command<const N: usize>(&mut self, detail: u8, outbox: &mut Outbox<N>) {
+        self.reject_command_from(MessageKind::ProfileCommand, detail, outbox);
+    }
+
+    fn reject_command_from<const N: usize>(
+        &mut self,
+        source: MessageKind,
+        detail: u8,
+        outbox: &mut Outbox<N>,
+    ) {
         self.statistics.frames_rejected = self.statistics.frames_rejected.wrapping_add(1);
         self.reported = self.reported.union(FaultFlags::COMMAND_REJECTED);
         let code_bit = 1u16 << FaultCode::CommandRejected.index();
         if self.reported_codes & code_bit == 0 {
             self.reported_codes |= code_bit;
-            self.send_fault(
-                FaultCode::CommandRejected,
-                detail,
-                MessageKind::ProfileCommand.can_id(),
-                outbox,
-            );
+            self.send_fault(FaultCode::CommandRejected, detail, source.can_id(), outbox);
         }
     }
 
@@ -515,6 +551,73 @@ impl Controller {
             if let Some(command) = JointCommand::from_angles(finger, held, *angles) {
                 self.send(&command.into(), outbox);
             }
+        }
+        // Thumb, index and middle: tracked only when none of their twelve
+        // channels is faulty.
+        let tracking_usable = faults.iter().take(12).all(Option::is_none);
+        self.grasp_sample(&posture, tracking_usable, outbox);
+    }
+
+    fn grasp_command<const N: usize>(&mut self, command: &GraspCommand, outbox: &mut Outbox<N>) {
+        let answer = match self.grasp.as_mut() {
+            Some(_) if self.mode != Mode::Exoskeleton => Some(grasp::refused()),
+            Some(grasp) => grasp.command(command),
+            None => Some(grasp::refused()),
+        };
+        if let Some(result) = answer {
+            if result.outcome == GraspOutcome::Refused {
+                self.reject_command_from(MessageKind::GraspCommand, 0, outbox);
+            }
+            self.send(&result.into(), outbox);
+        }
+    }
+
+    fn grasp_sample<const N: usize>(
+        &mut self,
+        posture: &Posture,
+        usable: bool,
+        outbox: &mut Outbox<N>,
+    ) {
+        let Some(grasp) = self.grasp.as_mut() else {
+            return;
+        };
+        let angles: [f32; 12] = core::array::from_fn(|c| {
+            let finger = posture.angles.get(c / JOINTS_PER_FINGER);
+            let millideg = finger
+                .and_then(|f| f.get(c % JOINTS_PER_FINGER))
+                .map_or(0, |a| a.millidegrees());
+            // Exact in f32 below 2^24 millidegrees.
+            (millideg as f32) * (core::f32::consts::PI / 180_000.0)
+        });
+        match grasp.sample(angles, usable) {
+            GraspEvent::None => {}
+            GraspEvent::Result(result) => {
+                if result.outcome == GraspOutcome::Refused {
+                    self.reject_command_from(MessageKind::GraspCommand, 1, outbox);
+                }
+                self.send(&result.into(), outbox);
+            }
+            GraspEvent::Pose(frames) => self.send_pose(&frames, outbox),
+        }
+    }
+
+    fn send_pose<const N: usize>(&mut self, frames: &PoseFrames, outbox: &mut Outbox<N>) {
+        let held = frames.position.held;
+        if held && !self.tracking_failures_reported {
+            self.tracking_failures_reported = true;
+            self.send_fault(
+                FaultCode::TrackingHeld,
+                0,
+                MessageKind::ObjectPosition.can_id(),
+                outbox,
+            );
+        } else if !held && self.tracking_failures_reported {
+            self.tracking_failures_reported = false;
+        }
+        self.send(&frames.position.into(), outbox);
+        self.send(&frames.orientation.into(), outbox);
+        for joints in frames.joints {
+            self.send(&joints.into(), outbox);
         }
     }
 

@@ -63,7 +63,7 @@ fn status(out: &[Option<Message>]) -> Option<Status> {
 fn a_complete_sample_becomes_four_joint_commands() {
     let mut bench = Bench::new();
     let mut counts = [2048u16; 16];
-    counts[5] = 2048 + 1024; // finger 1, joint 1: +75 degrees
+    counts[6] = 2048 + 1024; // finger 1, joint 2: +75 degrees
     counts[15] = 2048 - 512; // finger 3, joint 3: -37.5 degrees
     let frames = bench.sample_frames(counts);
     let out = bench.step(0, &frames);
@@ -72,7 +72,7 @@ fn a_complete_sample_becomes_four_joint_commands() {
         core::array::from_fn(|_| it.next().unwrap())
     };
     assert_eq!(commands.map(|c| c.finger()), [0, 1, 2, 3]);
-    assert_eq!(commands[1].decidegrees(), [0, 750, 0, 0]);
+    assert_eq!(commands[1].decidegrees(), [0, 0, 750, 0]);
     assert_eq!(commands[3].decidegrees(), [0, 0, 0, -375]);
     assert!(commands.iter().all(|c| !c.held()));
     assert_eq!(faults(&out).count(), 0);
@@ -93,7 +93,7 @@ fn an_incomplete_sample_commands_nothing() {
 fn stale_input_holds_the_last_measured_posture_and_recovers() {
     let mut bench = Bench::new();
     let mut counts = [2048u16; 16];
-    counts[0] = 3000;
+    counts[1] = 3000;
     let frames = bench.sample_frames(counts);
     bench.step(0, &frames);
     let measured: [i16; 4] = joints(&bench.step(0, &[]))
@@ -111,14 +111,14 @@ fn stale_input_holds_the_last_measured_posture_and_recovers() {
     };
     assert!(held.iter().all(|c| c.held()));
     assert_eq!(
-        held[0].decidegrees()[0],
+        held[0].decidegrees()[1],
         JointCommand::from_angles(
             0,
             true,
-            [ControllerConfig::default().calibration.channels[0].angle(3000); 4]
+            [ControllerConfig::default().calibration.channels[1].angle(3000); 4]
         )
         .unwrap()
-        .decidegrees()[0]
+        .decidegrees()[1]
     );
     // Re-sent every hold period, never extrapolated.
     assert_eq!(joints(&bench.step(70, &[])).count(), 0);

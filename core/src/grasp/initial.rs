@@ -256,6 +256,209 @@ pub fn solve_initial_grasp<T: Real>(
     })
 }
 
+/// The circumcentre of three points and the unit normal of their plane
+/// (`None` when they are collinear).
+fn circumcentre<T: Real>(p: [Vector3<T>; 3]) -> Option<(Vector3<T>, Vector3<T>)> {
+    let [a, b, c] = p;
+    let (u, v) = (b - a, c - a);
+    let w = u.cross(&v);
+    let w2 = w.norm_squared();
+    if w2 <= T::EPSILON * (u.norm_squared() * v.norm_squared()) {
+        return None;
+    }
+    let centre =
+        a + (w.cross(&u) * v.norm_squared() + v.cross(&w) * u.norm_squared()) / (T::of(2.0) * w2);
+    Some((centre, w / w2.sqrt()))
+}
+
+/// Why [`guess_initial_grasp`] found no starting point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GuessError {
+    /// The three fingertips are (nearly) on one line.
+    CollinearFingertips,
+    /// The nominal dimension is not positive and finite.
+    BadDimension,
+}
+
+/// A starting point for [`solve_initial_grasp`] from the joint readings
+/// alone, the shape's partial knowledge and a nominal value of its unknown
+/// dimension (`R` or `l`, within a few millimetres is enough).
+///
+/// The fingertip centres lie at `R + r` from a cylinder's axis or a
+/// sphere's centre, and `l / 2 + r` off a box's mid-plane: the axis is
+/// taken normal to the fingertips' plane (oriented along the palm's `+z`)
+/// through their circumcentre, `x` towards the thumb; for a box, `y` from
+/// the two fingers towards the thumb and `z` from the height difference of
+/// the fingers' contacts (or the palm's `z` when they are at one height).
+/// Each fingertip's contact coordinates point at the object. Cost: a few
+/// dozen flops and three forward kinematics.
+pub fn guess_initial_grasp<T: Real>(
+    fingers: &[FingerGeometry<T>; 3],
+    q: &[[T; 4]; 3],
+    shape: &ObjectShape<T>,
+    nominal: T,
+) -> Result<InitialGrasp<T>, GuessError> {
+    if !(nominal.is_finite() && nominal > T::zero()) {
+        return Err(GuessError::BadDimension);
+    }
+    let [f0, f1, f2] = fingers;
+    let [q0, q1, q2] = q;
+    let tips = [
+        f0.fingertip_origin(*q0),
+        f1.fingertip_origin(*q1),
+        f2.fingertip_origin(*q2),
+    ];
+    let [t0, t1, t2] = tips;
+    let r_tip = f0.fingertip_radius;
+    let half = T::of(0.5);
+    let (position, orientation, shape_unknowns) = match *shape {
+        ObjectShape::Cylinder { a, b, c } | ObjectShape::Sphere { a, b, c } => {
+            let (centre, mut z) = circumcentre(tips).ok_or(GuessError::CollinearFingertips)?;
+            if z.z < T::zero() {
+                z = -z;
+            }
+            let radial = t0 - centre - z * (t0 - centre).dot(&z);
+            let x = radial
+                .try_normalize(T::EPSILON)
+                .ok_or(GuessError::CollinearFingertips)?;
+            let orientation = Matrix3::from_columns(&[x, z.cross(&x), z]);
+            let third = T::of(1.0 / 3.0);
+            let mean_height = (a + b + c) * third;
+            let (radius, position) = match shape {
+                ObjectShape::Cylinder { .. } => {
+                    ((t0 - centre).norm() - r_tip, centre - z * mean_height)
+                }
+                _ => {
+                    let scale = (nominal + r_tip) / nominal;
+                    (nominal, centre - z * (mean_height * scale))
+                }
+            };
+            let azimuth = |t: Vector3<T>| {
+                let d = orientation.transpose() * (t - position);
+                d.y.atan2(d.x)
+            };
+            (position, orientation, [radius, azimuth(t1), azimuth(t2)])
+        }
+        ObjectShape::Parallelepiped {
+            length,
+            height,
+            e,
+            a,
+            b,
+            c,
+        } => {
+            let fingers_mid = (t1 + t2) * half;
+            let y = (t0 - fingers_mid)
+                .try_normalize(T::EPSILON)
+                .ok_or(GuessError::CollinearFingertips)?;
+            let across = t1 - t2;
+            let across = across - y * across.dot(&y);
+            let z = if (b - c).abs() > T::of(5.0) {
+                across * (b - c).signum()
+            } else {
+                Vector3::z() - y * y.z
+            };
+            let z = z
+                .try_normalize(T::EPSILON)
+                .ok_or(GuessError::CollinearFingertips)?;
+            let x = y.cross(&z);
+            let orientation = Matrix3::from_columns(&[x, y, z]);
+            let width = (t0 - fingers_mid).dot(&y) - T::of(2.0) * r_tip;
+            let thumb_contact = Vector3::new(length * half - e, width * half, a - height * half);
+            let position = t0 - y * r_tip - orientation * thumb_contact;
+            let along = |t: Vector3<T>| (orientation.transpose() * (t - position)).x;
+            (position, orientation, [width, along(t1), along(t2)])
+        }
+    };
+    let angles = crate::grasp::tracking::pitch_yaw_roll_of(&orientation);
+    let toward = |finger: &FingerGeometry<T>, q: [T; 4], tip: Vector3<T>| {
+        let target = match *shape {
+            ObjectShape::Parallelepiped { .. } => {
+                let side = if (tip - position).dot(&orientation.column(1)) > T::zero() {
+                    -T::one()
+                } else {
+                    T::one()
+                };
+                tip + orientation.column(1) * side
+            }
+            _ => position + orientation.column(2) * (tip - position).dot(&orientation.column(2)),
+        };
+        let d = finger.orientation(q).transpose() * (target - tip);
+        let d = d.try_normalize(T::EPSILON).unwrap_or_else(Vector3::x);
+        (d.z.clamp(-T::one(), T::one()).asin(), d.y.atan2(d.x))
+    };
+    Ok(InitialGrasp {
+        position,
+        angles,
+        fingertip_contacts: [
+            toward(f0, *q0, t0),
+            toward(f1, *q1, t1),
+            toward(f2, *q2, t2),
+        ],
+        shape_unknowns,
+        report: LmReport {
+            iterations: 0,
+            residual: 0.0,
+        },
+    })
+}
+
+impl<T: Real> InitialGrasp<T> {
+    /// The grasp as the tracker's starting state at joint angles `q`, with
+    /// the surface under each fingertip.
+    pub fn tracking_start(
+        &self,
+        shape: &ObjectShape<T>,
+        q: [[T; 4]; 3],
+    ) -> (
+        crate::grasp::tracking::TrackState<T>,
+        [crate::grasp::tracking::Surface<T>; 3],
+    ) {
+        use crate::grasp::tracking::{Contact, Surface, TrackState};
+        let s = self.shape_unknowns;
+        let half = T::of(0.5);
+        let contact = |i: usize| {
+            let (alpha, beta) = self
+                .fingertip_contacts
+                .get(i)
+                .copied()
+                .unwrap_or((T::zero(), T::zero()));
+            let (point, _) = shape.contact(i, s);
+            let (eta, zeta) = match shape {
+                ObjectShape::Cylinder { .. } => (point.y.atan2(point.x), point.z),
+                ObjectShape::Sphere { .. } => {
+                    let rho = (point.x * point.x + point.y * point.y).sqrt();
+                    (point.y.atan2(point.x), point.z.atan2(rho))
+                }
+                ObjectShape::Parallelepiped { .. } => (point.x, point.z),
+            };
+            Contact {
+                alpha,
+                beta,
+                eta,
+                zeta,
+            }
+        };
+        let surface = |i: usize| match *shape {
+            ObjectShape::Cylinder { .. } => Surface::Cylinder { radius: s[0] },
+            ObjectShape::Sphere { .. } => Surface::Sphere { radius: s[0] },
+            ObjectShape::Parallelepiped { .. } => Surface::BoxFace {
+                side: if i == 0 { T::one() } else { -T::one() },
+                half_width: s[0] * half,
+            },
+        };
+        (
+            TrackState {
+                position: self.position,
+                orientation: pitch_yaw_roll(self.angles),
+                contacts: [contact(0), contact(1), contact(2)],
+                q,
+            },
+            [surface(0), surface(1), surface(2)],
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

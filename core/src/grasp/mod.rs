@@ -9,4 +9,6 @@
 pub mod initial;
 pub mod tracking;
 
-pub use initial::{InitialGrasp, ObjectShape, pitch_yaw_roll, solve_initial_grasp};
+pub use initial::{
+    GuessError, InitialGrasp, ObjectShape, guess_initial_grasp, pitch_yaw_roll, solve_initial_grasp,
+};

@@ -137,20 +137,44 @@ pub const CASE_1: UnknownJoints = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1
 /// The paper's case 2: `q2` and `q3` of every finger.
 pub const CASE_2: UnknownJoints = [(0, 2), (0, 3), (1, 2), (1, 3), (2, 2), (2, 3)];
 
-/// Solver settings for [`track`] and [`follow`]. The rolling constraint
-/// (3') is the appendix's first-order form while (1') is exact, so the
-/// system has no exact solution for a finite step: its least-squares
-/// minimum has a residual of second order in the step (a few micrometres
-/// for a sub-degree step of a 50 mm object). Such a minimum is accepted up
-/// to 0.01 mm; beyond, the step is `NonConvergence`.
+/// Solver settings for [`track`] and [`follow`] in `f64`. The rolling
+/// constraint (3') is the appendix's first-order form while (1') is exact,
+/// and the readings are noisy, so the system has no exact solution: its
+/// least-squares minimum is accepted when its residual is at most 2 (in
+/// millimetres, or [`MEASUREMENT_PULL`] mm per radian of a re-solved joint
+/// away from its reading: 2 is 3.8 degrees); beyond, the step is
+/// `NonConvergence`.
 pub const TRACKING_OPTIONS: LmOptions = LmOptions {
     max_iterations: 200,
     residual_tolerance: 1e-9,
     step_tolerance: 1e-14,
     initial_lambda: 1e-3,
-    acceptable_residual: 1e-2,
+    acceptable_residual: 2.0,
     gradient_tolerance: 1e-10,
+    cost_tolerance: 1e-12,
 };
+
+/// The same in `f32`: a residual of 1e-4 mm is as small as `f32` resolves
+/// at 100 mm from the palm; a step that lowers the residual by less than
+/// 1e-4 of itself ends the solve; at most 40 iterations.
+pub const TRACKING_OPTIONS_F32: LmOptions = LmOptions {
+    max_iterations: 40,
+    residual_tolerance: 1e-4,
+    step_tolerance: 1e-6,
+    initial_lambda: 1e-3,
+    acceptable_residual: 2.0,
+    gradient_tolerance: 1e-6,
+    cost_tolerance: 1e-4,
+};
+
+/// [`TRACKING_OPTIONS`] or [`TRACKING_OPTIONS_F32`], by the precision of `T`.
+pub fn tracking_options<T: Real>() -> LmOptions {
+    if T::EPSILON > T::of(1e-10) {
+        TRACKING_OPTIONS_F32
+    } else {
+        TRACKING_OPTIONS
+    }
+}
 
 /// Weight (mm per rad) of the joint motion in [`follow`]: it picks, in the
 /// finger's one-parameter family of rolling motions, the one that moves the
@@ -159,9 +183,14 @@ pub const TRACKING_OPTIONS: LmOptions = LmOptions {
 pub const FOLLOW_REGULARISATION: f64 = 1e-3;
 
 /// Weight (mm per rad) of the readings of the six re-solved joints in the
-/// tracker's least squares: 0.1 mm per radian, weak against the contact
-/// equations, enough to remove the sliding mode.
-pub const MEASUREMENT_PULL: f64 = 0.1;
+/// tracker's least squares. Weighting each equation by the inverse of its
+/// noise makes the step a maximum-likelihood estimate: a reading's noise
+/// of one LSB (1.3e-3 rad) moves a fingertip by about 0.1 mm, so a radian
+/// of joint is worth about 80 mm of contact equation. 30 mm per radian
+/// (docs/kinematics.md has the sweep) removes the near-null sliding mode
+/// of the bare system and halves the pose noise of the weak pull the first
+/// version used (0.1).
+pub const MEASUREMENT_PULL: f64 = 30.0;
 
 /// The small-rotation matrix of `delta theta` (section 3.1), first order.
 pub fn small_rotation<T: Real>(d: Vector3<T>) -> Matrix3<T> {
@@ -516,7 +545,7 @@ impl<T: Real> Tracker<T> {
                 readings,
                 &self.unknown,
                 self.predicted,
-                &TRACKING_OPTIONS,
+                &tracking_options::<T>(),
             )
         } else {
             Err(SolveError::NotFinite)

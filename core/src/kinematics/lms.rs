@@ -166,6 +166,55 @@ pub struct LmsHand<T: Real> {
     pub fingers: [FingerGeometry<T>; 4],
 }
 
+impl<T: Real> LmsHand<T> {
+    /// `hands/lms/average-adult.toml` built in, for the firmware (a test
+    /// keeps the two equal): representative dimensions of an average adult
+    /// hand, not the LMS hand's, which the text does not give.
+    pub fn average_adult() -> Self {
+        let finger = |kind, base: [f64; 3], gamma_deg: f64, lengths: [f64; 3]| FingerGeometry {
+            kind,
+            base: Vector3::new(T::of(base[0]), T::of(base[1]), T::of(base[2])),
+            gamma: T::of(gamma_deg.to_radians()),
+            lengths: lengths.map(T::of),
+            fingertip_radius: T::of(9.0),
+        };
+        LmsHand {
+            fingers: [
+                finger(
+                    FingerKind::Thumb,
+                    [25.0, 35.0, -10.0],
+                    45.0,
+                    [46.0, 32.0, 27.0],
+                ),
+                finger(
+                    FingerKind::Finger,
+                    [95.0, 22.0, 0.0],
+                    5.0,
+                    [45.0, 25.0, 20.0],
+                ),
+                finger(
+                    FingerKind::Finger,
+                    [98.0, 0.0, 0.0],
+                    0.0,
+                    [49.0, 29.0, 21.0],
+                ),
+                finger(
+                    FingerKind::Finger,
+                    [92.0, -20.0, 0.0],
+                    -5.0,
+                    [45.0, 27.0, 20.0],
+                ),
+            ],
+        }
+    }
+
+    /// Thumb, index and middle: the fingers of the grasp tracker.
+    pub fn tracking_fingers(&self) -> [FingerGeometry<T>; 3] {
+        let [thumb, index, middle, _] = self.fingers;
+        [thumb, index, middle]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

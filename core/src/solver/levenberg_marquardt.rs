@@ -4,7 +4,8 @@
 //! step `1e-6 max(1, |x_i|)` (f64; `3e-3` scale in f32).
 //!
 //! Stops when `|r| <= residual_tolerance` (converged), or when a step
-//! shorter than `step_tolerance (1 + |x|)` no longer lowers `|r|` (then
+//! shorter than `step_tolerance (1 + |x|)` (or lowering `|r|` by less than
+//! the fraction `cost_tolerance`) no longer lowers `|r|` (then
 //! converged only if `|r|` is within tolerance), or after `max_iterations`:
 //! [`SolveError::NonConvergence`] with the count and the residual.
 //! Cost per iteration: `2N + 1` evaluations of the residual and one `N x N`
@@ -32,6 +33,11 @@ pub struct LmOptions {
     pub acceptable_residual: f64,
     /// See `acceptable_residual`.
     pub gradient_tolerance: f64,
+    /// A least-squares minimum is also reached when an accepted step
+    /// lowers `|r|` by less than this fraction (0 disables the test). In
+    /// `f32` the gradient test cannot be met at a nonzero residual: this is
+    /// the test that ends such a solve.
+    pub cost_tolerance: f64,
 }
 
 impl Default for LmOptions {
@@ -43,6 +49,7 @@ impl Default for LmOptions {
             initial_lambda: 1e-3,
             acceptable_residual: 1e-9,
             gradient_tolerance: 1e-12,
+            cost_tolerance: 0.0,
         }
     }
 }
@@ -166,7 +173,8 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
             let r_new = f(&candidate);
             let cost_new = norm(&r_new);
             if cost_new.is_finite() && cost_new < cost {
-                let small = step.norm() <= T::of(options.step_tolerance) * (T::one() + x.norm());
+                let small = step.norm() <= T::of(options.step_tolerance) * (T::one() + x.norm())
+                    || cost - cost_new <= T::of(options.cost_tolerance) * cost;
                 x = candidate;
                 r = r_new;
                 cost = cost_new;

@@ -34,11 +34,25 @@ pub enum MessageKind {
     JointCommand(u8),
     /// Heartbeat with mode, fault flags and counters, `0x300`.
     Status,
+    /// Contact heights of the initial grasp, `0x0A3`.
+    GraspHeights,
+    /// Known box dimensions of the initial grasp, `0x0A4`.
+    GraspBox,
+    /// Start or stop tracking a grasped object, `0x0A5`.
+    GraspCommand,
+    /// The initial grasp's outcome, `0x320`.
+    GraspResult,
+    /// The tracked object's position, `0x330`.
+    ObjectPosition,
+    /// The tracked object's orientation, `0x331`.
+    ObjectOrientation,
+    /// Half h of the re-solved joints, `0x332 + h`, h in 0..2.
+    SolvedJoints(u8),
 }
 
 impl MessageKind {
     /// Number of message kinds (counting each group and finger).
-    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS;
+    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS + 8;
 
     /// Every kind, in [`MessageKind::index`] order.
     pub const ALL: [MessageKind; Self::COUNT] = [
@@ -56,6 +70,14 @@ impl MessageKind {
         MessageKind::JointCommand(1),
         MessageKind::JointCommand(2),
         MessageKind::JointCommand(3),
+        MessageKind::GraspHeights,
+        MessageKind::GraspBox,
+        MessageKind::GraspCommand,
+        MessageKind::GraspResult,
+        MessageKind::ObjectPosition,
+        MessageKind::ObjectOrientation,
+        MessageKind::SolvedJoints(0),
+        MessageKind::SolvedJoints(1),
     ];
 
     /// The kind sent on standard identifier `id`, if any.
@@ -69,6 +91,13 @@ impl MessageKind {
             0x110..=0x113 => Some(MessageKind::PotSamples((id - 0x110) as u8)),
             0x200..=0x203 => Some(MessageKind::JointCommand((id - 0x200) as u8)),
             0x300 => Some(MessageKind::Status),
+            0x0A3 => Some(MessageKind::GraspHeights),
+            0x0A4 => Some(MessageKind::GraspBox),
+            0x0A5 => Some(MessageKind::GraspCommand),
+            0x320 => Some(MessageKind::GraspResult),
+            0x330 => Some(MessageKind::ObjectPosition),
+            0x331 => Some(MessageKind::ObjectOrientation),
+            0x332..=0x333 => Some(MessageKind::SolvedJoints((id - 0x332) as u8)),
             _ => None,
         }
     }
@@ -84,6 +113,13 @@ impl MessageKind {
             MessageKind::PotSamples(group) => 0x110 + (group % 4) as u16,
             MessageKind::JointCommand(finger) => 0x200 + (finger % 4) as u16,
             MessageKind::Status => 0x300,
+            MessageKind::GraspHeights => 0x0A3,
+            MessageKind::GraspBox => 0x0A4,
+            MessageKind::GraspCommand => 0x0A5,
+            MessageKind::GraspResult => 0x320,
+            MessageKind::ObjectPosition => 0x330,
+            MessageKind::ObjectOrientation => 0x331,
+            MessageKind::SolvedJoints(half) => 0x332 + (half % 2) as u16,
         }
     }
 
@@ -107,6 +143,13 @@ impl MessageKind {
             MessageKind::CalibrationResult => 0x06,
             MessageKind::PotSamples(group) => 0x10 + group % 4,
             MessageKind::JointCommand(finger) => 0x20 + finger % 4,
+            MessageKind::GraspHeights => 0x07,
+            MessageKind::GraspBox => 0x08,
+            MessageKind::GraspCommand => 0x09,
+            MessageKind::GraspResult => 0x0A,
+            MessageKind::ObjectPosition => 0x30,
+            MessageKind::ObjectOrientation => 0x31,
+            MessageKind::SolvedJoints(half) => 0x32 + half % 2,
         };
         u16::from_le_bytes([low, DATA_ID_HIGH_BYTE])
     }
@@ -122,6 +165,13 @@ impl MessageKind {
             MessageKind::CalibrationResult => 5,
             MessageKind::PotSamples(group) => 6 + (group % 4) as usize,
             MessageKind::JointCommand(finger) => 10 + (finger % 4) as usize,
+            MessageKind::GraspHeights => 14,
+            MessageKind::GraspBox => 15,
+            MessageKind::GraspCommand => 16,
+            MessageKind::GraspResult => 17,
+            MessageKind::ObjectPosition => 18,
+            MessageKind::ObjectOrientation => 19,
+            MessageKind::SolvedJoints(half) => 20 + (half % 2) as usize,
         }
     }
 
@@ -131,11 +181,18 @@ impl MessageKind {
             MessageKind::ModeCommand
             | MessageKind::ProfileCommand
             | MessageKind::CalibrationCommand
-            | MessageKind::PotSamples(_) => Direction::ToController,
+            | MessageKind::PotSamples(_)
+            | MessageKind::GraspHeights
+            | MessageKind::GraspBox
+            | MessageKind::GraspCommand => Direction::ToController,
             MessageKind::Fault
             | MessageKind::JointCommand(_)
             | MessageKind::Status
-            | MessageKind::CalibrationResult => Direction::FromController,
+            | MessageKind::CalibrationResult
+            | MessageKind::GraspResult
+            | MessageKind::ObjectPosition
+            | MessageKind::ObjectOrientation
+            | MessageKind::SolvedJoints(_) => Direction::FromController,
         }
     }
 
@@ -161,5 +218,6 @@ mod tests {
         data_ids.sort_unstable();
         assert!(data_ids.windows(2).all(|w| w[0] != w[1]), "data IDs unique");
         assert_eq!(MessageKind::from_id(0x114), None);
+        assert_eq!(MessageKind::from_id(0x334), None);
     }
 }

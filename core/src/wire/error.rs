@@ -26,6 +26,14 @@ pub enum Field {
     Samples,
     /// A channel number above 15.
     Channel,
+    /// A length that must be positive (0.01 mm).
+    Length,
+    /// The action of a grasp command, or the outcome of its result.
+    GraspAction,
+    /// The shape of a grasp command.
+    Shape,
+    /// The unknown-joint set of a grasp command.
+    UnknownJoints,
 }
 
 /// Why a frame was not accepted. Every variant names the identifier.

@@ -27,8 +27,11 @@ impl FaultFlags {
     pub const CHANNEL: FaultFlags = FaultFlags(1 << 6);
     /// A calibration step failed since the previous heartbeat.
     pub const CALIBRATION: FaultFlags = FaultFlags(1 << 7);
+    /// The grasp tracker holds its last good pose (condition: set while it
+    /// lasts).
+    pub const TRACKING_HELD: FaultFlags = FaultFlags(1 << 8);
     /// Every defined flag.
-    pub const ALL: FaultFlags = FaultFlags(0xFF);
+    pub const ALL: FaultFlags = FaultFlags(0x1FF);
 
     /// `None` when an undefined bit is set.
     pub const fn from_bits(bits: u16) -> Option<Self> {
@@ -97,11 +100,14 @@ pub enum FaultCode {
     SensorStuck = 0x5030,
     /// A two-pose calibration failed (detail: channel, 0xFF: no zero pose).
     CalibrationFailed = 0x6300,
+    /// A grasp-tracking step did not converge (or its input was faulty):
+    /// the last good pose is repeated, flagged held, until a step succeeds.
+    TrackingHeld = 0x6310,
 }
 
 impl FaultCode {
     /// Every code.
-    pub const ALL: [FaultCode; 13] = [
+    pub const ALL: [FaultCode; 14] = [
         FaultCode::ErrorReset,
         FaultCode::TxOverflow,
         FaultCode::InputTimeout,
@@ -115,6 +121,7 @@ impl FaultCode {
         FaultCode::SensorOutOfRange,
         FaultCode::SensorStuck,
         FaultCode::CalibrationFailed,
+        FaultCode::TrackingHeld,
     ];
 
     /// Position in [`FaultCode::ALL`].
@@ -133,6 +140,7 @@ impl FaultCode {
             FaultCode::SensorOutOfRange => 10,
             FaultCode::SensorStuck => 11,
             FaultCode::CalibrationFailed => 12,
+            FaultCode::TrackingHeld => 13,
         }
     }
 
@@ -162,6 +170,7 @@ impl FaultCode {
             FaultCode::SensorOutOfRange => "sensor-out-of-range",
             FaultCode::SensorStuck => "sensor-stuck",
             FaultCode::CalibrationFailed => "calibration-failed",
+            FaultCode::TrackingHeld => "tracking-held",
         }
     }
 
@@ -175,6 +184,7 @@ impl FaultCode {
             | FaultCode::SensorOutOfRange
             | FaultCode::SensorStuck => FaultFlags::CHANNEL,
             FaultCode::CalibrationFailed => FaultFlags::CALIBRATION,
+            FaultCode::TrackingHeld => FaultFlags::TRACKING_HELD,
             FaultCode::InputTimeout => FaultFlags::INPUT_STALE,
             FaultCode::CrcError => FaultFlags::CRC,
             FaultCode::SequenceError => FaultFlags::SEQUENCE,
@@ -240,6 +250,6 @@ mod tests {
             assert_eq!(FaultCode::from_code(code.code()), Some(*code));
         }
         assert_eq!(FaultCode::from_code(0x1234), None);
-        assert_eq!(FaultFlags::from_bits(0x100), None);
+        assert_eq!(FaultFlags::from_bits(0x200), None);
     }
 }

@@ -1,8 +1,9 @@
 //! Any handctl message: stateless `parse` and `emit`.
 
 use super::{
-    CalibrationCommand, CalibrationResult, E2ePayload, Error, Fault, JointCommand, MessageKind,
-    ModeCommand, PotSamples, ProfileCommand, Status,
+    CalibrationCommand, CalibrationResult, E2ePayload, Error, Fault, GraspBox, GraspCommand,
+    GraspHeights, GraspResult, JointCommand, MessageKind, ModeCommand, ObjectOrientation,
+    ObjectPosition, PotSamples, ProfileCommand, SolvedJoints, Status,
 };
 use crate::CanFrame;
 use crate::e2e::AliveCounter;
@@ -26,6 +27,20 @@ pub enum Message {
     JointCommand(JointCommand),
     /// See [`Status`].
     Status(Status),
+    /// See [`GraspHeights`].
+    GraspHeights(GraspHeights),
+    /// See [`GraspBox`].
+    GraspBox(GraspBox),
+    /// See [`GraspCommand`].
+    GraspCommand(GraspCommand),
+    /// See [`GraspResult`].
+    GraspResult(GraspResult),
+    /// See [`ObjectPosition`].
+    ObjectPosition(ObjectPosition),
+    /// See [`ObjectOrientation`].
+    ObjectOrientation(ObjectOrientation),
+    /// See [`SolvedJoints`].
+    SolvedJoints(SolvedJoints),
 }
 
 impl Message {
@@ -40,6 +55,13 @@ impl Message {
             Message::PotSamples(m) => m.kind(),
             Message::JointCommand(m) => m.kind(),
             Message::Status(_) => MessageKind::Status,
+            Message::GraspHeights(_) => MessageKind::GraspHeights,
+            Message::GraspBox(_) => MessageKind::GraspBox,
+            Message::GraspCommand(_) => MessageKind::GraspCommand,
+            Message::GraspResult(_) => MessageKind::GraspResult,
+            Message::ObjectPosition(_) => MessageKind::ObjectPosition,
+            Message::ObjectOrientation(_) => MessageKind::ObjectOrientation,
+            Message::SolvedJoints(m) => m.kind(),
         }
     }
 
@@ -75,6 +97,19 @@ impl Message {
                 Message::JointCommand(JointCommand::parse(&payload, finger)?)
             }
             MessageKind::Status => Message::Status(Status::parse(&payload)?),
+            MessageKind::GraspHeights => Message::GraspHeights(GraspHeights::parse(&payload)?),
+            MessageKind::GraspBox => Message::GraspBox(GraspBox::parse(&payload)?),
+            MessageKind::GraspCommand => Message::GraspCommand(GraspCommand::parse(&payload)?),
+            MessageKind::GraspResult => Message::GraspResult(GraspResult::parse(&payload)?),
+            MessageKind::ObjectPosition => {
+                Message::ObjectPosition(ObjectPosition::parse(&payload)?)
+            }
+            MessageKind::ObjectOrientation => {
+                Message::ObjectOrientation(ObjectOrientation::parse(&payload)?)
+            }
+            MessageKind::SolvedJoints(half) => {
+                Message::SolvedJoints(SolvedJoints::parse(&payload, half)?)
+            }
         };
         Ok((message, payload.counter()))
     }
@@ -90,6 +125,13 @@ impl Message {
             Message::PotSamples(m) => m.emit(),
             Message::JointCommand(m) => m.emit(),
             Message::Status(m) => m.emit(),
+            Message::GraspHeights(m) => m.emit(),
+            Message::GraspBox(m) => m.emit(),
+            Message::GraspCommand(m) => m.emit(),
+            Message::GraspResult(m) => m.emit(),
+            Message::ObjectPosition(m) => m.emit(),
+            Message::ObjectOrientation(m) => m.emit(),
+            Message::SolvedJoints(m) => m.emit(),
         };
         payload.seal(self.kind(), counter)
     }
@@ -133,5 +175,40 @@ impl From<JointCommand> for Message {
 impl From<Status> for Message {
     fn from(m: Status) -> Self {
         Message::Status(m)
+    }
+}
+impl From<GraspHeights> for Message {
+    fn from(m: GraspHeights) -> Self {
+        Message::GraspHeights(m)
+    }
+}
+impl From<GraspBox> for Message {
+    fn from(m: GraspBox) -> Self {
+        Message::GraspBox(m)
+    }
+}
+impl From<GraspCommand> for Message {
+    fn from(m: GraspCommand) -> Self {
+        Message::GraspCommand(m)
+    }
+}
+impl From<GraspResult> for Message {
+    fn from(m: GraspResult) -> Self {
+        Message::GraspResult(m)
+    }
+}
+impl From<ObjectPosition> for Message {
+    fn from(m: ObjectPosition) -> Self {
+        Message::ObjectPosition(m)
+    }
+}
+impl From<ObjectOrientation> for Message {
+    fn from(m: ObjectOrientation) -> Self {
+        Message::ObjectOrientation(m)
+    }
+}
+impl From<SolvedJoints> for Message {
+    fn from(m: SolvedJoints) -> Self {
+        Message::SolvedJoints(m)
     }
 }

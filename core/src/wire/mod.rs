@@ -20,6 +20,7 @@ mod catalog;
 mod decoder;
 mod error;
 mod fault;
+mod grasp;
 mod joint;
 mod message;
 mod mode;
@@ -33,6 +34,11 @@ pub use catalog::{DATA_ID_HIGH_BYTE, Direction, MessageKind};
 pub use decoder::{Decoded, Decoder, Encoder};
 pub use error::{Error, ErrorKind, Field};
 pub use fault::{Fault, FaultCode, FaultFlags};
+pub(crate) use grasp::to_i16_units;
+pub use grasp::{
+    GraspAction, GraspBox, GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape,
+    ObjectOrientation, ObjectPosition, POSE_HELD, SolvedJoints, UnknownSet,
+};
 pub use joint::{JOINT_ANGLE_LIMIT_DECIDEGREES, JointCommand};
 pub use message::Message;
 pub use mode::{Mode, ModeCommand};

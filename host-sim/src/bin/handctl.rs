@@ -8,6 +8,7 @@ use handctl_core::circles::RootOptions;
 use handctl_core::controller::ControllerConfig;
 use handctl_host_sim::candump::{self, FrameLog};
 use handctl_host_sim::circles_file::CircleProblem;
+use handctl_host_sim::grasp::{self, scenario::GraspScenario};
 use handctl_host_sim::hand::Hand;
 use handctl_host_sim::profile_run::{self, ProfileScenario};
 use handctl_host_sim::replay;
@@ -68,6 +69,15 @@ enum Command {
         /// Override the scenario's noise seed.
         #[arg(long)]
         seed: Option<u64>,
+        /// Grasp scenarios: override the noise (counts rms).
+        #[arg(long)]
+        noise: Option<f64>,
+        /// Grasp scenarios: override the re-solved joints (case-1 or case-2).
+        #[arg(long)]
+        unknown: Option<String>,
+        /// Grasp scenarios: write SVG plots (joints, pose against the truth, contact paths) into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Expose the controller as an SLCAN device on a TCP address.
     Serve {
@@ -185,6 +195,7 @@ fn make_target(
     program: String,
     quiet: bool,
     calibration: Calibration,
+    realtime: bool,
 ) -> Result<Box<dyn Target>> {
     Ok(match kind {
         TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
@@ -203,6 +214,7 @@ fn make_target(
             };
             let options = QemuOptions {
                 program,
+                realtime,
                 ..QemuOptions::default()
             };
             Box::new(
@@ -243,7 +255,42 @@ fn run(cli: Cli) -> Result<ExitCode> {
             elf,
             qemu: program,
             seed,
+            noise,
+            unknown,
+            plot: plot_dir,
         } => {
+            if let Some(path) = scenario
+                .as_ref()
+                .filter(|p| GraspScenario::is_grasp_file(p))
+            {
+                let mut scenario = GraspScenario::load(path)?;
+                if let Some(seed) = seed {
+                    scenario.seed = seed;
+                }
+                if let Some(noise) = noise {
+                    scenario.noise_counts_rms = noise;
+                }
+                if let Some(unknown) = unknown {
+                    scenario.set_unknown(&unknown).map_err(anyhow::Error::msg)?;
+                }
+                let mut log = open_log(log.as_ref())?;
+                let mut target =
+                    make_target(target, elf, program, json, Calibration::NOMINAL, false)?;
+                let report = grasp::run::run_scenario(&scenario, target.as_mut(), log.as_mut());
+                drop(target);
+                let report = report?;
+                if let Some(dir) = plot_dir {
+                    for file in grasp::plots::write_all(&report, &dir)? {
+                        eprintln!("handctl: wrote {}", file.display());
+                    }
+                }
+                return finish(&report, json, &report.summary(), report.passed);
+            }
+            if noise.is_some() || unknown.is_some() || plot_dir.is_some() {
+                bail!(
+                    "--noise, --unknown and --plot apply to grasp scenarios (files with an [object] table)"
+                );
+            }
             let mut scenario = match scenario {
                 Some(path) => Scenario::load(&path)?,
                 None => Scenario::builtin()?,
@@ -260,7 +307,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     scenario.hand.name
                 );
             }
-            let mut target = make_target(target, elf, program, json, calibration)?;
+            let mut target = make_target(target, elf, program, json, calibration, true)?;
             let bar = if json || target.name() == "inproc" {
                 indicatif::ProgressBar::hidden()
             } else {
@@ -410,6 +457,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "qemu-system-arm".into(),
                 json,
                 Calibration::NOMINAL,
+                true,
             )?;
             let report = profile_run::run(&scenario, target.as_mut());
             drop(target);

@@ -1,0 +1,354 @@
+//! Grasp tracking in [`super::Mode::Exoskeleton`] (seed 003, section 3):
+//! the initial grasp on command, then the object's pose every sample.
+//!
+//! 1. The host sends the contact heights ([`GraspHeights`]), for a box its
+//!    known dimensions ([`GraspBox`]), then a [`GraspCommand`].
+//! 2. The controller averages the next `samples` samples of thumb, index
+//!    and middle, guesses the object from the fingertips
+//!    ([`guess_initial_grasp`]), solves the initial grasp
+//!    ([`solve_initial_grasp`]) and answers with a [`GraspResult`].
+//! 3. From the next sample on, each sample's joint angles, smoothed by an
+//!    alpha-beta filter ([`Smoother`]), make one tracking step; the
+//!    controller sends [`ObjectPosition`], [`ObjectOrientation`] and the two
+//!    [`SolvedJoints`] frames. A step that does not converge, or a sample
+//!    with a faulty channel among the twelve, repeats the last good pose
+//!    flagged held; the next good step recovers.
+//!
+//! Arithmetic is `f32`, as on the target's FPU.
+
+use crate::acquisition::{AlphaBeta, Smoother};
+use crate::grasp::tracking::{CASE_1, CASE_2, TrackState, Tracker, UnknownJoints};
+use crate::grasp::{ObjectShape, guess_initial_grasp, solve_initial_grasp};
+use crate::kinematics::FingerGeometry;
+use crate::solver::LmOptions;
+use crate::wire::{
+    GraspAction, GraspBox, GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape,
+    ObjectOrientation, ObjectPosition, SolvedJoints, UnknownSet, to_i16_units,
+};
+
+/// The grasp tracker's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GraspConfig {
+    /// Thumb, index and middle of the hand (the exoskeleton's isomorph).
+    pub fingers: [FingerGeometry<f32>; 3],
+    /// The readings' filter before tracking.
+    pub smoothing: AlphaBeta,
+    /// The initial grasp's solver.
+    pub initial: LmOptions,
+}
+
+impl GraspConfig {
+    /// The built-in average adult hand, [`AlphaBeta::TRACKING`], and 60
+    /// iterations for the initial grasp with `f32` tolerances.
+    pub fn average_adult() -> Self {
+        GraspConfig {
+            fingers: crate::kinematics::LmsHand::average_adult().tracking_fingers(),
+            smoothing: AlphaBeta::TRACKING,
+            initial: LmOptions {
+                max_iterations: 60,
+                residual_tolerance: 1e-4,
+                step_tolerance: 1e-6,
+                initial_lambda: 1e-3,
+                acceptable_residual: 0.05,
+                gradient_tolerance: 1e-6,
+                cost_tolerance: 1e-4,
+            },
+        }
+    }
+}
+
+/// Frames one tracking step sends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseFrames {
+    /// Position.
+    pub position: ObjectPosition,
+    /// Orientation.
+    pub orientation: ObjectOrientation,
+    /// The six re-solved joints.
+    pub joints: [SolvedJoints; 2],
+}
+
+/// What a sample produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GraspEvent {
+    /// Nothing to send.
+    None,
+    /// The initial grasp finished (or was refused).
+    Result(GraspResult),
+    /// One tracking step.
+    Pose(PoseFrames),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Capture {
+    command: GraspCommand,
+    sum: [f32; 12],
+    count: u8,
+}
+
+/// The grasp state of the controller.
+#[derive(Clone, Debug)]
+pub struct GraspSession {
+    config: GraspConfig,
+    heights: Option<[f32; 3]>,
+    box_dims: Option<[f32; 3]>,
+    capture: Option<Capture>,
+    tracker: Option<(Tracker<f32>, UnknownSet)>,
+    smoother: Smoother<f32, 12>,
+    last: Option<PoseFrames>,
+}
+
+const CENTIMM: f32 = 0.01;
+const CENTIDEG_RAD: f32 = 0.01 * core::f32::consts::PI / 180.0;
+
+fn unknown_joints(set: UnknownSet) -> UnknownJoints {
+    match set {
+        UnknownSet::Case1 => CASE_1,
+        UnknownSet::Case2 => CASE_2,
+    }
+}
+
+fn as_fingers(flat: [f32; 12]) -> [[f32; 4]; 3] {
+    core::array::from_fn(|f| core::array::from_fn(|j| flat.get(4 * f + j).copied().unwrap_or(0.0)))
+}
+
+impl GraspSession {
+    /// No grasp, nothing known.
+    pub fn new(config: GraspConfig) -> Self {
+        GraspSession {
+            config,
+            heights: None,
+            box_dims: None,
+            capture: None,
+            tracker: None,
+            smoother: Smoother::new(config.smoothing),
+            last: None,
+        }
+    }
+
+    /// True while an object is tracked.
+    pub fn tracking(&self) -> bool {
+        self.tracker.is_some()
+    }
+
+    /// The tracker's state, while tracking.
+    pub fn state(&self) -> Option<&TrackState<f32>> {
+        self.tracker.as_ref().map(|(t, _)| t.state())
+    }
+
+    /// Stores the contact heights.
+    pub fn set_heights(&mut self, heights: &GraspHeights) {
+        self.heights = Some(heights.heights_centimm.map(|h| f32::from(h) * CENTIMM));
+    }
+
+    /// Stores the box dimensions.
+    pub fn set_box(&mut self, dims: &GraspBox) {
+        self.box_dims = Some(
+            [
+                dims.length_centimm,
+                dims.height_centimm,
+                dims.thumb_offset_centimm,
+            ]
+            .map(|v| f32::from(v) * CENTIMM),
+        );
+    }
+
+    /// Stops everything (mode change).
+    pub fn stop(&mut self) {
+        self.capture = None;
+        self.tracker = None;
+        self.last = None;
+        self.smoother.reset();
+    }
+
+    /// Handles a command; a refusal or a release is answered at once.
+    pub fn command(&mut self, command: &GraspCommand) -> Option<GraspResult> {
+        match command.action {
+            GraspAction::Release => {
+                self.capture = None;
+                self.tracker = None;
+                self.last = None;
+                Some(result(GraspOutcome::Released, 0, 0.0, 0.0))
+            }
+            GraspAction::Grasp => {
+                let ready = self.heights.is_some()
+                    && (command.shape != GraspShape::Parallelepiped || self.box_dims.is_some());
+                if !ready {
+                    return Some(result(GraspOutcome::Refused, 0, 0.0, 0.0));
+                }
+                self.tracker = None;
+                self.last = None;
+                self.capture = Some(Capture {
+                    command: *command,
+                    sum: [0.0; 12],
+                    count: 0,
+                });
+                None
+            }
+        }
+    }
+
+    fn shape(&self, shape: GraspShape) -> Option<ObjectShape<f32>> {
+        let [a, b, c] = self.heights?;
+        Some(match shape {
+            GraspShape::Cylinder => ObjectShape::Cylinder { a, b, c },
+            GraspShape::Sphere => ObjectShape::Sphere { a, b, c },
+            GraspShape::Parallelepiped => {
+                let [length, height, e] = self.box_dims?;
+                ObjectShape::Parallelepiped {
+                    length,
+                    height,
+                    e,
+                    a,
+                    b,
+                    c,
+                }
+            }
+        })
+    }
+
+    /// One sample of the twelve joints (radians) of thumb, index and
+    /// middle; `usable` is false when one of their channels is faulty.
+    pub fn sample(&mut self, angles: [f32; 12], usable: bool) -> GraspEvent {
+        let smoothed = self.smoother.update(angles);
+        if let Some(mut capture) = self.capture.take() {
+            if !usable {
+                return GraspEvent::Result(result(GraspOutcome::Refused, 0, 0.0, 0.0));
+            }
+            for (s, a) in capture.sum.iter_mut().zip(angles) {
+                *s += a;
+            }
+            capture.count = capture.count.saturating_add(1);
+            if capture.count < capture.command.samples {
+                self.capture = Some(capture);
+                return GraspEvent::None;
+            }
+            let n = f32::from(capture.count);
+            let mean = capture.sum.map(|s| s / n);
+            return GraspEvent::Result(self.initial_grasp(&capture.command, mean));
+        }
+        let Some((tracker, set)) = self.tracker.as_mut() else {
+            return GraspEvent::None;
+        };
+        let set = *set;
+        if !usable {
+            return self.held();
+        }
+        let outcome = tracker.step(as_fingers(smoothed));
+        if outcome.held {
+            return self.held();
+        }
+        let state = *tracker.state();
+        let angles = crate::grasp::tracking::pitch_yaw_roll_of(&state.orientation);
+        let unknown = unknown_joints(set);
+        let solved: [f32; 6] = core::array::from_fn(|k| {
+            unknown
+                .get(k)
+                .and_then(|&(f, j)| state.q.get(f).and_then(|q| q.get(j)))
+                .copied()
+                .unwrap_or(0.0)
+        });
+        let [s0, s1, s2, s3, s4, s5] = solved.map(|v| to_i16_units(v, CENTIDEG_RAD));
+        let frames = PoseFrames {
+            position: ObjectPosition {
+                held: false,
+                position_centimm: [state.position.x, state.position.y, state.position.z]
+                    .map(|v| to_i16_units(v, CENTIMM)),
+            },
+            orientation: ObjectOrientation {
+                held: false,
+                angles_centideg: angles.map(|v| to_i16_units(v, CENTIDEG_RAD)),
+            },
+            joints: [
+                SolvedJoints {
+                    held: false,
+                    unknown: set,
+                    half: 0,
+                    angles_centideg: [s0, s1, s2],
+                },
+                SolvedJoints {
+                    held: false,
+                    unknown: set,
+                    half: 1,
+                    angles_centideg: [s3, s4, s5],
+                },
+            ],
+        };
+        self.last = Some(frames);
+        GraspEvent::Pose(frames)
+    }
+
+    /// The last good pose, flagged held.
+    fn held(&mut self) -> GraspEvent {
+        match self.last {
+            Some(mut frames) => {
+                frames.position.held = true;
+                frames.orientation.held = true;
+                for j in &mut frames.joints {
+                    j.held = true;
+                }
+                GraspEvent::Pose(frames)
+            }
+            None => GraspEvent::None,
+        }
+    }
+
+    fn initial_grasp(&mut self, command: &GraspCommand, mean: [f32; 12]) -> GraspResult {
+        let Some(shape) = self.shape(command.shape) else {
+            return result(GraspOutcome::Refused, 0, 0.0, 0.0);
+        };
+        let q = as_fingers(mean);
+        let fingers = self.config.fingers;
+        let nominal = f32::from(command.nominal_centimm) * CENTIMM;
+        let Ok(guess) = guess_initial_grasp(&fingers, &q, &shape, nominal) else {
+            return result(GraspOutcome::Refused, 0, 0.0, 0.0);
+        };
+        match solve_initial_grasp(&fingers, &q, &shape, &guess, &self.config.initial) {
+            Ok(grasp) => {
+                let (start, surfaces) = grasp.tracking_start(&shape, q);
+                self.tracker = Some((
+                    Tracker::new(fingers, surfaces, unknown_joints(command.unknown), start),
+                    command.unknown,
+                ));
+                self.smoother.reset();
+                self.smoother.update(mean);
+                let dimension = grasp.shape_unknowns.first().copied().unwrap_or(0.0);
+                result(
+                    GraspOutcome::Grasped,
+                    grasp.report.iterations,
+                    dimension,
+                    grasp.report.residual as f32,
+                )
+            }
+            Err(crate::solver::SolveError::NonConvergence {
+                iterations,
+                residual,
+            }) => result(GraspOutcome::NotConverged, iterations, 0.0, residual as f32),
+            Err(crate::solver::SolveError::NotFinite) => {
+                result(GraspOutcome::NotConverged, 0, 0.0, f32::INFINITY)
+            }
+        }
+    }
+}
+
+/// The answer to a command the controller cannot carry out.
+pub fn refused() -> GraspResult {
+    result(GraspOutcome::Refused, 0, 0.0, 0.0)
+}
+
+fn result(outcome: GraspOutcome, iterations: u32, dimension: f32, residual: f32) -> GraspResult {
+    let saturate = |v: f32, unit: f32| {
+        let scaled = v / unit + 0.5;
+        if scaled.is_nan() || scaled < 0.0 {
+            0
+        } else {
+            scaled as u16
+        }
+    };
+    GraspResult {
+        outcome,
+        iterations: u8::try_from(iterations).unwrap_or(u8::MAX),
+        dimension_centimm: saturate(dimension, CENTIMM),
+        residual_um: saturate(residual, 0.001),
+    }
+}
