@@ -31,7 +31,7 @@
 
 use crate::kinematics::FingerGeometry;
 use crate::real::Real;
-use crate::solver::{LmOptions, LmReport, SolveError, solve};
+use crate::solver::{LmOptions, LmReport, SolveError, solve, solve_with_jacobian};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 /// The object's surface under one fingertip, parametrised by `(eta, zeta)`.
@@ -232,10 +232,91 @@ pub fn pitch_yaw_roll_of<T: Real>(a: &Matrix3<T>) -> [T; 3] {
     }
 }
 
-/// The 7 residuals of one finger: (1') position (3); (2') the fingertip
-/// normal orthogonal to the object's two tangents at the contact (2: the
-/// normals are then opposite, the side fixed by continuity); (3') rolling,
-/// its two tangential components (2).
+/// What the residuals of one finger need from the previous step, computed
+/// once per step rather than once per evaluation (the previous contact
+/// point, the fingertip's origin and rotational Jacobian there).
+#[derive(Clone, Copy, Debug)]
+pub struct FingerStep<T: Real> {
+    finger: FingerGeometry<T>,
+    surface: Surface<T>,
+    previous_orientation: Matrix3<T>,
+    previous_position: Vector3<T>,
+    previous_q: [T; 4],
+    previous_origin: Vector3<T>,
+    jacobian: nalgebra::Matrix3x4<T>,
+    lever_t: Vector3<T>,
+    lever_b: Vector3<T>,
+}
+
+impl<T: Real> FingerStep<T> {
+    /// Finger `index` of `previous`; `None` when `index` is not 0, 1 or 2.
+    pub fn new(
+        finger: &FingerGeometry<T>,
+        surface: &Surface<T>,
+        previous: &TrackState<T>,
+        index: usize,
+    ) -> Option<Self> {
+        let prev_contact = previous.contacts.get(index)?;
+        let prev_q = *previous.q.get(index)?;
+        let previous_origin = finger.fingertip_origin(prev_q);
+        let (prev_on_finger, _) = finger.contact(prev_q, prev_contact.alpha, prev_contact.beta);
+        let (prev_c_b, _) = surface.at(prev_contact.eta, prev_contact.zeta);
+        Some(FingerStep {
+            finger: *finger,
+            surface: *surface,
+            previous_orientation: previous.orientation,
+            previous_position: previous.position,
+            previous_q: prev_q,
+            previous_origin,
+            jacobian: finger.rotational_jacobian(prev_q),
+            lever_t: prev_on_finger - previous_origin,
+            lever_b: previous.orientation * prev_c_b,
+        })
+    }
+
+    /// The 7 residuals: (1') position (3); (2') the fingertip normal
+    /// orthogonal to the object's two tangents at the contact (2: the
+    /// normals are then opposite, the side fixed by continuity); (3')
+    /// rolling, its two tangential components (2).
+    pub fn residuals(
+        &self,
+        position: Vector3<T>,
+        delta_theta: Vector3<T>,
+        contact: Contact<T>,
+        q: [T; 4],
+    ) -> [T; 7] {
+        let finger = &self.finger;
+        let a_b = self.previous_orientation * rotation(delta_theta);
+        let (on_finger, finger_normal) = finger.contact(q, contact.alpha, contact.beta);
+        let (c_b, _) = self.surface.at(contact.eta, contact.zeta);
+        let d = on_finger - (position + a_b * c_b);
+        let (u, v) = self.surface.tangents(contact.eta, contact.zeta);
+        let (t1, t2) = (a_b * u, a_b * v);
+        // (3'): the material points at the previous contact move alike.
+        let origin = on_finger - finger_normal * finger.fingertip_radius;
+        let delta_ot = origin - self.previous_origin;
+        let dq = SVector::<T, 4>::from_fn(|k, _| {
+            q.get(k).copied().unwrap_or_else(T::zero)
+                - self.previous_q.get(k).copied().unwrap_or_else(T::zero)
+        });
+        let omega_t = self.jacobian * dq;
+        let omega_b = self.previous_orientation * delta_theta;
+        let roll = delta_ot + omega_t.cross(&self.lever_t)
+            - ((position - self.previous_position) + omega_b.cross(&self.lever_b));
+        [
+            d.x,
+            d.y,
+            d.z,
+            finger_normal.dot(&t1),
+            finger_normal.dot(&t2),
+            roll.dot(&t1),
+            roll.dot(&t2),
+        ]
+    }
+}
+
+/// The 7 residuals of one finger ([`FingerStep::residuals`]); zeros when
+/// `index` is not 0, 1 or 2.
 #[allow(clippy::too_many_arguments)]
 pub fn finger_residuals<T: Real>(
     finger: &FingerGeometry<T>,
@@ -247,39 +328,9 @@ pub fn finger_residuals<T: Real>(
     contact: Contact<T>,
     q: [T; 4],
 ) -> [T; 7] {
-    let (Some(prev_contact), Some(prev_q)) = (previous.contacts.get(index), previous.q.get(index))
-    else {
-        return [T::zero(); 7];
-    };
-    let a_b = previous.orientation * rotation(delta_theta);
-    let (on_finger, finger_normal) = finger.contact(q, contact.alpha, contact.beta);
-    let (c_b, n_b) = surface.at(contact.eta, contact.zeta);
-    let d = on_finger - (position + a_b * c_b);
-    let _ = n_b;
-    let (u, v) = surface.tangents(contact.eta, contact.zeta);
-    let (t1, t2) = (a_b * u, a_b * v);
-    // (3'): the material points at the previous contact move alike.
-    let delta_ot = finger.fingertip_origin(q) - finger.fingertip_origin(*prev_q);
-    let dq = SVector::<T, 4>::from_fn(|k, _| {
-        q.get(k).copied().unwrap_or_else(T::zero) - prev_q.get(k).copied().unwrap_or_else(T::zero)
-    });
-    let omega_t = finger.rotational_jacobian(*prev_q) * dq;
-    let (prev_on_finger, _) = finger.contact(*prev_q, prev_contact.alpha, prev_contact.beta);
-    let lever_t = prev_on_finger - finger.fingertip_origin(*prev_q);
-    let (prev_c_b, _) = surface.at(prev_contact.eta, prev_contact.zeta);
-    let omega_b = previous.orientation * delta_theta;
-    let lever_b = previous.orientation * prev_c_b;
-    let roll = delta_ot + omega_t.cross(&lever_t)
-        - ((position - previous.position) + omega_b.cross(&lever_b));
-    [
-        d.x,
-        d.y,
-        d.z,
-        finger_normal.dot(&t1),
-        finger_normal.dot(&t2),
-        roll.dot(&t1),
-        roll.dot(&t2),
-    ]
+    FingerStep::new(finger, surface, previous, index).map_or([T::zero(); 7], |step| {
+        step.residuals(position, delta_theta, contact, q)
+    })
 }
 
 /// What one tracking step moved, and how the solve went.
@@ -349,13 +400,26 @@ pub fn track<T: Real>(
             q,
         )
     };
-    let f = |x: &SVector<T, 24>| {
+    let steps: [Option<FingerStep<T>>; 3] = core::array::from_fn(|i| {
+        let (finger, surface) = (fingers.get(i)?, surfaces.get(i)?);
+        FingerStep::new(finger, surface, previous, i)
+    });
+    let finger_rows = |i: usize, x: &SVector<T, 24>| -> [T; 7] {
         let (position, delta_theta, contacts, q) = decode(x);
+        match (steps.get(i).copied().flatten(), contacts.get(i), q.get(i)) {
+            (Some(step), Some(contact), Some(qi)) => {
+                step.residuals(position, delta_theta, *contact, *qi)
+            }
+            _ => [T::zero(); 7],
+        }
+    };
+    let pull = T::of(MEASUREMENT_PULL);
+    let f = |x: &SVector<T, 24>| {
         let mut r = SVector::<T, 27>::zeros();
-        // The six joints solved for are measured too: a weak pull towards
-        // their readings removes the near-null mode of the bare 24 x 24
-        // system (a grasp sliding along the object with those joints),
-        // while leaving the exact solution of exact readings unchanged.
+        // The six joints solved for are measured too: a pull towards their
+        // readings removes the near-null mode of the bare 24 x 24 system (a
+        // grasp sliding along the object with those joints), while leaving
+        // the exact solution of exact readings unchanged.
         for (k, &(fi, j)) in unknown.iter().enumerate() {
             let solved = x.get(18 + k).copied().unwrap_or_else(T::zero);
             let read = measured_q
@@ -364,26 +428,11 @@ pub fn track<T: Real>(
                 .copied()
                 .unwrap_or(solved);
             if let Some(slot) = r.get_mut(21 + k) {
-                *slot = T::of(MEASUREMENT_PULL) * (solved - read);
+                *slot = pull * (solved - read);
             }
         }
         for i in 0..3 {
-            let (Some(finger), Some(surface), Some(contact), Some(qi)) =
-                (fingers.get(i), surfaces.get(i), contacts.get(i), q.get(i))
-            else {
-                continue;
-            };
-            let res = finger_residuals(
-                finger,
-                surface,
-                previous,
-                i,
-                position,
-                delta_theta,
-                *contact,
-                *qi,
-            );
-            for (k, v) in res.into_iter().enumerate() {
+            for (k, v) in finger_rows(i, x).into_iter().enumerate() {
                 if let Some(slot) = r.get_mut(7 * i + k) {
                     *slot = v;
                 }
@@ -391,7 +440,46 @@ pub fn track<T: Real>(
         }
         r
     };
-    let (x, report) = solve(&f, x0, options)?;
+    // Central differences that know the structure: a finger's 7 rows
+    // depend on the pose (columns 0-5), its own contact (4 columns) and its
+    // own re-solved joints; the pull rows are linear. 72 finger
+    // evaluations per Jacobian instead of 147.
+    let jacobian = |x: &SVector<T, 24>| {
+        let mut jac = nalgebra::SMatrix::<T, 27, 24>::zeros();
+        let relative = crate::solver::difference_step::<T>();
+        for column in 0..24usize {
+            let owner = match column {
+                0..=5 => None,
+                6..=17 => Some((column - 6) / 4),
+                _ => unknown.get(column - 18).map(|&(f, _)| f),
+            };
+            let xk = x.get(column).copied().unwrap_or_else(T::zero);
+            let h = relative * xk.abs().max(T::one());
+            let (mut plus, mut minus) = (*x, *x);
+            if let (Some(p), Some(m)) = (plus.get_mut(column), minus.get_mut(column)) {
+                *p += h;
+                *m -= h;
+            }
+            for i in 0..3 {
+                if owner.is_some_and(|o| o != i) {
+                    continue;
+                }
+                let (up, down) = (finger_rows(i, &plus), finger_rows(i, &minus));
+                for (k, (a, b)) in up.into_iter().zip(down).enumerate() {
+                    if let Some(slot) = jac.get_mut((7 * i + k, column)) {
+                        *slot = (a - b) / (h + h);
+                    }
+                }
+            }
+        }
+        for k in 0..6 {
+            if let Some(slot) = jac.get_mut((21 + k, 18 + k)) {
+                *slot = pull;
+            }
+        }
+        jac
+    };
+    let (x, report) = solve_with_jacobian(&f, &jacobian, x0, options)?;
     let (position, delta_theta, contacts, q) = decode(&x);
     // Exact rotations keep it orthonormal; Gram-Schmidt removes rounding.
     let orientation = orthonormalise(&(previous.orientation * rotation(delta_theta)));

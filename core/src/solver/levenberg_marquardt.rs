@@ -100,9 +100,51 @@ fn norm<T: Real, const M: usize>(r: &SVector<T, M>) -> T {
     r.norm()
 }
 
-/// Minimises `|f(x)|` from `x0`.
+/// The step of the central differences for `T`: `1e-6` relative in `f64`,
+/// `3e-3` in `f32` (near the cube root of the precision, which balances
+/// truncation and rounding).
+pub fn difference_step<T: Real>() -> T {
+    if T::EPSILON > T::of(1e-10) {
+        T::of(3e-3)
+    } else {
+        T::of(1e-6)
+    }
+}
+
+/// The Jacobian of `f` at `x` by central differences.
+pub fn central_differences<T: Real, const M: usize, const N: usize>(
+    f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+    x: &SVector<T, N>,
+) -> SMatrix<T, M, N> {
+    let relative_step = difference_step::<T>();
+    let mut jacobian = SMatrix::<T, M, N>::zeros();
+    for (k, mut column) in jacobian.column_iter_mut().enumerate() {
+        let xk = x.get(k).copied().unwrap_or_else(T::zero);
+        let h = relative_step * xk.abs().max(T::one());
+        let (mut plus, mut minus) = (*x, *x);
+        if let (Some(p), Some(m)) = (plus.get_mut(k), minus.get_mut(k)) {
+            *p += h;
+            *m -= h;
+        }
+        column.copy_from(&((f(&plus) - f(&minus)) / (h + h)));
+    }
+    jacobian
+}
+
+/// Minimises `|f(x)|` from `x0`, the Jacobian by central differences.
 pub fn solve<T: Real, const M: usize, const N: usize>(
     f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+    x0: SVector<T, N>,
+    options: &LmOptions,
+) -> Result<(SVector<T, N>, LmReport), SolveError> {
+    solve_with_jacobian(f, &|x| central_differences(f, x), x0, options)
+}
+
+/// Minimises `|f(x)|` from `x0` with the caller's Jacobian (e.g. one that
+/// knows which residuals depend on which unknowns).
+pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
+    f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+    jacobian_of: &dyn Fn(&SVector<T, N>) -> SMatrix<T, M, N>,
     x0: SVector<T, N>,
     options: &LmOptions,
 ) -> Result<(SVector<T, N>, LmReport), SolveError> {
@@ -113,11 +155,6 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
         return Err(SolveError::NotFinite);
     }
     let mut lambda = T::of(options.initial_lambda);
-    let relative_step = if T::EPSILON > T::of(1e-10) {
-        T::of(3e-3)
-    } else {
-        T::of(1e-6)
-    };
     let tolerance = T::of(options.residual_tolerance);
     for iteration in 0..options.max_iterations {
         if cost <= tolerance {
@@ -129,17 +166,7 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
                 },
             ));
         }
-        let mut jacobian = SMatrix::<T, M, N>::zeros();
-        for (k, mut column) in jacobian.column_iter_mut().enumerate() {
-            let xk = x.get(k).copied().unwrap_or_else(T::zero);
-            let h = relative_step * xk.abs().max(T::one());
-            let (mut plus, mut minus) = (x, x);
-            if let (Some(p), Some(m)) = (plus.get_mut(k), minus.get_mut(k)) {
-                *p += h;
-                *m -= h;
-            }
-            column.copy_from(&((f(&plus) - f(&minus)) / (h + h)));
-        }
+        let jacobian = jacobian_of(&x);
         let jtj = jacobian.transpose() * jacobian;
         let gradient = jacobian.transpose() * r;
         let acceptable = T::of(options.acceptable_residual);

@@ -6,5 +6,8 @@
 pub mod levenberg_marquardt;
 pub mod linear;
 
-pub use levenberg_marquardt::{LmOptions, LmReport, SolveError, solve};
+pub use levenberg_marquardt::{
+    LmOptions, LmReport, SolveError, central_differences, difference_step, solve,
+    solve_with_jacobian,
+};
 pub use linear::solve_linear;

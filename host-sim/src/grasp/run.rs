@@ -463,9 +463,11 @@ pub fn run(
     let mut grasped = false;
     let mut waiting = true;
     let (mut sum_p, mut sum_o) = (0.0, 0.0);
-    for step in &truth.steps {
+    for (k, step) in truth.steps.iter().enumerate() {
         let counts = sensors.read(&channel_angles(&step.state.q), noise, &mut rng);
-        let answer = s.sample(&counts, grasped || waiting)?;
+        // The answer to the grasp comes with the last averaged sample.
+        let result_due = waiting && k + 1 >= usize::from(scenario.grasp_samples);
+        let answer = s.sample(&counts, grasped || result_due)?;
         if let Some(result) = answer.grasp {
             waiting = false;
             match result.outcome {
