@@ -234,9 +234,9 @@ pub struct Series<'a> {
     pub colour: usize,
 }
 
-/// A line chart with axes, ticks and a legend, 640 x 360 user units.
+/// A line chart with axes, ticks and a legend, 720 x 360 user units.
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
-    let (w, h, left, right, top, bottom) = (640.0, 360.0, 60.0, 150.0, 30.0, 40.0);
+    let (w, h, left, right, top, bottom) = (720.0, 360.0, 60.0, 200.0, 30.0, 40.0);
     let points = series
         .iter()
         .flat_map(|s| s.points.iter())

@@ -139,8 +139,12 @@ enum Command {
         #[arg(long)]
         elf: Option<PathBuf>,
     },
-    /// Print docs/validation.md: the seed's tables recomputed beside the paper's values.
-    Validation,
+    /// Print docs/validation.md: the seeds' tables and scenarios recomputed beside the paper's values.
+    Validation {
+        /// Also write the figures (tracking-noise.svg) into this directory.
+        #[arg(long)]
+        figures: Option<PathBuf>,
+    },
     /// Feed a candump log to an in-process controller.
     Replay {
         /// The candump log (`(time) iface ID#DATA` lines).
@@ -464,8 +468,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let report = report?;
             finish(&report, json, &report.summary(), report.passed)
         }
-        Command::Validation => {
-            print!("{}", validation::markdown(&qemu::repository_root())?);
+        Command::Validation { figures } => {
+            let root = qemu::repository_root();
+            print!("{}", validation::markdown(&root)?);
+            let figure = figures.map(|dir| dir.join("tracking-noise.svg"));
+            print!("{}", grasp::validation::markdown(&root, figure.as_deref())?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay {

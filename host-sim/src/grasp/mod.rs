@@ -11,3 +11,4 @@ pub mod plots;
 pub mod run;
 pub mod scenario;
 pub mod truth;
+pub mod validation;
