@@ -252,3 +252,113 @@ fn every_plausibility_fault_is_reported_at_once_and_never_used() {
     assert!(rig.controller.channel_faults().iter().all(Option::is_none));
     assert!(faults(&out).is_empty() && faults(&out2).is_empty());
 }
+
+/// The firmware keeps a saved calibration across a guest reset: the record
+/// lives in RAM that the start-up code does not touch (`.uninit`), and the
+/// firmware boots from it when its CRC holds.
+#[test]
+fn the_firmware_keeps_its_calibration_across_a_reset() {
+    use handctl_host_sim::target::Target;
+    use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
+    use std::time::Duration;
+    if !handctl_tests::qemu_available() {
+        return;
+    }
+    let elf = build_firmware().unwrap();
+    let options = QemuOptions {
+        log: std::env::temp_dir().join(format!("handctl-qemu-reset-{}.log", std::process::id())),
+        realtime: false,
+        ..QemuOptions::default()
+    };
+    let mut qemu = Qemu::launch(&elf, &options).unwrap();
+    let mut host = Encoder::new();
+    let mut exoskeleton = Encoder::new();
+    // Sensors 10 % steeper than nominal and offset by 100 counts.
+    let counts = |millideg: f64| [(2148.0 + millideg / 73.242_187_5 * 1.1).round() as u16; 16];
+    let mut sample = |qemu: &mut Qemu, values: [u16; 16], exo: &mut Encoder| -> Vec<Message> {
+        for g in 0..4u8 {
+            let v = core::array::from_fn(|i| values[4 * usize::from(g) + i]);
+            qemu.send(&exo.encode(&PotSamples::new(g, v).unwrap().into()))
+                .unwrap();
+        }
+        // Until the sample's four joint commands (heartbeats come too).
+        let mut out = Vec::new();
+        let deadline = std::time::Instant::now() + Duration::from_secs(5);
+        while out
+            .iter()
+            .filter(|m| matches!(m, Message::JointCommand(_)))
+            .count()
+            < 4
+            && std::time::Instant::now() < deadline
+        {
+            if let Some(frame) = qemu.receive(Duration::from_millis(300)).unwrap() {
+                out.push(Message::parse(&frame).unwrap().0);
+            }
+        }
+        out
+    };
+    for (action, pose) in [
+        (CalibrationAction::CaptureZero, 0.0),
+        (CalibrationAction::CaptureJig, 30_000.0),
+    ] {
+        qemu.send(&host.encode(&CalibrationCommand { action, samples: 2 }.into()))
+            .unwrap();
+        for _ in 0..2 {
+            sample(&mut qemu, counts(pose), &mut exoskeleton);
+        }
+    }
+    qemu.send(
+        &host.encode(
+            &CalibrationCommand {
+                action: CalibrationAction::Save,
+                samples: 1,
+            }
+            .into(),
+        ),
+    )
+    .unwrap();
+    // Everything the firmware had to say before the reset, discarded.
+    let drain = |qemu: &mut Qemu| {
+        let until = std::time::Instant::now() + Duration::from_millis(500);
+        while std::time::Instant::now() < until {
+            let _ = qemu.receive(Duration::from_millis(50)).unwrap();
+        }
+    };
+    drain(&mut qemu);
+    qemu.reset().unwrap();
+    drain(&mut qemu);
+    // A fresh firmware: new alive counters on both sides.
+    let mut exoskeleton = Encoder::new();
+    let after = sample(&mut qemu, counts(15_000.0), &mut exoskeleton);
+    // The firmware did restart: its counters begin again.
+    let mut statuses = Vec::new();
+    let until = std::time::Instant::now() + Duration::from_millis(400);
+    while std::time::Instant::now() < until {
+        if let Some(frame) = qemu.receive(Duration::from_millis(50)).unwrap()
+            && let Message::Status(status) = Message::parse(&frame).unwrap().0
+        {
+            statuses.push(status.samples_accepted);
+        }
+    }
+    assert!(
+        !statuses.is_empty() && statuses.iter().all(|&n| n == 1),
+        "{statuses:?}"
+    );
+    let joints: Vec<[i16; 4]> = after
+        .into_iter()
+        .filter_map(|m| match m {
+            Message::JointCommand(j) => Some(j.decidegrees()),
+            _ => None,
+        })
+        .collect();
+    drop(qemu);
+    let _ = std::fs::remove_file(&options.log);
+    // The saved calibration reads 15 degrees; the nominal one would read
+    // 100 counts more and 10 % more: about 23.8 degrees.
+    assert_eq!(joints.len(), 4, "{joints:?}");
+    for j in joints {
+        for d in j {
+            assert!((i32::from(d) - 150).abs() <= 1, "{d}");
+        }
+    }
+}

@@ -216,9 +216,12 @@ fn make_target(
                     qemu::build_firmware()?
                 }
             };
+            // A lockstep run counts instructions as time: the firmware's
+            // clock then does not depend on how fast this host emulates.
             let options = QemuOptions {
                 program,
                 realtime,
+                icount_shift: if realtime { None } else { Some(0) },
                 ..QemuOptions::default()
             };
             Box::new(

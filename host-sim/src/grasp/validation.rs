@@ -121,7 +121,10 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
          angle of the rotation between estimated and true orientation, the six re-solved joints.\n\
          Targets: 0.1 mm, 0.5 mm, 0.5 degree, 0.5 degree.\n"
     )?;
-    writeln!(out, "## The three scenarios at 1 LSB of noise, case 1 and case 2\n")?;
+    writeln!(
+        out,
+        "## The three scenarios at 1 LSB of noise, case 1 and case 2\n"
+    )?;
     writeln!(
         out,
         "| scenario, unknowns | dimension (mm) | position (mm) | orientation, worst (rms) (deg) | re-solved joints (deg) | steps held | targets met |\n|---|---|---|---|---|---|---|"
@@ -212,12 +215,20 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
         let floor = exact_readings_floor(&scenario)
             .map_or_else(|e| format!("failed: {e}"), |v| format!("{v:.3}"));
         scenario.noise_counts_rms = 0.0;
-        let quantised = run_inproc(&scenario)
-            .map_or_else(|e| format!("failed: {e}"), |r| format!("{:.3}", r.worst_orientation_deg));
+        let quantised = run_inproc(&scenario).map_or_else(
+            |e| format!("failed: {e}"),
+            |r| format!("{:.3}", r.worst_orientation_deg),
+        );
         scenario.noise_counts_rms = 1.0;
-        let noisy = run_inproc(&scenario)
-            .map_or_else(|e| format!("failed: {e}"), |r| format!("{:.3}", r.worst_orientation_deg));
-        writeln!(out, "| {} | {floor} | {quantised} | {noisy} |", scenario.name)?;
+        let noisy = run_inproc(&scenario).map_or_else(
+            |e| format!("failed: {e}"),
+            |r| format!("{:.3}", r.worst_orientation_deg),
+        );
+        writeln!(
+            out,
+            "| {} | {floor} | {quantised} | {noisy} |",
+            scenario.name
+        )?;
     }
     Ok(out)
 }

@@ -66,6 +66,11 @@ pub struct QemuOptions {
     pub log: PathBuf,
     /// Pace the scenario on the wall clock (the firmware's clock is real time).
     pub realtime: bool,
+    /// `-icount shift=N`: the emulated core runs one instruction per 2^N
+    /// ns of virtual time, so the firmware's clock (SysTick) counts
+    /// instructions and a long computation takes the same virtual time on
+    /// any host. `None`: as fast as the host allows, on the wall clock.
+    pub icount_shift: Option<u8>,
     /// More QEMU arguments (from `HANDCTL_QEMU_ARGS`, split on spaces).
     pub extra_args: Vec<String>,
 }
@@ -77,6 +82,7 @@ impl Default for QemuOptions {
             machine: "mps2-an386".into(),
             log: std::env::temp_dir().join("handctl-qemu.log"),
             realtime: true,
+            icount_shift: None,
             extra_args: std::env::var("HANDCTL_QEMU_ARGS")
                 .map(|a| a.split_whitespace().map(String::from).collect())
                 .unwrap_or_default(),
@@ -124,6 +130,7 @@ pub fn build_firmware() -> Result<PathBuf, QemuError> {
 /// A running QEMU with the firmware, and the SLCAN link to it.
 pub struct Qemu {
     child: Child,
+    monitor_port: u16,
     link: SlcanClient,
     started: Instant,
     realtime: bool,
@@ -140,16 +147,21 @@ impl Qemu {
         listener.set_nonblocking(true)?;
         let port = listener.local_addr()?.port();
         let log = std::fs::File::create(&options.log)?;
+        let icount = options
+            .icount_shift
+            .map(|shift| vec!["-icount".to_string(), format!("shift={shift}")])
+            .unwrap_or_default();
+        // The human monitor on a local socket, for a guest reset.
+        let monitor_listener = TcpListener::bind("127.0.0.1:0")?;
+        let monitor_port = monitor_listener.local_addr()?.port();
+        drop(monitor_listener);
         let child = Command::new(&options.program)
+            .args(["-M", &options.machine, "-display", "none", "-nodefaults"])
             .args([
-                "-M",
-                &options.machine,
-                "-display",
-                "none",
                 "-monitor",
-                "none",
-                "-nodefaults",
+                &format!("tcp:127.0.0.1:{monitor_port},server=on,wait=off"),
             ])
+            .args(icount)
             // nodelay: without it Nagle's algorithm holds QEMU's small writes
             // for a delayed ACK, 40 ms per exchange.
             .args(["-serial", &format!("tcp:127.0.0.1:{port},nodelay=on")])
@@ -194,6 +206,7 @@ impl Qemu {
             .ok_or_else(|| std::io::Error::other("QEMU process lost"))?;
         Ok(Qemu {
             child,
+            monitor_port,
             link,
             started: Instant::now(),
             realtime: options.realtime,
@@ -203,6 +216,33 @@ impl Qemu {
     /// The SLCAN link's reply counters.
     pub fn link_counters(&self) -> crate::transport::slcan_tcp::ClientCounters {
         self.link.counters()
+    }
+
+    /// Resets the guest (QEMU's `system_reset`, as the reset button does:
+    /// RAM keeps its contents, the firmware starts again from its reset
+    /// vector) and opens the SLCAN channel again, which a reset closes.
+    pub fn reset(&mut self) -> Result<(), QemuError> {
+        use std::io::{BufRead, BufReader, Write};
+        let mut monitor = std::net::TcpStream::connect(("127.0.0.1", self.monitor_port))?;
+        monitor.set_read_timeout(Some(Duration::from_secs(5)))?;
+        let mut reader = BufReader::new(monitor.try_clone()?);
+        // The banner, then the prompt is answered by the command's echo.
+        let mut line = String::new();
+        reader.read_line(&mut line)?;
+        monitor.write_all(b"system_reset\n")?;
+        monitor.flush()?;
+        line.clear();
+        reader.read_line(&mut line)?;
+        drop(monitor);
+        // The firmware's SLCAN device starts closed.
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            match self.link.open(Bitrate::K500, Duration::from_millis(500)) {
+                Ok(()) => return Ok(()),
+                Err(_) if Instant::now() < deadline => continue,
+                Err(error) => return Err(error.into()),
+            }
+        }
     }
 }
 

@@ -1,0 +1,357 @@
+//! Grasp tracking through the controller (seed 003, sections 3 and 4): the
+//! three section-4 scenarios against their ground truth, the firmware in
+//! QEMU against the in-process core, and the grasp command's refusals, a
+//! non-converging step's hold and recovery, and faulty channels.
+//!
+//! The orientation target (0.5 degree at 1 LSB of noise) is missed:
+//! docs/validation.md gives the best figures and the error budget (the
+//! quantisation alone costs 0.3-0.8 degree). The tests hold the reached
+//! figures so that a regression fails.
+
+use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::kinematics::LmsHand;
+use handctl_core::wire::{
+    Encoder, FaultCode, GraspAction, GraspCommand, GraspHeights, GraspOutcome, GraspShape, Message,
+    PotSamples, UnknownSet,
+};
+use handctl_core::{CanFrame, Instant};
+use handctl_host_sim::grasp::run::{GraspReport, run_scenario};
+use handctl_host_sim::grasp::scenario::GraspScenario;
+use handctl_host_sim::grasp::truth::ground_truth;
+use handctl_host_sim::grasp::validation::run_inproc;
+use handctl_host_sim::lms_hand::LmsHandFile;
+use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
+use handctl_tests::{qemu_available, repository_root};
+
+fn scenario(name: &str) -> GraspScenario {
+    GraspScenario::load(&repository_root().join("scenarios/grasp").join(name)).unwrap()
+}
+
+/// The targets for dimension, position and re-solved joints hold;
+/// the orientation stays within what docs/validation.md reports.
+fn check(report: &GraspReport, orientation_reached_deg: f64) {
+    assert_eq!(report.held_steps, 0, "{}", report.summary());
+    assert!(report.faults.is_empty(), "{}", report.summary());
+    assert!(report.steps > 100, "{}", report.summary());
+    assert!(report.dimension_error_mm <= 0.1, "{}", report.summary());
+    assert!(report.worst_position_mm <= 0.5, "{}", report.summary());
+    assert!(report.worst_joints_deg <= 0.5, "{}", report.summary());
+    assert!(
+        report.worst_orientation_deg <= orientation_reached_deg,
+        "{}",
+        report.summary()
+    );
+}
+
+#[test]
+fn the_cylinder_rotating_about_z_is_tracked_in_both_cases() {
+    let mut s = scenario("cylinder-rotation.toml");
+    let report = run_inproc(&s).unwrap();
+    assert!((report.rotation_deg - 63.0).abs() < 0.1);
+    check(&report, 1.3);
+    s.set_unknown("case-2").unwrap();
+    check(&run_inproc(&s).unwrap(), 1.3);
+}
+
+#[test]
+fn the_free_cylinder_turns_80_degrees_and_drifts_15_mm() {
+    let report = run_inproc(&scenario("free-cylinder.toml")).unwrap();
+    assert!((report.rotation_deg - 80.0).abs() < 0.1);
+    assert!((report.translation_mm - 15.0).abs() < 0.1);
+    check(&report, 1.1);
+}
+
+#[test]
+fn the_box_translates_20_mm_while_turning_35_degrees() {
+    let report = run_inproc(&scenario("box-translation.toml")).unwrap();
+    assert!((report.rotation_deg - 35.0).abs() < 0.1);
+    assert!((report.translation_mm - 20.0).abs() < 0.1);
+    check(&report, 0.7);
+}
+
+#[test]
+fn the_truth_keeps_rolling_contact() {
+    // The ground truth's own consistency: every step's residuals of (1'),
+    // (2') and (3') are second order in the step.
+    for name in [
+        "cylinder-rotation.toml",
+        "free-cylinder.toml",
+        "box-translation.toml",
+    ] {
+        let s = scenario(name);
+        let truth = ground_truth(&s).unwrap();
+        for pair in truth.steps.windows(2) {
+            let (before, after) = (&pair[0].state, &pair[1].state);
+            let delta = nalgebra::Rotation3::from_matrix_unchecked(
+                before.orientation.transpose() * after.orientation,
+            )
+            .scaled_axis();
+            for i in 0..3 {
+                let r = handctl_core::grasp::tracking::finger_residuals(
+                    &truth.fingers[i],
+                    &truth.surfaces[i],
+                    before,
+                    i,
+                    after.position,
+                    delta,
+                    after.contacts[i],
+                    after.q[i],
+                );
+                let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+                assert!(norm < 1e-3, "{name} t = {}: {r:?}", pair[1].t_s);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_built_in_hand_is_the_shipped_hand_file() {
+    let file = LmsHandFile::load(&repository_root().join("hands/lms/average-adult.toml")).unwrap();
+    let built_in = LmsHand::<f64>::average_adult();
+    for (a, b) in file.hand.fingers.iter().zip(built_in.fingers) {
+        assert_eq!(a.kind, b.kind);
+        assert!((a.base - b.base).norm() < 1e-12);
+        assert!((a.gamma - b.gamma).abs() < 1e-12);
+        assert_eq!(a.lengths, b.lengths);
+        assert_eq!(a.fingertip_radius, b.fingertip_radius);
+    }
+}
+
+/// The firmware computes what the host core computes. A test build links
+/// `std` into `num-traits` (criterion, a dev-dependency, asks for it), so
+/// the host core's `sinf` is the C library's, not the `libm` crate's the
+/// firmware uses: the pose frames then agree within a unit of their last
+/// digit. `.ci/run` compares the `handctl` binary (no dev-dependencies,
+/// `libm` on both sides) with the firmware byte for byte.
+#[test]
+fn firmware_in_qemu_tracks_as_the_in_process_core() {
+    if !qemu_available() {
+        return;
+    }
+    let s = scenario("cylinder-rotation.toml");
+    let elf = build_firmware().unwrap();
+    let options = QemuOptions {
+        log: std::env::temp_dir().join(format!("handctl-qemu-grasp-{}.log", std::process::id())),
+        realtime: false,
+        icount_shift: Some(0),
+        ..QemuOptions::default()
+    };
+    let mut qemu = Qemu::launch(&elf, &options).unwrap();
+    let on_target = run_scenario(&s, &mut qemu, None).unwrap();
+    drop(qemu);
+    let in_process = run_inproc(&s).unwrap();
+    assert_eq!(on_target.steps, in_process.steps);
+    assert_eq!(on_target.dimension_mm, in_process.dimension_mm);
+    assert!(on_target.faults.is_empty(), "{}", on_target.summary());
+    for (a, b) in on_target.per_step.iter().zip(&in_process.per_step) {
+        assert!(
+            (a.position_mm - b.position_mm).abs() < 0.02,
+            "t = {}",
+            a.t_s
+        );
+        assert!(
+            (a.orientation_deg - b.orientation_deg).abs() < 0.05,
+            "t = {}",
+            a.t_s
+        );
+        assert!((a.joints_deg - b.joints_deg).abs() < 0.05, "t = {}", a.t_s);
+    }
+    let _ = std::fs::remove_file(&options.log);
+}
+
+/// A controller on its own, for the command paths.
+struct Rig {
+    controller: Controller,
+    host: Encoder,
+    exoskeleton: Encoder,
+    now_ms: u64,
+}
+
+impl Rig {
+    fn new() -> Self {
+        Rig {
+            controller: Controller::new(ControllerConfig::default()),
+            host: Encoder::new(),
+            exoskeleton: Encoder::new(),
+            now_ms: 0,
+        }
+    }
+
+    fn step(&mut self, frames: &[CanFrame]) -> Vec<Message> {
+        let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+        self.controller
+            .step(Instant::from_millis(self.now_ms), frames, &mut outbox);
+        self.now_ms += 20;
+        outbox
+            .as_slice()
+            .iter()
+            .map(|f| Message::parse(f).unwrap().0)
+            .collect()
+    }
+
+    fn send(&mut self, message: Message) -> Vec<Message> {
+        let frame = self.host.encode(&message);
+        self.step(&[frame])
+    }
+
+    fn sample(&mut self, counts: [u16; 16]) -> Vec<Message> {
+        let frames: Vec<CanFrame> = (0..4u8)
+            .map(|g| {
+                let values = core::array::from_fn(|i| counts[4 * usize::from(g) + i]);
+                self.exoskeleton
+                    .encode(&PotSamples::new(g, values).unwrap().into())
+            })
+            .collect();
+        self.step(&frames)
+    }
+}
+
+fn grasp_command(samples: u8) -> Message {
+    GraspCommand {
+        action: GraspAction::Grasp,
+        shape: GraspShape::Cylinder,
+        unknown: UnknownSet::Case1,
+        nominal_centimm: 2400,
+        samples,
+    }
+    .into()
+}
+
+fn results(out: &[Message]) -> Vec<GraspOutcome> {
+    out.iter()
+        .filter_map(|m| match m {
+            Message::GraspResult(r) => Some(r.outcome),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_grasp_without_its_partial_knowledge_is_refused() {
+    let mut rig = Rig::new();
+    let out = rig.send(grasp_command(4));
+    assert_eq!(results(&out), [GraspOutcome::Refused]);
+    assert!(
+        out.iter()
+            .any(|m| matches!(m, Message::Fault(f) if f.code == FaultCode::CommandRejected))
+    );
+    let out = rig.send(GraspCommand::RELEASE.into());
+    assert_eq!(results(&out), [GraspOutcome::Released]);
+}
+
+/// The counts that the nominal calibration reads as `q` (radians) for the
+/// three fingers, the ring at rest.
+fn counts_of(q: &[[f64; 4]; 3]) -> [u16; 16] {
+    core::array::from_fn(|c| {
+        let angle = if c < 12 {
+            q[c / 4][c % 4].to_degrees()
+        } else {
+            20.0
+        };
+        (2048.0 + angle / (300.0 / 4096.0)).round() as u16
+    })
+}
+
+#[test]
+fn a_step_that_cannot_converge_is_held_flagged_and_recovers() {
+    let s = scenario("cylinder-rotation.toml");
+    let truth = ground_truth(&s).unwrap();
+    let mut rig = Rig::new();
+    let heights = match truth.shape {
+        handctl_core::grasp::ObjectShape::Cylinder { a, b, c } => [a, b, c],
+        _ => unreachable!(),
+    };
+    rig.send(
+        GraspHeights {
+            heights_centimm: heights.map(|h| (h * 100.0).round() as i16),
+        }
+        .into(),
+    );
+    rig.send(grasp_command(4));
+    let still = counts_of(&truth.steps[0].state.q);
+    let mut grasped = Vec::new();
+    for _ in 0..4 {
+        grasped.extend(results(&rig.sample(still)));
+    }
+    assert_eq!(grasped, [GraspOutcome::Grasped]);
+    let pose = |out: &[Message]| {
+        out.iter().find_map(|m| match m {
+            Message::ObjectPosition(p) => Some(*p),
+            _ => None,
+        })
+    };
+    let good = pose(&rig.sample(still)).expect("a pose every sample");
+    assert!(!good.held);
+    // The index's distal joints flexed 70 and 45 degrees further: its
+    // fingertip would be deep inside the object, no pose fits the contacts.
+    let mut wrong = truth.steps[0].state.q;
+    wrong[1][2] += 1.2;
+    wrong[1][3] += 0.8;
+    let mut held = None;
+    let mut saw_fault = false;
+    for _ in 0..60 {
+        let out = rig.sample(counts_of(&wrong));
+        saw_fault |= out
+            .iter()
+            .any(|m| matches!(m, Message::Fault(f) if f.code == FaultCode::TrackingHeld));
+        if let Some(p) = pose(&out).filter(|p| p.held) {
+            held = Some(p);
+            break;
+        }
+    }
+    let held = held.expect("the wrong readings are held");
+    assert!(saw_fault, "the hold is reported");
+    assert_eq!(held.position_centimm, good.position_centimm);
+    // Back to the true readings: the next good step recovers. The smoothed
+    // readings take a few samples to return, and the motion along the
+    // cylinder's axis, which only the rolling constraints fix, keeps part
+    // of the excursion (about 2 mm here): close to the pose, not on it.
+    let mut recovered = false;
+    for _ in 0..20 {
+        let out = rig.sample(still);
+        if pose(&out).is_some_and(|p| {
+            !p.held
+                && p.position_centimm
+                    .iter()
+                    .zip(good.position_centimm)
+                    .all(|(a, b)| (a - b).abs() <= 300)
+        }) {
+            recovered = true;
+            break;
+        }
+    }
+    assert!(recovered);
+}
+
+#[test]
+fn a_faulty_channel_of_the_three_fingers_holds_the_pose() {
+    let s = scenario("cylinder-rotation.toml");
+    let truth = ground_truth(&s).unwrap();
+    let mut rig = Rig::new();
+    let heights = match truth.shape {
+        handctl_core::grasp::ObjectShape::Cylinder { a, b, c } => [a, b, c],
+        _ => unreachable!(),
+    };
+    rig.send(
+        GraspHeights {
+            heights_centimm: heights.map(|h| (h * 100.0).round() as i16),
+        }
+        .into(),
+    );
+    rig.send(grasp_command(2));
+    let still = counts_of(&truth.steps[0].state.q);
+    rig.sample(still);
+    rig.sample(still);
+    rig.sample(still);
+    let mut broken = still;
+    broken[6] = 4095; // index PIP wiper at the rail
+    let out = rig.sample(broken);
+    let position = out.iter().find_map(|m| match m {
+        Message::ObjectPosition(p) => Some(*p),
+        _ => None,
+    });
+    assert!(position.expect("the pose is repeated").held);
+    assert!(out.iter().any(
+        |m| matches!(m, Message::Fault(f) if f.code == FaultCode::SensorOpenOrShorted && f.detail == 6)
+    ));
+}
