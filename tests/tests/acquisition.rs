@@ -275,7 +275,7 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
     let mut exoskeleton = Encoder::new();
     // Sensors 10 % steeper than nominal and offset by 100 counts.
     let counts = |millideg: f64| [(2148.0 + millideg / 73.242_187_5 * 1.1).round() as u16; 16];
-    let mut sample = |qemu: &mut Qemu, values: [u16; 16], exo: &mut Encoder| -> Vec<Message> {
+    let sample = |qemu: &mut Qemu, values: [u16; 16], exo: &mut Encoder| -> Vec<Message> {
         for g in 0..4u8 {
             let v = core::array::from_fn(|i| values[4 * usize::from(g) + i]);
             qemu.send(&exo.encode(&PotSamples::new(g, v).unwrap().into()))
