@@ -73,6 +73,28 @@ fn models(c: &mut Criterion) {
             )
         })
     });
+    // The controller's tracker: f32, one step of the cylinder scenario in
+    // the middle of its motion (readings exact).
+    let scenario = handctl_host_sim::grasp::scenario::GraspScenario::load(
+        &handctl_tests::repository_root().join("scenarios/grasp/cylinder-rotation.toml"),
+    )
+    .expect("the scenario loads");
+    let truth = handctl_host_sim::grasp::truth::ground_truth(&scenario).expect("truth");
+    let mut tracker = truth.tracker_f32(CASE_1).expect("a tracker");
+    let middle = truth.steps.len() / 2;
+    for step in &truth.steps[1..middle] {
+        tracker.step(step.state.q.map(|f| f.map(|x| x as f32)));
+    }
+    let readings = truth.steps[middle].state.q.map(|f| f.map(|x| x as f32));
+    group.bench_function(
+        "tracking: one 50 Hz step of the cylinder scenario, f32",
+        |b| {
+            b.iter(|| {
+                let mut t = tracker;
+                t.step(black_box(readings))
+            })
+        },
+    );
     group.finish();
 }
 

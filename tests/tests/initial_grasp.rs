@@ -4,7 +4,9 @@
 //! partial contact knowledge, and must find the pose and the unknown
 //! dimension.
 
-use handctl_core::grasp::{InitialGrasp, ObjectShape, pitch_yaw_roll, solve_initial_grasp};
+use handctl_core::grasp::{
+    InitialGrasp, ObjectShape, guess_initial_grasp, pitch_yaw_roll, solve_initial_grasp,
+};
 use handctl_core::solver::{LmOptions, LmReport, SolveError};
 use handctl_tests::grasp::{NOMINAL, fingers, place_all};
 use nalgebra::{Matrix3, Vector3};
@@ -72,6 +74,28 @@ fn check(planted: &Planted, tolerance_mm: f64) -> InitialGrasp<f64> {
         "{solved:?} vs {t:?}"
     );
     assert!(solved.report.residual < 1e-8);
+    // The controller's path: a guess from the fingertips alone and a
+    // nominal dimension 10 % off.
+    let from_fingertips = guess_initial_grasp(
+        &fingers,
+        &planted.q,
+        &planted.shape,
+        t.shape_unknowns[0] * 1.1,
+    )
+    .unwrap();
+    let again = solve_initial_grasp(
+        &fingers,
+        &planted.q,
+        &planted.shape,
+        &from_fingertips,
+        &LmOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("from {from_fingertips:?}: {e:?}"));
+    assert!(
+        (again.shape_unknowns[0] - t.shape_unknowns[0]).abs() < tolerance_mm,
+        "{again:?} vs {t:?}"
+    );
+    assert!((again.position - t.position).norm() < tolerance_mm);
     solved
 }
 

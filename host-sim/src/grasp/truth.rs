@@ -34,6 +34,51 @@ pub struct Truth {
     pub steps: Vec<TruthStep>,
 }
 
+impl Truth {
+    /// An `f32` tracker started at the truth's first sample, as the
+    /// controller would be after an exact initial grasp.
+    pub fn tracker_f32(
+        &self,
+        unknown: handctl_core::grasp::tracking::UnknownJoints,
+    ) -> Option<handctl_core::grasp::tracking::Tracker<f32>> {
+        let first = self.steps.first()?.state;
+        let v = |v: Vector3<f64>| v.map(|x| x as f32);
+        let start = TrackState::<f32> {
+            position: v(first.position),
+            orientation: first.orientation.map(|x| x as f32),
+            contacts: first.contacts.map(|c| Contact {
+                alpha: c.alpha as f32,
+                beta: c.beta as f32,
+                eta: c.eta as f32,
+                zeta: c.zeta as f32,
+            }),
+            q: first.q.map(|f| f.map(|x| x as f32)),
+        };
+        let fingers = self.fingers.map(|f| FingerGeometry::<f32> {
+            kind: f.kind,
+            base: v(f.base),
+            gamma: f.gamma as f32,
+            lengths: f.lengths.map(|x| x as f32),
+            fingertip_radius: f.fingertip_radius as f32,
+        });
+        let surfaces = self.surfaces.map(|s| match s {
+            Surface::Cylinder { radius } => Surface::Cylinder {
+                radius: radius as f32,
+            },
+            Surface::Sphere { radius } => Surface::Sphere {
+                radius: radius as f32,
+            },
+            Surface::BoxFace { side, half_width } => Surface::BoxFace {
+                side: side as f32,
+                half_width: half_width as f32,
+            },
+        });
+        Some(handctl_core::grasp::tracking::Tracker::new(
+            fingers, surfaces, unknown, start,
+        ))
+    }
+}
+
 /// Why the truth could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum TruthError {

@@ -9,8 +9,6 @@ use super::truth::ground_truth;
 use crate::plot::{Series, line_chart};
 use crate::target::inproc::InProcess;
 use handctl_core::controller::ControllerConfig;
-use handctl_core::grasp::tracking::{Contact, Surface, TrackState, Tracker};
-use handctl_core::kinematics::FingerGeometry;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -41,39 +39,7 @@ pub fn run_inproc(scenario: &GraspScenario) -> Result<GraspReport, String> {
 /// `f32`. Degrees.
 pub fn exact_readings_floor(scenario: &GraspScenario) -> Result<f64, String> {
     let truth = ground_truth(scenario).map_err(|e| e.to_string())?;
-    let first = truth.steps.first().ok_or("no steps")?.state;
-    let v = |v: nalgebra::Vector3<f64>| v.map(|x| x as f32);
-    let start = TrackState::<f32> {
-        position: v(first.position),
-        orientation: first.orientation.map(|x| x as f32),
-        contacts: first.contacts.map(|c| Contact {
-            alpha: c.alpha as f32,
-            beta: c.beta as f32,
-            eta: c.eta as f32,
-            zeta: c.zeta as f32,
-        }),
-        q: first.q.map(|f| f.map(|x| x as f32)),
-    };
-    let fingers = truth.fingers.map(|f| FingerGeometry::<f32> {
-        kind: f.kind,
-        base: v(f.base),
-        gamma: f.gamma as f32,
-        lengths: f.lengths.map(|x| x as f32),
-        fingertip_radius: f.fingertip_radius as f32,
-    });
-    let surfaces = truth.surfaces.map(|s| match s {
-        Surface::Cylinder { radius } => Surface::Cylinder {
-            radius: radius as f32,
-        },
-        Surface::Sphere { radius } => Surface::Sphere {
-            radius: radius as f32,
-        },
-        Surface::BoxFace { side, half_width } => Surface::BoxFace {
-            side: side as f32,
-            half_width: half_width as f32,
-        },
-    });
-    let mut tracker = Tracker::new(fingers, surfaces, scenario.unknown, start);
+    let mut tracker = truth.tracker_f32(scenario.unknown).ok_or("no steps")?;
     let mut worst = 0.0f64;
     for step in truth.steps.iter().skip(1) {
         let outcome = tracker.step(step.state.q.map(|f| f.map(|x| x as f32)));
