@@ -39,6 +39,10 @@
 //!   and the 16 joint angles of the 4-finger, 4-DOF exoskeleton.
 //! * [`controller`]: the state machine shared by the firmware and the
 //!   simulator: `step(now, incoming, outbox)`.
+//! * [`joint_model`], [`circles`]: seed 000's one-parameter joint
+//!   coordination; [`kinematics`], [`grasp`], [`acquisition`]: seed 003's
+//!   exoskeleton reader; [`planner`]: seed 001's power-grasp planner;
+//!   [`solver`]: Levenberg-Marquardt and Nelder-Mead on fixed arrays.
 //!
 //! ## Costs
 //!
@@ -58,6 +62,7 @@ pub mod frame;
 pub mod grasp;
 pub mod joint_model;
 pub mod kinematics;
+pub mod planner;
 pub mod posture;
 pub mod real;
 pub mod slcan;

@@ -15,6 +15,7 @@ pub mod grasp;
 pub mod hand;
 pub mod lms_hand;
 pub mod operator;
+pub mod plan;
 pub mod plot;
 pub mod profile_run;
 pub mod replay;

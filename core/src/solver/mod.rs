@@ -2,12 +2,18 @@
 //!
 //! * [`levenberg_marquardt`]: damped Gauss-Newton for `M` residuals in `N`
 //!   unknowns (`M >= N`), with a finite-difference Jacobian.
+//! * [`nelder_mead`]: derivative-free simplex minimisation (`fminsearch`).
 
 pub mod levenberg_marquardt;
 pub mod linear;
+pub mod nelder_mead;
 
 pub use levenberg_marquardt::{
     LmOptions, LmReport, SolveError, central_differences, difference_step, solve,
     solve_with_jacobian,
 };
 pub use linear::solve_linear;
+pub use nelder_mead::{
+    NelderMeadError, NelderMeadOptions, NelderMeadReport, StopReason, minimise_1, minimise_2,
+    minimise_3,
+};

@@ -139,6 +139,23 @@ enum Command {
         #[arg(long)]
         elf: Option<PathBuf>,
     },
+    /// Plan a power grasp (seed 001): the posture by Nelder-Mead, spiral fingertip paths, joint angles.
+    Plan {
+        /// Plan file (e.g. plans/parallel.toml).
+        file: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the whole trajectory (joint angles per sample) to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Print only the objective at X_MM,ALPHA_DEG (JSON), for outside optimisers.
+        #[arg(long, value_name = "X_MM,ALPHA_DEG", allow_hyphen_values = true)]
+        eval: Option<String>,
+        /// Draw the hand, the object and the spirals into this SVG (and the joint angles beside it).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Print docs/validation.md: the seeds' tables and scenarios recomputed beside the paper's values.
     Validation {
         /// Also write the figures (tracking-noise.svg) into this directory.
@@ -470,6 +487,49 @@ fn run(cli: Cli) -> Result<ExitCode> {
             drop(target);
             let report = report?;
             finish(&report, json, &report.summary(), report.passed)
+        }
+        Command::Plan {
+            file,
+            json,
+            csv,
+            eval,
+            plot: plot_file,
+        } => {
+            let plan_file = handctl_host_sim::plan::PlanFile::load(&file)?;
+            if let Some(point) = eval {
+                let (x, alpha) = point
+                    .split_once(',')
+                    .and_then(|(x, a)| {
+                        Some((x.trim().parse::<f64>().ok()?, a.trim().parse::<f64>().ok()?))
+                    })
+                    .ok_or_else(|| anyhow::anyhow!("--eval wants X_MM,ALPHA_DEG, e.g. 20,0"))?;
+                let value = plan_file.objective(x, alpha);
+                println!(
+                    "{}",
+                    serde_json::json!({"x_mm": x, "alpha_deg": alpha, "objective_mm": if value.is_finite() { Some(value) } else { None }})
+                );
+                return Ok(ExitCode::SUCCESS);
+            }
+            let plan = plan_file
+                .plan()
+                .map_err(|e| anyhow::anyhow!("{}: no plan: {e:?}", file.display()))?;
+            let report = handctl_host_sim::plan::report(&plan_file, &plan)
+                .map_err(|e| anyhow::anyhow!("{}: trajectory: {e:?}", file.display()))?;
+            let samples = handctl_host_sim::plan::trajectory(&plan_file, &plan)
+                .map_err(|e| anyhow::anyhow!("{}: trajectory: {e:?}", file.display()))?;
+            if let Some(path) = csv {
+                std::fs::write(&path, handctl_host_sim::plan::csv(&samples))
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            if let Some(path) = plot_file {
+                std::fs::write(&path, handctl_host_sim::plan::svg(&plan_file, &plan))
+                    .with_context(|| format!("writing {}", path.display()))?;
+                let angles = path.with_extension("angles.svg");
+                std::fs::write(&angles, handctl_host_sim::plan::angles_svg(&samples))
+                    .with_context(|| format!("writing {}", angles.display()))?;
+                eprintln!("handctl: wrote {} and {}", path.display(), angles.display());
+            }
+            finish(&report, json, &report.summary(), true)
         }
         Command::Validation { figures } => {
             let root = qemu::repository_root();

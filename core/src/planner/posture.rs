@@ -1,0 +1,405 @@
+//! The power-grasp posture (seed 001, section II.A, III): the hand's CMC
+//! x-coordinate and inclination `alpha` that minimise the sum of the
+//! distances of the fingers' MCP, PIP and DIP joints from the object's
+//! axis, the fingers wrapping the object without penetrating it.
+//!
+//! **Frame** (the CMC frame of Fig. 2): `x` along the open fingers, `y`
+//! across the palm, `z` the palm normal, towards the object. The cylinder's
+//! axis passes through `(x_o, 0, z_o)` with direction
+//! `d = (-sin beta, cos beta, 0)` (`beta = 0`: along `y`, the parallel
+//! case). The hand is the CMC at `(x, 0, 0)` turned by `alpha` about `z`:
+//! finger `i`'s MCP is at `(x, 0, 0) + R_z(alpha) (a0 + dx_i, y_i, 0)` and
+//! it flexes in the plane spanned by `u = R_z(alpha) x` and `z`.
+//!
+//! **Projection (eq. 6 and 7).** With `n_p = d` the normal of the plane
+//! perpendicular to the axis and `n_o = R_z(alpha) y` the normal of the
+//! fingers' plane, `c = n_p . n_o = cos(alpha - beta)` and
+//! `|n_p x n_o| = |sin(alpha - beta)|`. A point `MCP + s u + h z` of a
+//! finger's plane is, in the perpendicular plane, at
+//! `(X0 + c s, Z0 + h)`: the along-finger component shrinks by `c`. So a
+//! link of length `a` at flexion `phi_o` in the fingers' plane projects to
+//! length `l = a sqrt(c^2 cos^2 phi_o + sin^2 phi_o)` at
+//! `tan phi = tan phi_o / c` (eq. 6), and back, `tan phi_o = c tan phi`
+//! (eq. 7). The distance of a joint from the axis is its distance from the
+//! section's centre in that plane, exactly. The joints are solved in the
+//! fingers' own angles `phi_o` through this map.
+//!
+//! **Wrap.** Each finger takes the flexions that minimise its own share of
+//! eq. (1), the PIP's and the DIP's distances, with every joint `j` (and the
+//! fingertip) at least `r_obj + t_j` from the axis and `theta3 = 2/3 theta2`
+//! (eq. 10), inside the joint limits: for each MCP flexion `theta1` the PIP
+//! flexion `theta2` that brings the DIP nearest, then the `theta1` whose
+//! PIP and DIP are nearest together. Both are constrained 1-D searches (a
+//! scan, bisection on a contact, golden section); the finger ends wrapped
+//! with its joints on their clearance circles where the object is in the
+//! way.
+//!
+//! **Objective (eq. 1).** `sum_i sum_j dist_ij(x, alpha)` over the four
+//! fingers and their MCP, PIP, DIP joints; not finite (rejected by the
+//! search) where a joint would have to start inside the object.
+
+use crate::real::Real;
+use crate::solver::{NelderMeadOptions, NelderMeadReport, minimise_2};
+
+/// The hand of Table I and where its fingers sit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannerHand<T> {
+    /// `a0`: CMC to MCP.
+    pub palm: T,
+    /// `a1`, `a2`, `a3`: proximal, medial, distal links.
+    pub links: [T; 3],
+    /// `t0` (palm) and `t1`, `t2`, `t3`: how far each joint must stay
+    /// outside the object's surface.
+    pub thickness: [T; 4],
+    /// Per finger (index to little): MCP offset along the palm from `a0`,
+    /// and across it (`y`).
+    pub mcp_offsets: [[T; 2]; 4],
+    /// MCP flexion limit, radians (from 0).
+    pub mcp_limit: T,
+    /// How far the MCP may extend beyond the open hand along a path,
+    /// radians (a human MCP hyperextends by 20-30 degrees); the posture
+    /// search itself stays within `[0, mcp_limit]`.
+    pub mcp_extension: T,
+    /// PIP flexion limit, radians (from 0); the DIP is 2/3 of it.
+    pub pip_limit: T,
+}
+
+impl<T: Real> PlannerHand<T> {
+    /// Table I: `a0..a3` = 75, 45, 25, 23 mm; `t0..t2` = 25, 10, 7.5 mm and
+    /// `t3` = 5 mm, where the table prints 25 mm (a distal phalanx thicker
+    /// than the palm, and than the proximal one, is a typo: the thicknesses
+    /// fall by 2.5 mm a link). Fingers 20 mm apart across the palm
+    /// (`y` = 30, 10, -10, -30 mm; the text gives none), MCP 90 degrees
+    /// (20 of extension along a path), PIP 100 degrees.
+    pub fn table_i() -> Self {
+        PlannerHand {
+            palm: T::of(75.0),
+            links: [T::of(45.0), T::of(25.0), T::of(23.0)],
+            thickness: [T::of(25.0), T::of(10.0), T::of(7.5), T::of(5.0)],
+            mcp_offsets: [
+                [T::zero(), T::of(30.0)],
+                [T::zero(), T::of(10.0)],
+                [T::zero(), T::of(-10.0)],
+                [T::zero(), T::of(-30.0)],
+            ],
+            mcp_limit: T::of(90f64.to_radians()),
+            mcp_extension: T::of(20f64.to_radians()),
+            pip_limit: T::of(100f64.to_radians()),
+        }
+    }
+}
+
+/// The grasped cylinder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cylinder<T> {
+    /// `r_obj`.
+    pub radius: T,
+    /// `x_o`: where the axis crosses the `xz` plane.
+    pub x: T,
+    /// `z_o`.
+    pub z: T,
+    /// `beta`: the axis's inclination from `y` about `z`, radians.
+    pub inclination: T,
+}
+
+impl<T: Real> Cylinder<T> {
+    /// The seed's object: radius 25.5 mm at x = 95 mm, z = 100 mm.
+    pub fn seed(inclination: T) -> Self {
+        Cylinder {
+            radius: T::of(25.5),
+            x: T::of(95.0),
+            z: T::of(100.0),
+            inclination,
+        }
+    }
+}
+
+/// One finger's posture.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FingerPosture<T> {
+    /// MCP, PIP, DIP flexion in the finger's plane, radians (DIP = 2/3 PIP).
+    pub angles: [T; 3],
+    /// Distances of MCP, PIP, DIP and fingertip from the axis.
+    pub distances: [T; 4],
+    /// The MCP in the CMC frame.
+    pub mcp: [T; 3],
+}
+
+/// The whole hand at `(x, alpha)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HandPosture<T> {
+    /// CMC x-coordinate.
+    pub x: T,
+    /// Hand inclination about `z`, radians.
+    pub alpha: T,
+    /// Index, middle, ring, little.
+    pub fingers: [FingerPosture<T>; 4],
+    /// Eq. (1): the sum of the MCP, PIP, DIP distances.
+    pub objective: T,
+}
+
+/// Why a posture does not exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PostureError {
+    /// A joint starts inside the object (the hand is placed through it).
+    Penetrates {
+        /// Index 0 .. little 3.
+        finger: u8,
+        /// 0 MCP, 1 PIP, 2 DIP, 3 fingertip.
+        joint: u8,
+    },
+    /// A value is not finite.
+    NotFinite,
+}
+
+/// A point of a finger's plane and how the plane maps onto the section.
+#[derive(Clone, Copy, Debug)]
+struct Section<T> {
+    /// The MCP relative to the section's centre, in the perpendicular plane.
+    origin: [T; 2],
+    /// `c = cos(alpha - beta)`: how much the along-finger direction shrinks.
+    shrink: T,
+}
+
+impl<T: Real> Section<T> {
+    fn point(&self, s: T, h: T) -> [T; 2] {
+        let [x0, z0] = self.origin;
+        [x0 + self.shrink * s, z0 + h]
+    }
+
+    fn distance(&self, s: T, h: T) -> T {
+        let [x, z] = self.point(s, h);
+        (x * x + z * z).sqrt()
+    }
+}
+
+/// Chain positions `(s, h)` in the finger's plane for angles `theta1`,
+/// `theta2` (DIP = 2/3 PIP): MCP, PIP, DIP, tip.
+pub fn chain<T: Real>(links: [T; 3], theta1: T, theta2: T) -> [[T; 2]; 4] {
+    let [a1, a2, a3] = links;
+    let phi1 = theta1;
+    let phi2 = theta1 + theta2;
+    let phi3 = phi2 + theta2 * T::of(2.0 / 3.0);
+    let (s1, c1) = phi1.sin_cos();
+    let (s2, c2) = phi2.sin_cos();
+    let (s3, c3) = phi3.sin_cos();
+    let pip = [a1 * c1, a1 * s1];
+    let dip = [pip[0] + a2 * c2, pip[1] + a2 * s2];
+    let tip = [dip[0] + a3 * c3, dip[1] + a3 * s3];
+    [[T::zero(), T::zero()], pip, dip, tip]
+}
+
+/// Samples of a constrained 1-D search's scan.
+const SCAN: usize = 16;
+
+/// The minimum of `f` over `[0, limit]`, where `f` is `None` at infeasible
+/// angles (a joint inside the object): a scan of [`SCAN`] steps, then
+/// bisection for a contact boundary next to the best sample and golden
+/// section on the feasible side. `None` when no sample is feasible. The
+/// result is resolved to `limit / SCAN / 2^24`.
+fn constrained_minimum<T: Real>(f: &dyn Fn(T) -> Option<T>, limit: T) -> Option<(T, T)> {
+    let step = limit / T::of(SCAN as f64);
+    let at = |k: usize| step * T::of(k as f64);
+    let mut best: Option<(usize, T)> = None;
+    for k in 0..=SCAN {
+        if let Some(v) = f(at(k))
+            && best.is_none_or(|(_, b)| v < b)
+        {
+            best = Some((k, v));
+        }
+    }
+    let (k, v) = best?;
+    let value = |t: T| f(t).unwrap_or(T::one() / T::zero());
+    let mut candidate = (at(k), v);
+    // Each side: a boundary (bisection), or the interior minimum (golden).
+    for side in [-1i32, 1] {
+        let neighbour = k as i32 + side;
+        if neighbour < 0 || neighbour > SCAN as i32 {
+            continue;
+        }
+        let n = at(neighbour as usize);
+        let (mut a, mut b) = (at(k), n);
+        if f(n).is_none() {
+            // a feasible, b not: the contact between.
+            for _ in 0..24 {
+                let mid = (a + b) * T::of(0.5);
+                if f(mid).is_some() {
+                    a = mid;
+                } else {
+                    b = mid;
+                }
+            }
+            let edge = value(a);
+            if edge < candidate.1 {
+                candidate = (a, edge);
+            }
+            b = a;
+            a = at(k);
+        }
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        let t = golden(&value, lo, hi);
+        let g = value(t);
+        if g < candidate.1 {
+            candidate = (t, g);
+        }
+    }
+    Some(candidate)
+}
+
+/// Golden-section minimum of `f` on `[lo, hi]`, 34 steps (`0.618^34`:
+/// 8e-8 of the interval).
+fn golden<T: Real>(f: &dyn Fn(T) -> T, lo: T, hi: T) -> T {
+    let ratio = T::of(0.618_033_988_749_895);
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - ratio * (b - a);
+    let mut d = a + ratio * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..34 {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - ratio * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + ratio * (b - a);
+            fd = f(d);
+        }
+    }
+    (a + b) * T::of(0.5)
+}
+
+/// The posture at `(x, alpha)`.
+pub fn posture<T: Real>(
+    hand: &PlannerHand<T>,
+    object: &Cylinder<T>,
+    x: T,
+    alpha: T,
+) -> Result<HandPosture<T>, PostureError> {
+    if !(x.is_finite() && alpha.is_finite()) {
+        return Err(PostureError::NotFinite);
+    }
+    let (sa, ca) = alpha.sin_cos();
+    let (sb, cb) = object.inclination.sin_cos();
+    // u = R_z(alpha) x, n_o = R_z(alpha) y, d = (-sin beta, cos beta, 0).
+    let u = [ca, sa];
+    let n_o = [-sa, ca];
+    let d = [-sb, cb];
+    let shrink = n_o[0] * d[0] + n_o[1] * d[1];
+    // e1: u's projection onto the perpendicular plane, normalised.
+    let u_d = u[0] * d[0] + u[1] * d[1];
+    let e1 = [u[0] - d[0] * u_d, u[1] - d[1] * u_d];
+    let e1_norm = (e1[0] * e1[0] + e1[1] * e1[1]).sqrt();
+    if e1_norm <= T::of(1e-6) {
+        return Err(PostureError::NotFinite);
+    }
+    let e1 = [e1[0] / e1_norm, e1[1] / e1_norm];
+    let r = object.radius;
+    let [t0, t1, t2, t3] = hand.thickness;
+    let blank = FingerPosture {
+        angles: [T::zero(); 3],
+        distances: [T::zero(); 4],
+        mcp: [T::zero(); 3],
+    };
+    let mut out = HandPosture {
+        x,
+        alpha,
+        fingers: [blank; 4],
+        objective: T::zero(),
+    };
+    let mut total = T::zero();
+    for (i, (finger, offset)) in out.fingers.iter_mut().zip(hand.mcp_offsets).enumerate() {
+        let along = hand.palm + offset[0];
+        let across = offset[1];
+        let mcp = [
+            x + along * u[0] + across * n_o[0],
+            along * u[1] + across * n_o[1],
+            T::zero(),
+        ];
+        let rel = [mcp[0] - object.x, mcp[1]];
+        let section = Section {
+            origin: [rel[0] * e1[0] + rel[1] * e1[1], -object.z],
+            shrink: if shrink < T::zero() { -shrink } else { shrink },
+        };
+        let penetrates = |joint: u8| PostureError::Penetrates {
+            finger: i as u8,
+            joint,
+        };
+        let d_mcp = section.distance(T::zero(), T::zero());
+        if d_mcp < r + t0 {
+            return Err(penetrates(0));
+        }
+        let links = hand.links;
+        let distance_of = |theta1: T, theta2: T, joint: usize| {
+            let p = chain(links, theta1, theta2);
+            let [s, h] = p.get(joint).copied().unwrap_or([T::zero(); 2]);
+            section.distance(s, h)
+        };
+        // For a given MCP flexion, the PIP flexion that brings the DIP
+        // nearest with the DIP and the fingertip outside; then the MCP
+        // flexion that minimises the PIP's and the DIP's distances.
+        let distal = |theta1: T| {
+            constrained_minimum(
+                &|theta2| {
+                    let dip = distance_of(theta1, theta2, 2);
+                    let tip = distance_of(theta1, theta2, 3);
+                    (dip >= r + t2 && tip >= r + t3).then_some(dip)
+                },
+                hand.pip_limit,
+            )
+        };
+        let (theta1, _) = constrained_minimum(
+            &|theta1| {
+                let pip = distance_of(theta1, T::zero(), 1);
+                if pip < r + t1 {
+                    return None;
+                }
+                distal(theta1).map(|(_, dip)| pip + dip)
+            },
+            hand.mcp_limit,
+        )
+        .ok_or(penetrates(1))?;
+        let (theta2, _) = distal(theta1).ok_or(penetrates(2))?;
+        let [_, pip, dip, tip] = chain(links, theta1, theta2);
+        finger.angles = [theta1, theta2, theta2 * T::of(2.0 / 3.0)];
+        finger.distances = [
+            d_mcp,
+            section.distance(pip[0], pip[1]),
+            section.distance(dip[0], dip[1]),
+            section.distance(tip[0], tip[1]),
+        ];
+        finger.mcp = mcp;
+        total += d_mcp + finger.distances[1] + finger.distances[2];
+    }
+    out.objective = total;
+    if total.is_finite() {
+        Ok(out)
+    } else {
+        Err(PostureError::NotFinite)
+    }
+}
+
+/// Eq. (1) at `(x, alpha)`; not finite where no posture exists.
+pub fn objective<T: Real>(hand: &PlannerHand<T>, object: &Cylinder<T>, x: T, alpha: T) -> T {
+    posture(hand, object, x, alpha).map_or(T::one() / T::zero(), |p| p.objective)
+}
+
+/// The optimal posture: Nelder-Mead from `start = [x mm, alpha degrees]`.
+/// The search runs in millimetres and degrees, so one tolerance means the
+/// same on both coordinates (0.1 mm and 0.1 degree are comparable sizes
+/// of a hand's placement); the report's `x` is in those units.
+pub fn optimise<T: Real>(
+    hand: &PlannerHand<T>,
+    object: &Cylinder<T>,
+    start: [T; 2],
+    options: &NelderMeadOptions,
+) -> Result<(HandPosture<T>, NelderMeadReport<T, 2>), PostureError> {
+    let radians = T::of(core::f64::consts::PI / 180.0);
+    let mut f = |v: &[T; 2]| objective(hand, object, v[0], v[1] * radians);
+    let report = minimise_2(&mut f, start, options).map_err(|_| PostureError::NotFinite)?;
+    let [x, alpha_deg] = report.x;
+    Ok((posture(hand, object, x, alpha_deg * radians)?, report))
+}

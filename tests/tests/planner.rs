@@ -1,0 +1,241 @@
+//! The power-grasp planner (seed 001): the posture's optimum against a
+//! dense grid search, the alignment with an inclined object, the posture's
+//! clearances checked in 3D, the spirals' end points and monotony, DIP =
+//! 2/3 PIP, and inverse kinematics against forward kinematics.
+
+use handctl_core::planner::{
+    Cylinder, GraspPlan, IkError, PlannerHand, forward_kinematics, inverse_kinematics, objective,
+    posture,
+};
+use handctl_core::solver::{NelderMeadOptions, StopReason};
+use handctl_host_sim::plan::PlanFile;
+use handctl_tests::repository_root;
+use proptest::prelude::*;
+
+fn plan_file(name: &str) -> PlanFile {
+    PlanFile::load(&repository_root().join("plans").join(name)).unwrap()
+}
+
+/// A dense grid's best point: 2 mm and 2 degree steps over x in [-20, 60]
+/// mm and alpha in [-30, 30] degrees, then 0.05 mm and 0.05 degree steps
+/// over +-1 around the coarse grid's best.
+fn grid_minimum(file: &PlanFile) -> (f64, f64, f64) {
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    for i in 0..=40 {
+        for j in 0..=30 {
+            let (x, a) = (-20.0 + 2.0 * f64::from(i), -30.0 + 2.0 * f64::from(j));
+            let v = file.objective(x, a);
+            if v < best.0 {
+                best = (v, x, a);
+            }
+        }
+    }
+    let (_, cx, ca) = best;
+    for i in -20..=20 {
+        for j in -20..=20 {
+            let (x, a) = (cx + 0.05 * f64::from(i), ca + 0.05 * f64::from(j));
+            let v = file.objective(x, a);
+            if v < best.0 {
+                best = (v, x, a);
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn the_optimum_agrees_with_a_dense_grid_search() {
+    for name in ["parallel.toml", "inclined.toml"] {
+        let file = plan_file(name);
+        let plan = file.plan().unwrap();
+        assert_eq!(plan.search.stop, StopReason::Converged);
+        let (value, x, alpha) = grid_minimum(&file);
+        let [nx, na] = plan.search.x;
+        assert!(
+            plan.search.f <= value + 1e-6,
+            "{name}: {} vs grid {value}",
+            plan.search.f
+        );
+        assert!((nx - x).abs() <= 0.1, "{name}: x {nx} vs grid {x}");
+        assert!(
+            (na - alpha).abs() <= 0.1,
+            "{name}: alpha {na} vs grid {alpha}"
+        );
+    }
+}
+
+#[test]
+fn a_parallel_object_gives_alpha_zero_and_an_inclined_one_aligns_the_hand() {
+    let parallel = plan_file("parallel.toml").plan().unwrap();
+    assert!(parallel.posture.alpha.to_degrees().abs() < 0.01);
+    for inclination in [10.0f64, 20.0, -15.0] {
+        let hand = PlannerHand::table_i();
+        let object = Cylinder::seed(inclination.to_radians());
+        let plan = GraspPlan::new(
+            &hand,
+            &object,
+            [0.0, 5.0],
+            &NelderMeadOptions::fminsearch(2),
+            1.0,
+        )
+        .unwrap();
+        assert!(
+            (plan.posture.alpha.to_degrees() - inclination).abs() < 0.01,
+            "{inclination}: {}",
+            plan.posture.alpha.to_degrees()
+        );
+    }
+}
+
+/// The posture's joints in the CMC frame by 3D forward kinematics: MCP,
+/// then each link along `cos(phi) u + sin(phi) z` of the fingers' plane.
+fn joints_3d(
+    hand: &PlannerHand<f64>,
+    x: f64,
+    alpha: f64,
+    finger: usize,
+    angles: [f64; 3],
+) -> [[f64; 3]; 4] {
+    let (s, c) = alpha.sin_cos();
+    let u = [c, s, 0.0];
+    let n = [-s, c, 0.0];
+    let [dx, y] = hand.mcp_offsets[finger];
+    let along = hand.palm + dx;
+    let mut p = [x + along * u[0] + y * n[0], along * u[1] + y * n[1], 0.0];
+    let mut out = [p; 4];
+    let mut phi = 0.0;
+    for (k, (link, theta)) in hand.links.iter().zip(angles).enumerate() {
+        phi += theta;
+        p = [
+            p[0] + link * phi.cos() * u[0],
+            p[1] + link * phi.cos() * u[1],
+            p[2] + link * phi.sin(),
+        ];
+        out[k + 1] = p;
+    }
+    out
+}
+
+fn axis_distance(object: &Cylinder<f64>, p: [f64; 3]) -> f64 {
+    let (sb, cb) = object.inclination.sin_cos();
+    let d = [-sb, cb, 0.0];
+    let v = [p[0] - object.x, p[1], p[2] - object.z];
+    let along = v[0] * d[0] + v[1] * d[1];
+    let w = [v[0] - along * d[0], v[1] - along * d[1], v[2]];
+    (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()
+}
+
+#[test]
+fn no_joint_penetrates_the_object_in_3d() {
+    let hand = PlannerHand::<f64>::table_i();
+    for (inclination, alpha) in [(0.0f64, 0.0f64), (20.0, 20.0), (20.0, 5.0), (0.0, 12.0)] {
+        let object = Cylinder::seed(inclination.to_radians());
+        for x in [0.0, 15.0, 20.0, 30.0] {
+            let Ok(p) = posture(&hand, &object, x, alpha.to_radians()) else {
+                continue;
+            };
+            for (i, f) in p.fingers.iter().enumerate() {
+                let joints = joints_3d(&hand, x, alpha.to_radians(), i, f.angles);
+                for (j, point) in joints.iter().enumerate() {
+                    let distance = axis_distance(&object, *point);
+                    // The projection (eq. 6, 7) is exact: the 3D distance
+                    // is the one the planner computed in the section.
+                    assert!(
+                        (distance - f.distances[j]).abs() < 1e-9,
+                        "{distance} {:?}",
+                        f.distances
+                    );
+                    assert!(
+                        distance >= object.radius + hand.thickness[j] - 1e-6,
+                        "finger {i} joint {j}: {distance} at x {x}, alpha {alpha}"
+                    );
+                }
+                assert!((f.angles[2] - f.angles[1] * 2.0 / 3.0).abs() < 1e-12);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_spirals_join_the_open_hand_to_the_posture_monotonically() {
+    for name in ["parallel.toml", "inclined.toml"] {
+        let file = plan_file(name);
+        let plan = file.plan().unwrap();
+        for (finger, path) in plan.posture.fingers.iter().zip(&plan.paths) {
+            let start = path.at(0.0, plan.duration).unwrap();
+            assert!(start.iter().all(|a| a.abs() < 1e-6), "{start:?}");
+            let end = path.at(plan.duration, plan.duration).unwrap();
+            for (a, b) in end.iter().zip(finger.angles) {
+                assert!((a - b).abs() < 1e-6, "{end:?} vs {:?}", finger.angles);
+            }
+            let mut previous: Option<(f64, f64)> = None;
+            for k in 0..=file.samples() * 4 {
+                let t = plan.duration * k as f64 / (file.samples() * 4) as f64;
+                let angles = path.at(t, plan.duration).unwrap();
+                assert!((angles[2] - angles[1] * 2.0 / 3.0).abs() < 1e-12);
+                let [s, h] = forward_kinematics(path.links, angles[0], angles[1]);
+                let (r, theta) = ((s * s + h * h).sqrt(), s.atan2(h));
+                // On the spiral.
+                assert!(
+                    (r - path.spiral.radius(theta)).abs() < 1e-6,
+                    "{r} at {theta}"
+                );
+                if let Some((r0, t0)) = previous {
+                    assert!(r <= r0 + 1e-9 && theta <= t0 + 1e-9, "not monotone at {t}");
+                }
+                previous = Some((r, theta));
+            }
+        }
+    }
+}
+
+#[test]
+fn points_out_of_reach_are_typed_errors() {
+    let hand = PlannerHand::<f64>::table_i();
+    let limits = [hand.mcp_extension, hand.mcp_limit];
+    assert!(matches!(
+        inverse_kinematics(hand.links, limits, hand.pip_limit, 100.0, 0.0),
+        Err(IkError::TooFar(_))
+    ));
+    assert!(matches!(
+        inverse_kinematics(hand.links, limits, hand.pip_limit, 5.0, 5.0),
+        Err(IkError::TooNear(_))
+    ));
+    assert!(matches!(
+        inverse_kinematics(hand.links, limits, hand.pip_limit, -60.0, -10.0),
+        Err(IkError::McpLimit(_))
+    ));
+    assert_eq!(
+        inverse_kinematics(hand.links, limits, hand.pip_limit, f64::NAN, 1.0),
+        Err(IkError::NotFinite)
+    );
+    // No posture through the object: not finite, never a panic.
+    assert!(!objective(&hand, &Cylinder::seed(0.0), 20.0, f64::NAN).is_finite());
+    let inside = Cylinder {
+        z: 10.0,
+        ..Cylinder::seed(0.0)
+    };
+    assert!(!objective(&hand, &inside, 20.0, 0.0).is_finite());
+}
+
+proptest! {
+    #[test]
+    fn inverse_kinematics_inverts_forward_kinematics(
+        theta1 in -0.3f64..1.55,
+        theta2 in 0.0f64..1.74,
+    ) {
+        let hand = PlannerHand::<f64>::table_i();
+        let [s, h] = forward_kinematics(hand.links, theta1, theta2);
+        let angles = inverse_kinematics(
+            hand.links,
+            [hand.mcp_extension, hand.mcp_limit],
+            hand.pip_limit,
+            s,
+            h,
+        )
+        .unwrap();
+        let [s2, h2] = forward_kinematics(hand.links, angles[0], angles[1]);
+        prop_assert!(((s - s2).abs()).max((h - h2).abs()) < 1e-9, "{s} {h} vs {s2} {h2}");
+        prop_assert!((angles[1] - theta2).abs() < 1e-6);
+    }
+}
