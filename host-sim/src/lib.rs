@@ -16,6 +16,7 @@ pub mod hand;
 pub mod lms_hand;
 pub mod operator;
 pub mod plan;
+pub mod plan_run;
 pub mod plot;
 pub mod profile_run;
 pub mod replay;

@@ -249,14 +249,16 @@ impl Checker<'_> {
             | Message::GraspResult(_)
             | Message::ObjectPosition(_)
             | Message::ObjectOrientation(_)
-            | Message::SolvedJoints(_) => {}
+            | Message::SolvedJoints(_)
+            | Message::PlanResult(_) => {}
             Message::PotSamples(_)
             | Message::ModeCommand(_)
             | Message::ProfileCommand(_)
             | Message::CalibrationCommand(_)
             | Message::GraspHeights(_)
             | Message::GraspBox(_)
-            | Message::GraspCommand(_) => self.fail("the controller sent an input message".into()),
+            | Message::GraspCommand(_)
+            | Message::PlanRequest(_) => self.fail("the controller sent an input message".into()),
         }
     }
 

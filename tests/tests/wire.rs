@@ -5,8 +5,10 @@ use handctl_core::CanFrame;
 use handctl_core::e2e::AliveCounter;
 use handctl_core::joint_model::ProfileShape;
 use handctl_core::wire::{
-    Decoder, Encoder, Error, Fault, FaultCode, FaultFlags, Field, JointCommand, Message,
-    MessageKind, Mode, ModeCommand, PotSamples, ProfileCommand, Status,
+    Decoder, Encoder, Error, Fault, FaultCode, FaultFlags, Field, GraspAction, GraspBox,
+    GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape, JointCommand, Message,
+    MessageKind, Mode, ModeCommand, ObjectOrientation, ObjectPosition, PlanOutcome, PlanRequest,
+    PlanResult, PotSamples, ProfileCommand, SolvedJoints, Status, UnknownSet,
 };
 use handctl_tests::sealed;
 use proptest::prelude::*;
@@ -66,6 +68,92 @@ fn any_message() -> impl Strategy<Value = Message> {
                     source_id,
                 })
             }),
+        any::<[i16; 3]>().prop_map(|h| Message::GraspHeights(GraspHeights { heights_centimm: h })),
+        (1i16..i16::MAX, 1i16..i16::MAX, any::<i16>()).prop_map(|(l, h, e)| Message::GraspBox(
+            GraspBox {
+                length_centimm: l,
+                height_centimm: h,
+                thumb_offset_centimm: e
+            }
+        )),
+        (0u8..3, 0u8..2, 1u16..u16::MAX, 1u8..=255).prop_map(|(shape, unknown, n, samples)| {
+            Message::GraspCommand(GraspCommand {
+                action: GraspAction::Grasp,
+                shape: [
+                    GraspShape::Cylinder,
+                    GraspShape::Sphere,
+                    GraspShape::Parallelepiped,
+                ][usize::from(shape)],
+                unknown: [UnknownSet::Case1, UnknownSet::Case2][usize::from(unknown)],
+                nominal_centimm: n,
+                samples,
+            })
+        }),
+        Just(Message::GraspCommand(GraspCommand::RELEASE)),
+        (0usize..4, any::<u8>(), any::<u16>(), any::<u16>()).prop_map(|(o, i, d, r)| {
+            Message::GraspResult(GraspResult {
+                outcome: [
+                    GraspOutcome::Grasped,
+                    GraspOutcome::NotConverged,
+                    GraspOutcome::Refused,
+                    GraspOutcome::Released,
+                ][o],
+                iterations: i,
+                dimension_centimm: d,
+                residual_um: r,
+            })
+        }),
+        (any::<bool>(), any::<[i16; 3]>()).prop_map(|(held, p)| Message::ObjectPosition(
+            ObjectPosition {
+                held,
+                position_centimm: p
+            }
+        )),
+        (any::<bool>(), any::<[i16; 3]>()).prop_map(|(held, a)| Message::ObjectOrientation(
+            ObjectOrientation {
+                held,
+                angles_centideg: a
+            }
+        )),
+        (any::<bool>(), any::<bool>(), 0u8..2, any::<[i16; 3]>()).prop_map(
+            |(held, case2, half, a)| Message::SolvedJoints(SolvedJoints {
+                held,
+                unknown: if case2 {
+                    UnknownSet::Case2
+                } else {
+                    UnknownSet::Case1
+                },
+                half,
+                angles_centideg: a,
+            })
+        ),
+        (
+            1u8..16,
+            1u16..4096,
+            -2048i16..2048,
+            -2048i16..2048,
+            -1600i16..=1600
+        )
+            .prop_map(|(d, r, x, z, i)| Message::PlanRequest(PlanRequest {
+                duration_quarter_s: d,
+                radius_decimm: r,
+                x_decimm: x,
+                z_decimm: z,
+                inclination_twentieth_deg: i,
+            })),
+        (0usize..4, any::<i16>(), any::<i16>(), any::<u16>()).prop_map(|(o, x, a, e)| {
+            Message::PlanResult(PlanResult {
+                outcome: [
+                    PlanOutcome::Planned,
+                    PlanOutcome::NoPosture,
+                    PlanOutcome::Refused,
+                    PlanOutcome::Unreachable,
+                ][o],
+                x_centimm: x,
+                alpha_centideg: a,
+                evaluations: e,
+            })
+        }),
     ]
 }
 

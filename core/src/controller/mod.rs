@@ -60,8 +60,8 @@ use crate::time::{Duration, Instant};
 use crate::wire::{
     CHANNELS, CalibrationAction, CalibrationCommand, CalibrationResult, Decoder, Encoder, Error,
     FINGERS, Fault, FaultCode, FaultFlags, GraspCommand, GraspOutcome, JOINTS_PER_FINGER,
-    JointCommand, Message, MessageKind, Mode, PROFILE_DURATION_UNIT_MS, PotSamples, ProfileCommand,
-    Status,
+    JointCommand, Message, MessageKind, Mode, PROFILE_DURATION_UNIT_MS, PlanOutcome, PlanRequest,
+    PlanResult, PotSamples, ProfileCommand, Status,
 };
 use grasp::PoseFrames;
 
@@ -91,6 +91,34 @@ pub struct ControllerConfig {
     pub limits: PlausibilityLimits,
     /// The grasp tracker of [`Mode::Exoskeleton`]; `None` refuses grasps.
     pub grasp: Option<GraspConfig>,
+    /// The power-grasp planner of [`Mode::Profile`]; `None` refuses plans.
+    pub planner: Option<PlannerConfig>,
+}
+
+/// The power-grasp planner's settings (seed 001).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannerConfig {
+    /// The hand.
+    pub hand: crate::planner::PlannerHand<f32>,
+    /// The posture search.
+    pub search: crate::solver::NelderMeadOptions,
+}
+
+impl PlannerConfig {
+    /// Table I's hand, `fminsearch`'s tolerances for two coordinates.
+    pub fn table_i() -> Self {
+        PlannerConfig {
+            hand: crate::planner::PlannerHand::table_i(),
+            search: crate::solver::NelderMeadOptions::fminsearch(2),
+        }
+    }
+}
+
+/// A plan being streamed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ActivePlan {
+    plan: crate::planner::GraspPlan<f32>,
+    started: Instant,
 }
 
 impl Default for ControllerConfig {
@@ -109,6 +137,7 @@ impl Default for ControllerConfig {
             jig: Jig::DEFAULT,
             limits: PlausibilityLimits::DEFAULT,
             grasp: Some(GraspConfig::average_adult()),
+            planner: Some(PlannerConfig::table_i()),
         }
     }
 }
@@ -162,6 +191,7 @@ pub struct Controller {
     pending_save: Option<CalibrationRecord>,
     grasp: Option<GraspSession>,
     tracking_failures_reported: bool,
+    plan: Option<ActivePlan>,
 }
 
 impl Controller {
@@ -170,6 +200,7 @@ impl Controller {
         Controller {
             grasp: config.grasp.map(GraspSession::new),
             tracking_failures_reported: false,
+            plan: None,
             config,
             mode: config.initial_mode,
             decoder: Decoder::new(config.max_counter_delta),
@@ -293,6 +324,7 @@ impl Controller {
                     }
                 }
                 Message::GraspCommand(command) => self.grasp_command(&command, outbox),
+                Message::PlanRequest(request) => self.plan_grasp(now, &request, outbox),
                 // Another node's output: not addressed to this controller.
                 Message::JointCommand(_)
                 | Message::Status(_)
@@ -301,7 +333,8 @@ impl Controller {
                 | Message::GraspResult(_)
                 | Message::ObjectPosition(_)
                 | Message::ObjectOrientation(_)
-                | Message::SolvedJoints(_) => {
+                | Message::SolvedJoints(_)
+                | Message::PlanResult(_) => {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 }
             },
@@ -364,6 +397,7 @@ impl Controller {
             return;
         }
         self.mode = mode;
+        self.plan = None;
         if let Some(grasp) = self.grasp.as_mut() {
             grasp.stop();
         }
@@ -400,6 +434,8 @@ impl Controller {
         let slot = self.profiles.get_mut(finger);
         match (valid, slot) {
             (true, Some(slot)) => {
+                // Profiles take over from a streamed plan.
+                self.plan = None;
                 *slot = Some(ActiveProfile {
                     profile: RProfile::Shaped {
                         shape: command.shape,
@@ -435,8 +471,83 @@ impl Controller {
         }
     }
 
-    /// One joint command per finger from its profile (or the rest radius).
+    /// Plans a power grasp and starts streaming it (profile mode).
+    ///
+    /// The plan is computed within this call: on the target it takes far
+    /// longer than a control period (moving it out of the loop is the
+    /// on-target budget's work); the trajectory's clock starts when it is
+    /// done.
+    fn plan_grasp<const N: usize>(
+        &mut self,
+        now: Instant,
+        request: &PlanRequest,
+        outbox: &mut Outbox<N>,
+    ) {
+        let refuse = |outcome| PlanResult {
+            outcome,
+            x_centimm: 0,
+            alpha_centideg: 0,
+            evaluations: 0,
+        };
+        let Some(planner) = self.config.planner.filter(|_| self.mode == Mode::Profile) else {
+            self.reject_command_from(MessageKind::PlanRequest, 0, outbox);
+            self.send(&refuse(PlanOutcome::Refused).into(), outbox);
+            return;
+        };
+        let degree = core::f32::consts::PI / 180.0;
+        let object = crate::planner::Cylinder {
+            radius: f32::from(request.radius_decimm) * 0.1,
+            x: f32::from(request.x_decimm) * 0.1,
+            z: f32::from(request.z_decimm) * 0.1,
+            inclination: f32::from(request.inclination_twentieth_deg) * 0.05 * degree,
+        };
+        // Start with the MCP over the axis and the hand aligned with it.
+        let start = [
+            object.x - planner.hand.palm,
+            f32::from(request.inclination_twentieth_deg) * 0.05,
+        ];
+        let duration = f32::from(request.duration_quarter_s) * 0.25;
+        let planned = crate::planner::GraspPlan::new(
+            &planner.hand,
+            &object,
+            start,
+            &planner.search,
+            duration,
+        );
+        let plan = match planned {
+            Ok(plan) => plan,
+            Err(_) => {
+                self.reject_command_from(MessageKind::PlanRequest, 1, outbox);
+                self.send(&refuse(PlanOutcome::NoPosture).into(), outbox);
+                return;
+            }
+        };
+        let centi = |v: f32| {
+            let scaled = v * 100.0;
+            if scaled.is_nan() {
+                0
+            } else {
+                (scaled + if scaled < 0.0 { -0.5 } else { 0.5 }) as i16
+            }
+        };
+        let result = PlanResult {
+            outcome: PlanOutcome::Planned,
+            x_centimm: centi(plan.posture.x),
+            alpha_centideg: centi(plan.posture.alpha / degree),
+            evaluations: u16::try_from(plan.search.evaluations).unwrap_or(u16::MAX),
+        };
+        self.send(&result.into(), outbox);
+        self.plan = Some(ActivePlan { plan, started: now });
+        self.next_profile_at = now;
+    }
+
+    /// One joint command per finger from its profile (or the rest radius),
+    /// or from the streamed grasp plan.
     fn command_profiles<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
+        if let Some(active) = self.plan {
+            self.command_plan(now, &active, outbox);
+            return;
+        }
         let Some(hand) = self.config.hand else {
             return;
         };
@@ -454,6 +565,37 @@ impl Controller {
                     self.send(&command.into(), outbox);
                 }
                 None => self.reject_command(finger, outbox),
+            }
+        }
+    }
+
+    /// The plan's joint angles now: index, middle and ring on the wire's
+    /// fingers 1-3 as (MCP, 0, PIP, DIP); the thumb (not planned) and the
+    /// little finger (not on the wire) are left out.
+    fn command_plan<const N: usize>(
+        &mut self,
+        now: Instant,
+        active: &ActivePlan,
+        outbox: &mut Outbox<N>,
+    ) {
+        let elapsed = (now - active.started).total_micros() as f32 * 1e-6;
+        let Ok(angles) = active.plan.angles_at(elapsed) else {
+            self.plan = None;
+            self.reject_command_from(MessageKind::PlanRequest, 3, outbox);
+            return;
+        };
+        let mdeg = |rad: f32| {
+            let v = rad * (180_000.0 / core::f32::consts::PI);
+            JointAngle::from_millidegrees(if v.is_nan() {
+                0
+            } else {
+                (v + if v < 0.0 { -0.5 } else { 0.5 }) as i32
+            })
+        };
+        for (finger, [mcp, pip, dip]) in (1u8..).zip(angles).take(FINGERS - 1) {
+            let wire = [mdeg(mcp), JointAngle::ZERO, mdeg(pip), mdeg(dip)];
+            if let Some(command) = JointCommand::from_angles(finger, false, wire) {
+                self.send(&command.into(), outbox);
             }
         }
     }

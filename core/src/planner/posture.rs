@@ -333,27 +333,44 @@ pub fn posture<T: Real>(
             return Err(penetrates(0));
         }
         let links = hand.links;
-        let distance_of = |theta1: T, theta2: T, joint: usize| {
-            let p = chain(links, theta1, theta2);
-            let [s, h] = p.get(joint).copied().unwrap_or([T::zero(); 2]);
-            section.distance(s, h)
+        let [a1, a2, a3] = links;
+        // One sine and cosine per evaluation: the MCP's for a given
+        // theta1 once, then e^(i theta2 / 3) and its powers (the PIP turns
+        // by theta2 = 3 thirds, the DIP by 2 more).
+        let pip_of = |e1: (T, T)| [a1 * e1.1, a1 * e1.0];
+        let distal_of = |e1: (T, T), theta2: T| {
+            let (s, c) = (theta2 * T::of(1.0 / 3.0)).sin_cos();
+            let times = |a: (T, T), b: (T, T)| (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0);
+            let e = (s, c);
+            let e2 = times(e, e);
+            let e3 = times(e2, e);
+            let u2 = times(e1, e3);
+            let u3 = times(u2, e2);
+            let pip = pip_of(e1);
+            let dip = [pip[0] + a2 * u2.1, pip[1] + a2 * u2.0];
+            let tip = [dip[0] + a3 * u3.1, dip[1] + a3 * u3.0];
+            (
+                section.distance(dip[0], dip[1]),
+                section.distance(tip[0], tip[1]),
+            )
         };
         // For a given MCP flexion, the PIP flexion that brings the DIP
         // nearest with the DIP and the fingertip outside; then the MCP
         // flexion that minimises the PIP's and the DIP's distances.
         let distal = |theta1: T| {
+            let e1 = theta1.sin_cos();
             constrained_minimum(
                 &|theta2| {
-                    let dip = distance_of(theta1, theta2, 2);
-                    let tip = distance_of(theta1, theta2, 3);
+                    let (dip, tip) = distal_of(e1, theta2);
                     (dip >= r + t2 && tip >= r + t3).then_some(dip)
                 },
                 hand.pip_limit,
             )
         };
         let (theta1, _) = constrained_minimum(
-            &|theta1| {
-                let pip = distance_of(theta1, T::zero(), 1);
+            &|theta1: T| {
+                let [s, h] = pip_of(theta1.sin_cos());
+                let pip = section.distance(s, h);
                 if pip < r + t1 {
                     return None;
                 }

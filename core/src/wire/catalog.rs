@@ -48,11 +48,15 @@ pub enum MessageKind {
     ObjectOrientation,
     /// Half h of the re-solved joints, `0x332 + h`, h in 0..2.
     SolvedJoints(u8),
+    /// Plan a power grasp, `0x0A6`.
+    PlanRequest,
+    /// The plan's outcome, `0x340`.
+    PlanResult,
 }
 
 impl MessageKind {
     /// Number of message kinds (counting each group and finger).
-    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS + 8;
+    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS + 10;
 
     /// Every kind, in [`MessageKind::index`] order.
     pub const ALL: [MessageKind; Self::COUNT] = [
@@ -78,6 +82,8 @@ impl MessageKind {
         MessageKind::ObjectOrientation,
         MessageKind::SolvedJoints(0),
         MessageKind::SolvedJoints(1),
+        MessageKind::PlanRequest,
+        MessageKind::PlanResult,
     ];
 
     /// The kind sent on standard identifier `id`, if any.
@@ -98,6 +104,8 @@ impl MessageKind {
             0x330 => Some(MessageKind::ObjectPosition),
             0x331 => Some(MessageKind::ObjectOrientation),
             0x332..=0x333 => Some(MessageKind::SolvedJoints((id - 0x332) as u8)),
+            0x0A6 => Some(MessageKind::PlanRequest),
+            0x340 => Some(MessageKind::PlanResult),
             _ => None,
         }
     }
@@ -120,6 +128,8 @@ impl MessageKind {
             MessageKind::ObjectPosition => 0x330,
             MessageKind::ObjectOrientation => 0x331,
             MessageKind::SolvedJoints(half) => 0x332 + (half % 2) as u16,
+            MessageKind::PlanRequest => 0x0A6,
+            MessageKind::PlanResult => 0x340,
         }
     }
 
@@ -150,6 +160,8 @@ impl MessageKind {
             MessageKind::ObjectPosition => 0x30,
             MessageKind::ObjectOrientation => 0x31,
             MessageKind::SolvedJoints(half) => 0x32 + half % 2,
+            MessageKind::PlanRequest => 0x0B,
+            MessageKind::PlanResult => 0x40,
         };
         u16::from_le_bytes([low, DATA_ID_HIGH_BYTE])
     }
@@ -172,6 +184,8 @@ impl MessageKind {
             MessageKind::ObjectPosition => 18,
             MessageKind::ObjectOrientation => 19,
             MessageKind::SolvedJoints(half) => 20 + (half % 2) as usize,
+            MessageKind::PlanRequest => 22,
+            MessageKind::PlanResult => 23,
         }
     }
 
@@ -184,7 +198,8 @@ impl MessageKind {
             | MessageKind::PotSamples(_)
             | MessageKind::GraspHeights
             | MessageKind::GraspBox
-            | MessageKind::GraspCommand => Direction::ToController,
+            | MessageKind::GraspCommand
+            | MessageKind::PlanRequest => Direction::ToController,
             MessageKind::Fault
             | MessageKind::JointCommand(_)
             | MessageKind::Status
@@ -192,7 +207,8 @@ impl MessageKind {
             | MessageKind::GraspResult
             | MessageKind::ObjectPosition
             | MessageKind::ObjectOrientation
-            | MessageKind::SolvedJoints(_) => Direction::FromController,
+            | MessageKind::SolvedJoints(_)
+            | MessageKind::PlanResult => Direction::FromController,
         }
     }
 

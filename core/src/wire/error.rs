@@ -34,6 +34,10 @@ pub enum Field {
     Shape,
     /// The unknown-joint set of a grasp command.
     UnknownJoints,
+    /// A duration of zero.
+    Duration,
+    /// An inclination beyond 80 degrees.
+    Inclination,
 }
 
 /// Why a frame was not accepted. Every variant names the identifier.

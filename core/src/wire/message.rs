@@ -3,7 +3,7 @@
 use super::{
     CalibrationCommand, CalibrationResult, E2ePayload, Error, Fault, GraspBox, GraspCommand,
     GraspHeights, GraspResult, JointCommand, MessageKind, ModeCommand, ObjectOrientation,
-    ObjectPosition, PotSamples, ProfileCommand, SolvedJoints, Status,
+    ObjectPosition, PlanRequest, PlanResult, PotSamples, ProfileCommand, SolvedJoints, Status,
 };
 use crate::CanFrame;
 use crate::e2e::AliveCounter;
@@ -41,6 +41,10 @@ pub enum Message {
     ObjectOrientation(ObjectOrientation),
     /// See [`SolvedJoints`].
     SolvedJoints(SolvedJoints),
+    /// See [`PlanRequest`].
+    PlanRequest(PlanRequest),
+    /// See [`PlanResult`].
+    PlanResult(PlanResult),
 }
 
 impl Message {
@@ -62,6 +66,8 @@ impl Message {
             Message::ObjectPosition(_) => MessageKind::ObjectPosition,
             Message::ObjectOrientation(_) => MessageKind::ObjectOrientation,
             Message::SolvedJoints(m) => m.kind(),
+            Message::PlanRequest(_) => MessageKind::PlanRequest,
+            Message::PlanResult(_) => MessageKind::PlanResult,
         }
     }
 
@@ -110,6 +116,8 @@ impl Message {
             MessageKind::SolvedJoints(half) => {
                 Message::SolvedJoints(SolvedJoints::parse(&payload, half)?)
             }
+            MessageKind::PlanRequest => Message::PlanRequest(PlanRequest::parse(&payload)?),
+            MessageKind::PlanResult => Message::PlanResult(PlanResult::parse(&payload)?),
         };
         Ok((message, payload.counter()))
     }
@@ -132,6 +140,8 @@ impl Message {
             Message::ObjectPosition(m) => m.emit(),
             Message::ObjectOrientation(m) => m.emit(),
             Message::SolvedJoints(m) => m.emit(),
+            Message::PlanRequest(m) => m.emit(),
+            Message::PlanResult(m) => m.emit(),
         };
         payload.seal(self.kind(), counter)
     }
@@ -210,5 +220,15 @@ impl From<ObjectOrientation> for Message {
 impl From<SolvedJoints> for Message {
     fn from(m: SolvedJoints) -> Self {
         Message::SolvedJoints(m)
+    }
+}
+impl From<PlanRequest> for Message {
+    fn from(m: PlanRequest) -> Self {
+        Message::PlanRequest(m)
+    }
+}
+impl From<PlanResult> for Message {
+    fn from(m: PlanResult) -> Self {
+        Message::PlanResult(m)
     }
 }

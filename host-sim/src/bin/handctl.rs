@@ -155,6 +155,12 @@ enum Command {
         /// Draw the hand, the object and the spirals into this SVG (and the joint angles beside it).
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Send the plan as a PlanRequest to a controller and check what it streams.
+        #[arg(long, value_enum)]
+        target: Option<TargetKind>,
+        /// Firmware ELF for --target qemu (default: build firmware/ in release and use it).
+        #[arg(long)]
+        elf: Option<PathBuf>,
     },
     /// Print docs/validation.md: the seeds' tables and scenarios recomputed beside the paper's values.
     Validation {
@@ -494,8 +500,24 @@ fn run(cli: Cli) -> Result<ExitCode> {
             csv,
             eval,
             plot: plot_file,
+            target,
+            elf,
         } => {
             let plan_file = handctl_host_sim::plan::PlanFile::load(&file)?;
+            if let Some(kind) = target {
+                let mut target = make_target(
+                    kind,
+                    elf,
+                    "qemu-system-arm".into(),
+                    json,
+                    Calibration::NOMINAL,
+                    true,
+                )?;
+                let report = handctl_host_sim::plan_run::run(&plan_file, target.as_mut());
+                drop(target);
+                let report = report?;
+                return finish(&report, json, &report.summary(), report.passed);
+            }
             if let Some(point) = eval {
                 let (x, alpha) = point
                     .split_once(',')
