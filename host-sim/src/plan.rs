@@ -468,7 +468,23 @@ pub fn svg(file: &PlanFile, plan: &GraspPlan<f64>) -> String {
             );
         }
     }
-    let (min_x, max_x) = (posture.x - 20.0, object.x + object.radius + 40.0);
+    for t in hand.thickness.iter().skip(1) {
+        let _ = writeln!(
+            body,
+            r##"<circle cx="{cx:.2}" cy="{cz:.2}" r="{:.2}" fill="none" stroke="#aaa" stroke-width="0.3" stroke-dasharray="1 1"/>"##,
+            object.radius + t
+        );
+    }
+    let reach: f64 = hand.links.iter().sum();
+    let mcp_x = posture
+        .fingers
+        .iter()
+        .map(|f| f.mcp[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (min_x, max_x) = (
+        posture.x - 20.0,
+        (object.x + object.radius + 40.0).max(mcp_x + reach + 10.0),
+    );
     let (min_z, max_z) = (-30.0, object.z + object.radius + 20.0);
     let side = format!(
         r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{min_x:.1} {min_z:.1} {:.1} {:.1}" width="480" height="{:.0}" font-family="sans-serif" font-size="5">

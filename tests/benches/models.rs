@@ -104,5 +104,52 @@ fn c_group(c: &mut Criterion) -> criterion::BenchmarkGroup<'_, criterion::measur
     group
 }
 
-criterion_group!(benches, models);
+/// The power-grasp planner: Nelder-Mead over (x, alpha) from the plan
+/// files' start, f64 as `handctl plan` runs it and f32 as the controller.
+fn planner(c: &mut Criterion) {
+    use handctl_core::planner::{Cylinder, GraspPlan, PlannerHand};
+    use handctl_core::solver::NelderMeadOptions;
+    let mut group = c.benchmark_group("planner");
+    group.sample_size(10);
+    group.bench_function(
+        "plan: inclined cylinder, f64, start [0, 5] (163 evaluations)",
+        |b| {
+            let hand = PlannerHand::<f64>::table_i();
+            let object = Cylinder::seed(20f64.to_radians());
+            b.iter(|| {
+                GraspPlan::new(
+                    &hand,
+                    black_box(&object),
+                    [0.0, 5.0],
+                    &NelderMeadOptions::fminsearch(2),
+                    1.0,
+                )
+            })
+        },
+    );
+    group.bench_function(
+        "plan: inclined cylinder, f32, the controller's start (76 evaluations)",
+        |b| {
+            let hand = PlannerHand::<f32>::table_i();
+            let object = Cylinder::seed(20f32.to_radians());
+            b.iter(|| {
+                GraspPlan::new(
+                    &hand,
+                    black_box(&object),
+                    [20.0, 20.0],
+                    &NelderMeadOptions::fminsearch(2),
+                    1.0,
+                )
+            })
+        },
+    );
+    group.bench_function("objective: one evaluation of eq. (1), f64", |b| {
+        let hand = PlannerHand::<f64>::table_i();
+        let object = Cylinder::seed(20f64.to_radians());
+        b.iter(|| handctl_core::planner::objective(&hand, black_box(&object), 15.0, 0.35))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, models, planner);
 criterion_main!(benches);

@@ -239,3 +239,87 @@ proptest! {
         prop_assert!((angles[1] - theta2).abs() < 1e-6);
     }
 }
+
+/// The controller plans on request in profile mode and streams the
+/// spirals; anywhere else the request is refused.
+#[test]
+fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
+    use handctl_core::Instant;
+    use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+    use handctl_core::wire::{Encoder, FaultCode, Message, Mode, ModeCommand, PlanOutcome};
+    use handctl_host_sim::plan_run;
+
+    let file = plan_file("inclined.toml");
+    let request = plan_run::request_of(&file).unwrap();
+    let mut controller = Controller::new(ControllerConfig::default());
+    let mut host = Encoder::new();
+    let mut step = |controller: &mut Controller, ms: u64, messages: &[Message]| {
+        let frames: Vec<_> = messages.iter().map(|m| host.encode(m)).collect();
+        let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+        controller.step(Instant::from_millis(ms), &frames, &mut outbox);
+        outbox
+            .as_slice()
+            .iter()
+            .map(|f| Message::parse(f).unwrap().0)
+            .collect::<Vec<_>>()
+    };
+    // Exoskeleton mode (the default): refused, with a fault.
+    let out = step(&mut controller, 0, &[request.into()]);
+    assert!(
+        out.iter()
+            .any(|m| matches!(m, Message::PlanResult(r) if r.outcome == PlanOutcome::Refused))
+    );
+    assert!(
+        out.iter()
+            .any(|m| matches!(m, Message::Fault(f) if f.code == FaultCode::CommandRejected))
+    );
+    let mode = ModeCommand {
+        mode: Mode::Profile,
+    };
+    let out = step(&mut controller, 20, &[mode.into(), request.into()]);
+    let result = out
+        .iter()
+        .find_map(|m| match m {
+            Message::PlanResult(r) => Some(*r),
+            _ => None,
+        })
+        .unwrap();
+    assert_eq!(result.outcome, PlanOutcome::Planned);
+    let host_plan = file.plan().unwrap();
+    assert!((f64::from(result.x_centimm) / 100.0 - host_plan.posture.x).abs() < 0.1);
+    assert!((f64::from(result.alpha_centideg) / 100.0 - 20.0).abs() < 0.1);
+    // The stream: index, middle, ring every 20 ms, open at first, the
+    // optimised posture after the closing second.
+    let mut last = Vec::new();
+    for k in 1..=60u64 {
+        let out = step(&mut controller, 20 + 20 * k, &[]);
+        let joints: Vec<_> = out
+            .iter()
+            .filter_map(|m| match m {
+                Message::JointCommand(j) => Some(*j),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            joints.iter().map(|j| j.finger()).collect::<Vec<_>>(),
+            [1, 2, 3]
+        );
+        if k == 1 {
+            assert!(
+                joints
+                    .iter()
+                    .all(|j| j.decidegrees().iter().all(|a| a.abs() < 20))
+            );
+        }
+        last = joints;
+    }
+    let want = host_plan.posture.fingers[0].angles.map(f64::to_degrees);
+    for j in last {
+        let [mcp, _, pip, dip] = j.decidegrees().map(|v| f64::from(v) / 10.0);
+        assert!(
+            (mcp - want[0]).abs() < 0.3
+                && (pip - want[1]).abs() < 0.3
+                && (dip - want[2]).abs() < 0.3
+        );
+    }
+}
