@@ -198,3 +198,71 @@ pub mod grasp {
         }
     }
 }
+
+/// A controller on its own, stepped every 20 ms of simulated time, with
+/// the host's and the exoskeleton's encoders.
+pub struct Rig {
+    /// The controller under test.
+    pub controller: handctl_core::controller::Controller,
+    /// The host's messages.
+    pub host: handctl_core::wire::Encoder,
+    /// The exoskeleton's potentiometer frames.
+    pub exoskeleton: handctl_core::wire::Encoder,
+    /// The next step's instant.
+    pub now_ms: u64,
+}
+
+impl Rig {
+    /// A fresh controller with `config`.
+    pub fn new(config: handctl_core::controller::ControllerConfig) -> Self {
+        Rig {
+            controller: handctl_core::controller::Controller::new(config),
+            host: handctl_core::wire::Encoder::new(),
+            exoskeleton: handctl_core::wire::Encoder::new(),
+            now_ms: 0,
+        }
+    }
+
+    /// One step with `frames`; what the controller sent, decoded. No frame
+    /// may be dropped.
+    pub fn step(&mut self, frames: &[CanFrame]) -> Vec<handctl_core::wire::Message> {
+        use handctl_core::controller::{Outbox, RECOMMENDED_OUTBOX};
+        let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+        self.controller.step(
+            handctl_core::Instant::from_millis(self.now_ms),
+            frames,
+            &mut outbox,
+        );
+        self.now_ms += 20;
+        assert_eq!(self.controller.statistics().frames_dropped, 0);
+        outbox
+            .as_slice()
+            .iter()
+            .map(|f| handctl_core::wire::Message::parse(f).unwrap().0)
+            .collect()
+    }
+
+    /// One step with a message from the host.
+    pub fn send(
+        &mut self,
+        message: handctl_core::wire::Message,
+    ) -> Vec<handctl_core::wire::Message> {
+        let frame = self.host.encode(&message);
+        self.step(&[frame])
+    }
+
+    /// One step with a complete sample of the 16 channels.
+    pub fn sample(&mut self, counts: [u16; 16]) -> Vec<handctl_core::wire::Message> {
+        let frames: Vec<CanFrame> = (0..4u8)
+            .map(|g| {
+                let group: [u16; 4] = core::array::from_fn(|i| counts[4 * usize::from(g) + i]);
+                self.exoskeleton.encode(
+                    &handctl_core::wire::PotSamples::new(g, group)
+                        .unwrap()
+                        .into(),
+                )
+            })
+            .collect();
+        self.step(&frames)
+    }
+}

@@ -6,59 +6,15 @@ use handctl_core::acquisition::{
     CalibrationRecord, CalibrationStore, PlausibilityLimits, RECORD_LEN, RamStore,
 };
 use handctl_core::calibration::Calibration;
-use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::controller::{Controller, ControllerConfig};
 use handctl_core::wire::{
     CalibrationAction, CalibrationCommand, Encoder, FaultCode, FaultFlags, Message, PotSamples,
 };
-use handctl_core::{CanFrame, Instant};
 
-struct Rig {
-    controller: Controller,
-    host: Encoder,
-    exoskeleton: Encoder,
-    now_ms: u64,
-}
+use handctl_tests::Rig;
 
-impl Rig {
-    fn new(config: ControllerConfig) -> Self {
-        Rig {
-            controller: Controller::new(config),
-            host: Encoder::new(),
-            exoskeleton: Encoder::new(),
-            now_ms: 0,
-        }
-    }
-
-    fn step(&mut self, frames: &[CanFrame]) -> Vec<Message> {
-        let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
-        self.controller
-            .step(Instant::from_millis(self.now_ms), frames, &mut outbox);
-        self.now_ms += 20;
-        assert_eq!(self.controller.statistics().frames_dropped, 0);
-        outbox
-            .as_slice()
-            .iter()
-            .map(|f| Message::parse(f).unwrap().0)
-            .collect()
-    }
-
-    fn sample(&mut self, counts: [u16; 16]) -> Vec<Message> {
-        let frames: Vec<CanFrame> = (0..4)
-            .map(|g| {
-                let group: [u16; 4] = core::array::from_fn(|i| counts[4 * g + i]);
-                self.exoskeleton
-                    .encode(&PotSamples::new(g as u8, group).unwrap().into())
-            })
-            .collect();
-        self.step(&frames)
-    }
-
-    fn command(&mut self, action: CalibrationAction, samples: u8) -> Vec<Message> {
-        let frame = self
-            .host
-            .encode(&CalibrationCommand { action, samples }.into());
-        self.step(&[frame])
-    }
+fn command(rig: &mut Rig, action: CalibrationAction, samples: u8) -> Vec<Message> {
+    rig.send(CalibrationCommand { action, samples }.into())
 }
 
 fn faults(messages: &[Message]) -> Vec<(FaultCode, u8)> {
@@ -95,11 +51,11 @@ fn counts_for(angle_mdeg: f64, k: u32) -> [u16; 16] {
 #[test]
 fn two_pose_calibration_by_command_and_survival_across_a_restart() {
     let mut rig = Rig::new(ControllerConfig::default());
-    rig.command(CalibrationAction::CaptureZero, 8);
+    command(&mut rig, CalibrationAction::CaptureZero, 8);
     for k in 0..8 {
         rig.sample(counts_for(0.0, k));
     }
-    rig.command(CalibrationAction::CaptureJig, 8);
+    command(&mut rig, CalibrationAction::CaptureJig, 8);
     let mut results = Vec::new();
     for k in 0..8 {
         let out = rig.sample(counts_for(30_000.0, k));
@@ -133,7 +89,7 @@ fn two_pose_calibration_by_command_and_survival_across_a_restart() {
         }
     }
     // Save, restart from the store, same calibration.
-    rig.command(CalibrationAction::Save, 1);
+    command(&mut rig, CalibrationAction::Save, 1);
     let record = rig
         .controller
         .take_pending_save()
@@ -153,7 +109,7 @@ fn two_pose_calibration_by_command_and_survival_across_a_restart() {
     store.load(&mut bytes).unwrap();
     assert!(CalibrationRecord::parse(&bytes).is_err());
     // Restore nominal reports sixteen results too.
-    let out = rig.command(CalibrationAction::RestoreNominal, 1);
+    let out = command(&mut rig, CalibrationAction::RestoreNominal, 1);
     assert_eq!(
         out.iter()
             .filter(|m| matches!(m, Message::CalibrationResult(_)))
@@ -166,9 +122,9 @@ fn two_pose_calibration_by_command_and_survival_across_a_restart() {
 #[test]
 fn a_channel_that_does_not_move_fails_the_calibration() {
     let mut rig = Rig::new(ControllerConfig::default());
-    rig.command(CalibrationAction::CaptureZero, 1);
+    command(&mut rig, CalibrationAction::CaptureZero, 1);
     rig.sample(counts_for(0.0, 0));
-    rig.command(CalibrationAction::CaptureJig, 1);
+    command(&mut rig, CalibrationAction::CaptureJig, 1);
     let mut pose = counts_for(30_000.0, 0);
     pose[9] = counts_for(0.0, 0)[9];
     let out = rig.sample(pose);

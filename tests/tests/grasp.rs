@@ -8,13 +8,12 @@
 //! quantisation alone costs 0.3-0.8 degree). The tests hold the reached
 //! figures so that a regression fails.
 
-use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::controller::ControllerConfig;
 use handctl_core::kinematics::LmsHand;
 use handctl_core::wire::{
-    Encoder, FaultCode, GraspAction, GraspCommand, GraspHeights, GraspOutcome, GraspShape, Message,
-    PotSamples, UnknownSet,
+    FaultCode, GraspAction, GraspCommand, GraspHeights, GraspOutcome, GraspShape, Message,
+    UnknownSet,
 };
-use handctl_core::{CanFrame, Instant};
 use handctl_host_sim::grasp::run::{GraspReport, run_scenario};
 use handctl_host_sim::grasp::scenario::GraspScenario;
 use handctl_host_sim::grasp::truth::ground_truth;
@@ -159,51 +158,23 @@ fn firmware_in_qemu_tracks_as_the_in_process_core() {
     let _ = std::fs::remove_file(&options.log);
 }
 
-/// A controller on its own, for the command paths.
-struct Rig {
-    controller: Controller,
-    host: Encoder,
-    exoskeleton: Encoder,
-    now_ms: u64,
-}
+use handctl_tests::Rig;
 
-impl Rig {
-    fn new() -> Self {
-        Rig {
-            controller: Controller::new(ControllerConfig::default()),
-            host: Encoder::new(),
-            exoskeleton: Encoder::new(),
-            now_ms: 0,
+/// The cylinder scenario's truth, and a controller that knows its contact
+/// heights.
+fn cylinder_rig() -> (handctl_host_sim::grasp::truth::Truth, Rig) {
+    let truth = ground_truth(&scenario("cylinder-rotation.toml")).unwrap();
+    let mut rig = Rig::new(ControllerConfig::default());
+    let handctl_core::grasp::ObjectShape::Cylinder { a, b, c } = truth.shape else {
+        panic!("the scenario holds a cylinder");
+    };
+    rig.send(
+        GraspHeights {
+            heights_centimm: [a, b, c].map(|h| (h * 100.0).round() as i16),
         }
-    }
-
-    fn step(&mut self, frames: &[CanFrame]) -> Vec<Message> {
-        let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
-        self.controller
-            .step(Instant::from_millis(self.now_ms), frames, &mut outbox);
-        self.now_ms += 20;
-        outbox
-            .as_slice()
-            .iter()
-            .map(|f| Message::parse(f).unwrap().0)
-            .collect()
-    }
-
-    fn send(&mut self, message: Message) -> Vec<Message> {
-        let frame = self.host.encode(&message);
-        self.step(&[frame])
-    }
-
-    fn sample(&mut self, counts: [u16; 16]) -> Vec<Message> {
-        let frames: Vec<CanFrame> = (0..4u8)
-            .map(|g| {
-                let values = core::array::from_fn(|i| counts[4 * usize::from(g) + i]);
-                self.exoskeleton
-                    .encode(&PotSamples::new(g, values).unwrap().into())
-            })
-            .collect();
-        self.step(&frames)
-    }
+        .into(),
+    );
+    (truth, rig)
 }
 
 fn grasp_command(samples: u8) -> Message {
@@ -228,7 +199,7 @@ fn results(out: &[Message]) -> Vec<GraspOutcome> {
 
 #[test]
 fn a_grasp_without_its_partial_knowledge_is_refused() {
-    let mut rig = Rig::new();
+    let mut rig = Rig::new(ControllerConfig::default());
     let out = rig.send(grasp_command(4));
     assert_eq!(results(&out), [GraspOutcome::Refused]);
     assert!(
@@ -254,19 +225,7 @@ fn counts_of(q: &[[f64; 4]; 3]) -> [u16; 16] {
 
 #[test]
 fn a_step_that_cannot_converge_is_held_flagged_and_recovers() {
-    let s = scenario("cylinder-rotation.toml");
-    let truth = ground_truth(&s).unwrap();
-    let mut rig = Rig::new();
-    let heights = match truth.shape {
-        handctl_core::grasp::ObjectShape::Cylinder { a, b, c } => [a, b, c],
-        _ => unreachable!(),
-    };
-    rig.send(
-        GraspHeights {
-            heights_centimm: heights.map(|h| (h * 100.0).round() as i16),
-        }
-        .into(),
-    );
+    let (truth, mut rig) = cylinder_rig();
     rig.send(grasp_command(4));
     let still = counts_of(&truth.steps[0].state.q);
     let mut grasped = Vec::new();
@@ -325,19 +284,7 @@ fn a_step_that_cannot_converge_is_held_flagged_and_recovers() {
 
 #[test]
 fn a_faulty_channel_of_the_three_fingers_holds_the_pose() {
-    let s = scenario("cylinder-rotation.toml");
-    let truth = ground_truth(&s).unwrap();
-    let mut rig = Rig::new();
-    let heights = match truth.shape {
-        handctl_core::grasp::ObjectShape::Cylinder { a, b, c } => [a, b, c],
-        _ => unreachable!(),
-    };
-    rig.send(
-        GraspHeights {
-            heights_centimm: heights.map(|h| (h * 100.0).round() as i16),
-        }
-        .into(),
-    );
+    let (truth, mut rig) = cylinder_rig();
     rig.send(grasp_command(2));
     let still = counts_of(&truth.steps[0].state.q);
     rig.sample(still);
