@@ -42,6 +42,7 @@
 //! * [`joint_model`], [`circles`]: seed 000's one-parameter joint
 //!   coordination; [`kinematics`], [`grasp`], [`acquisition`]: seed 003's
 //!   exoskeleton reader; [`planner`]: seed 001's power-grasp planner;
+//!   [`recognition`]: seed 004's virtual fingers and grasp cohesive index;
 //!   [`solver`]: Levenberg-Marquardt and Nelder-Mead on fixed arrays.
 //!
 //! ## Costs
@@ -65,6 +66,7 @@ pub mod kinematics;
 pub mod planner;
 pub mod posture;
 pub mod real;
+pub mod recognition;
 pub mod slcan;
 pub mod solver;
 pub mod time;

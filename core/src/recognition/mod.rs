@@ -1,0 +1,17 @@
+//! Grasp recognition from the contact web (seed 004): virtual fingers, the
+//! grasp cohesive index, and the power-grasp taxonomy.
+//!
+//! * [`cohesion`]: force coupling, membership indices (with the mixing
+//!   rules of composite fingers), cohesive indices, and the exhaustive
+//!   search over real-to-virtual finger mappings.
+//! * [`classify`]: the discrimination functions of the power grasps and the
+//!   thumb-abduction rule.
+
+pub mod classify;
+pub mod cohesion;
+
+pub use classify::{COAL_HAMMER_THUMB_DEG, PowerGrasp, classify_power, discrimination};
+pub use cohesion::{
+    Configuration, MAX_CONTACTS, MAX_FINGERS, MAX_VIRTUAL_FINGERS, RealFinger, Scored,
+    best_configurations, finger_membership, force_coupling, grasp_cohesive_index, membership,
+};

@@ -1,0 +1,171 @@
+//! Grasp recognition (seed 004): the worked examples of section 2.5 and
+//! the image-sequence results of section 3.3 to 3 decimals, the membership
+//! index's properties, the search against a brute-force oracle, and the
+//! mixing rules.
+
+use handctl_core::recognition::{
+    Configuration, MAX_FINGERS, PowerGrasp, RealFinger, best_configurations, classify_power,
+    finger_membership, grasp_cohesive_index, membership,
+};
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+fn unit(angle_deg: f64) -> Vector3<f64> {
+    // Angle from the vertical (+y), in the xy plane.
+    let a = angle_deg.to_radians();
+    Vector3::new(a.sin(), a.cos(), 0.0)
+}
+
+/// Thumb (1) pushing down the vertical, fingers 2 and 3 at +-theta from
+/// the upward vertical (Fig. 8, 9): unit forces.
+fn three_fingers(theta_deg: f64) -> [RealFinger<f64>; 3] {
+    [
+        RealFinger::single(1, -unit(0.0)),
+        RealFinger::single(2, unit(theta_deg)),
+        RealFinger::single(3, unit(-theta_deg)),
+    ]
+}
+
+fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+#[test]
+fn example_1_prismatic_object() {
+    let (best, second) = best_configurations(&three_fingers(0.0)).unwrap();
+    assert_eq!(best.configuration.to_string(), "{(1)(23)}");
+    assert_eq!(round3(best.c_eff), 0.707);
+    let second = second.unwrap();
+    assert_eq!(second.configuration.to_string(), "{(1)(2)(3)}");
+    assert_eq!(round3(second.c_eff), 0.550);
+}
+
+#[test]
+fn example_2_elliptic_object() {
+    let fingers = three_fingers(30.0);
+    assert_eq!(round3(finger_membership(&fingers[0], &fingers[1])), 0.067);
+    assert_eq!(round3(finger_membership(&fingers[1], &fingers[2])), 0.750);
+    let (best, _) = best_configurations(&fingers).unwrap();
+    assert_eq!(best.configuration.to_string(), "{(1)(23)}");
+    assert_eq!(round3(best.c_eff), 0.612);
+    let fingers = three_fingers(50.0);
+    assert_eq!(round3(finger_membership(&fingers[1], &fingers[2])), 0.413);
+    let (best, _) = best_configurations(&fingers).unwrap();
+    assert_eq!(best.configuration.to_string(), "{(1)(2)(3)}");
+    assert_eq!(round3(best.c_eff), 0.550);
+}
+
+#[test]
+fn the_mixing_rule_example() {
+    // Fig. 10: the index touches with two phalanges, each at theta = 30
+    // degrees to the thumb's opposition: m = 1/2 (0.07^2 + 0.07) = 0.0375
+    // with the text's rounded 0.07; 0.0357 with the exact 0.067.
+    let thumb = RealFinger::single(1, -unit(0.0));
+    let index = RealFinger {
+        id: 2,
+        forces: [unit(30.0), unit(-30.0), unit(0.0)],
+        count: 2,
+    };
+    let m = finger_membership(&thumb, &index);
+    let m1 = membership(&thumb.forces[0], &index.forces[0]);
+    assert!((m - 0.5 * (m1 * m1 + m1)).abs() < 1e-12);
+    assert_eq!(round3(0.5 * (0.07f64 * 0.07 + 0.07)), 0.037);
+    assert!((0.5 * (0.07f64 * 0.07 + 0.07) - 0.0375).abs() < 1e-4);
+}
+
+#[test]
+fn the_image_sequence_results_are_classified_as_the_seed_says() {
+    assert_eq!(classify_power(0.356, 0.0).0, PowerGrasp::Spherical);
+    assert_eq!(classify_power(0.508, 23.0).0, PowerGrasp::Cylindrical);
+    assert_eq!(classify_power(0.527, 77.0).0, PowerGrasp::CoalHammerType2);
+    assert_eq!(classify_power(0.666, 0.0).0, PowerGrasp::CoalHammerType1);
+}
+
+/// Every partition into 1-3 blocks, by recursion on a vector (the oracle).
+fn all_partitions(n: usize) -> Vec<Vec<u8>> {
+    fn go(k: usize, n: usize, current: &mut Vec<u8>, out: &mut Vec<Vec<u8>>) {
+        if k == n {
+            out.push(current.clone());
+            return;
+        }
+        let used = current.iter().copied().max().map_or(0, |m| m + 1);
+        for b in 0..=used.min(2) {
+            current.push(b);
+            go(k + 1, n, current, out);
+            current.pop();
+        }
+    }
+    let mut out = Vec::new();
+    go(0, n, &mut Vec::new(), &mut out);
+    out
+}
+
+fn any_finger(id: u8) -> impl Strategy<Value = RealFinger<f64>> {
+    (
+        proptest::array::uniform3(proptest::array::uniform3(-1.0f64..1.0)),
+        1u8..=3,
+    )
+        .prop_map(move |(f, count)| RealFinger {
+            id,
+            forces: f.map(|v| Vector3::new(v[0], v[1], v[2] + 1e-3)),
+            count,
+        })
+}
+
+fn any_hand() -> impl Strategy<Value = Vec<RealFinger<f64>>> {
+    (1usize..=MAX_FINGERS).prop_flat_map(|n| (0..n as u8).map(any_finger).collect::<Vec<_>>())
+}
+
+proptest! {
+    #[test]
+    fn membership_is_a_symmetric_index_in_0_1(a in any_finger(1), b in any_finger(2)) {
+        let (ab, ba) = (finger_membership(&a, &b), finger_membership(&b, &a));
+        prop_assert!((0.0..=1.0).contains(&ab));
+        prop_assert!((ab - ba).abs() < 1e-12);
+        prop_assert!((membership(&a.forces[0], &a.forces[0]) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_general_mixing_rule_is_section_2_5_2_for_a_single_contact(a in any_finger(1), b in any_finger(2)) {
+        let single = RealFinger { count: 1, ..a };
+        let contacts = &b.forces[..usize::from(b.count)];
+        let m: Vec<f64> = contacts.iter().map(|f| membership(&single.forces[0], f)).collect();
+        let rule = 0.5 * (m.iter().product::<f64>() + m.iter().copied().fold(0.0, f64::max));
+        prop_assert!((finger_membership(&single, &b) - rule).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_search_equals_a_brute_force_oracle(hand in any_hand()) {
+        let n = hand.len();
+        let (best, _) = best_configurations(&hand).unwrap();
+        let mut m = [[0.0; MAX_FINGERS]; MAX_FINGERS];
+        for i in 0..n {
+            for j in 0..n {
+                m[i][j] = finger_membership(&hand[i], &hand[j]);
+            }
+        }
+        let oracle = all_partitions(n)
+            .into_iter()
+            .map(|p| {
+                let mut block = [0u8; MAX_FINGERS];
+                block[..n].copy_from_slice(&p);
+                let configuration = Configuration { block, fingers: n as u8, ids: [0, 1, 2, 3, 4, 5] };
+                grasp_cohesive_index(&m, &configuration)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        prop_assert!((best.c_eff - oracle).abs() < 1e-12, "{} vs {oracle}", best.c_eff);
+    }
+
+    #[test]
+    fn c_eff_does_not_depend_on_the_fingers_order(hand in any_hand(), seed in any::<u64>()) {
+        let mut shuffled = hand.clone();
+        let mut s = seed;
+        for i in (1..shuffled.len()).rev() {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+            shuffled.swap(i, (s >> 33) as usize % (i + 1));
+        }
+        let (a, _) = best_configurations(&hand).unwrap();
+        let (b, _) = best_configurations(&shuffled).unwrap();
+        prop_assert!((a.c_eff - b.c_eff).abs() < 1e-12);
+    }
+}
