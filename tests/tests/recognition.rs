@@ -169,3 +169,63 @@ proptest! {
         prop_assert!((a.c_eff - b.c_eff).abs() < 1e-12);
     }
 }
+
+#[test]
+fn the_shipped_example_files_give_the_seeds_figures() {
+    use handctl_host_sim::recognize::recognize;
+    let root = handctl_tests::repository_root().join("examples/grasps");
+    for (file, config, c_eff, runner_up) in [
+        ("example-1.toml", "{(1)(23)}", 0.707, Some(0.550)),
+        ("example-2a.toml", "{(1)(23)}", 0.612, None),
+        ("example-2b.toml", "{(1)(2)(3)}", 0.550, None),
+    ] {
+        let r = recognize(&root.join(file)).unwrap();
+        assert_eq!(r.best.config, config, "{file}");
+        assert_eq!(round3(r.best.c_eff), c_eff, "{file}");
+        if let Some(v) = runner_up {
+            assert_eq!(round3(r.runner_up.unwrap().c_eff), v);
+        }
+        assert!(!r.volar);
+    }
+}
+
+#[test]
+fn without_measured_forces_each_finger_pushes_along_the_inward_normal() {
+    use handctl_core::recognition::{Contact, ContactWeb, WebError};
+    // A cylinder about z held by the palm, the thumb and two fingers: each
+    // finger's total force 1, split over its contacts, along -normal.
+    let at = |finger: u8, angle_deg: f64, z: f64| {
+        let n = Vector3::new(
+            angle_deg.to_radians().cos(),
+            angle_deg.to_radians().sin(),
+            0.0,
+        );
+        Contact {
+            finger,
+            point: n * 20.0 + Vector3::z() * z,
+            normal: n,
+            force: None,
+        }
+    };
+    let contacts = [
+        at(0, 180.0, 0.0),
+        at(1, 60.0, 5.0),
+        at(2, -20.0, 10.0),
+        at(2, 0.0, 10.0),
+        at(3, -40.0, -10.0),
+    ];
+    let web = ContactWeb::new(&contacts).unwrap();
+    assert!(web.volar());
+    let index = web.fingers().iter().find(|f| f.id == 2).unwrap();
+    assert_eq!(index.count, 2);
+    let total: f64 = index.forces[..2].iter().map(|f| f.norm()).sum();
+    assert!(total <= 1.0 + 1e-12, "split over the contacts: {total}");
+    // Bad input is a typed error, never a panic.
+    let mut bad = contacts;
+    bad[1].normal = Vector3::zeros();
+    assert_eq!(ContactWeb::new(&bad), Err(WebError::NotFinite(1)));
+    bad[1] = at(9, 0.0, 0.0);
+    assert_eq!(ContactWeb::new(&bad), Err(WebError::UnknownFinger(9)));
+    let four = [at(2, 0.0, 0.0); 4];
+    assert_eq!(ContactWeb::new(&four), Err(WebError::TooManyOnFinger(2)));
+}

@@ -6,12 +6,16 @@
 //!   search over real-to-virtual finger mappings.
 //! * [`classify`]: the discrimination functions of the power grasps and the
 //!   thumb-abduction rule.
+//! * [`web`]: the contact web, the force model and the projection on the
+//!   contact polygon's plane.
 
 pub mod classify;
 pub mod cohesion;
+pub mod web;
 
 pub use classify::{COAL_HAMMER_THUMB_DEG, PowerGrasp, classify_power, discrimination};
 pub use cohesion::{
     Configuration, MAX_CONTACTS, MAX_FINGERS, MAX_VIRTUAL_FINGERS, RealFinger, Scored,
     best_configurations, finger_membership, force_coupling, grasp_cohesive_index, membership,
 };
+pub use web::{Contact, ContactWeb, MAX_WEB_CONTACTS, WebError};

@@ -162,6 +162,14 @@ enum Command {
         #[arg(long)]
         elf: Option<PathBuf>,
     },
+    /// Recognise a grasp from its contact web (seed 004): virtual fingers, C_eff, class.
+    Recognize {
+        /// Contacts file (e.g. examples/grasps/example-1.toml).
+        file: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print docs/validation.md: the seeds' tables and scenarios recomputed beside the paper's values.
     Validation {
         /// Also write the figures (tracking-noise.svg) into this directory.
@@ -551,6 +559,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     .with_context(|| format!("writing {}", angles.display()))?;
                 eprintln!("handctl: wrote {} and {}", path.display(), angles.display());
             }
+            finish(&report, json, &report.summary(), true)
+        }
+        Command::Recognize { file, json } => {
+            let report = handctl_host_sim::recognize::recognize(&file)?;
             finish(&report, json, &report.summary(), true)
         }
         Command::Validation { figures } => {

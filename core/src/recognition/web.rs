@@ -1,0 +1,169 @@
+//! The contact web (seed 004, section 2.3) and the force model of section
+//! 3.1: from contacts (point, outward object normal, optional force) to the
+//! real fingers' forces projected on the contact polygon's plane.
+//!
+//! * A contact belongs to a real finger: 0 palm, 1 thumb, 2-5 index to
+//!   little; at most [`MAX_CONTACTS`] per finger (phalanges) and one palm
+//!   contact, 16 in all.
+//! * **Force model** (when forces are not measured): every finger in
+//!   contact pushes with the same total force, split equally over its
+//!   contacts, each along the object's inward surface normal.
+//! * **Projection**: the forces are projected on the contact polygon's
+//!   plane (CPP), the least-squares plane of the contact points (its normal
+//!   the covariance's smallest eigenvector); with fewer than three contacts,
+//!   or collinear ones, the forces are used as they are.
+
+use super::cohesion::{MAX_CONTACTS, MAX_FINGERS, RealFinger};
+use crate::real::Real;
+use nalgebra::{Matrix3, Vector3};
+
+/// Contacts at most: three per finger and thumb, one palm.
+pub const MAX_WEB_CONTACTS: usize = 16;
+
+/// One contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact<T: Real> {
+    /// 0 palm, 1 thumb, 2 index, 3 middle, 4 ring, 5 little.
+    pub finger: u8,
+    /// Where, object or hand frame (any frame, the same for all).
+    pub point: Vector3<T>,
+    /// The object's outward surface normal there.
+    pub normal: Vector3<T>,
+    /// The measured force on the object, when known.
+    pub force: Option<Vector3<T>>,
+}
+
+/// Why a web cannot be analysed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WebError {
+    /// More contacts than the web holds; the rejected one's index.
+    Full(usize),
+    /// A finger id above 5.
+    UnknownFinger(u8),
+    /// More than three contacts on one finger, or two on the palm.
+    TooManyOnFinger(u8),
+    /// A contact's point, normal or force is not finite, or a normal is zero.
+    NotFinite(usize),
+}
+
+/// The contact web: every finger's forces, ready for the virtual-finger
+/// search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactWeb<T: Real> {
+    fingers: [RealFinger<T>; MAX_FINGERS],
+    count: usize,
+    /// The contact polygon plane's unit normal, when there is a plane.
+    pub plane_normal: Option<Vector3<T>>,
+}
+
+impl<T: Real> ContactWeb<T> {
+    /// Builds the web from `contacts` (forces by the force model where
+    /// missing), projected on the CPP.
+    pub fn new(contacts: &[Contact<T>]) -> Result<Self, WebError> {
+        if contacts.len() > MAX_WEB_CONTACTS {
+            return Err(WebError::Full(MAX_WEB_CONTACTS));
+        }
+        let mut per_finger = [0usize; MAX_FINGERS];
+        for (k, c) in contacts.iter().enumerate() {
+            let slot = per_finger
+                .get_mut(usize::from(c.finger))
+                .ok_or(WebError::UnknownFinger(c.finger))?;
+            *slot += 1;
+            let limit = if c.finger == 0 { 1 } else { MAX_CONTACTS };
+            if *slot > limit {
+                return Err(WebError::TooManyOnFinger(c.finger));
+            }
+            let finite = |v: &Vector3<T>| v.iter().all(|x| x.is_finite());
+            if !finite(&c.point)
+                || !finite(&c.normal)
+                || c.normal.norm() <= T::zero()
+                || c.force.is_some_and(|f| !finite(&f))
+            {
+                return Err(WebError::NotFinite(k));
+            }
+        }
+        let plane_normal = contact_plane(contacts);
+        let zero = RealFinger {
+            id: 0,
+            forces: [Vector3::zeros(); MAX_CONTACTS],
+            count: 0,
+        };
+        let mut fingers = [zero; MAX_FINGERS];
+        let mut count = 0;
+        for id in 0..MAX_FINGERS as u8 {
+            let n = per_finger.get(usize::from(id)).copied().unwrap_or(0);
+            if n == 0 {
+                continue;
+            }
+            let Some(finger) = fingers.get_mut(count) else {
+                break;
+            };
+            finger.id = id;
+            let share = T::one() / T::of(n as f64);
+            for c in contacts.iter().filter(|c| c.finger == id) {
+                let force = c.force.unwrap_or_else(|| -c.normal.normalize() * share);
+                let projected = match plane_normal {
+                    Some(p) => force - p * force.dot(&p),
+                    None => force,
+                };
+                if let Some(slot) = finger.forces.get_mut(usize::from(finger.count)) {
+                    *slot = projected;
+                    finger.count += 1;
+                }
+            }
+            count += 1;
+        }
+        Ok(ContactWeb {
+            fingers,
+            count,
+            plane_normal,
+        })
+    }
+
+    /// The real fingers in contact, palm first.
+    pub fn fingers(&self) -> &[RealFinger<T>] {
+        self.fingers.get(..self.count).unwrap_or(&[])
+    }
+
+    /// True when the palm touches the object (a volar grasp).
+    pub fn volar(&self) -> bool {
+        self.fingers().iter().any(|f| f.id == 0)
+    }
+}
+
+/// The least-squares plane's unit normal of the contact points, `None`
+/// with fewer than three or collinear points.
+fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> Option<Vector3<T>> {
+    if contacts.len() < 3 {
+        return None;
+    }
+    let n = T::of(contacts.len() as f64);
+    let centroid = contacts
+        .iter()
+        .fold(Vector3::zeros(), |s: Vector3<T>, c| s + c.point)
+        / n;
+    let mut covariance = Matrix3::zeros();
+    for c in contacts {
+        let d = c.point - centroid;
+        covariance += d * d.transpose();
+    }
+    let eigen = nalgebra::SymmetricEigen::new(covariance);
+    let values = eigen.eigenvalues;
+    let (mut lo, mut mid, mut hi) = (0usize, 1usize, 2usize);
+    let v = |i: usize| values.get(i).copied().unwrap_or_else(T::zero);
+    if v(lo) > v(mid) {
+        core::mem::swap(&mut lo, &mut mid);
+    }
+    if v(mid) > v(hi) {
+        core::mem::swap(&mut mid, &mut hi);
+    }
+    if v(lo) > v(mid) {
+        core::mem::swap(&mut lo, &mut mid);
+    }
+    // Collinear: two vanishing spreads.
+    if v(mid) <= T::EPSILON * T::of(1e3) * v(hi).max(T::one()) {
+        return None;
+    }
+    let normal: Vector3<T> = eigen.eigenvectors.column(lo).into_owned();
+    normal.try_normalize(T::EPSILON)
+}
