@@ -4,9 +4,7 @@
 //! functions.
 
 use crate::config::{self, ConfigError};
-use handctl_core::recognition::{
-    Contact, ContactWeb, PowerGrasp, best_configurations, classify_power, discrimination,
-};
+use handctl_core::recognition::{Contact, ContactWeb, PowerGrasp, best_configurations, classify};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -20,6 +18,9 @@ struct ContactSpec {
     normal: [f64; 3],
     #[serde(default)]
     force: Option<[f64; 3]>,
+    /// "tip" (default), "middle", "proximal" or "side".
+    #[serde(default)]
+    segment: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -51,9 +52,10 @@ pub struct RecognitionReport {
     pub runner_up: Option<ConfigurationReport>,
     /// The palm touches the object.
     pub volar: bool,
-    /// The class: a power-grasp category for a volar grasp, `non-volar`
-    /// otherwise (its refinement is not implemented yet).
+    /// The class (`docs/recognition.md`).
     pub class: String,
+    /// The web is roughly planar.
+    pub planar: bool,
     /// The discrimination functions (volar grasps).
     pub tau: BTreeMap<&'static str, f64>,
 }
@@ -79,11 +81,25 @@ pub fn recognize(path: &Path) -> Result<RecognitionReport, ConfigError> {
                     ),
                 )
             })?;
+        let segment = match c.segment.as_deref().unwrap_or("tip") {
+            "tip" => 0,
+            "middle" => 1,
+            "proximal" => 2,
+            "side" => 3,
+            other => {
+                return Err(ConfigError::invalid(
+                    path,
+                    format!("contacts[{k}].segment"),
+                    format!("{other:?}: tip, middle, proximal or side"),
+                ));
+            }
+        };
         contacts.push(Contact {
             finger: finger as u8,
             point: Vector3::from(c.point),
             normal: Vector3::from(c.normal),
             force: c.force.map(Vector3::from),
+            segment,
         });
     }
     let web = ContactWeb::new(&contacts)
@@ -95,24 +111,21 @@ pub fn recognize(path: &Path) -> Result<RecognitionReport, ConfigError> {
         c_eff: s.c_eff,
     };
     let volar = web.volar();
+    let classification = classify(&web, best.c_eff, file.thumb_abduction_deg);
     let mut tau = BTreeMap::new();
-    let class = if volar {
-        for category in PowerGrasp::DISCRIMINATED {
-            tau.insert(category.name(), discrimination(best.c_eff, category));
+    if volar {
+        for (category, value) in PowerGrasp::DISCRIMINATED.iter().zip(classification.tau) {
+            tau.insert(category.name(), value);
         }
-        classify_power(best.c_eff, file.thumb_abduction_deg)
-            .0
-            .name()
-            .to_string()
-    } else {
-        "non-volar".to_string()
-    };
+    }
+    let class = classification.class.name().to_string();
     Ok(RecognitionReport {
         name: file.name,
         best: report(best),
         runner_up: second.map(report),
         volar,
         class,
+        planar: classification.planar,
         tau,
     })
 }

@@ -186,7 +186,71 @@ fn the_shipped_example_files_give_the_seeds_figures() {
             assert_eq!(round3(r.runner_up.unwrap().c_eff), v);
         }
         assert!(!r.volar);
+        // Fingertips against parallel faces (example 1) or nearly so.
+        assert!(r.class.starts_with("fingertip"), "{file}: {}", r.class);
     }
+}
+
+#[test]
+fn the_taxonomy_tells_the_branches_apart() {
+    use handctl_core::recognition::{Contact, ContactWeb, GraspClass, PowerGrasp, classify};
+    let contact = |finger: u8, segment: u8, angle_deg: f64| {
+        let n = Vector3::new(
+            angle_deg.to_radians().cos(),
+            angle_deg.to_radians().sin(),
+            0.0,
+        );
+        Contact {
+            finger,
+            point: n * 20.0,
+            normal: n,
+            force: None,
+            segment,
+        }
+    };
+    let class_of = |contacts: &[Contact<f64>], thumb: f64| {
+        let web = ContactWeb::new(contacts).unwrap();
+        let (best, _) = best_configurations(web.fingers()).unwrap();
+        classify(&web, best.c_eff, thumb).class
+    };
+    // Fingertips around a disc: their normals meet at its centre.
+    let disc = [
+        contact(1, 0, 90.0),
+        contact(2, 0, 210.0),
+        contact(3, 0, 330.0),
+    ];
+    assert_eq!(class_of(&disc, 0.0), GraspClass::FingertipCircular);
+    // Fingertips on two parallel faces of a prism.
+    let face = |finger: u8, x: f64, side: f64| Contact {
+        finger,
+        point: Vector3::new(x, 20.0 * side, 0.0),
+        normal: Vector3::new(0.0, side, 0.0),
+        force: None,
+        segment: 0,
+    };
+    let prism = [face(1, 0.0, 1.0), face(2, -15.0, -1.0), face(3, 15.0, -1.0)];
+    assert_eq!(class_of(&prism, 0.0), GraspClass::FingertipPrismatic);
+    // The thumb against the side of the index: a lateral pinch.
+    let key = [contact(1, 0, 90.0), contact(2, 3, 270.0)];
+    assert_eq!(class_of(&key, 0.0), GraspClass::LateralPinch);
+    let pinch = [
+        contact(1, 0, 90.0),
+        contact(2, 1, 270.0),
+        contact(3, 0, 250.0),
+    ];
+    assert_eq!(class_of(&pinch, 0.0), GraspClass::Pinch);
+    // With the palm: a power grasp, the thumb's abduction deciding between
+    // cylindrical and type-2 coal hammer when C_eff is cylindrical.
+    let palm = [
+        contact(0, 0, 180.0),
+        contact(1, 0, 60.0),
+        contact(2, 0, -30.0),
+    ];
+    assert!(matches!(class_of(&palm, 0.0), GraspClass::Power(_)));
+    assert_eq!(
+        handctl_core::recognition::classify_power(0.528, 60.0).0,
+        PowerGrasp::CoalHammerType2
+    );
 }
 
 #[test]
@@ -205,6 +269,7 @@ fn without_measured_forces_each_finger_pushes_along_the_inward_normal() {
             point: n * 20.0 + Vector3::z() * z,
             normal: n,
             force: None,
+            segment: 0,
         }
     };
     let contacts = [

@@ -31,6 +31,10 @@ pub struct Contact<T: Real> {
     pub normal: Vector3<T>,
     /// The measured force on the object, when known.
     pub force: Option<Vector3<T>>,
+    /// Which segment touches: 0 the fingertip (distal phalanx), 1 the
+    /// middle, 2 the proximal phalanx, or the side of a finger (3); 0 for
+    /// the palm.
+    pub segment: u8,
 }
 
 /// Why a web cannot be analysed.
@@ -54,6 +58,8 @@ pub struct ContactWeb<T: Real> {
     count: usize,
     /// The contact polygon plane's unit normal, when there is a plane.
     pub plane_normal: Option<Vector3<T>>,
+    /// Every contact, as given.
+    contacts: [Option<Contact<T>>; MAX_WEB_CONTACTS],
 }
 
 impl<T: Real> ContactWeb<T> {
@@ -113,11 +119,21 @@ impl<T: Real> ContactWeb<T> {
             }
             count += 1;
         }
+        let mut kept = [None; MAX_WEB_CONTACTS];
+        for (slot, c) in kept.iter_mut().zip(contacts) {
+            *slot = Some(*c);
+        }
         Ok(ContactWeb {
             fingers,
             count,
             plane_normal,
+            contacts: kept,
         })
+    }
+
+    /// The contacts, as given.
+    pub fn contacts(&self) -> impl Iterator<Item = &Contact<T>> {
+        self.contacts.iter().flatten()
     }
 
     /// The real fingers in contact, palm first.
