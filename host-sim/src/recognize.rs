@@ -64,6 +64,100 @@ const FINGERS: [&str; 6] = ["palm", "thumb", "index", "middle", "ring", "little"
 
 /// Loads a contacts file and recognises the grasp.
 pub fn recognize(path: &Path) -> Result<RecognitionReport, ConfigError> {
+    recognize_with_web(path).map(|(report, _)| report)
+}
+
+/// The contact web drawn on its contact polygon's plane: each contact a dot
+/// coloured by its virtual finger in the best configuration, its force an
+/// arrow, the web's edges between consecutive fingers, the notation and
+/// the class as the title.
+pub fn svg(path: &Path) -> Result<String, ConfigError> {
+    use std::fmt::Write as _;
+    let (report, (web, best)) = recognize_with_web(path)?;
+    let normal = web.plane_normal.unwrap_or_else(Vector3::z);
+    let seed = if normal.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = (seed - normal * seed.dot(&normal)).normalize();
+    let v = normal.cross(&u);
+    let contacts: Vec<_> = web.contacts().copied().collect();
+    let project = |p: &Vector3<f64>| (p.dot(&u), -p.dot(&v));
+    let (mut lo_x, mut hi_x, mut lo_y, mut hi_y) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for c in &contacts {
+        let (x, y) = project(&c.point);
+        lo_x = lo_x.min(x);
+        hi_x = hi_x.max(x);
+        lo_y = lo_y.min(y);
+        hi_y = hi_y.max(y);
+    }
+    let size = (hi_x - lo_x).max(hi_y - lo_y).max(1.0);
+    let margin = 0.35 * size;
+    let colours = ["#1f77b4", "#d62728", "#2ca02c"];
+    let mut body = String::new();
+    let position_of = |finger: u8| web.fingers().iter().position(|f| f.id == finger);
+    for (k, c) in contacts.iter().enumerate() {
+        let (x, y) = project(&c.point);
+        let vf = position_of(c.finger)
+            .and_then(|i| best.configuration.block.get(i).copied())
+            .unwrap_or(0);
+        let colour = colours[usize::from(vf) % 3];
+        let force = c.force.unwrap_or(-c.normal.normalize());
+        let (fx, fy) = (force.dot(&u), -force.dot(&v));
+        let scale = 0.25 * size / force.norm().max(1e-9);
+        if let Some(next) = contacts.get(k + 1) {
+            let (nx, ny) = project(&next.point);
+            let _ = writeln!(
+                body,
+                r##"<line x1="{x:.2}" y1="{y:.2}" x2="{nx:.2}" y2="{ny:.2}" stroke="#bbb" stroke-width="{:.2}"/>"##,
+                size * 0.005
+            );
+        }
+        let _ = writeln!(
+            body,
+            r#"<line x1="{x:.2}" y1="{y:.2}" x2="{:.2}" y2="{:.2}" stroke="{colour}" stroke-width="{:.2}"/><circle cx="{x:.2}" cy="{y:.2}" r="{:.2}" fill="{colour}"/><text x="{:.2}" y="{:.2}" font-size="{:.2}">{}</text>"#,
+            x + fx * scale,
+            y + fy * scale,
+            size * 0.01,
+            size * 0.025,
+            x + size * 0.03,
+            y - size * 0.03,
+            size * 0.05,
+            c.finger
+        );
+    }
+    Ok(format!(
+        r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{:.2} {:.2} {:.2} {:.2}" width="480" height="480" font-family="sans-serif">
+<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="white"/>
+<text x="{:.2}" y="{:.2}" font-size="{:.2}">{} C_eff {:.3}: {}</text>
+{body}</svg>
+"##,
+        lo_x - margin,
+        lo_y - margin,
+        size + 2.0 * margin,
+        size + 2.0 * margin,
+        lo_x - margin,
+        lo_y - margin,
+        size + 2.0 * margin,
+        size + 2.0 * margin,
+        lo_x - margin * 0.9,
+        lo_y - margin * 0.7,
+        size * 0.04,
+        report.best.config,
+        report.best.c_eff,
+        report.class
+    ))
+}
+
+type WebAndBest = (ContactWeb<f64>, handctl_core::recognition::Scored<f64>);
+
+fn recognize_with_web(path: &Path) -> Result<(RecognitionReport, WebAndBest), ConfigError> {
     let file: File = config::load_toml(path)?;
     let mut contacts = Vec::new();
     for (k, c) in file.contacts.iter().enumerate() {
@@ -119,15 +213,18 @@ pub fn recognize(path: &Path) -> Result<RecognitionReport, ConfigError> {
         }
     }
     let class = classification.class.name().to_string();
-    Ok(RecognitionReport {
-        name: file.name,
-        best: report(best),
-        runner_up: second.map(report),
-        volar,
-        class,
-        planar: classification.planar,
-        tau,
-    })
+    Ok((
+        RecognitionReport {
+            name: file.name,
+            best: report(best),
+            runner_up: second.map(report),
+            volar,
+            class,
+            planar: classification.planar,
+            tau,
+        },
+        (web, best),
+    ))
 }
 
 impl RecognitionReport {

@@ -169,6 +169,9 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// Draw the contact web and the virtual fingers into this SVG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Print docs/validation.md: the seeds' tables and scenarios recomputed beside the paper's values.
     Validation {
@@ -561,8 +564,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             finish(&report, json, &report.summary(), true)
         }
-        Command::Recognize { file, json } => {
+        Command::Recognize { file, json, plot } => {
             let report = handctl_host_sim::recognize::recognize(&file)?;
+            if let Some(path) = plot {
+                std::fs::write(&path, handctl_host_sim::recognize::svg(&file)?)
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
             finish(&report, json, &report.summary(), true)
         }
         Command::Validation { figures } => {
