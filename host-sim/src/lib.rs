@@ -19,6 +19,7 @@ pub mod plan;
 pub mod plan_run;
 pub mod plot;
 pub mod profile_run;
+pub mod recognition_synth;
 pub mod recognize;
 pub mod replay;
 pub mod scenario;

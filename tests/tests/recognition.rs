@@ -294,3 +294,18 @@ fn without_measured_forces_each_finger_pushes_along_the_inward_normal() {
     let four = [at(2, 0.0, 0.0); 4];
     assert_eq!(ContactWeb::new(&four), Err(WebError::TooManyOnFinger(2)));
 }
+
+/// The target on the synthetic grasps: at least 95 % right for
+/// every power-grasp class (docs/validation.md has the whole matrices).
+#[test]
+fn synthetic_power_grasps_are_recognised() {
+    use handctl_host_sim::recognition_synth::confusion;
+    use handctl_host_sim::wrap_hand::WrapHand;
+    let hand = WrapHand::load(&handctl_tests::repository_root().join("hands/wrap/case-study.toml"))
+        .unwrap();
+    let m = confusion(&hand, 100, 7, 1.0, 5.0);
+    for (k, row) in m.iter().enumerate().take(4) {
+        let total: usize = row.iter().sum();
+        assert!(row[k] * 100 >= 95 * total, "class {k}: {row:?}");
+    }
+}

@@ -11,7 +11,10 @@
 //! * **Projection**: the forces are projected on the contact polygon's
 //!   plane (CPP), the least-squares plane of the contact points (its normal
 //!   the covariance's smallest eigenvector); with fewer than three contacts,
-//!   or collinear ones, the forces are used as they are.
+//!   collinear ones, or a web that is not planar (its out-of-plane spread
+//!   above [`super::taxonomy::PLANAR_SPREAD`] of the largest: the volar
+//!   webs, which the seed notes are spatially non-planar) the forces are
+//!   used as they are.
 
 use super::cohesion::{MAX_CONTACTS, MAX_FINGERS, RealFinger};
 use crate::real::Real;
@@ -176,8 +179,10 @@ fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> Option<Vector3<T>> {
     if v(lo) > v(mid) {
         core::mem::swap(&mut lo, &mut mid);
     }
-    // Collinear: two vanishing spreads.
-    if v(mid) <= T::EPSILON * T::of(1e3) * v(hi).max(T::one()) {
+    // Collinear: two vanishing spreads; not planar: no plane to project on.
+    if v(mid) <= T::EPSILON * T::of(1e3) * v(hi).max(T::one())
+        || v(lo) > T::of(super::taxonomy::PLANAR_SPREAD) * v(hi)
+    {
         return None;
     }
     let normal: Vector3<T> = eigen.eigenvectors.column(lo).into_owned();

@@ -577,6 +577,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             print!("{}", validation::markdown(&root)?);
             let figure = figures.map(|dir| dir.join("tracking-noise.svg"));
             print!("{}", grasp::validation::markdown(&root, figure.as_deref())?);
+            let hand = WrapHand::load(&root.join("hands/wrap/case-study.toml"))?;
+            print!("{}", handctl_host_sim::recognition_synth::markdown(&hand));
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay {
