@@ -250,7 +250,8 @@ impl Checker<'_> {
             | Message::ObjectPosition(_)
             | Message::ObjectOrientation(_)
             | Message::SolvedJoints(_)
-            | Message::PlanResult(_) => {}
+            | Message::PlanResult(_)
+            | Message::GraspClass(_) => {}
             Message::PotSamples(_)
             | Message::ModeCommand(_)
             | Message::ProfileCommand(_)

@@ -56,6 +56,12 @@ fn the_cylinder_rotating_about_z_is_tracked_in_both_cases() {
 fn the_free_cylinder_turns_80_degrees_and_drifts_15_mm() {
     let report = run_inproc(&scenario("free-cylinder.toml")).unwrap();
     assert!((report.rotation_deg - 80.0).abs() < 0.1);
+    // Recognised from the three tracked fingertips: their normals meet on
+    // the axis (seed 004's circle fit).
+    assert_eq!(
+        report.recognised.keys().collect::<Vec<_>>(),
+        ["fingertip-circular"]
+    );
     assert!((report.translation_mm - 15.0).abs() < 0.1);
     check(&report, 1.1);
 }
@@ -64,6 +70,11 @@ fn the_free_cylinder_turns_80_degrees_and_drifts_15_mm() {
 fn the_box_translates_20_mm_while_turning_35_degrees() {
     let report = run_inproc(&scenario("box-translation.toml")).unwrap();
     assert!((report.rotation_deg - 35.0).abs() < 0.1);
+    assert_eq!(
+        report.recognised.keys().collect::<Vec<_>>(),
+        ["fingertip-prismatic"]
+    );
+    assert_eq!(report.recognised.values().sum::<usize>(), report.steps);
     assert!((report.translation_mm - 20.0).abs() < 0.1);
     check(&report, 0.7);
 }

@@ -6,9 +6,10 @@ use handctl_core::e2e::AliveCounter;
 use handctl_core::joint_model::ProfileShape;
 use handctl_core::wire::{
     Decoder, Encoder, Error, Fault, FaultCode, FaultFlags, Field, GraspAction, GraspBox,
-    GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape, JointCommand, Message,
-    MessageKind, Mode, ModeCommand, ObjectOrientation, ObjectPosition, PlanOutcome, PlanRequest,
-    PlanResult, PotSamples, ProfileCommand, SolvedJoints, Status, UnknownSet,
+    GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape,
+    JointCommand, Message, MessageKind, Mode, ModeCommand, ObjectOrientation, ObjectPosition,
+    PlanOutcome, PlanRequest, PlanResult, PotSamples, ProfileCommand, SolvedJoints, Status,
+    UnknownSet,
 };
 use handctl_tests::sealed;
 use proptest::prelude::*;
@@ -141,6 +142,22 @@ fn any_message() -> impl Strategy<Value = Message> {
                 z_decimm: z,
                 inclination_twentieth_deg: i,
             })),
+        (
+            0u8..=8,
+            any::<u16>(),
+            0u16..0x1000,
+            any::<bool>(),
+            any::<bool>()
+        )
+            .prop_map(|(class, c_eff_e4, virtual_fingers, planar, volar)| {
+                Message::GraspClass(GraspClassReport {
+                    class,
+                    c_eff_e4,
+                    virtual_fingers,
+                    planar,
+                    volar,
+                })
+            }),
         (0usize..4, any::<i16>(), any::<i16>(), any::<u16>()).prop_map(|(o, x, a, e)| {
             Message::PlanResult(PlanResult {
                 outcome: [

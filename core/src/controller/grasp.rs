@@ -22,8 +22,8 @@ use crate::grasp::{ObjectShape, guess_initial_grasp, solve_initial_grasp};
 use crate::kinematics::FingerGeometry;
 use crate::solver::LmOptions;
 use crate::wire::{
-    GraspAction, GraspBox, GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape,
-    ObjectOrientation, ObjectPosition, SolvedJoints, UnknownSet, to_i16_units,
+    GraspAction, GraspBox, GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult,
+    GraspShape, ObjectOrientation, ObjectPosition, SolvedJoints, UnknownSet, to_i16_units,
 };
 
 /// The grasp tracker's settings.
@@ -66,6 +66,9 @@ pub struct PoseFrames {
     pub orientation: ObjectOrientation,
     /// The six re-solved joints.
     pub joints: [SolvedJoints; 2],
+    /// The grasp recognised from the tracked fingertip contacts (fresh
+    /// steps only).
+    pub class: Option<GraspClassReport>,
 }
 
 /// What a sample produced.
@@ -249,7 +252,9 @@ impl GraspSession {
                 .unwrap_or(0.0)
         });
         let [s0, s1, s2, s3, s4, s5] = solved.map(|v| to_i16_units(v, CENTIDEG_RAD));
+        let class = recognise(tracker);
         let frames = PoseFrames {
+            class,
             position: ObjectPosition {
                 held: false,
                 position_centimm: [state.position.x, state.position.y, state.position.z]
@@ -282,6 +287,7 @@ impl GraspSession {
     fn held(&mut self) -> GraspEvent {
         match self.last {
             Some(mut frames) => {
+                frames.class = None;
                 frames.position.held = true;
                 frames.orientation.held = true;
                 for j in &mut frames.joints {
@@ -329,6 +335,72 @@ impl GraspSession {
             }
         }
     }
+}
+
+/// The grasp recognised (seed 004) from the three tracked fingertip
+/// contacts: thumb (1), index (2), middle (3), each a fingertip with the
+/// object's normal there.
+fn recognise(tracker: &Tracker<f32>) -> Option<GraspClassReport> {
+    use crate::recognition::{
+        Contact, ContactWeb, GraspClass, PowerGrasp, best_configurations, classify,
+    };
+    let state = tracker.state();
+    let (fingers, surfaces) = tracker.geometry();
+    let mut contacts = [Contact {
+        finger: 0,
+        point: nalgebra::Vector3::zeros(),
+        normal: nalgebra::Vector3::z(),
+        force: None,
+        segment: 0,
+    }; 3];
+    for (i, slot) in contacts.iter_mut().enumerate() {
+        let (finger, surface, c, q) = (
+            fingers.get(i)?,
+            surfaces.get(i)?,
+            state.contacts.get(i)?,
+            state.q.get(i)?,
+        );
+        let (point, _) = finger.contact(*q, c.alpha, c.beta);
+        let (_, normal_b) = surface.at(c.eta, c.zeta);
+        *slot = Contact {
+            finger: i as u8 + 1,
+            point,
+            normal: state.orientation * normal_b,
+            force: None,
+            segment: 0,
+        };
+    }
+    let web = ContactWeb::new(&contacts).ok()?;
+    let (best, _) = best_configurations(web.fingers())?;
+    let classification = classify(&web, best.c_eff, 0.0);
+    let code = match classification.class {
+        GraspClass::Power(PowerGrasp::Cylindrical) => 1,
+        GraspClass::Power(PowerGrasp::CoalHammerType1) => 2,
+        GraspClass::Power(PowerGrasp::CoalHammerType2) => 3,
+        GraspClass::Power(PowerGrasp::Spherical) => 4,
+        GraspClass::FingertipCircular => 5,
+        GraspClass::FingertipPrismatic => 6,
+        GraspClass::LateralPinch => 7,
+        GraspClass::Pinch => 8,
+    };
+    let mut virtual_fingers = 0x0FFFu16;
+    for (k, finger) in web.fingers().iter().enumerate() {
+        let block = u16::from(best.configuration.block.get(k).copied().unwrap_or(3) & 3);
+        let shift = 2 * u32::from(finger.id.min(5));
+        virtual_fingers = (virtual_fingers & !(3 << shift)) | (block << shift);
+    }
+    let c_eff = best.c_eff * 10_000.0 + 0.5;
+    Some(GraspClassReport {
+        class: code,
+        c_eff_e4: if c_eff.is_finite() && c_eff > 0.0 {
+            c_eff as u16
+        } else {
+            0
+        },
+        virtual_fingers,
+        planar: classification.planar,
+        volar: web.volar(),
+    })
 }
 
 /// The answer to a command the controller cannot carry out.

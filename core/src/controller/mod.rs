@@ -334,7 +334,8 @@ impl Controller {
                 | Message::ObjectPosition(_)
                 | Message::ObjectOrientation(_)
                 | Message::SolvedJoints(_)
-                | Message::PlanResult(_) => {
+                | Message::PlanResult(_)
+                | Message::GraspClass(_) => {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 }
             },
@@ -760,6 +761,9 @@ impl Controller {
         self.send(&frames.orientation.into(), outbox);
         for joints in frames.joints {
             self.send(&joints.into(), outbox);
+        }
+        if let Some(class) = frames.class {
+            self.send(&class.into(), outbox);
         }
     }
 

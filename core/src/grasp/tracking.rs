@@ -622,6 +622,11 @@ impl<T: Real> Tracker<T> {
         &self.state
     }
 
+    /// The fingers and the surfaces under them.
+    pub fn geometry(&self) -> (&[FingerGeometry<T>; 3], &[Surface<T>; 3]) {
+        (&self.fingers, &self.surfaces)
+    }
+
     /// One step with new joint readings.
     pub fn step(&mut self, readings: [[T; 4]; 3]) -> TrackOutcome<T> {
         let finite = readings.iter().flatten().all(|v| v.is_finite());

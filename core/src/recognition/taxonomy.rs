@@ -79,16 +79,8 @@ fn spread<T: Real>(points: &[Vector3<T>]) -> Option<([T; 3], Matrix3<T>, Vector3
         let d = p - centroid;
         covariance += d * d.transpose();
     }
-    let eigen = nalgebra::SymmetricEigen::new(covariance / n);
-    let mut order = [0usize, 1, 2];
-    let value = |i: usize| eigen.eigenvalues.get(i).copied().unwrap_or_else(T::zero);
-    order.sort_unstable_by(|&a, &b| {
-        value(a)
-            .partial_cmp(&value(b))
-            .unwrap_or(core::cmp::Ordering::Equal)
-    });
-    let values = order.map(value);
-    let vectors = Matrix3::from_columns(&order.map(|i| eigen.eigenvectors.column(i).into_owned()));
+    let (values, vectors) = crate::solver::symmetric_eigen3(&(covariance / n));
+    let values = [values.x, values.y, values.z];
     Some((values, vectors, centroid))
 }
 
@@ -116,18 +108,10 @@ fn fits<T: Real>(contacts: &[(Vector3<T>, Vector3<T>)]) -> [T; 2] {
         b += projector * p;
         normals += n * n.transpose();
     }
-    let largest = nalgebra::SymmetricEigen::new(normals)
-        .eigenvalues
-        .iter()
-        .copied()
-        .fold(T::zero(), |m, v| if v > m { v } else { m });
+    let largest = crate::solver::symmetric_eigen3(&normals).0.z;
     let line = (T::one() - largest / count).max(T::zero());
     // Parallel lines: a singular (or nearly) system.
-    let conditioning = nalgebra::SymmetricEigen::new(a).eigenvalues;
-    let lo = conditioning
-        .iter()
-        .copied()
-        .fold(T::one() / T::zero(), |m, v| if v < m { v } else { m });
+    let lo = crate::solver::symmetric_eigen3(&a).0.x;
     let circle = match crate::solver::solve_linear(a, b) {
         Some(centre) if lo > T::of(1e-3) * count => {
             let mut sum = T::zero();

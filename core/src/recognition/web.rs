@@ -166,25 +166,15 @@ fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> Option<Vector3<T>> {
         let d = c.point - centroid;
         covariance += d * d.transpose();
     }
-    let eigen = nalgebra::SymmetricEigen::new(covariance);
-    let values = eigen.eigenvalues;
-    let (mut lo, mut mid, mut hi) = (0usize, 1usize, 2usize);
+    let (values, vectors) = crate::solver::symmetric_eigen3(&covariance);
     let v = |i: usize| values.get(i).copied().unwrap_or_else(T::zero);
-    if v(lo) > v(mid) {
-        core::mem::swap(&mut lo, &mut mid);
-    }
-    if v(mid) > v(hi) {
-        core::mem::swap(&mut mid, &mut hi);
-    }
-    if v(lo) > v(mid) {
-        core::mem::swap(&mut lo, &mut mid);
-    }
+    let (lo, mid, hi) = (0usize, 1usize, 2usize);
     // Collinear: two vanishing spreads; not planar: no plane to project on.
     if v(mid) <= T::EPSILON * T::of(1e3) * v(hi).max(T::one())
         || v(lo) > T::of(super::taxonomy::PLANAR_SPREAD) * v(hi)
     {
         return None;
     }
-    let normal: Vector3<T> = eigen.eigenvectors.column(lo).into_owned();
+    let normal: Vector3<T> = vectors.column(lo).into_owned();
     normal.try_normalize(T::EPSILON)
 }

@@ -4,10 +4,12 @@
 //!   unknowns (`M >= N`), with a finite-difference Jacobian.
 //! * [`nelder_mead`]: derivative-free simplex minimisation (`fminsearch`).
 
+pub mod eigen3;
 pub mod levenberg_marquardt;
 pub mod linear;
 pub mod nelder_mead;
 
+pub use eigen3::symmetric_eigen3;
 pub use levenberg_marquardt::{
     LmOptions, LmReport, SolveError, central_differences, difference_step, solve,
     solve_with_jacobian,

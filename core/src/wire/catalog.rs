@@ -52,11 +52,13 @@ pub enum MessageKind {
     PlanRequest,
     /// The plan's outcome, `0x340`.
     PlanResult,
+    /// The recognised grasp, `0x350`.
+    GraspClass,
 }
 
 impl MessageKind {
     /// Number of message kinds (counting each group and finger).
-    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS + 10;
+    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS + 11;
 
     /// Every kind, in [`MessageKind::index`] order.
     pub const ALL: [MessageKind; Self::COUNT] = [
@@ -84,6 +86,7 @@ impl MessageKind {
         MessageKind::SolvedJoints(1),
         MessageKind::PlanRequest,
         MessageKind::PlanResult,
+        MessageKind::GraspClass,
     ];
 
     /// The kind sent on standard identifier `id`, if any.
@@ -106,6 +109,7 @@ impl MessageKind {
             0x332..=0x333 => Some(MessageKind::SolvedJoints((id - 0x332) as u8)),
             0x0A6 => Some(MessageKind::PlanRequest),
             0x340 => Some(MessageKind::PlanResult),
+            0x350 => Some(MessageKind::GraspClass),
             _ => None,
         }
     }
@@ -130,6 +134,7 @@ impl MessageKind {
             MessageKind::SolvedJoints(half) => 0x332 + (half % 2) as u16,
             MessageKind::PlanRequest => 0x0A6,
             MessageKind::PlanResult => 0x340,
+            MessageKind::GraspClass => 0x350,
         }
     }
 
@@ -162,6 +167,7 @@ impl MessageKind {
             MessageKind::SolvedJoints(half) => 0x32 + half % 2,
             MessageKind::PlanRequest => 0x0B,
             MessageKind::PlanResult => 0x40,
+            MessageKind::GraspClass => 0x50,
         };
         u16::from_le_bytes([low, DATA_ID_HIGH_BYTE])
     }
@@ -186,6 +192,7 @@ impl MessageKind {
             MessageKind::SolvedJoints(half) => 20 + (half % 2) as usize,
             MessageKind::PlanRequest => 22,
             MessageKind::PlanResult => 23,
+            MessageKind::GraspClass => 24,
         }
     }
 
@@ -208,7 +215,8 @@ impl MessageKind {
             | MessageKind::ObjectPosition
             | MessageKind::ObjectOrientation
             | MessageKind::SolvedJoints(_)
-            | MessageKind::PlanResult => Direction::FromController,
+            | MessageKind::PlanResult
+            | MessageKind::GraspClass => Direction::FromController,
         }
     }
 

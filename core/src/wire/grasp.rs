@@ -418,3 +418,75 @@ impl SolvedJoints {
         MessageKind::SolvedJoints(self.half % 2)
     }
 }
+
+/// The recognised grasp (seed 004) while the tracker runs, after each
+/// step's pose frames.
+///
+/// Layout: byte 1 bits 4-7 class (0 none, 1 cylindrical power, 2 type-1
+/// coal hammer, 3 type-2 coal hammer, 4 spherical power, 5 fingertip
+/// circular, 6 fingertip prismatic, 7 lateral pinch, 8 pinch); bytes 2-3
+/// `C_eff`, u16 LE in 1e-4; bytes 4-5 the virtual finger of each real
+/// finger, 2 bits each from bit 0 (palm, thumb, index, middle, ring,
+/// little; 3 = not in contact), u16 LE, bits 12-15 zero; byte 6 bit 0
+/// planar web, bit 1 volar; byte 7 reserved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GraspClassReport {
+    /// The class code.
+    pub class: u8,
+    /// `C_eff`, 1e-4.
+    pub c_eff_e4: u16,
+    /// Virtual finger per real finger, 2 bits each.
+    pub virtual_fingers: u16,
+    /// The web is planar.
+    pub planar: bool,
+    /// The palm touches.
+    pub volar: bool,
+}
+
+impl GraspClassReport {
+    pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
+        let id = MessageKind::GraspClass.can_id();
+        let class = payload.flags();
+        if class > 8 {
+            return Err(Error::OutOfRange {
+                id,
+                field: Field::Shape,
+                raw: i32::from(class),
+            });
+        }
+        let [c0, c1, v0, v1, flags, reserved] = payload.signals();
+        let virtual_fingers = u16::from_le_bytes([v0, v1]);
+        if virtual_fingers & 0xF000 != 0 {
+            return Err(Error::ReservedBits { id, byte: 5 });
+        }
+        if flags & !0b11 != 0 {
+            return Err(Error::ReservedBits { id, byte: 6 });
+        }
+        if reserved != 0 {
+            return Err(Error::ReservedBits { id, byte: 7 });
+        }
+        Ok(GraspClassReport {
+            class,
+            c_eff_e4: u16::from_le_bytes([c0, c1]),
+            virtual_fingers,
+            planar: flags & 1 != 0,
+            volar: flags & 2 != 0,
+        })
+    }
+
+    pub(super) fn emit(&self) -> E2ePayload {
+        let [c0, c1] = self.c_eff_e4.to_le_bytes();
+        let [v0, v1] = (self.virtual_fingers & 0x0FFF).to_le_bytes();
+        E2ePayload::with_signals(
+            self.class.min(8),
+            [
+                c0,
+                c1,
+                v0,
+                v1,
+                u8::from(self.planar) | u8::from(self.volar) << 1,
+                0,
+            ],
+        )
+    }
+}

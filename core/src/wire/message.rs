@@ -1,9 +1,10 @@
 //! Any handctl message: stateless `parse` and `emit`.
 
 use super::{
-    CalibrationCommand, CalibrationResult, E2ePayload, Error, Fault, GraspBox, GraspCommand,
-    GraspHeights, GraspResult, JointCommand, MessageKind, ModeCommand, ObjectOrientation,
-    ObjectPosition, PlanRequest, PlanResult, PotSamples, ProfileCommand, SolvedJoints, Status,
+    CalibrationCommand, CalibrationResult, E2ePayload, Error, Fault, GraspBox, GraspClassReport,
+    GraspCommand, GraspHeights, GraspResult, JointCommand, MessageKind, ModeCommand,
+    ObjectOrientation, ObjectPosition, PlanRequest, PlanResult, PotSamples, ProfileCommand,
+    SolvedJoints, Status,
 };
 use crate::CanFrame;
 use crate::e2e::AliveCounter;
@@ -45,6 +46,8 @@ pub enum Message {
     PlanRequest(PlanRequest),
     /// See [`PlanResult`].
     PlanResult(PlanResult),
+    /// See [`GraspClassReport`].
+    GraspClass(GraspClassReport),
 }
 
 impl Message {
@@ -68,6 +71,7 @@ impl Message {
             Message::SolvedJoints(m) => m.kind(),
             Message::PlanRequest(_) => MessageKind::PlanRequest,
             Message::PlanResult(_) => MessageKind::PlanResult,
+            Message::GraspClass(_) => MessageKind::GraspClass,
         }
     }
 
@@ -118,6 +122,7 @@ impl Message {
             }
             MessageKind::PlanRequest => Message::PlanRequest(PlanRequest::parse(&payload)?),
             MessageKind::PlanResult => Message::PlanResult(PlanResult::parse(&payload)?),
+            MessageKind::GraspClass => Message::GraspClass(GraspClassReport::parse(&payload)?),
         };
         Ok((message, payload.counter()))
     }
@@ -142,6 +147,7 @@ impl Message {
             Message::SolvedJoints(m) => m.emit(),
             Message::PlanRequest(m) => m.emit(),
             Message::PlanResult(m) => m.emit(),
+            Message::GraspClass(m) => m.emit(),
         };
         payload.seal(self.kind(), counter)
     }
@@ -230,5 +236,10 @@ impl From<PlanRequest> for Message {
 impl From<PlanResult> for Message {
     fn from(m: PlanResult) -> Self {
         Message::PlanResult(m)
+    }
+}
+impl From<GraspClassReport> for Message {
+    fn from(m: GraspClassReport) -> Self {
+        Message::GraspClass(m)
     }
 }

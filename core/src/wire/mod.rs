@@ -37,8 +37,8 @@ pub use error::{Error, ErrorKind, Field};
 pub use fault::{Fault, FaultCode, FaultFlags};
 pub(crate) use grasp::to_i16_units;
 pub use grasp::{
-    GraspAction, GraspBox, GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape,
-    ObjectOrientation, ObjectPosition, POSE_HELD, SolvedJoints, UnknownSet,
+    GraspAction, GraspBox, GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult,
+    GraspShape, ObjectOrientation, ObjectPosition, POSE_HELD, SolvedJoints, UnknownSet,
 };
 pub use joint::{JOINT_ANGLE_LIMIT_DECIDEGREES, JointCommand};
 pub use message::Message;

@@ -124,6 +124,9 @@ pub struct GraspReport {
     pub translation_mm: f64,
     /// Faults the controller reported, by name.
     pub faults: Vec<String>,
+    /// How often the controller recognised each grasp class (seed 004)
+    /// from the tracked fingertips, by class code name.
+    pub recognised: std::collections::BTreeMap<String, usize>,
     /// Every target met.
     pub passed: bool,
     /// What missed, in words.
@@ -170,6 +173,14 @@ impl GraspReport {
         out += &format!("re-solved      worst {:.3} deg\n", self.worst_joints_deg);
         if !self.faults.is_empty() {
             out += &format!("faults         {}\n", self.faults.join(", "));
+        }
+        if !self.recognised.is_empty() {
+            let classes: Vec<String> = self
+                .recognised
+                .iter()
+                .map(|(k, v)| format!("{k} x{v}"))
+                .collect();
+            out += &format!("recognised     {}\n", classes.join(", "));
         }
         out += &format!("wall time      {:.2} s\n", self.wall_s);
         out += &format!(
@@ -268,6 +279,7 @@ struct Answer {
     position: Option<handctl_core::wire::ObjectPosition>,
     orientation: Option<handctl_core::wire::ObjectOrientation>,
     solved: [Option<handctl_core::wire::SolvedJoints>; 2],
+    class: Option<handctl_core::wire::GraspClassReport>,
     calibrated: usize,
     joint_commands: usize,
 }
@@ -303,8 +315,11 @@ impl Session<'_> {
         let wait = self.target.response_timeout().max(Duration::from_millis(1));
         let deadline = std::time::Instant::now() + wait * 5;
         loop {
-            let done = answer.joint_commands >= 4
-                && (!want_pose || answer.solved[1].is_some() || answer.grasp.is_some());
+            // A fresh pose ends with its GraspClass frame, a held one with
+            // its second SolvedJoints frame.
+            let pose_done = answer.solved[1].is_some_and(|j| j.held || answer.class.is_some());
+            let done =
+                answer.joint_commands >= 4 && (!want_pose || pose_done || answer.grasp.is_some());
             if done {
                 break;
             }
@@ -338,6 +353,7 @@ impl Session<'_> {
                     }
                 }
                 Message::CalibrationResult(_) => answer.calibrated += 1,
+                Message::GraspClass(c) => answer.class = Some(c),
                 Message::Fault(f) => {
                     let name = f.code.name().to_string();
                     if !self.faults.contains(&name) {
@@ -526,6 +542,12 @@ pub fn run(
             held: p.held,
         };
         report.held_steps += usize::from(p.held);
+        if let Some(c) = answer.class {
+            *report
+                .recognised
+                .entry(class_name(c.class).to_string())
+                .or_default() += 1;
+        }
         report.worst_position_mm = report.worst_position_mm.max(error.position_mm);
         report.worst_orientation_deg = report.worst_orientation_deg.max(error.orientation_deg);
         report.worst_joints_deg = report.worst_joints_deg.max(error.joints_deg);
@@ -601,6 +623,21 @@ pub fn run(
     report.misses = misses;
     report.wall_s = wall.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// The name of a `GraspClass` frame's class code.
+pub fn class_name(code: u8) -> &'static str {
+    match code {
+        1 => "cylindrical-power",
+        2 => "coal-hammer-type-1",
+        3 => "coal-hammer-type-2",
+        4 => "spherical-power",
+        5 => "fingertip-circular",
+        6 => "fingertip-prismatic",
+        7 => "lateral-pinch",
+        8 => "pinch",
+        _ => "none",
+    }
 }
 
 /// Builds the truth and runs.
