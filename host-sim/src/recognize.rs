@@ -58,9 +58,51 @@ pub struct RecognitionReport {
     pub planar: bool,
     /// The discrimination functions (volar grasps).
     pub tau: BTreeMap<&'static str, f64>,
+    /// The oppositions between the best configuration's virtual fingers
+    /// (section 2.4): `palm` when one side holds the palm, `side` for the
+    /// thumb against the side of a finger, `pad` otherwise, e.g.
+    /// `pad: (1) vs (23)`.
+    pub oppositions: Vec<String>,
 }
 
 const FINGERS: [&str; 6] = ["palm", "thumb", "index", "middle", "ring", "little"];
+
+/// Every pair of virtual fingers of `best`, named by the kind of
+/// opposition between them.
+fn oppositions(
+    web: &ContactWeb<f64>,
+    best: &handctl_core::recognition::Scored<f64>,
+) -> Vec<String> {
+    let configuration = &best.configuration;
+    let n = usize::from(configuration.fingers);
+    let members = |v: u8| -> Vec<u8> {
+        (0..n)
+            .filter(|&k| configuration.block[k] == v)
+            .map(|k| configuration.ids[k])
+            .collect()
+    };
+    let side_of = |ids: &[u8]| {
+        web.contacts()
+            .any(|c| ids.contains(&c.finger) && c.finger >= 2 && c.segment == 3)
+    };
+    let name = |ids: &[u8]| format!("({})", ids.iter().map(u8::to_string).collect::<String>());
+    let vfs = configuration.virtual_fingers();
+    let mut out = Vec::new();
+    for a in 0..vfs {
+        for b in (a + 1)..vfs {
+            let (ma, mb) = (members(a), members(b));
+            let kind = if ma.contains(&0) || mb.contains(&0) {
+                "palm"
+            } else if (ma.contains(&1) && side_of(&mb)) || (mb.contains(&1) && side_of(&ma)) {
+                "side"
+            } else {
+                "pad"
+            };
+            out.push(format!("{kind}: {} vs {}", name(&ma), name(&mb)));
+        }
+    }
+    out
+}
 
 /// Loads a contacts file and recognises the grasp.
 pub fn recognize(path: &Path) -> Result<RecognitionReport, ConfigError> {
@@ -213,6 +255,7 @@ fn recognize_with_web(path: &Path) -> Result<(RecognitionReport, WebAndBest), Co
         }
     }
     let class = classification.class.name().to_string();
+    let oppositions = oppositions(&web, &best);
     Ok((
         RecognitionReport {
             name: file.name,
@@ -222,6 +265,7 @@ fn recognize_with_web(path: &Path) -> Result<(RecognitionReport, WebAndBest), Co
             class,
             planar: classification.planar,
             tau,
+            oppositions,
         },
         (web, best),
     ))
@@ -236,6 +280,9 @@ impl RecognitionReport {
         );
         if let Some(r) = &self.runner_up {
             out += &format!("runner-up      {} C_eff = {:.3}\n", r.config, r.c_eff);
+        }
+        if !self.oppositions.is_empty() {
+            out += &format!("oppositions    {}\n", self.oppositions.join(", "));
         }
         out += &format!("class          {}", self.class);
         if !self.tau.is_empty() {

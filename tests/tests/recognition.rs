@@ -186,6 +186,12 @@ fn the_shipped_example_files_give_the_seeds_figures() {
             assert_eq!(round3(r.runner_up.unwrap().c_eff), v);
         }
         assert!(!r.volar);
+        assert!(
+            r.oppositions.iter().all(|o| o.starts_with("pad: ")),
+            "{:?}",
+            r.oppositions
+        );
+        assert!(r.oppositions[0].starts_with("pad: (1) vs"));
         // Fingertips against parallel faces (example 1) or nearly so.
         assert!(r.class.starts_with("fingertip"), "{file}: {}", r.class);
     }
