@@ -197,23 +197,29 @@ fn the_shipped_example_files_give_the_seeds_figures() {
     }
 }
 
+/// A contact on a cylinder of radius 20 mm about z, at `angle_deg` and
+/// height `z`, the object's normal radial.
+fn radial(
+    finger: u8,
+    segment: u8,
+    angle_deg: f64,
+    z: f64,
+) -> handctl_core::recognition::Contact<f64> {
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let n = Vector3::new(c, s, 0.0);
+    handctl_core::recognition::Contact {
+        finger,
+        point: n * 20.0 + Vector3::z() * z,
+        normal: n,
+        force: None,
+        segment,
+    }
+}
+
 #[test]
 fn the_taxonomy_tells_the_branches_apart() {
     use handctl_core::recognition::{Contact, ContactWeb, GraspClass, PowerGrasp, classify};
-    let contact = |finger: u8, segment: u8, angle_deg: f64| {
-        let n = Vector3::new(
-            angle_deg.to_radians().cos(),
-            angle_deg.to_radians().sin(),
-            0.0,
-        );
-        Contact {
-            finger,
-            point: n * 20.0,
-            normal: n,
-            force: None,
-            segment,
-        }
-    };
+    let contact = |finger: u8, segment: u8, angle_deg: f64| radial(finger, segment, angle_deg, 0.0);
     let class_of = |contacts: &[Contact<f64>], thumb: f64| {
         let web = ContactWeb::new(contacts).unwrap();
         let (best, _) = best_configurations(web.fingers()).unwrap();
@@ -261,23 +267,10 @@ fn the_taxonomy_tells_the_branches_apart() {
 
 #[test]
 fn without_measured_forces_each_finger_pushes_along_the_inward_normal() {
-    use handctl_core::recognition::{Contact, ContactWeb, WebError};
+    use handctl_core::recognition::{ContactWeb, WebError};
     // A cylinder about z held by the palm, the thumb and two fingers: each
     // finger's total force 1, split over its contacts, along -normal.
-    let at = |finger: u8, angle_deg: f64, z: f64| {
-        let n = Vector3::new(
-            angle_deg.to_radians().cos(),
-            angle_deg.to_radians().sin(),
-            0.0,
-        );
-        Contact {
-            finger,
-            point: n * 20.0 + Vector3::z() * z,
-            normal: n,
-            force: None,
-            segment: 0,
-        }
-    };
+    let at = |finger: u8, angle_deg: f64, z: f64| radial(finger, 0, angle_deg, z);
     let contacts = [
         at(0, 180.0, 0.0),
         at(1, 60.0, 5.0),
