@@ -14,14 +14,13 @@
 
 use nalgebra::Vector3;
 
-/// Centre and radius of the circle through three points.
+/// Centre and radius of the circle through three points (infinite when
+/// they are collinear).
 fn circumcircle(a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>) -> (Vector3<f64>, f64) {
-    let (u, v) = (b - a, c - a);
-    let w = u.cross(&v);
-    let centre = a
-        + (w.cross(&u) * v.norm_squared() + v.cross(&w) * u.norm_squared())
-            / (2.0 * w.norm_squared());
-    (centre, (a - centre).norm())
+    match handctl_core::grasp::circumcentre([a, b, c]) {
+        Some((centre, _)) => (centre, (a - centre).norm()),
+        None => (a, f64::INFINITY),
+    }
 }
 
 fn main() {

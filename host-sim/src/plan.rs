@@ -397,17 +397,10 @@ pub fn svg(file: &PlanFile, plan: &GraspPlan<f64>) -> String {
     let hand = &file.hand;
     let object = &file.object;
     let posture = &plan.posture;
-    let (sa, ca) = posture.alpha.sin_cos();
-    let (sb, cb) = object.inclination.sin_cos();
-    let u = [ca, sa];
-    let d = [-sb, cb];
-    let u_d = u[0] * d[0] + u[1] * d[1];
-    let e1 = {
-        let v = [u[0] - d[0] * u_d, u[1] - d[1] * u_d];
-        let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
-        [v[0] / n, v[1] / n]
+    let Some(section_map) = handctl_core::planner::posture::SectionMap::new(object, posture.alpha)
+    else {
+        return String::new();
     };
-    let shrink = ((-sa) * d[0] + ca * d[1]).abs();
     // Section coordinates relative to the object's centre, drawn with the
     // object at (x_o, z_o) and z down the page reversed (palm at the top).
     let to_view = |p: [f64; 2]| (object.x + p[0], object.z + p[1]);
@@ -422,9 +415,8 @@ pub fn svg(file: &PlanFile, plan: &GraspPlan<f64>) -> String {
     let colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
     for (i, (finger, path)) in posture.fingers.iter().zip(&plan.paths).enumerate() {
         let colour = colours[i % 4];
-        let rel = [finger.mcp[0] - object.x, finger.mcp[1]];
-        let origin = [rel[0] * e1[0] + rel[1] * e1[1], -object.z];
-        let map = |s: f64, h: f64| to_view([origin[0] + shrink * s, origin[1] + h]);
+        let section = section_map.finger(object, finger.mcp);
+        let map = |s: f64, h: f64| to_view(section.point(s, h));
         let joints =
             handctl_core::planner::posture::chain(hand.links, finger.angles[0], finger.angles[1]);
         let points: Vec<String> = joints

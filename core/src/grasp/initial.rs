@@ -258,7 +258,7 @@ pub fn solve_initial_grasp<T: Real>(
 
 /// The circumcentre of three points and the unit normal of their plane
 /// (`None` when they are collinear).
-fn circumcentre<T: Real>(p: [Vector3<T>; 3]) -> Option<(Vector3<T>, Vector3<T>)> {
+pub fn circumcentre<T: Real>(p: [Vector3<T>; 3]) -> Option<(Vector3<T>, Vector3<T>)> {
     let [a, b, c] = p;
     let (u, v) = (b - a, c - a);
     let w = u.cross(&v);

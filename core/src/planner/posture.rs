@@ -152,9 +152,54 @@ pub enum PostureError {
     NotFinite,
 }
 
-/// A point of a finger's plane and how the plane maps onto the section.
-#[derive(Clone, Copy, Debug)]
-struct Section<T> {
+/// How the fingers' planes of a hand turned by `alpha` map onto the plane
+/// perpendicular to the object's axis (eq. 6, 7): `e1`, the unit projection
+/// of the along-finger direction `u` there, and `c = |n_p . n_o|`, how much
+/// the along-finger components shrink.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SectionMap<T> {
+    e1: [T; 2],
+    shrink: T,
+}
+
+impl<T: Real> SectionMap<T> {
+    /// The map for `object` and hand inclination `alpha`; `None` when the
+    /// fingers run along the axis (nothing of them shows in the section).
+    pub fn new(object: &Cylinder<T>, alpha: T) -> Option<Self> {
+        let (sa, ca) = alpha.sin_cos();
+        let (sb, cb) = object.inclination.sin_cos();
+        // u = R_z(alpha) x, n_o = R_z(alpha) y, d = (-sin beta, cos beta, 0).
+        let u = [ca, sa];
+        let n_o = [-sa, ca];
+        let d = [-sb, cb];
+        let shrink = n_o[0] * d[0] + n_o[1] * d[1];
+        let u_d = u[0] * d[0] + u[1] * d[1];
+        let e1 = [u[0] - d[0] * u_d, u[1] - d[1] * u_d];
+        let e1_norm = (e1[0] * e1[0] + e1[1] * e1[1]).sqrt();
+        if e1_norm <= T::of(1e-6) {
+            return None;
+        }
+        Some(SectionMap {
+            e1: [e1[0] / e1_norm, e1[1] / e1_norm],
+            shrink: if shrink < T::zero() { -shrink } else { shrink },
+        })
+    }
+
+    /// The section of the finger whose MCP is at `mcp` (CMC frame).
+    pub fn finger(&self, object: &Cylinder<T>, mcp: [T; 3]) -> Section<T> {
+        let [x, y, _] = mcp;
+        let rel = [x - object.x, y];
+        Section {
+            origin: [rel[0] * self.e1[0] + rel[1] * self.e1[1], -object.z],
+            shrink: self.shrink,
+        }
+    }
+}
+
+/// One finger's plane seen in the section: points `(s, h)` of the finger's
+/// plane (MCP at the origin) relative to the object's centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Section<T> {
     /// The MCP relative to the section's centre, in the perpendicular plane.
     origin: [T; 2],
     /// `c = cos(alpha - beta)`: how much the along-finger direction shrinks.
@@ -162,12 +207,14 @@ struct Section<T> {
 }
 
 impl<T: Real> Section<T> {
-    fn point(&self, s: T, h: T) -> [T; 2] {
+    /// Where `(s, h)` lands, relative to the section's centre.
+    pub fn point(&self, s: T, h: T) -> [T; 2] {
         let [x0, z0] = self.origin;
         [x0 + self.shrink * s, z0 + h]
     }
 
-    fn distance(&self, s: T, h: T) -> T {
+    /// Its distance from the axis.
+    pub fn distance(&self, s: T, h: T) -> T {
         let [x, z] = self.point(s, h);
         (x * x + z * z).sqrt()
     }
@@ -282,21 +329,10 @@ pub fn posture<T: Real>(
     if !(x.is_finite() && alpha.is_finite()) {
         return Err(PostureError::NotFinite);
     }
+    let map = SectionMap::new(object, alpha).ok_or(PostureError::NotFinite)?;
     let (sa, ca) = alpha.sin_cos();
-    let (sb, cb) = object.inclination.sin_cos();
-    // u = R_z(alpha) x, n_o = R_z(alpha) y, d = (-sin beta, cos beta, 0).
     let u = [ca, sa];
     let n_o = [-sa, ca];
-    let d = [-sb, cb];
-    let shrink = n_o[0] * d[0] + n_o[1] * d[1];
-    // e1: u's projection onto the perpendicular plane, normalised.
-    let u_d = u[0] * d[0] + u[1] * d[1];
-    let e1 = [u[0] - d[0] * u_d, u[1] - d[1] * u_d];
-    let e1_norm = (e1[0] * e1[0] + e1[1] * e1[1]).sqrt();
-    if e1_norm <= T::of(1e-6) {
-        return Err(PostureError::NotFinite);
-    }
-    let e1 = [e1[0] / e1_norm, e1[1] / e1_norm];
     let r = object.radius;
     let [t0, t1, t2, t3] = hand.thickness;
     let blank = FingerPosture {
@@ -319,11 +355,7 @@ pub fn posture<T: Real>(
             along * u[1] + across * n_o[1],
             T::zero(),
         ];
-        let rel = [mcp[0] - object.x, mcp[1]];
-        let section = Section {
-            origin: [rel[0] * e1[0] + rel[1] * e1[1], -object.z],
-            shrink: if shrink < T::zero() { -shrink } else { shrink },
-        };
+        let section = map.finger(object, mcp);
         let penetrates = |joint: u8| PostureError::Penetrates {
             finger: i as u8,
             joint,

@@ -24,6 +24,7 @@
 //! fully flexed finger reaches, farther than the open one, or needing an
 //! MCP angle outside its limit is [`IkError`].
 
+use crate::joint_model::ProfileShape;
 use crate::real::Real;
 
 /// Why a fingertip point has no posture.
@@ -145,12 +146,6 @@ impl<T: Real> Spiral<T> {
     }
 }
 
-/// Minimum-jerk progress `10 s^3 - 15 s^4 + 6 s^5` of `s` in [0, 1].
-pub fn minimum_jerk<T: Real>(s: T) -> T {
-    let s = s.clamp(T::zero(), T::one());
-    s * s * s * (T::of(10.0) + s * (T::of(-15.0) + T::of(6.0) * s))
-}
-
 /// A finger's path from the open hand to `end` (joint angles).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FingerPath<T> {
@@ -181,7 +176,7 @@ impl<T: Real> FingerPath<T> {
     /// Joint angles at time `t` of a motion lasting `duration` (same unit).
     pub fn at(&self, t: T, duration: T) -> Result<[T; 3], IkError> {
         let progress = if duration > T::zero() {
-            minimum_jerk(t / duration)
+            ProfileShape::MinimumJerk.progress(t / duration)
         } else {
             T::one()
         };

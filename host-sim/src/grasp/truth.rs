@@ -4,10 +4,11 @@
 //! step, [`handctl_core::grasp::tracking::follow`]).
 
 use super::scenario::{GraspScenario, Object};
-use handctl_core::grasp::ObjectShape;
 use handctl_core::grasp::tracking::{
     Contact, Surface, TRACKING_OPTIONS, TrackState, follow, orthonormalise, rotation,
 };
+use handctl_core::grasp::{ObjectShape, circumcentre};
+use handctl_core::joint_model::ProfileShape;
 use handctl_core::kinematics::FingerGeometry;
 use handctl_core::solver::{LmOptions, solve};
 use nalgebra::{Matrix3, SVector, Vector3};
@@ -137,12 +138,6 @@ pub fn place(
     Some(([x[0], x[1], x[2], x[3]], (x[4], x[5]), report.residual))
 }
 
-/// Minimum-jerk progress `10 s^3 - 15 s^4 + 6 s^5` of `s` in [0, 1].
-pub fn minimum_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
-}
-
 /// The object's frame and the contacts at the start.
 struct Placement {
     position: Vector3<f64>,
@@ -176,15 +171,7 @@ fn placement(
     match scenario.object {
         Object::Cylinder { radius } | Object::Sphere { radius } => {
             // The circumcentre of the tips seen along the axis.
-            let [a, b, c] = tips.map(flat);
-            let (u, v) = (b - a, c - a);
-            let w = u.cross(&v);
-            if w.norm_squared() < 1e-9 {
-                return Err(TruthError::Degenerate);
-            }
-            let centre_flat = a
-                + (w.cross(&u) * v.norm_squared() + v.cross(&w) * u.norm_squared())
-                    / (2.0 * w.norm_squared());
+            let (centre_flat, _) = circumcentre(tips.map(flat)).ok_or(TruthError::Degenerate)?;
             let mean_height = tips.iter().map(|t| t.dot(&z)).sum::<f64>() / 3.0;
             let centre = centre_flat + z * mean_height + offset;
             let x = flat(tips[0] - centre)
@@ -337,7 +324,7 @@ pub fn ground_truth(scenario: &GraspScenario) -> Result<Truth, TruthError> {
     let mut progress = 0.0;
     for k in 0..scenario.samples() {
         let t_s = k as f64 * period;
-        let now = minimum_jerk((t_s - scenario.hold_s) / motion.duration_s);
+        let now = ProfileShape::MinimumJerk.progress((t_s - scenario.hold_s) / motion.duration_s);
         if now != progress {
             let delta = axis * (motion.angle * (now - progress));
             let position = start.position + translation * now;
