@@ -63,6 +63,7 @@ pub mod frame;
 pub mod grasp;
 pub mod joint_model;
 pub mod kinematics;
+pub mod math;
 pub mod planner;
 pub mod posture;
 pub mod real;

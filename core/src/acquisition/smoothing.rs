@@ -129,7 +129,7 @@ mod tests {
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             let u = (state >> 11) as f64 / (1u64 << 53) as f64;
-            let z = (u - 0.5) * 12f64.sqrt();
+            let z = (u - 0.5) * 12f64.square_root();
             let x = still.update([z])[0];
             if k > 200 {
                 sum += x * x;

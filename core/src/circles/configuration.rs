@@ -25,7 +25,7 @@ impl<T: Real> Interaction<T> {
         match *self {
             Interaction::ExternalTangent => T::one(),
             Interaction::InternalTangent => -T::one(),
-            Interaction::Angle { phi } => phi.cos(),
+            Interaction::Angle { phi } => phi.cosine(),
             Interaction::Geometric => a.pedoe_product(b),
         }
     }
@@ -215,7 +215,9 @@ pub fn numerators<T: Real>(
 }
 
 fn relative_determinant<T: Real>(f: &Matrix4<T>) -> T {
-    let bound = f.row_iter().fold(T::one(), |acc, row| acc * row.norm());
+    let bound = f
+        .row_iter()
+        .fold(T::one(), |acc, row| acc * row.norm_squared().square_root());
     if bound > T::zero() {
         f.determinant().abs() / bound
     } else {

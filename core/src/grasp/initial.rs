@@ -107,7 +107,7 @@ impl<T: Real> ObjectShape<T> {
                     1 => (s1, b),
                     _ => (s2, c),
                 };
-                let (sp, cp) = psi.sin_cos();
+                let (sp, cp) = psi.sine_cosine();
                 (
                     Vector3::new(r * cp, r * sp, z),
                     Vector3::new(cp, sp, T::zero()),
@@ -122,8 +122,8 @@ impl<T: Real> ObjectShape<T> {
                 };
                 // sqrt of a negative (|z| > R) is clamped to 0: the residual
                 // then stays finite and the solver moves R back up.
-                let rho = (r * r - z * z).max(T::zero()).sqrt();
-                let (sp, cp) = psi.sin_cos();
+                let rho = (r * r - z * z).max(T::zero()).square_root();
+                let (sp, cp) = psi.sine_cosine();
                 let point = Vector3::new(rho * cp, rho * sp, z);
                 let normal = if r.abs() > T::zero() {
                     point / r
@@ -139,9 +139,9 @@ impl<T: Real> ObjectShape<T> {
 /// `^P A_B` from pitch, yaw and roll (appendix): `R_x(phi1) R_y(phi2) R_z(phi3)`.
 pub fn pitch_yaw_roll<T: Real>(phi: [T; 3]) -> Matrix3<T> {
     let [p1, p2, p3] = phi;
-    let (s1, c1) = p1.sin_cos();
-    let (s2, c2) = p2.sin_cos();
-    let (s3, c3) = p3.sin_cos();
+    let (s1, c1) = p1.sine_cosine();
+    let (s2, c2) = p2.sine_cosine();
+    let (s3, c3) = p3.sine_cosine();
     Matrix3::new(
         c2 * c3,
         -c2 * s3,
@@ -268,7 +268,7 @@ pub fn circumcentre<T: Real>(p: [Vector3<T>; 3]) -> Option<(Vector3<T>, Vector3<
     }
     let centre =
         a + (w.cross(&u) * v.norm_squared() + v.cross(&w) * u.norm_squared()) / (T::of(2.0) * w2);
-    Some((centre, w / w2.sqrt()))
+    Some((centre, w / w2.square_root()))
 }
 
 /// Why [`guess_initial_grasp`] found no starting point.
@@ -318,16 +318,16 @@ pub fn guess_initial_grasp<T: Real>(
                 z = -z;
             }
             let radial = t0 - centre - z * (t0 - centre).dot(&z);
-            let x = radial
-                .try_normalize(T::EPSILON)
+            let x = crate::real::try_unit(&radial, T::EPSILON)
                 .ok_or(GuessError::CollinearFingertips)?;
             let orientation = Matrix3::from_columns(&[x, z.cross(&x), z]);
             let third = T::of(1.0 / 3.0);
             let mean_height = (a + b + c) * third;
             let (radius, position) = match shape {
-                ObjectShape::Cylinder { .. } => {
-                    ((t0 - centre).norm() - r_tip, centre - z * mean_height)
-                }
+                ObjectShape::Cylinder { .. } => (
+                    (t0 - centre).norm_squared().square_root() - r_tip,
+                    centre - z * mean_height,
+                ),
                 _ => {
                     let scale = (nominal + r_tip) / nominal;
                     (nominal, centre - z * (mean_height * scale))
@@ -335,7 +335,7 @@ pub fn guess_initial_grasp<T: Real>(
             };
             let azimuth = |t: Vector3<T>| {
                 let d = orientation.transpose() * (t - position);
-                d.y.atan2(d.x)
+                d.y.arc_tangent2(d.x)
             };
             (position, orientation, [radius, azimuth(t1), azimuth(t2)])
         }
@@ -348,8 +348,7 @@ pub fn guess_initial_grasp<T: Real>(
             c,
         } => {
             let fingers_mid = (t1 + t2) * half;
-            let y = (t0 - fingers_mid)
-                .try_normalize(T::EPSILON)
+            let y = crate::real::try_unit(&(t0 - fingers_mid), T::EPSILON)
                 .ok_or(GuessError::CollinearFingertips)?;
             let across = t1 - t2;
             let across = across - y * across.dot(&y);
@@ -358,9 +357,7 @@ pub fn guess_initial_grasp<T: Real>(
             } else {
                 Vector3::z() - y * y.z
             };
-            let z = z
-                .try_normalize(T::EPSILON)
-                .ok_or(GuessError::CollinearFingertips)?;
+            let z = crate::real::try_unit(&z, T::EPSILON).ok_or(GuessError::CollinearFingertips)?;
             let x = y.cross(&z);
             let orientation = Matrix3::from_columns(&[x, y, z]);
             let width = (t0 - fingers_mid).dot(&y) - T::of(2.0) * r_tip;
@@ -384,8 +381,11 @@ pub fn guess_initial_grasp<T: Real>(
             _ => position + orientation.column(2) * (tip - position).dot(&orientation.column(2)),
         };
         let d = finger.orientation(q).transpose() * (target - tip);
-        let d = d.try_normalize(T::EPSILON).unwrap_or_else(Vector3::x);
-        (d.z.clamp(-T::one(), T::one()).asin(), d.y.atan2(d.x))
+        let d = crate::real::try_unit(&d, T::EPSILON).unwrap_or_else(Vector3::x);
+        (
+            d.z.clamp(-T::one(), T::one()).arc_sine(),
+            d.y.arc_tangent2(d.x),
+        )
     };
     Ok(InitialGrasp {
         position,
@@ -425,10 +425,10 @@ impl<T: Real> InitialGrasp<T> {
                 .unwrap_or((T::zero(), T::zero()));
             let (point, _) = shape.contact(i, s);
             let (eta, zeta) = match shape {
-                ObjectShape::Cylinder { .. } => (point.y.atan2(point.x), point.z),
+                ObjectShape::Cylinder { .. } => (point.y.arc_tangent2(point.x), point.z),
                 ObjectShape::Sphere { .. } => {
-                    let rho = (point.x * point.x + point.y * point.y).sqrt();
-                    (point.y.atan2(point.x), point.z.atan2(rho))
+                    let rho = (point.x * point.x + point.y * point.y).square_root();
+                    (point.y.arc_tangent2(point.x), point.z.arc_tangent2(rho))
                 }
                 ObjectShape::Parallelepiped { .. } => (point.x, point.z),
             };
@@ -460,6 +460,8 @@ impl<T: Real> InitialGrasp<T> {
 }
 
 #[cfg(test)]
+// The tests compare against nalgebra's own f64 functions.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 

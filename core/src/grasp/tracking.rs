@@ -62,12 +62,12 @@ impl<T: Real> Surface<T> {
     pub fn tangents(&self, eta: T, zeta: T) -> (Vector3<T>, Vector3<T>) {
         match *self {
             Surface::Cylinder { .. } => {
-                let (s, c) = eta.sin_cos();
+                let (s, c) = eta.sine_cosine();
                 (Vector3::new(-s, c, T::zero()), Vector3::z())
             }
             Surface::Sphere { .. } => {
-                let (se, ce) = eta.sin_cos();
-                let (sz, cz) = zeta.sin_cos();
+                let (se, ce) = eta.sine_cosine();
+                let (sz, cz) = zeta.sine_cosine();
                 (
                     Vector3::new(-se, ce, T::zero()),
                     Vector3::new(-sz * ce, -sz * se, cz),
@@ -81,15 +81,15 @@ impl<T: Real> Surface<T> {
     pub fn at(&self, eta: T, zeta: T) -> (Vector3<T>, Vector3<T>) {
         match *self {
             Surface::Cylinder { radius } => {
-                let (s, c) = eta.sin_cos();
+                let (s, c) = eta.sine_cosine();
                 (
                     Vector3::new(radius * c, radius * s, zeta),
                     Vector3::new(c, s, T::zero()),
                 )
             }
             Surface::Sphere { radius } => {
-                let (se, ce) = eta.sin_cos();
-                let (sz, cz) = zeta.sin_cos();
+                let (se, ce) = eta.sine_cosine();
+                let (sz, cz) = zeta.sine_cosine();
                 let n = Vector3::new(cz * ce, cz * se, sz);
                 (n * radius, n)
             }
@@ -205,14 +205,31 @@ pub fn small_rotation<T: Real>(d: Vector3<T>) -> Matrix3<T> {
 /// the object's size, about a micrometre per 0.5 degree step of a 50 mm
 /// object, which accumulates.
 pub fn rotation<T: Real>(d: Vector3<T>) -> Matrix3<T> {
-    nalgebra::Rotation3::new(d).into_inner()
+    let angle = d.norm_squared().square_root();
+    if angle <= T::EPSILON {
+        return small_rotation(d);
+    }
+    let k = d / angle;
+    let (s, c) = angle.sine_cosine();
+    let cross = Matrix3::new(
+        T::zero(),
+        -k.z,
+        k.y,
+        k.z,
+        T::zero(),
+        -k.x,
+        -k.y,
+        k.x,
+        T::zero(),
+    );
+    Matrix3::identity() + cross * s + cross * cross * (T::one() - c)
 }
 
 /// The nearest rotation by Gram-Schmidt on the columns.
 pub fn orthonormalise<T: Real>(m: &Matrix3<T>) -> Matrix3<T> {
-    let x = m.column(0).normalize();
+    let x = m.column(0) / m.column(0).norm_squared().square_root();
     let y = m.column(1) - x * x.dot(&m.column(1));
-    let y = y.normalize();
+    let y = y / y.norm_squared().square_root();
     let z = x.cross(&y);
     Matrix3::from_columns(&[x, y, z])
 }
@@ -220,14 +237,14 @@ pub fn orthonormalise<T: Real>(m: &Matrix3<T>) -> Matrix3<T> {
 /// Pitch, yaw, roll of a rotation (section 3.1); at gimbal lock roll is 0.
 pub fn pitch_yaw_roll_of<T: Real>(a: &Matrix3<T>) -> [T; 3] {
     let at = |r: usize, c: usize| a.get((r, c)).copied().unwrap_or_else(T::zero);
-    let phi2 = at(0, 2).clamp(-T::one(), T::one()).asin();
-    if phi2.cos().abs() < T::of(1e-9) {
-        [at(2, 1).atan2(at(1, 1)), phi2, T::zero()]
+    let phi2 = at(0, 2).clamp(-T::one(), T::one()).arc_sine();
+    if phi2.cosine().abs() < T::of(1e-9) {
+        [at(2, 1).arc_tangent2(at(1, 1)), phi2, T::zero()]
     } else {
         [
-            (-at(1, 2)).atan2(at(2, 2)),
+            (-at(1, 2)).arc_tangent2(at(2, 2)),
             phi2,
-            (-at(0, 1)).atan2(at(0, 0)),
+            (-at(0, 1)).arc_tangent2(at(0, 0)),
         ]
     }
 }

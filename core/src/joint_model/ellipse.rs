@@ -93,9 +93,9 @@ pub struct EllipticFinger<T> {
 }
 
 fn offset_point<T: Real>(centre: Point<T>, a: T, b: T, t: T, phi: T) -> Point<T> {
-    let (sin, cos) = phi.sin_cos();
+    let (sin, cos) = phi.sine_cosine();
     let (nx, ny) = (b * cos, a * sin);
-    let norm = (nx * nx + ny * ny).sqrt();
+    let norm = (nx * nx + ny * ny).square_root();
     Point::new(
         centre.x + a * cos + t * nx / norm,
         centre.y + b * sin + t * ny / norm,
@@ -160,7 +160,7 @@ impl<T: Real> EllipticFinger<T> {
                 let link = Point::new(to.x - from.x, to.y - from.y);
                 let cross = before.x * link.y - before.y * link.x;
                 let dot = before.x * link.x + before.y * link.y;
-                *angle = cross.atan2(dot);
+                *angle = cross.arc_tangent2(dot);
                 before = link;
             }
         }
@@ -183,7 +183,10 @@ impl<T: Real> EllipticFinger<T> {
                 what: "eccentricity must be in [0, 1)",
             }));
         }
-        self.posture(a, a * (T::one() - eccentricity * eccentricity).sqrt())
+        self.posture(
+            a,
+            a * (T::one() - eccentricity * eccentricity).square_root(),
+        )
     }
 }
 

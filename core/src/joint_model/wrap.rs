@@ -279,7 +279,7 @@ impl<T: Real> WrapFinger<T> {
         self.check(radius)?;
         let acos = |lf: &LinearFractional<T>| {
             // Inside the interval |arg| <= 1 up to rounding; clamp that away.
-            lf.eval(radius).clamp(-T::one(), T::one()).acos()
+            lf.eval(radius).clamp(-T::one(), T::one()).arc_cosine()
         };
         let [f1, f2, f3] = &self.f;
         let [g2, g3] = &self.g;
@@ -308,7 +308,7 @@ impl<T: Real> WrapFinger<T> {
             .zip(self.phalanges.length)
         {
             heading += angle;
-            let (sin, cos) = heading.sin_cos();
+            let (sin, cos) = heading.sine_cosine();
             at = Point::new(at.x + length * cos, at.y + length * sin);
             *point = at;
         }

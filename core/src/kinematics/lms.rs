@@ -55,19 +55,19 @@ pub struct FingerGeometry<T: Real> {
 }
 
 fn rx<T: Real>(a: T) -> Matrix3<T> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = a.sine_cosine();
     let (o, z) = (T::one(), T::zero());
     Matrix3::new(o, z, z, z, c, -s, z, s, c)
 }
 
 fn ry<T: Real>(a: T) -> Matrix3<T> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = a.sine_cosine();
     let (o, z) = (T::one(), T::zero());
     Matrix3::new(c, z, s, z, o, z, -s, z, c)
 }
 
 fn rz<T: Real>(a: T) -> Matrix3<T> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = a.sine_cosine();
     let (o, z) = (T::one(), T::zero());
     Matrix3::new(c, -s, z, s, c, z, z, z, o)
 }
@@ -96,9 +96,9 @@ impl<T: Real> FingerGeometry<T> {
     /// correction), for comparison with [`FingerGeometry::orientation_in_base`].
     pub fn printed_finger_orientation(q: [T; 4]) -> Matrix3<T> {
         let [q0, q1, q2, q3] = q;
-        let (s0, c0) = q0.sin_cos();
-        let (s1, c1) = q1.sin_cos();
-        let (s23, c23) = (q2 + q3).sin_cos();
+        let (s0, c0) = q0.sine_cosine();
+        let (s1, c1) = q1.sine_cosine();
+        let (s23, c23) = (q2 + q3).sine_cosine();
         Matrix3::new(
             c0 * c1 * c23 - s0 * s23,
             -c0 * s1,
@@ -147,8 +147,8 @@ impl<T: Real> FingerGeometry<T> {
     /// latitude `alpha` and longitude `beta` (appendix, frame T), in the palm
     /// frame: `O_T + A r (Ca Cb, Ca Sb, Sa)` and `A (Ca Cb, Ca Sb, Sa)`.
     pub fn contact(&self, q: [T; 4], alpha: T, beta: T) -> (Vector3<T>, Vector3<T>) {
-        let (sa, ca) = alpha.sin_cos();
-        let (sb, cb) = beta.sin_cos();
+        let (sa, ca) = alpha.sine_cosine();
+        let (sb, cb) = beta.sine_cosine();
         let normal_t = Vector3::new(ca * cb, ca * sb, sa);
         let a = self.orientation(q);
         let normal = a * normal_t;
@@ -216,6 +216,8 @@ impl<T: Real> LmsHand<T> {
 }
 
 #[cfg(test)]
+// The tests compare against nalgebra's own f64 functions.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 

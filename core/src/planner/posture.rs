@@ -166,8 +166,8 @@ impl<T: Real> SectionMap<T> {
     /// The map for `object` and hand inclination `alpha`; `None` when the
     /// fingers run along the axis (nothing of them shows in the section).
     pub fn new(object: &Cylinder<T>, alpha: T) -> Option<Self> {
-        let (sa, ca) = alpha.sin_cos();
-        let (sb, cb) = object.inclination.sin_cos();
+        let (sa, ca) = alpha.sine_cosine();
+        let (sb, cb) = object.inclination.sine_cosine();
         // u = R_z(alpha) x, n_o = R_z(alpha) y, d = (-sin beta, cos beta, 0).
         let u = [ca, sa];
         let n_o = [-sa, ca];
@@ -175,7 +175,7 @@ impl<T: Real> SectionMap<T> {
         let shrink = n_o[0] * d[0] + n_o[1] * d[1];
         let u_d = u[0] * d[0] + u[1] * d[1];
         let e1 = [u[0] - d[0] * u_d, u[1] - d[1] * u_d];
-        let e1_norm = (e1[0] * e1[0] + e1[1] * e1[1]).sqrt();
+        let e1_norm = (e1[0] * e1[0] + e1[1] * e1[1]).square_root();
         if e1_norm <= T::of(1e-6) {
             return None;
         }
@@ -216,7 +216,7 @@ impl<T: Real> Section<T> {
     /// Its distance from the axis.
     pub fn distance(&self, s: T, h: T) -> T {
         let [x, z] = self.point(s, h);
-        (x * x + z * z).sqrt()
+        (x * x + z * z).square_root()
     }
 }
 
@@ -227,9 +227,9 @@ pub fn chain<T: Real>(links: [T; 3], theta1: T, theta2: T) -> [[T; 2]; 4] {
     let phi1 = theta1;
     let phi2 = theta1 + theta2;
     let phi3 = phi2 + theta2 * T::of(2.0 / 3.0);
-    let (s1, c1) = phi1.sin_cos();
-    let (s2, c2) = phi2.sin_cos();
-    let (s3, c3) = phi3.sin_cos();
+    let (s1, c1) = phi1.sine_cosine();
+    let (s2, c2) = phi2.sine_cosine();
+    let (s3, c3) = phi3.sine_cosine();
     let pip = [a1 * c1, a1 * s1];
     let dip = [pip[0] + a2 * c2, pip[1] + a2 * s2];
     let tip = [dip[0] + a3 * c3, dip[1] + a3 * s3];
@@ -330,7 +330,7 @@ pub fn posture<T: Real>(
         return Err(PostureError::NotFinite);
     }
     let map = SectionMap::new(object, alpha).ok_or(PostureError::NotFinite)?;
-    let (sa, ca) = alpha.sin_cos();
+    let (sa, ca) = alpha.sine_cosine();
     let u = [ca, sa];
     let n_o = [-sa, ca];
     let r = object.radius;
@@ -371,7 +371,7 @@ pub fn posture<T: Real>(
         // by theta2 = 3 thirds, the DIP by 2 more).
         let pip_of = |e1: (T, T)| [a1 * e1.1, a1 * e1.0];
         let distal_of = |e1: (T, T), theta2: T| {
-            let (s, c) = (theta2 * T::of(1.0 / 3.0)).sin_cos();
+            let (s, c) = (theta2 * T::of(1.0 / 3.0)).sine_cosine();
             let times = |a: (T, T), b: (T, T)| (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0);
             let e = (s, c);
             let e2 = times(e, e);
@@ -390,7 +390,7 @@ pub fn posture<T: Real>(
         // nearest with the DIP and the fingertip outside; then the MCP
         // flexion that minimises the PIP's and the DIP's distances.
         let distal = |theta1: T| {
-            let e1 = theta1.sin_cos();
+            let e1 = theta1.sine_cosine();
             constrained_minimum(
                 &|theta2| {
                     let (dip, tip) = distal_of(e1, theta2);
@@ -401,7 +401,7 @@ pub fn posture<T: Real>(
         };
         let (theta1, _) = constrained_minimum(
             &|theta1: T| {
-                let [s, h] = pip_of(theta1.sin_cos());
+                let [s, h] = pip_of(theta1.sine_cosine());
                 let pip = section.distance(s, h);
                 if pip < r + t1 {
                     return None;

@@ -43,11 +43,11 @@ pub enum IkError {
 /// `|a1 + a2 e^(i t) + a3 e^(i 5/3 t)|`.
 fn reach<T: Real>(links: [T; 3], theta2: T) -> (T, T) {
     let [a1, a2, a3] = links;
-    let (s2, c2) = theta2.sin_cos();
-    let (s3, c3) = (theta2 * T::of(5.0 / 3.0)).sin_cos();
+    let (s2, c2) = theta2.sine_cosine();
+    let (s3, c3) = (theta2 * T::of(5.0 / 3.0)).sine_cosine();
     let x = a1 + a2 * c2 + a3 * c3;
     let y = a2 * s2 + a3 * s3;
-    ((x * x + y * y).sqrt(), y.atan2(x))
+    ((x * x + y * y).square_root(), y.arc_tangent2(x))
 }
 
 /// Joint angles `[theta1, theta2, theta3]` putting the fingertip at
@@ -63,7 +63,7 @@ pub fn inverse_kinematics<T: Real>(
     if !(s.is_finite() && h.is_finite()) {
         return Err(IkError::NotFinite);
     }
-    let r = (s * s + h * h).sqrt();
+    let r = (s * s + h * h).square_root();
     let (open, _) = reach(links, T::zero());
     let (closed, _) = reach(links, pip_limit);
     let slack = T::EPSILON * T::of(64.0) * open;
@@ -86,7 +86,7 @@ pub fn inverse_kinematics<T: Real>(
     let theta2 = (lo + hi) * T::of(0.5);
     let (_, offset) = reach(links, theta2);
     // The tip's direction from s (open finger) towards h.
-    let theta1 = h.atan2(s) - offset;
+    let theta1 = h.arc_tangent2(s) - offset;
     let tolerance = T::of(1e-4);
     if theta1 < -mcp_extension - tolerance || theta1 > mcp_limit + tolerance {
         return Err(IkError::McpLimit(theta1.to_f64()));
@@ -122,8 +122,8 @@ impl<T: Real> Spiral<T> {
         if !(r_start > T::zero() && r_end > T::zero()) || span.abs() < T::of(1e-9) {
             return None;
         }
-        let b = (r_end / r_start).ln() / span;
-        let a = r_start * (-b * theta_start).exp();
+        let b = (r_end / r_start).logarithm() / span;
+        let a = r_start * (-b * theta_start).exponential();
         Some(Spiral {
             a,
             b,
@@ -134,14 +134,14 @@ impl<T: Real> Spiral<T> {
 
     /// `r(theta)` (eq. 8).
     pub fn radius(&self, theta: T) -> T {
-        self.a * (self.b * theta).exp()
+        self.a * (self.b * theta).exponential()
     }
 
     /// The point at progress `p` in [0, 1] of the angle: `(s, h)` (eq. 9).
     pub fn point(&self, p: T) -> [T; 2] {
         let theta = self.theta_start + (self.theta_end - self.theta_start) * p;
         let r = self.radius(theta);
-        let (st, ct) = theta.sin_cos();
+        let (st, ct) = theta.sine_cosine();
         [r * st, r * ct]
     }
 }
@@ -163,8 +163,8 @@ impl<T: Real> FingerPath<T> {
     pub fn new(links: [T; 3], limits: [T; 3], end: [T; 3]) -> Option<Self> {
         let [a1, a2, a3] = links;
         let [s, h] = forward_kinematics(links, end[0], end[1]);
-        let r_end = (s * s + h * h).sqrt();
-        let theta_end = s.atan2(h);
+        let r_end = (s * s + h * h).square_root();
+        let theta_end = s.arc_tangent2(h);
         let quarter = T::of(core::f64::consts::FRAC_PI_2);
         Some(FingerPath {
             spiral: Spiral::through(a1 + a2 + a3, quarter, r_end, theta_end)?,

@@ -55,7 +55,7 @@ pub const COAL_HAMMER_THUMB_DEG: f64 = 45.0;
 pub fn discrimination<T: Real>(x: T, category: PowerGrasp) -> T {
     let (mu, sigma) = category.statistics();
     let z = (x - T::of(mu)) / T::of(sigma);
-    (-(z * z) * T::of(0.5)).exp()
+    (-(z * z) * T::of(0.5)).exponential()
 }
 
 /// The category of a power grasp, and the three `tau`s (cylindrical,

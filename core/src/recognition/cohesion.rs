@@ -29,7 +29,7 @@ pub const MAX_VIRTUAL_FINGERS: usize = 3;
 
 /// `D_c(i, j)`; 0 when a force is zero.
 pub fn force_coupling<T: Real>(fi: &Vector3<T>, fj: &Vector3<T>) -> T {
-    let n = fi.norm() * fj.norm();
+    let n = fi.norm_squared().square_root() * fj.norm_squared().square_root();
     if n > T::zero() {
         (fi.dot(fj) / n).clamp(-T::one(), T::one())
     } else {
@@ -39,7 +39,10 @@ pub fn force_coupling<T: Real>(fi: &Vector3<T>, fj: &Vector3<T>) -> T {
 
 /// `m_ij` of two single contacts.
 pub fn membership<T: Real>(fi: &Vector3<T>, fj: &Vector3<T>) -> T {
-    let (a, b) = (fi.norm(), fj.norm());
+    let (a, b) = (
+        fi.norm_squared().square_root(),
+        fj.norm_squared().square_root(),
+    );
     let (lo, hi) = if a < b { (a, b) } else { (b, a) };
     if !hi.is_finite() || hi <= T::zero() {
         return T::zero();
@@ -176,12 +179,12 @@ pub fn grasp_cohesive_index<T: Real>(
         let c_vf = if pairs == 0 {
             T::one()
         } else {
-            prod.powf(T::one() / T::of(f64::from(pairs)))
+            prod.power(T::one() / T::of(f64::from(pairs)))
         };
         product *= c_vf;
     }
     let factorial: u32 = (1..=u32::from(vfs)).product();
-    (product / T::of(f64::from(factorial))).powf(T::one() / T::of(f64::from(vfs.max(1))))
+    (product / T::of(f64::from(factorial))).power(T::one() / T::of(f64::from(vfs.max(1))))
 }
 
 /// The best and the runner-up configurations of `fingers` (1 to

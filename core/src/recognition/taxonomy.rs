@@ -102,7 +102,12 @@ fn fits<T: Real>(contacts: &[(Vector3<T>, Vector3<T>)]) -> [T; 2] {
     let mut b = Vector3::<T>::zeros();
     let mut normals = Matrix3::<T>::zeros();
     for (p, n) in contacts {
-        let n = n.try_normalize(T::EPSILON).unwrap_or_else(Vector3::z);
+        let length = n.norm_squared().square_root();
+        let n = if length > T::EPSILON {
+            n / length
+        } else {
+            Vector3::z()
+        };
         let projector = Matrix3::identity() - n * n.transpose();
         a += projector;
         b += projector * p;
@@ -117,14 +122,19 @@ fn fits<T: Real>(contacts: &[(Vector3<T>, Vector3<T>)]) -> [T; 2] {
             let mut sum = T::zero();
             let mut reach = T::zero();
             for (p, n) in contacts {
-                let n = n.try_normalize(T::EPSILON).unwrap_or_else(Vector3::z);
+                let length = n.norm_squared().square_root();
+                let n = if length > T::EPSILON {
+                    n / length
+                } else {
+                    Vector3::z()
+                };
                 let d = p - centre;
                 let off = d - n * d.dot(&n);
                 sum += off.norm_squared();
-                reach += d.norm();
+                reach += d.norm_squared().square_root();
             }
             if reach > T::zero() {
-                (sum / count).sqrt() / (reach / count)
+                (sum / count).square_root() / (reach / count)
             } else {
                 T::one()
             }

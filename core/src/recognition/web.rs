@@ -85,7 +85,7 @@ impl<T: Real> ContactWeb<T> {
             let finite = |v: &Vector3<T>| v.iter().all(|x| x.is_finite());
             if !finite(&c.point)
                 || !finite(&c.normal)
-                || c.normal.norm() <= T::zero()
+                || c.normal.norm_squared().square_root() <= T::zero()
                 || c.force.is_some_and(|f| !finite(&f))
             {
                 return Err(WebError::NotFinite(k));
@@ -110,7 +110,9 @@ impl<T: Real> ContactWeb<T> {
             finger.id = id;
             let share = T::one() / T::of(n as f64);
             for c in contacts.iter().filter(|c| c.finger == id) {
-                let force = c.force.unwrap_or_else(|| -c.normal.normalize() * share);
+                let force = c
+                    .force
+                    .unwrap_or_else(|| -c.normal / c.normal.norm_squared().square_root() * share);
                 let projected = match plane_normal {
                     Some(p) => force - p * force.dot(&p),
                     None => force,
@@ -176,5 +178,5 @@ fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> Option<Vector3<T>> {
         return None;
     }
     let normal: Vector3<T> = vectors.column(lo).into_owned();
-    normal.try_normalize(T::EPSILON)
+    crate::real::try_unit(&normal, T::EPSILON)
 }

@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Vector3};
 pub fn symmetric_eigen3<T: Real>(m: &Matrix3<T>) -> (Vector3<T>, Matrix3<T>) {
     let mut a = *m;
     let mut v = Matrix3::<T>::identity();
-    let norm = m.norm();
+    let norm = m.norm_squared().square_root();
     let tolerance = if T::EPSILON > T::of(1e-10) {
         T::of(1e-6)
     } else {
@@ -29,7 +29,7 @@ pub fn symmetric_eigen3<T: Real>(m: &Matrix3<T>) -> (Vector3<T>, Matrix3<T>) {
         let off = (at(&a, 0, 1) * at(&a, 0, 1)
             + at(&a, 0, 2) * at(&a, 0, 2)
             + at(&a, 1, 2) * at(&a, 1, 2))
-        .sqrt();
+        .square_root();
         if off <= tolerance {
             break;
         }
@@ -44,8 +44,8 @@ pub fn symmetric_eigen3<T: Real>(m: &Matrix3<T>) -> (Vector3<T>, Matrix3<T>) {
             } else {
                 T::one()
             };
-            let t = sign / (theta.abs() + (theta * theta + T::one()).sqrt());
-            let c = T::one() / (t * t + T::one()).sqrt();
+            let t = sign / (theta.abs() + (theta * theta + T::one()).square_root());
+            let c = T::one() / (t * t + T::one()).square_root();
             let s = t * c;
             for k in 0..3 {
                 let (akp, akq) = (at(&a, k, p), at(&a, k, q));
@@ -83,6 +83,8 @@ pub fn symmetric_eigen3<T: Real>(m: &Matrix3<T>) -> (Vector3<T>, Matrix3<T>) {
 }
 
 #[cfg(test)]
+// The tests compare against nalgebra's own f64 functions.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
 

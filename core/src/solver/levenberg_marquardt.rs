@@ -97,7 +97,7 @@ impl core::fmt::Display for SolveError {
 impl core::error::Error for SolveError {}
 
 fn norm<T: Real, const M: usize>(r: &SVector<T, M>) -> T {
-    r.norm()
+    r.norm_squared().square_root()
 }
 
 /// The step of the central differences for `T`: `1e-6` relative in `f64`,
@@ -170,7 +170,9 @@ pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
         let jtj = jacobian.transpose() * jacobian;
         let gradient = jacobian.transpose() * r;
         let acceptable = T::of(options.acceptable_residual);
-        if gradient.norm() <= T::of(options.gradient_tolerance) * (T::one() + cost) {
+        if gradient.norm_squared().square_root()
+            <= T::of(options.gradient_tolerance) * (T::one() + cost)
+        {
             let report = LmReport {
                 iterations: iteration,
                 residual: cost.to_f64(),
@@ -200,7 +202,8 @@ pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
             let r_new = f(&candidate);
             let cost_new = norm(&r_new);
             if cost_new.is_finite() && cost_new < cost {
-                let small = step.norm() <= T::of(options.step_tolerance) * (T::one() + x.norm())
+                let small = step.norm_squared().square_root()
+                    <= T::of(options.step_tolerance) * (T::one() + x.norm_squared().square_root())
                     || cost - cost_new <= T::of(options.cost_tolerance) * cost;
                 x = candidate;
                 r = r_new;

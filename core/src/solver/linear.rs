@@ -48,6 +48,8 @@ pub fn solve_linear<T: Real, const N: usize>(
 }
 
 #[cfg(test)]
+// The tests compare against nalgebra's own f64 functions.
+#[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
     use nalgebra::{Matrix3, Vector3};
