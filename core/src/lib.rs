@@ -58,6 +58,7 @@ pub mod acquisition;
 pub mod calibration;
 pub mod circles;
 pub mod controller;
+pub mod cost;
 pub mod e2e;
 pub mod frame;
 pub mod grasp;

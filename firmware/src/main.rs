@@ -12,15 +12,18 @@
 
 mod board;
 mod panic;
+mod stack;
 
 use board::Board;
 use embedded_can::nb::Can;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
 use handctl_core::calibration::Calibration;
 use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::wire::Footprint;
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
+    stack::paint();
     let Some(peripherals) = cortex_m::Peripherals::take() else {
         // `take` succeeds on the first call, which this is.
         halt()
@@ -31,6 +34,9 @@ fn main() -> ! {
         calibration,
         ..ControllerConfig::default()
     });
+    if let Some(counter) = board.cycle_counter() {
+        controller.set_cycle_counter(counter);
+    }
     let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
     run(&mut board, &mut controller, &mut outbox)
 }
@@ -54,6 +60,15 @@ fn run<B: Board, const N: usize>(
         if let Some(record) = controller.take_pending_save() {
             // A failed write leaves the old record; the next save retries.
             let _ = board.store().save(&record.emit());
+        }
+        if controller.take_footprint_request() {
+            let footprint = Footprint {
+                stack_peak: saturate(stack::high_water()),
+                stack_size: saturate(stack::size()),
+                static_ram: saturate(stack::static_ram()),
+            };
+            controller.report_footprint(footprint, outbox);
+            flush(board, outbox);
         }
         if !busy {
             board.idle();
@@ -80,6 +95,10 @@ fn flush<B: Board, const N: usize>(board: &mut B, outbox: &mut Outbox<N>) {
         let _ = nb::block!(board.can().transmit(frame));
     }
     outbox.clear();
+}
+
+fn saturate(bytes: usize) -> u16 {
+    u16::try_from(bytes).unwrap_or(u16::MAX)
 }
 
 fn halt() -> ! {

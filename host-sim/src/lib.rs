@@ -8,6 +8,7 @@
 //! ([`transport`]); candump logs ([`candump`]) and their replay
 //! ([`replay`]). The `handctl` binary is its command line.
 
+pub mod bench;
 pub mod candump;
 pub mod circles_file;
 pub mod config;

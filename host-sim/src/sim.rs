@@ -251,13 +251,17 @@ impl Checker<'_> {
             | Message::ObjectOrientation(_)
             | Message::SolvedJoints(_)
             | Message::PlanResult(_)
-            | Message::GraspClass(_) => {}
+            | Message::GraspClass(_)
+            | Message::StageCostReport(_)
+            | Message::StageTotalReport(_)
+            | Message::Footprint(_) => {}
             Message::PotSamples(_)
             | Message::ModeCommand(_)
             | Message::ProfileCommand(_)
             | Message::CalibrationCommand(_)
             | Message::GraspHeights(_)
             | Message::GraspBox(_)
+            | Message::CostRequest(_)
             | Message::GraspCommand(_)
             | Message::PlanRequest(_) => self.fail("the controller sent an input message".into()),
         }

@@ -276,14 +276,31 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     let mode = ModeCommand {
         mode: Mode::Profile,
     };
-    let out = step(&mut controller, 20, &[mode.into(), request.into()]);
-    let result = out
-        .iter()
-        .find_map(|m| match m {
+    // The plan is computed a slice per 20 ms tick; meanwhile the fingers
+    // keep their commands, so the loop keeps its rate.
+    let mut now = 20;
+    let mut out = step(&mut controller, now, &[mode.into(), request.into()]);
+    let mut ticks = 0;
+    let result = loop {
+        if let Some(r) = out.iter().find_map(|m| match m {
             Message::PlanResult(r) => Some(*r),
             _ => None,
-        })
-        .unwrap();
+        }) {
+            break r;
+        }
+        assert!(
+            out.iter().any(|m| matches!(m, Message::JointCommand(_))),
+            "no joint commands while planning"
+        );
+        ticks += 1;
+        assert!(ticks < 1000, "no plan after {ticks} ticks");
+        now += 20;
+        out = step(&mut controller, now, &[]);
+    };
+    assert!(
+        ticks > 10,
+        "planned in {ticks} ticks: not spread over the loop"
+    );
     assert_eq!(result.outcome, PlanOutcome::Planned);
     let host_plan = file.plan().unwrap();
     assert!((f64::from(result.x_centimm) / 100.0 - host_plan.posture.x).abs() < 0.1);
@@ -292,7 +309,7 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     // optimised posture after the closing second.
     let mut last = Vec::new();
     for k in 1..=60u64 {
-        let out = step(&mut controller, 20 + 20 * k, &[]);
+        let out = step(&mut controller, now + 20 * k, &[]);
         let joints: Vec<_> = out
             .iter()
             .filter_map(|m| match m {
@@ -321,5 +338,35 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
                 && (pip - want[1]).abs() < 0.3
                 && (dip - want[2]).abs() < 0.3
         );
+    }
+}
+
+/// Spread over calls of any size, the plan is the one computed at once:
+/// the same evaluations, the same optimum, bit for bit.
+#[test]
+fn a_plan_spread_over_slices_is_the_plan_computed_at_once() {
+    use handctl_core::planner::{GraspPlan, PlanJob};
+    use handctl_core::solver::NelderMeadOptions;
+    fn check<T: handctl_core::real::Real>(slice: usize) {
+        let hand = PlannerHand::<T>::table_i();
+        let object = Cylinder::<T>::seed(T::of(20f64.to_radians()));
+        let options = NelderMeadOptions::fminsearch(2);
+        let start = [T::of(15.0), T::of(18.0)];
+        let at_once = GraspPlan::new(&hand, &object, start, &options, T::of(1.0)).unwrap();
+        let mut job = PlanJob::new(&hand, &object, start, &options, T::of(1.0));
+        let mut calls = 0;
+        let sliced = loop {
+            calls += 1;
+            if let Some(plan) = job.advance(slice) {
+                break plan.unwrap();
+            }
+        };
+        assert_eq!(sliced, at_once);
+        assert_eq!(job.evaluations(), at_once.search.evaluations);
+        assert!(calls as u32 >= job.fingers_wrapped() / slice as u32);
+    }
+    for slice in [1, 2, 3, 4, 7] {
+        check::<f64>(slice);
+        check::<f32>(slice);
     }
 }

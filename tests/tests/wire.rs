@@ -2,8 +2,10 @@
 //! panic on any input, one test per decoder error, and CRC detection.
 
 use handctl_core::CanFrame;
+use handctl_core::cost::{STAGES, Stage};
 use handctl_core::e2e::AliveCounter;
 use handctl_core::joint_model::ProfileShape;
+use handctl_core::wire::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
 use handctl_core::wire::{
     Decoder, Encoder, Error, Fault, FaultCode, FaultFlags, Field, GraspAction, GraspBox,
     GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape,
@@ -169,6 +171,36 @@ fn any_message() -> impl Strategy<Value = Message> {
                 x_centimm: x,
                 alpha_centideg: a,
                 evaluations: e,
+            })
+        }),
+        (0usize..3, 0usize..STAGES, 1u16..).prop_map(|(a, s, repetitions)| {
+            let stage = Stage::ALL[s];
+            Message::CostRequest(CostRequest {
+                action: [
+                    CostAction::Report,
+                    CostAction::Reset,
+                    CostAction::Probe { stage, repetitions },
+                ][a],
+            })
+        }),
+        (0usize..STAGES, any::<u16>(), 0u32..0x0100_0000).prop_map(|(s, calls, max_ticks)| {
+            Message::StageCostReport(StageCostReport {
+                stage: Stage::ALL[s],
+                calls,
+                max_ticks,
+            })
+        }),
+        (0usize..STAGES, 0u64..(1 << 40)).prop_map(|(s, total_ticks)| {
+            Message::StageTotalReport(StageTotalReport {
+                stage: Stage::ALL[s],
+                total_ticks,
+            })
+        }),
+        (any::<u16>(), any::<u16>(), any::<u16>()).prop_map(|(a, b, c)| {
+            Message::Footprint(Footprint {
+                stack_peak: a,
+                stack_size: b,
+                static_ram: c,
             })
         }),
     ]

@@ -17,6 +17,7 @@
 //! Arithmetic is `f32`, as on the target's FPU.
 
 use crate::acquisition::{AlphaBeta, Smoother};
+use crate::cost::{Meter, Stage};
 use crate::grasp::tracking::{CASE_1, CASE_2, TrackState, Tracker, UnknownJoints};
 use crate::grasp::{ObjectShape, guess_initial_grasp, solve_initial_grasp};
 use crate::kinematics::FingerGeometry;
@@ -212,7 +213,7 @@ impl GraspSession {
 
     /// One sample of the twelve joints (radians) of thumb, index and
     /// middle; `usable` is false when one of their channels is faulty.
-    pub fn sample(&mut self, angles: [f32; 12], usable: bool) -> GraspEvent {
+    pub fn sample(&mut self, angles: [f32; 12], usable: bool, meter: &mut Meter) -> GraspEvent {
         let smoothed = self.smoother.update(angles);
         if let Some(mut capture) = self.capture.take() {
             if !usable {
@@ -228,7 +229,10 @@ impl GraspSession {
             }
             let n = f32::from(capture.count);
             let mean = capture.sum.map(|s| s / n);
-            return GraspEvent::Result(self.initial_grasp(&capture.command, mean));
+            let initial = meter.start();
+            let result = self.initial_grasp(&capture.command, mean);
+            meter.stop(Stage::InitialGrasp, initial);
+            return GraspEvent::Result(result);
         }
         let Some((tracker, set)) = self.tracker.as_mut() else {
             return GraspEvent::None;
@@ -237,7 +241,10 @@ impl GraspSession {
         if !usable {
             return self.held();
         }
+        let step = meter.start();
         let outcome = tracker.step(as_fingers(smoothed));
+        let ticks = meter.stop(Stage::Tracking, step);
+        meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
         if outcome.held {
             return self.held();
         }
@@ -252,7 +259,9 @@ impl GraspSession {
                 .unwrap_or(0.0)
         });
         let [s0, s1, s2, s3, s4, s5] = solved.map(|v| to_i16_units(v, CENTIDEG_RAD));
+        let recognition = meter.start();
         let class = recognise(tracker);
+        meter.stop(Stage::Recognition, recognition);
         let frames = PoseFrames {
             class,
             position: ObjectPosition {

@@ -42,6 +42,7 @@
 mod assembler;
 pub mod grasp;
 mod outbox;
+mod probe;
 
 pub use assembler::SampleAssembler;
 pub use grasp::{GraspConfig, GraspEvent, GraspSession};
@@ -53,9 +54,11 @@ use crate::acquisition::{
     PlausibilityMonitor, TwoPoseCalibrator,
 };
 use crate::calibration::Calibration;
+use crate::cost::{CycleCounter, Meter, Stage};
 use crate::joint_model::{RProfile, WrapHandModel};
 use crate::posture::JointAngle;
 use crate::posture::Posture;
+use crate::real::Real;
 use crate::time::{Duration, Instant};
 use crate::wire::{
     CHANNELS, CalibrationAction, CalibrationCommand, CalibrationResult, Decoder, Encoder, Error,
@@ -63,10 +66,11 @@ use crate::wire::{
     JointCommand, Message, MessageKind, Mode, PROFILE_DURATION_UNIT_MS, PlanOutcome, PlanRequest,
     PlanResult, PotSamples, ProfileCommand, Status,
 };
+use crate::wire::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
 use grasp::PoseFrames;
 
 /// An outbox capacity that no step of the current modes can exceed.
-pub const RECOMMENDED_OUTBOX: usize = 32;
+pub const RECOMMENDED_OUTBOX: usize = 40;
 
 /// Settings fixed at start-up.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,14 +106,27 @@ pub struct PlannerConfig {
     pub hand: crate::planner::PlannerHand<f32>,
     /// The posture search.
     pub search: crate::solver::NelderMeadOptions,
+    /// Fingers wrapped per profile tick while planning: the slice of work
+    /// that keeps a control period within its budget (one finger's share
+    /// of eq. (1) costs about 20 000 instructions on the M4F,
+    /// docs/performance.md).
+    pub fingers_per_step: u8,
 }
 
 impl PlannerConfig {
-    /// Table I's hand, `fminsearch`'s tolerances for two coordinates.
+    /// Table I's hand, `fminsearch`'s method with tolerances of 0.001 mm
+    /// and 0.001 degree (a tenth of the `PlanResult`'s resolution; `f32`
+    /// resolves eq. (1) near 756 mm to 6e-5 mm, so `fminsearch`'s 1e-4 would
+    /// spend its last iterations on rounding), two fingers per tick.
     pub fn table_i() -> Self {
         PlannerConfig {
             hand: crate::planner::PlannerHand::table_i(),
-            search: crate::solver::NelderMeadOptions::fminsearch(2),
+            search: crate::solver::NelderMeadOptions {
+                x_tolerance: 1e-3,
+                f_tolerance: 1e-3,
+                ..crate::solver::NelderMeadOptions::fminsearch(2)
+            },
+            fingers_per_step: 2,
         }
     }
 }
@@ -118,7 +135,26 @@ impl PlannerConfig {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct ActivePlan {
     plan: crate::planner::GraspPlan<f32>,
-    started: Instant,
+    /// Profile ticks streamed so far: the stream's clock counts periods,
+    /// so the same request gives the same frames whatever the jitter of
+    /// the loop.
+    sample: u32,
+}
+
+/// A plan being computed, a slice per profile tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Planning {
+    job: crate::planner::PlanJob<f32>,
+    ticks: u32,
+}
+
+fn refused_plan(outcome: PlanOutcome) -> PlanResult {
+    PlanResult {
+        outcome,
+        x_centimm: 0,
+        alpha_centideg: 0,
+        evaluations: 0,
+    }
 }
 
 impl Default for ControllerConfig {
@@ -192,6 +228,13 @@ pub struct Controller {
     grasp: Option<GraspSession>,
     tracking_failures_reported: bool,
     plan: Option<ActivePlan>,
+    planning: Option<Planning>,
+    meter: Meter,
+    /// Ticks of the controller's calls since the last period ended.
+    period_ticks: u32,
+    /// The mode whose period the current call ends, if it ends one.
+    period_ends: Option<Mode>,
+    footprint_requested: bool,
 }
 
 impl Controller {
@@ -201,6 +244,11 @@ impl Controller {
             grasp: config.grasp.map(GraspSession::new),
             tracking_failures_reported: false,
             plan: None,
+            planning: None,
+            meter: Meter::new(),
+            period_ticks: 0,
+            period_ends: None,
+            footprint_requested: false,
             config,
             mode: config.initial_mode,
             decoder: Decoder::new(config.max_counter_delta),
@@ -283,6 +331,48 @@ impl Controller {
         &self.config
     }
 
+    /// Meters every stage with `counter` from now on ([`crate::cost`]).
+    pub fn set_cycle_counter(&mut self, counter: CycleCounter) {
+        self.meter.set_counter(counter);
+    }
+
+    /// The cost table (empty without a cycle counter).
+    pub const fn meter(&self) -> &Meter {
+        &self.meter
+    }
+
+    /// True once after a [`CostAction::Report`] request: the firmware then
+    /// measures its memory and answers with [`Controller::report_footprint`].
+    pub fn take_footprint_request(&mut self) -> bool {
+        core::mem::take(&mut self.footprint_requested)
+    }
+
+    /// Sends the firmware's [`Footprint`].
+    pub fn report_footprint<const N: usize>(
+        &mut self,
+        footprint: Footprint,
+        outbox: &mut Outbox<N>,
+    ) {
+        self.send(&footprint.into(), outbox);
+    }
+
+    /// Adds a call's ticks to the current period and closes the period when
+    /// the call ended one.
+    fn close_call(&mut self, ticks: u32) {
+        self.period_ticks = self.period_ticks.saturating_add(ticks);
+        if let Some(mode) = self.period_ends.take() {
+            let stage = match mode {
+                Mode::Idle => Stage::StepIdle,
+                Mode::Exoskeleton => Stage::StepExoskeleton,
+                Mode::Profile => Stage::StepProfile,
+            };
+            if self.meter.is_counting() {
+                self.meter.record(stage, self.period_ticks);
+            }
+            self.period_ticks = 0;
+        }
+    }
+
     /// Handles every frame of `incoming` at `now`, then the timers
     /// ([`Controller::poll`]).
     pub fn step<const N: usize>(
@@ -304,8 +394,18 @@ impl Controller {
         frame: &CanFrame,
         outbox: &mut Outbox<N>,
     ) {
+        let call = self.meter.start();
+        self.handle(now, frame, outbox);
+        let ticks = self.meter.elapsed(call);
+        self.close_call(ticks);
+    }
+
+    fn handle<const N: usize>(&mut self, now: Instant, frame: &CanFrame, outbox: &mut Outbox<N>) {
         self.statistics.frames_received = self.statistics.frames_received.wrapping_add(1);
-        match self.decoder.decode(frame) {
+        let decode = self.meter.start();
+        let decoded = self.decoder.decode(frame);
+        self.meter.stop(Stage::Decode, decode);
+        match decoded {
             Ok(decoded) => match decoded.message {
                 Message::PotSamples(samples) => {
                     self.accept_pot_frame(now, decoded.counter, &samples, outbox)
@@ -324,7 +424,8 @@ impl Controller {
                     }
                 }
                 Message::GraspCommand(command) => self.grasp_command(&command, outbox),
-                Message::PlanRequest(request) => self.plan_grasp(now, &request, outbox),
+                Message::PlanRequest(request) => self.plan_grasp(&request, outbox),
+                Message::CostRequest(request) => self.cost_request(&request, outbox),
                 // Another node's output: not addressed to this controller.
                 Message::JointCommand(_)
                 | Message::Status(_)
@@ -335,7 +436,10 @@ impl Controller {
                 | Message::ObjectOrientation(_)
                 | Message::SolvedJoints(_)
                 | Message::PlanResult(_)
-                | Message::GraspClass(_) => {
+                | Message::GraspClass(_)
+                | Message::StageCostReport(_)
+                | Message::StageTotalReport(_)
+                | Message::Footprint(_) => {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 }
             },
@@ -345,7 +449,18 @@ impl Controller {
 
     /// Runs the timers at `now`: input timeout, held posture, heartbeat.
     pub fn poll<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
+        let call = self.meter.start();
+        self.timers(now, outbox);
+        let ticks = self.meter.elapsed(call);
+        self.close_call(ticks);
+    }
+
+    fn timers<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
         if self.mode == Mode::Profile && now >= self.next_profile_at {
+            self.period_ends = Some(Mode::Profile);
+            if self.planning.is_some() {
+                self.plan_slice(outbox);
+            }
             self.next_profile_at = self.next_profile_at + self.config.hold_period;
             if self.next_profile_at <= now {
                 self.next_profile_at = now + self.config.hold_period;
@@ -393,12 +508,49 @@ impl Controller {
         }
     }
 
+    fn cost_request<const N: usize>(&mut self, request: &CostRequest, outbox: &mut Outbox<N>) {
+        match request.action {
+            CostAction::Report => {
+                for stage in Stage::ALL {
+                    let cost = self.meter.cost(stage);
+                    if cost.calls == 0 {
+                        continue;
+                    }
+                    let calls = u16::try_from(cost.calls).unwrap_or(u16::MAX);
+                    self.send(
+                        &StageCostReport {
+                            stage,
+                            calls,
+                            max_ticks: cost.max,
+                        }
+                        .into(),
+                        outbox,
+                    );
+                    self.send(
+                        &StageTotalReport {
+                            stage,
+                            total_ticks: cost.total,
+                        }
+                        .into(),
+                        outbox,
+                    );
+                }
+                self.footprint_requested = true;
+            }
+            CostAction::Reset => self.meter.reset(),
+            CostAction::Probe { stage, repetitions } => {
+                crate::controller::probe::run(self, stage, repetitions);
+            }
+        }
+    }
+
     fn select_mode<const N: usize>(&mut self, now: Instant, mode: Mode, outbox: &mut Outbox<N>) {
         if mode == self.mode {
             return;
         }
         self.mode = mode;
         self.plan = None;
+        self.planning = None;
         if let Some(grasp) = self.grasp.as_mut() {
             grasp.stop();
         }
@@ -437,6 +589,7 @@ impl Controller {
             (true, Some(slot)) => {
                 // Profiles take over from a streamed plan.
                 self.plan = None;
+                self.planning = None;
                 *slot = Some(ActiveProfile {
                     profile: RProfile::Shaped {
                         shape: command.shape,
@@ -472,27 +625,13 @@ impl Controller {
         }
     }
 
-    /// Plans a power grasp and starts streaming it (profile mode).
-    ///
-    /// The plan is computed within this call: on the target it takes far
-    /// longer than a control period (moving it out of the loop is the
-    /// on-target budget's work); the trajectory's clock starts when it is
-    /// done.
-    fn plan_grasp<const N: usize>(
-        &mut self,
-        now: Instant,
-        request: &PlanRequest,
-        outbox: &mut Outbox<N>,
-    ) {
-        let refuse = |outcome| PlanResult {
-            outcome,
-            x_centimm: 0,
-            alpha_centideg: 0,
-            evaluations: 0,
-        };
+    /// Starts planning a power grasp (profile mode): the work is done a
+    /// slice at a time on the profile ticks ([`Controller::plan_slice`]);
+    /// the result is sent and the stream starts when it is done.
+    fn plan_grasp<const N: usize>(&mut self, request: &PlanRequest, outbox: &mut Outbox<N>) {
         let Some(planner) = self.config.planner.filter(|_| self.mode == Mode::Profile) else {
             self.reject_command_from(MessageKind::PlanRequest, 0, outbox);
-            self.send(&refuse(PlanOutcome::Refused).into(), outbox);
+            self.send(&refused_plan(PlanOutcome::Refused).into(), outbox);
             return;
         };
         let degree = core::f32::consts::PI / 180.0;
@@ -502,27 +641,56 @@ impl Controller {
             z: f32::from(request.z_decimm) * 0.1,
             inclination: f32::from(request.inclination_twentieth_deg) * 0.05 * degree,
         };
-        // Start with the MCP over the axis and the hand aligned with it.
+        // Start with the hand aligned with the axis (alpha = beta) and its
+        // MCP row over it: the MCP of a finger on the palm's midline is at
+        // `x + a0 R_z(beta) x`, whose offset from the axis across it is
+        // `(x - x_o) cos(beta) + a0`.
         let start = [
-            object.x - planner.hand.palm,
+            object.x - planner.hand.palm / object.inclination.cosine(),
             f32::from(request.inclination_twentieth_deg) * 0.05,
         ];
         let duration = f32::from(request.duration_quarter_s) * 0.25;
-        let planned = crate::planner::GraspPlan::new(
-            &planner.hand,
-            &object,
-            start,
-            &planner.search,
-            duration,
-        );
+        self.plan = None;
+        self.planning = Some(Planning {
+            job: crate::planner::PlanJob::new(
+                &planner.hand,
+                &object,
+                start,
+                &planner.search,
+                duration,
+            ),
+            ticks: 0,
+        });
+    }
+
+    /// One slice of the plan in progress: at most
+    /// [`PlannerConfig::fingers_per_step`] fingers wrapped. When it is done,
+    /// the result goes out and the stream starts on this tick.
+    fn plan_slice<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
+        let (Some(mut planning), Some(planner)) = (self.planning.take(), self.config.planner)
+        else {
+            return;
+        };
+        let slice = self.meter.start();
+        let done = planning.job.advance(usize::from(planner.fingers_per_step));
+        let ticks = self.meter.stop(Stage::PlanningSlice, slice);
+        planning.ticks = planning.ticks.saturating_add(ticks);
+        let Some(planned) = done else {
+            self.planning = Some(planning);
+            return;
+        };
+        if self.meter.is_counting() {
+            self.meter.record(Stage::Planning, planning.ticks);
+        }
         let plan = match planned {
             Ok(plan) => plan,
             Err(_) => {
                 self.reject_command_from(MessageKind::PlanRequest, 1, outbox);
-                self.send(&refuse(PlanOutcome::NoPosture).into(), outbox);
+                self.send(&refused_plan(PlanOutcome::NoPosture).into(), outbox);
                 return;
             }
         };
+        let degree = core::f32::consts::PI / 180.0;
         let centi = |v: f32| {
             let scaled = v * 100.0;
             if scaled.is_nan() {
@@ -538,15 +706,14 @@ impl Controller {
             evaluations: u16::try_from(plan.search.evaluations).unwrap_or(u16::MAX),
         };
         self.send(&result.into(), outbox);
-        self.plan = Some(ActivePlan { plan, started: now });
-        self.next_profile_at = now;
+        self.plan = Some(ActivePlan { plan, sample: 0 });
     }
 
     /// One joint command per finger from its profile (or the rest radius),
     /// or from the streamed grasp plan.
     fn command_profiles<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
         if let Some(active) = self.plan {
-            self.command_plan(now, &active, outbox);
+            self.command_plan(&active, outbox);
             return;
         }
         let Some(hand) = self.config.hand else {
@@ -573,14 +740,16 @@ impl Controller {
     /// The plan's joint angles now: index, middle and ring on the wire's
     /// fingers 1-3 as (MCP, 0, PIP, DIP); the thumb (not planned) and the
     /// little finger (not on the wire) are left out.
-    fn command_plan<const N: usize>(
-        &mut self,
-        now: Instant,
-        active: &ActivePlan,
-        outbox: &mut Outbox<N>,
-    ) {
-        let elapsed = (now - active.started).total_micros() as f32 * 1e-6;
-        let Ok(angles) = active.plan.angles_at(elapsed) else {
+    fn command_plan<const N: usize>(&mut self, active: &ActivePlan, outbox: &mut Outbox<N>) {
+        let period = self.config.hold_period.total_micros() as f32 * 1e-6;
+        let elapsed = active.sample as f32 * period;
+        if let Some(plan) = self.plan.as_mut() {
+            plan.sample = plan.sample.saturating_add(1);
+        }
+        let sample = self.meter.start();
+        let angles = active.plan.angles_at(elapsed);
+        self.meter.stop(Stage::PlanSample, sample);
+        let Ok(angles) = angles else {
             self.plan = None;
             self.reject_command_from(MessageKind::PlanRequest, 3, outbox);
             return;
@@ -611,13 +780,16 @@ impl Controller {
         let Some(counts) = self.assembler.insert(counter, samples) else {
             return;
         };
+        self.period_ends = Some(self.mode).filter(|&m| m != Mode::Profile);
         if let Some(done) = self.calibrator.feed(&counts, &self.config.jig) {
             self.finish_capture(done, outbox);
         }
+        let calibration = self.meter.start();
         let angles = self.config.calibration.posture(&counts).channels();
         let faults = self
             .plausibility
             .check(&counts, &angles, &self.config.limits);
+        self.meter.stop(Stage::Calibration, calibration);
         let mut used = angles;
         let mut held = [false; FINGERS];
         let mut usable = [true; FINGERS];
@@ -732,7 +904,7 @@ impl Controller {
             // Exact in f32 below 2^24 millidegrees.
             (millideg as f32) * (core::f32::consts::PI / 180_000.0)
         });
-        match grasp.sample(angles, usable) {
+        match grasp.sample(angles, usable, &mut self.meter) {
             GraspEvent::None => {}
             GraspEvent::Result(result) => {
                 if result.outcome == GraspOutcome::Refused {
@@ -883,7 +1055,9 @@ impl Controller {
 
     /// Encodes and queues `message`; false when the outbox was full.
     fn send<const N: usize>(&mut self, message: &Message, outbox: &mut Outbox<N>) -> bool {
+        let encode = self.meter.start();
         let frame = self.encoder.encode(message);
+        self.meter.stop(Stage::Encode, encode);
         self.push(frame, outbox)
     }
 

@@ -614,6 +614,8 @@ pub struct TrackOutcome<T: Real> {
     pub error: Option<SolveError>,
     /// Failed steps in a row (0 after a good one).
     pub failures_in_a_row: u32,
+    /// Levenberg-Marquardt iterations of the step (0 when it failed).
+    pub iterations: u32,
 }
 
 impl<T: Real> Tracker<T> {
@@ -660,8 +662,10 @@ impl<T: Real> Tracker<T> {
         } else {
             Err(SolveError::NotFinite)
         };
+        let mut iterations = 0;
         let error = match result {
             Ok((state, moved)) => {
+                iterations = moved.report.iterations;
                 self.state = state;
                 self.predicted = (moved.delta_position, moved.delta_theta);
                 self.failures_in_a_row = 0;
@@ -679,6 +683,7 @@ impl<T: Real> Tracker<T> {
             held: error.is_some(),
             error,
             failures_in_a_row: self.failures_in_a_row,
+            iterations,
         }
     }
 }

@@ -20,7 +20,7 @@ pub mod wrap;
 
 pub use ellipse::{EllipseError, EllipticFinger, EllipticPosture};
 pub use profile::{ProfileShape, RProfile, WrapHandModel};
-pub use surrogate::{FitError, Polynomial, TipSurrogate};
+pub use surrogate::{FINGER_SURROGATE_TERMS, FingerSurrogate, FitError, Polynomial, TipSurrogate};
 pub use wrap::{
     Bend, FingerPosture, LinearFractional, ModelError, Phalanges, RInterval, WrapFinger,
 };

@@ -13,6 +13,7 @@
 //! the exact model.
 
 use super::wrap::{ModelError, WrapFinger};
+use crate::real::Point;
 use crate::real::Real;
 
 /// Largest supported degree plus one.
@@ -246,6 +247,142 @@ impl TipSurrogate {
     }
 }
 
+/// Terms of each Chebyshev series of a [`FingerSurrogate`].
+pub const FINGER_SURROGATE_TERMS: usize = 6;
+
+/// The joint angles and the fingertip of one finger over `[lo, hi]` as
+/// Chebyshev series in the curvature `1/R`: what a controller evaluates in
+/// place of eq. 8-10 (five arccos and three sin/cos) when a 1 kHz loop
+/// needs the joints of every finger.
+///
+/// In `1/R` the model is far smoother than in `R` (eq. 8's arguments are
+/// linear-fractional in `R`): for the case-study index finger over
+/// `[R_min + 10, 240]` mm, six terms are within 0.002 degrees and 0.014 mm,
+/// where six terms in `R` are off by a degree (and sixteen by 0.006).
+///
+/// [`FingerSurrogate::fit`] interpolates the exact model at the
+/// [`FINGER_SURROGATE_TERMS`] Chebyshev nodes of the interval (no linear
+/// system: the coefficients are discrete cosine sums, as well conditioned in
+/// `f32` as in `f64`) and measures its own error against the exact model on
+/// a grid twenty times finer; [`FingerSurrogate::max_error`] states it.
+/// [`FingerSurrogate::eval`] is one shared Clenshaw recurrence over the five
+/// series: about `5 x 4 x` [`FINGER_SURROGATE_TERMS`] multiply-adds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FingerSurrogate<T> {
+    lo: T,
+    hi: T,
+    /// MCP, PIP, DIP angle (rad), tip x, tip y (mm) in the variable
+    /// `u` in `[-1, 1]` that maps `1/hi .. 1/lo`; `c_0` already halved.
+    series: [[T; FINGER_SURROGATE_TERMS]; 5],
+    max_error: [T; 5],
+}
+
+impl<T: Real> FingerSurrogate<T> {
+    /// Interpolates `finger` over `[lo, hi]`, which must lie inside its
+    /// valid interval.
+    pub fn fit(finger: &WrapFinger<T>, lo: T, hi: T) -> Result<Self, FitError> {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(FitError::BadRequest);
+        }
+        let n = FINGER_SURROGATE_TERMS;
+        let nf = T::of(n as f64);
+        let (vlo, vhi) = (T::one() / hi, T::one() / lo);
+        let (mid, half) = ((vlo + vhi) * T::of(0.5), (vhi - vlo) * T::of(0.5));
+        let values = |r: T| -> Result<[T; 5], FitError> {
+            let posture = finger.posture(r).map_err(FitError::Model)?;
+            let [a, b, c] = posture.angles;
+            let [.., tip] = posture.points;
+            Ok([a, b, c, tip.x, tip.y])
+        };
+        let mut series = [[T::zero(); FINGER_SURROGATE_TERMS]; 5];
+        for j in 0..n {
+            let phase = T::pi() * (T::of(j as f64) + T::of(0.5)) / nf;
+            let at = values(T::one() / (mid + half * phase.cosine()))?;
+            for (coefficients, value) in series.iter_mut().zip(at) {
+                for (k, c) in coefficients.iter_mut().enumerate() {
+                    *c += T::of(2.0) / nf * value * (T::of(k as f64) * phase).cosine();
+                }
+            }
+        }
+        for coefficients in &mut series {
+            if let Some(c0) = coefficients.first_mut() {
+                *c0 *= T::of(0.5);
+            }
+        }
+        let mut surrogate = FingerSurrogate {
+            lo,
+            hi,
+            series,
+            max_error: [T::zero(); 5],
+        };
+        let check = 20 * n;
+        let mut max_error = [T::zero(); 5];
+        for i in 0..=check {
+            let r = lo + (hi - lo) * T::of(i as f64) / T::of(check as f64);
+            let exact = values(r)?;
+            let (angles, tip) = surrogate.eval(r).map_err(FitError::Model)?;
+            let [a, b, c] = angles;
+            for ((e, x), y) in max_error.iter_mut().zip(exact).zip([a, b, c, tip.x, tip.y]) {
+                *e = e.max((x - y).abs());
+            }
+        }
+        surrogate.max_error = max_error;
+        Ok(surrogate)
+    }
+
+    /// The fitted interval.
+    pub fn interval(&self) -> (T, T) {
+        (self.lo, self.hi)
+    }
+
+    /// Largest error found by the fit: MCP, PIP, DIP angles (rad), tip x
+    /// and y (mm).
+    pub fn max_error(&self) -> [T; 5] {
+        self.max_error
+    }
+
+    /// Joint angles (rad) and fingertip at `radius`; outside the fitted
+    /// interval (or NaN), [`ModelError::ROutOfRange`].
+    pub fn eval(&self, radius: T) -> Result<([T; 3], Point<T>), ModelError> {
+        if !(radius >= self.lo && radius <= self.hi) {
+            return Err(ModelError::ROutOfRange {
+                r: radius.to_f64(),
+                min: self.lo.to_f64(),
+                max: self.hi.to_f64(),
+            });
+        }
+        let (vlo, vhi) = (T::one() / self.hi, T::one() / self.lo);
+        let v = T::one() / radius;
+        let u = (v + v - vlo - vhi) / (vhi - vlo);
+        let two_u = u + u;
+        let mut b1 = [T::zero(); 5];
+        let mut b2 = [T::zero(); 5];
+        for k in (1..FINGER_SURROGATE_TERMS).rev() {
+            for ((s, x1), x2) in self.series.iter().zip(&mut b1).zip(&mut b2) {
+                let c = s.get(k).copied().unwrap_or_else(T::zero);
+                let next = c + two_u * *x1 - *x2;
+                *x2 = *x1;
+                *x1 = next;
+            }
+        }
+        let value = |i: usize| {
+            let c0 = self
+                .series
+                .get(i)
+                .and_then(|s| s.first())
+                .copied()
+                .unwrap_or_else(T::zero);
+            let x1 = b1.get(i).copied().unwrap_or_else(T::zero);
+            let x2 = b2.get(i).copied().unwrap_or_else(T::zero);
+            c0 + u * x1 - x2
+        };
+        Ok((
+            [value(0), value(1), value(2)],
+            Point::new(value(3), value(4)),
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -310,5 +447,53 @@ mod tests {
         }
         // A degree-3 y over a 10:1 interval is what eq. 11d accepts: 3.3 mm.
         assert!(fit.max_error_x < 2.0 && fit.max_error_y < 3.5, "{fit:?}");
+    }
+
+    #[test]
+    fn the_finger_surrogate_states_and_keeps_its_error() {
+        let index = WrapFinger::new(
+            Phalanges {
+                thickness: [15.1, 13.1, 9.4, 4.9],
+                length: [45.4, 22.9, 17.6],
+            },
+            Bend::Flexion,
+        )
+        .unwrap();
+        let min = index.interval().min;
+        let (lo, hi) = (min + 10.0, 240.0);
+        let s = FingerSurrogate::fit(&index, lo, hi).unwrap();
+        let bound = s.max_error();
+        // On points the fit never checked: within the stated bound (plus
+        // the f64 rounding of the recurrence).
+        for i in 0..=997 {
+            let r = lo + (hi - lo) * f64::from(i) / 997.0;
+            let (angles, tip) = s.eval(r).unwrap();
+            let exact = index.posture(r).unwrap();
+            let [.., exact_tip] = exact.points;
+            for k in 0..3 {
+                assert!((angles[k] - exact.angles[k]).abs() <= bound[k] * 1.05 + 1e-12);
+            }
+            assert!((tip.x - exact_tip.x).abs() <= bound[3] * 1.05 + 1e-12);
+            assert!((tip.y - exact_tip.y).abs() <= bound[4] * 1.05 + 1e-12);
+        }
+        assert!(
+            bound[..3].iter().all(|e| *e < 0.01f64.to_radians()),
+            "{bound:?}"
+        );
+        assert!(bound[3..].iter().all(|e| *e < 0.05), "{bound:?}");
+        assert!(s.eval(lo - 1.0).is_err() && s.eval(f64::NAN).is_err());
+        // The f32 fit, as the controller makes it, keeps its bound as well.
+        let index32 = WrapFinger::new(
+            Phalanges {
+                thickness: [15.1f32, 13.1, 9.4, 4.9],
+                length: [45.4, 22.9, 17.6],
+            },
+            Bend::Flexion,
+        )
+        .unwrap();
+        let s32 = FingerSurrogate::fit(&index32, lo as f32, hi as f32).unwrap();
+        for (e32, e64) in s32.max_error().iter().zip(bound) {
+            assert!(f64::from(*e32) <= e64 * 1.5 + 1e-4, "{e32} vs {e64}");
+        }
     }
 }

@@ -16,12 +16,13 @@ pub mod posture;
 pub mod trajectory;
 
 pub use posture::{
-    Cylinder, FingerPosture, HandPosture, PlannerHand, PostureError, objective, optimise, posture,
+    Cylinder, FingerPosture, HandPosture, PlannerHand, PostureError, SectionMap, finger_posture,
+    objective, optimise, posture,
 };
 pub use trajectory::{FingerPath, IkError, Spiral, forward_kinematics, inverse_kinematics};
 
 use crate::real::Real;
-use crate::solver::{NelderMeadOptions, NelderMeadReport};
+use crate::solver::{NelderMead, NelderMeadOptions, NelderMeadReport};
 
 /// Why no plan was made.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +62,16 @@ impl<T: Real> GraspPlan<T> {
     ) -> Result<Self, PlanError> {
         let (posture, search) =
             optimise(hand, object, start, options).map_err(PlanError::Posture)?;
+        Self::from_posture(hand, posture, search, duration)
+    }
+
+    /// The plan of an optimised `posture`: one spiral per finger.
+    pub fn from_posture(
+        hand: &PlannerHand<T>,
+        posture: HandPosture<T>,
+        search: NelderMeadReport<T, 2>,
+        duration: T,
+    ) -> Result<Self, PlanError> {
         let mut paths = [None; 4];
         for (finger, (slot, p)) in paths.iter_mut().zip(posture.fingers.iter()).enumerate() {
             *slot = Some(
@@ -92,5 +103,160 @@ impl<T: Real> GraspPlan<T> {
             *slot = path.at(t, self.duration)?;
         }
         Ok(out)
+    }
+}
+
+/// The objective evaluation a [`PlanJob`] is part-way through.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Evaluation<T: Real> {
+    point: [T; 2],
+    map: Option<SectionMap<T>>,
+    fingers: [FingerPosture<T>; 4],
+    next_finger: usize,
+    sum: T,
+}
+
+/// A grasp plan computed a little at a time, so that a control loop keeps
+/// its rate while it plans: [`PlanJob::advance`] wraps at most the given
+/// number of fingers (the unit of work: one finger's share of eq. (1),
+/// [`finger_posture`]) and returns the plan once the search and the spirals
+/// are done. The search, its evaluations and the plan are exactly
+/// [`GraspPlan::new`]'s; only the work is spread out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanJob<T: Real> {
+    hand: PlannerHand<T>,
+    object: Cylinder<T>,
+    duration: T,
+    search: NelderMead<T, 2, 3>,
+    evaluation: Option<Evaluation<T>>,
+    /// The best complete posture seen, and its point: the search's optimum
+    /// at the end (a point better than every vertex always joins the
+    /// simplex, and leaves it only for a better one).
+    best: Option<([T; 2], HandPosture<T>)>,
+    fingers_wrapped: u32,
+}
+
+impl<T: Real> PlanJob<T> {
+    /// A plan of `object` from `start` (`[x mm, alpha degrees]`), closing
+    /// in `duration` seconds; no work is done yet.
+    pub fn new(
+        hand: &PlannerHand<T>,
+        object: &Cylinder<T>,
+        start: [T; 2],
+        options: &NelderMeadOptions,
+        duration: T,
+    ) -> Self {
+        PlanJob {
+            hand: *hand,
+            object: *object,
+            duration,
+            search: NelderMead::new(start, options),
+            evaluation: None,
+            best: None,
+            fingers_wrapped: 0,
+        }
+    }
+
+    /// Objective evaluations so far.
+    pub fn evaluations(&self) -> u32 {
+        self.search.evaluations()
+    }
+
+    /// Fingers wrapped so far (four per evaluation, fewer where a finger
+    /// penetrates and the rest are skipped).
+    pub fn fingers_wrapped(&self) -> u32 {
+        self.fingers_wrapped
+    }
+
+    /// Wraps at most `fingers` fingers (at least one); `Some` once the plan
+    /// is finished.
+    pub fn advance(&mut self, fingers: usize) -> Option<Result<GraspPlan<T>, PlanError>> {
+        let radians = T::of(core::f64::consts::PI / 180.0);
+        for _ in 0..fingers.max(1) {
+            let Some(point) = self.search.point() else {
+                return Some(self.finish());
+            };
+            let mut evaluation = self.evaluation.take().unwrap_or_else(|| {
+                let [x, alpha_deg] = point;
+                let blank = FingerPosture {
+                    angles: [T::zero(); 3],
+                    distances: [T::zero(); 4],
+                    mcp: [T::zero(); 3],
+                };
+                Evaluation {
+                    point,
+                    map: (x.is_finite() && alpha_deg.is_finite())
+                        .then(|| SectionMap::new(&self.object, alpha_deg * radians))
+                        .flatten(),
+                    fingers: [blank; 4],
+                    next_finger: 0,
+                    sum: T::zero(),
+                }
+            });
+            let [x, alpha_deg] = evaluation.point;
+            let alpha = alpha_deg * radians;
+            let wrapped = evaluation.map.as_ref().map(|map| {
+                finger_posture(
+                    &self.hand,
+                    &self.object,
+                    map,
+                    x,
+                    alpha,
+                    evaluation.next_finger,
+                )
+            });
+            self.fingers_wrapped = self.fingers_wrapped.saturating_add(1);
+            match wrapped {
+                Some(Ok((posture, share))) => {
+                    if let Some(slot) = evaluation.fingers.get_mut(evaluation.next_finger) {
+                        *slot = posture;
+                    }
+                    evaluation.sum += share;
+                    evaluation.next_finger += 1;
+                    if evaluation.next_finger < evaluation.fingers.len() {
+                        self.evaluation = Some(evaluation);
+                        continue;
+                    }
+                    let value = evaluation.sum;
+                    if value.is_finite()
+                        && self.best.as_ref().is_none_or(|(_, b)| value < b.objective)
+                    {
+                        self.best = Some((
+                            evaluation.point,
+                            HandPosture {
+                                x,
+                                alpha,
+                                fingers: evaluation.fingers,
+                                objective: value,
+                            },
+                        ));
+                    }
+                    self.search.tell(value);
+                }
+                // No posture here: the search rejects the point.
+                _ => self.search.tell(T::one() / T::zero()),
+            }
+        }
+        if self.search.point().is_none() {
+            return Some(self.finish());
+        }
+        None
+    }
+
+    fn finish(&self) -> Result<GraspPlan<T>, PlanError> {
+        let report = match self.search.report() {
+            Some(Ok(report)) => report,
+            _ => return Err(PlanError::Posture(PostureError::NotFinite)),
+        };
+        let posture = match &self.best {
+            Some((point, posture)) if *point == report.x => *posture,
+            _ => {
+                let radians = T::of(core::f64::consts::PI / 180.0);
+                let [x, alpha_deg] = report.x;
+                posture(&self.hand, &self.object, x, alpha_deg * radians)
+                    .map_err(PlanError::Posture)?
+            }
+        };
+        GraspPlan::from_posture(&self.hand, posture, report, self.duration)
     }
 }

@@ -29,16 +29,18 @@
 //! fingertip) at least `r_obj + t_j` from the axis and `theta3 = 2/3 theta2`
 //! (eq. 10), inside the joint limits: for each MCP flexion `theta1` the PIP
 //! flexion `theta2` that brings the DIP nearest, then the `theta1` whose
-//! PIP and DIP are nearest together. Both are constrained 1-D searches (a
-//! scan, bisection on a contact, golden section); the finger ends wrapped
-//! with its joints on their clearance circles where the object is in the
-//! way.
+//! PIP and DIP are nearest together (see [`wrap`]'s documentation for the
+//! searches: the first contact by a scan and regula falsi, the DIP's
+//! nearest heading as the root of a trigonometric polynomial, Brent's method
+//! where the MCP stops before its contact); the finger ends wrapped with its
+//! joints on their clearance circles where the object is in the way.
 //!
 //! **Objective (eq. 1).** `sum_i sum_j dist_ij(x, alpha)` over the four
 //! fingers and their MCP, PIP, DIP joints; not finite (rejected by the
 //! search) where a joint would have to start inside the object.
 
 use crate::real::Real;
+use crate::solver::scalar::{brent_minimum, illinois_root, newton_bracketed};
 use crate::solver::{NelderMeadOptions, NelderMeadReport, minimise_2};
 
 /// The hand of Table I and where its fingers sit.
@@ -236,87 +238,243 @@ pub fn chain<T: Real>(links: [T; 3], theta1: T, theta2: T) -> [[T; 2]; 4] {
     [[T::zero(), T::zero()], pip, dip, tip]
 }
 
-/// Samples of a constrained 1-D search's scan.
-const SCAN: usize = 16;
+/// Samples of the scans that look for the first contact.
+const SCAN: usize = 8;
 
-/// The minimum of `f` over `[0, limit]`, where `f` is `None` at infeasible
-/// angles (a joint inside the object): a scan of [`SCAN`] steps, then
-/// bisection for a contact boundary next to the best sample and golden
-/// section on the feasible side. `None` when no sample is feasible. The
-/// result is resolved to `limit / SCAN / 2^24`.
-fn constrained_minimum<T: Real>(f: &dyn Fn(T) -> Option<T>, limit: T) -> Option<(T, T)> {
-    let step = limit / T::of(SCAN as f64);
-    let at = |k: usize| step * T::of(k as f64);
-    let mut best: Option<(usize, T)> = None;
-    for k in 0..=SCAN {
-        if let Some(v) = f(at(k))
-            && best.is_none_or(|(_, b)| v < b)
-        {
-            best = Some((k, v));
+/// One finger wrapped around its section: `(theta1, theta2)`, or the joint
+/// (1 PIP, 2 DIP) that cannot stay outside the object.
+///
+/// The finger closes from open: the MCP flexion `theta1` may grow until the
+/// PIP (or, with the distal links open, the DIP or the fingertip) touches
+/// its clearance circle, the first root of the clearance found by a scan
+/// of [`SCAN`] steps and [`illinois_root`]. For each `theta1`, the PIP
+/// flexion that brings the DIP nearest is the root of the derivative of its
+/// squared distance, a trigonometric polynomial of degree two in the DIP's
+/// heading `phi = theta1 + theta2`:
+/// `F(phi) = -c P_x sin(phi) + P_z cos(phi) + a2 (1 - c^2) sin(phi) cos(phi)`
+/// with `P` the PIP in the section (section II.A's map, `c` the shrink);
+/// the DIP stops earlier where it or the fingertip touches. The PIP's and
+/// the DIP's distances together fall as the finger closes, so the MCP stops
+/// at its contact unless their sum rises before it, in which case Brent's
+/// method finds the interior minimum.
+fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T, T), u8> {
+    let [a1, a2, a3] = hand.links;
+    let [_, t1, t2, t3] = hand.thickness;
+    let clear = |t: T| (r + t) * (r + t);
+    let (pip_clear, dip_clear, tip_clear) = (clear(t1), clear(t2), clear(t3));
+    let c = section.shrink;
+    let [x0, z0] = section.origin;
+    let third = T::of(1.0 / 3.0);
+    let tolerance = T::of(1e-6).max(T::EPSILON * T::of(16.0));
+    // Clearances are differences of squared distances (mm^2):
+    // a few ulps of their size is as close to zero as they get.
+    let g_tolerance = T::EPSILON * T::of(8.0) * tip_clear;
+    // The DIP's nearest heading enters the objective to second order only.
+    let nearest_tolerance = T::of(1e-6).max(T::EPSILON.square_root());
+    // The PIP in the section for e1 = (sin, cos) of theta1.
+    let pip_of = |e1: (T, T)| (x0 + c * a1 * e1.1, z0 + a1 * e1.0);
+    // Squared distances of the DIP and the fingertip: one sine and cosine,
+    // e^(i theta2 / 3) and its powers (the PIP turns by 3 thirds, the DIP
+    // by 2 more).
+    let distal = |e1: (T, T), pip: (T, T), theta2: T| {
+        let e = (theta2 * third).sine_cosine();
+        let times = |a: (T, T), b: (T, T)| (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0);
+        let e2 = times(e, e);
+        let u2 = times(e1, times(e2, e));
+        let u3 = times(u2, e2);
+        let (dx, dz) = (pip.0 + c * a2 * u2.1, pip.1 + a2 * u2.0);
+        let (tx, tz) = (dx + c * a3 * u3.1, dz + a3 * u3.0);
+        (dx * dx + dz * dz, tx * tx + tz * tz)
+    };
+    let clearance = |e1: (T, T), pip: (T, T), theta2: T| {
+        let (dip, tip) = distal(e1, pip, theta2);
+        (dip - dip_clear).min(tip - tip_clear)
+    };
+    // The first contact of a clearance `g` (non-negative at `lo`) on
+    // `[lo, hi]`: the last feasible point.
+    let first_contact = |g: &dyn Fn(T) -> T, lo: T, g_lo: T, hi: T| {
+        let step = (hi - lo) / T::of(SCAN as f64);
+        let mut previous = (lo, g_lo);
+        for k in 1..=SCAN {
+            let at = if k == SCAN {
+                hi
+            } else {
+                lo + step * T::of(k as f64)
+            };
+            let value = g(at);
+            if value < T::zero() || !value.is_finite() {
+                return illinois_root(
+                    g,
+                    previous,
+                    (at, value.min(T::zero())),
+                    tolerance,
+                    g_tolerance,
+                    40,
+                );
+            }
+            previous = (at, value);
         }
-    }
-    let (k, v) = best?;
-    let value = |t: T| f(t).unwrap_or(T::one() / T::zero());
-    let mut candidate = (at(k), v);
-    // Each side: a boundary (bisection), or the interior minimum (golden).
-    for side in [-1i32, 1] {
-        let neighbour = k as i32 + side;
-        if neighbour < 0 || neighbour > SCAN as i32 {
-            continue;
-        }
-        let n = at(neighbour as usize);
-        let (mut a, mut b) = (at(k), n);
-        if f(n).is_none() {
-            // a feasible, b not: the contact between.
-            for _ in 0..24 {
-                let mid = (a + b) * T::of(0.5);
-                if f(mid).is_some() {
-                    a = mid;
-                } else {
-                    b = mid;
+        hi
+    };
+    // For the MCP flexion theta1: the PIP flexion whose DIP is nearest with
+    // the DIP and the fingertip clear, and the DIP's squared distance;
+    // `None` when no PIP flexion clears them.
+    let distal_wrap = |theta1: T| -> Option<(T, T)> {
+        let e1 = theta1.sine_cosine();
+        let pip = pip_of(e1);
+        let g = |theta2: T| clearance(e1, pip, theta2);
+        // F rises through zero at the DIP's nearest heading.
+        let k = a2 * (T::one() - c * c);
+        let f_and_slope = |theta2: T| {
+            let (s, co) = (theta1 + theta2).sine_cosine();
+            (
+                -c * pip.0 * s + pip.1 * co + k * s * co,
+                -c * pip.0 * co - pip.1 * s + k * (co * co - s * s),
+            )
+        };
+        let limit = hand.pip_limit;
+        let (f0, _) = f_and_slope(T::zero());
+        let (f1, _) = f_and_slope(limit);
+        let nearest = if f0 >= T::zero() {
+            T::zero()
+        } else if f1 < T::zero() {
+            limit
+        } else {
+            newton_bracketed(
+                &f_and_slope,
+                (T::zero(), f0),
+                (limit, f1),
+                nearest_tolerance,
+                12,
+            )
+        };
+        let g_nearest = g(nearest);
+        let theta2 = if g_nearest >= T::zero() {
+            nearest
+        } else {
+            // The DIP's distance rises away from `nearest` on both sides:
+            // the nearer clear point on either side.
+            let side = |end: T| {
+                let step = (end - nearest) / T::of(SCAN as f64);
+                let mut previous = (nearest, g_nearest);
+                for k in 1..=SCAN {
+                    let at = if k == SCAN {
+                        end
+                    } else {
+                        nearest + step * T::of(k as f64)
+                    };
+                    let value = g(at);
+                    if value >= T::zero() {
+                        return Some(illinois_root(
+                            &g,
+                            (at, value),
+                            previous,
+                            tolerance,
+                            g_tolerance,
+                            40,
+                        ));
+                    }
+                    previous = (at, value);
                 }
+                None
+            };
+            // The finger closing meets the near side first; past the
+            // object is a posture only when nothing nearer is clear.
+            let g0 = g(T::zero());
+            if g0 >= T::zero() {
+                illinois_root(
+                    &g,
+                    (T::zero(), g0),
+                    (nearest, g_nearest),
+                    tolerance,
+                    g_tolerance,
+                    40,
+                )
+            } else {
+                side(limit)?
             }
-            let edge = value(a);
-            if edge < candidate.1 {
-                candidate = (a, edge);
-            }
-            b = a;
-            a = at(k);
-        }
-        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        let t = golden(&value, lo, hi);
-        let g = value(t);
-        if g < candidate.1 {
-            candidate = (t, g);
-        }
+        };
+        Some((theta2, distal(e1, pip, theta2).0))
+    };
+    let pip_clearance = |theta1: T| {
+        let (x, z) = pip_of(theta1.sine_cosine());
+        x * x + z * z - pip_clear
+    };
+    let g0 = pip_clearance(T::zero());
+    if !g0.is_finite() || g0 < T::zero() {
+        return Err(1);
     }
-    Some(candidate)
+    // The MCP closes until the PIP touches.
+    let contact = first_contact(&pip_clearance, T::zero(), g0, hand.mcp_limit);
+    let total = |theta1: T| match distal_wrap(theta1) {
+        Some((_, dip)) => (pip_clearance(theta1) + pip_clear).square_root() + dip.square_root(),
+        None => T::one() / T::zero(),
+    };
+    let at_contact = total(contact);
+    let brent_tolerance = T::of(1e-5).max(T::EPSILON.square_root() * T::of(4.0));
+    let (inside, value) = brent_minimum(&total, T::zero(), contact, brent_tolerance, 40);
+    let theta1 = if value < at_contact {
+        inside
+    } else if at_contact.is_finite() {
+        contact
+    } else {
+        return Err(2);
+    };
+    let (theta2, _) = distal_wrap(theta1).ok_or(2u8)?;
+    Ok((theta1, theta2))
 }
 
-/// Golden-section minimum of `f` on `[lo, hi]`, 34 steps (`0.618^34`:
-/// 8e-8 of the interval).
-fn golden<T: Real>(f: &dyn Fn(T) -> T, lo: T, hi: T) -> T {
-    let ratio = T::of(0.618_033_988_749_895);
-    let (mut a, mut b) = (lo, hi);
-    let mut c = b - ratio * (b - a);
-    let mut d = a + ratio * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..34 {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - ratio * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + ratio * (b - a);
-            fd = f(d);
-        }
+/// Finger `index` (0 index .. 3 little) of the hand at `(x, alpha)`, with
+/// `map` the section map of `alpha`: its posture and its share of eq. (1),
+/// the MCP's, PIP's and DIP's distances. The unit of work of a plan that is
+/// spread over control periods ([`crate::planner::PlanJob`]).
+pub fn finger_posture<T: Real>(
+    hand: &PlannerHand<T>,
+    object: &Cylinder<T>,
+    map: &SectionMap<T>,
+    x: T,
+    alpha: T,
+    index: usize,
+) -> Result<(FingerPosture<T>, T), PostureError> {
+    let penetrates = |joint: u8| PostureError::Penetrates {
+        finger: index as u8,
+        joint,
+    };
+    let offset = hand.mcp_offsets.get(index).ok_or(PostureError::NotFinite)?;
+    let (sa, ca) = alpha.sine_cosine();
+    let u = [ca, sa];
+    let n_o = [-sa, ca];
+    let r = object.radius;
+    let [t0, ..] = hand.thickness;
+    let along = hand.palm + offset[0];
+    let across = offset[1];
+    let mcp = [
+        x + along * u[0] + across * n_o[0],
+        along * u[1] + across * n_o[1],
+        T::zero(),
+    ];
+    let section = map.finger(object, mcp);
+    let d_mcp = section.distance(T::zero(), T::zero());
+    if !d_mcp.is_finite() || d_mcp < r + t0 {
+        return Err(penetrates(0));
     }
-    (a + b) * T::of(0.5)
+    let (theta1, theta2) = wrap(&section, hand, r).map_err(penetrates)?;
+    let [_, pip, dip, tip] = chain(hand.links, theta1, theta2);
+    let distances = [
+        d_mcp,
+        section.distance(pip[0], pip[1]),
+        section.distance(dip[0], dip[1]),
+        section.distance(tip[0], tip[1]),
+    ];
+    let share = distances[0] + distances[1] + distances[2];
+    Ok((
+        FingerPosture {
+            angles: [theta1, theta2, theta2 * T::of(2.0 / 3.0)],
+            distances,
+            mcp,
+        },
+        share,
+    ))
 }
 
 /// The posture at `(x, alpha)`.
@@ -330,11 +488,6 @@ pub fn posture<T: Real>(
         return Err(PostureError::NotFinite);
     }
     let map = SectionMap::new(object, alpha).ok_or(PostureError::NotFinite)?;
-    let (sa, ca) = alpha.sine_cosine();
-    let u = [ca, sa];
-    let n_o = [-sa, ca];
-    let r = object.radius;
-    let [t0, t1, t2, t3] = hand.thickness;
     let blank = FingerPosture {
         angles: [T::zero(); 3],
         distances: [T::zero(); 4],
@@ -347,81 +500,10 @@ pub fn posture<T: Real>(
         objective: T::zero(),
     };
     let mut total = T::zero();
-    for (i, (finger, offset)) in out.fingers.iter_mut().zip(hand.mcp_offsets).enumerate() {
-        let along = hand.palm + offset[0];
-        let across = offset[1];
-        let mcp = [
-            x + along * u[0] + across * n_o[0],
-            along * u[1] + across * n_o[1],
-            T::zero(),
-        ];
-        let section = map.finger(object, mcp);
-        let penetrates = |joint: u8| PostureError::Penetrates {
-            finger: i as u8,
-            joint,
-        };
-        let d_mcp = section.distance(T::zero(), T::zero());
-        if d_mcp < r + t0 {
-            return Err(penetrates(0));
-        }
-        let links = hand.links;
-        let [a1, a2, a3] = links;
-        // One sine and cosine per evaluation: the MCP's for a given
-        // theta1 once, then e^(i theta2 / 3) and its powers (the PIP turns
-        // by theta2 = 3 thirds, the DIP by 2 more).
-        let pip_of = |e1: (T, T)| [a1 * e1.1, a1 * e1.0];
-        let distal_of = |e1: (T, T), theta2: T| {
-            let (s, c) = (theta2 * T::of(1.0 / 3.0)).sine_cosine();
-            let times = |a: (T, T), b: (T, T)| (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0);
-            let e = (s, c);
-            let e2 = times(e, e);
-            let e3 = times(e2, e);
-            let u2 = times(e1, e3);
-            let u3 = times(u2, e2);
-            let pip = pip_of(e1);
-            let dip = [pip[0] + a2 * u2.1, pip[1] + a2 * u2.0];
-            let tip = [dip[0] + a3 * u3.1, dip[1] + a3 * u3.0];
-            (
-                section.distance(dip[0], dip[1]),
-                section.distance(tip[0], tip[1]),
-            )
-        };
-        // For a given MCP flexion, the PIP flexion that brings the DIP
-        // nearest with the DIP and the fingertip outside; then the MCP
-        // flexion that minimises the PIP's and the DIP's distances.
-        let distal = |theta1: T| {
-            let e1 = theta1.sine_cosine();
-            constrained_minimum(
-                &|theta2| {
-                    let (dip, tip) = distal_of(e1, theta2);
-                    (dip >= r + t2 && tip >= r + t3).then_some(dip)
-                },
-                hand.pip_limit,
-            )
-        };
-        let (theta1, _) = constrained_minimum(
-            &|theta1: T| {
-                let [s, h] = pip_of(theta1.sine_cosine());
-                let pip = section.distance(s, h);
-                if pip < r + t1 {
-                    return None;
-                }
-                distal(theta1).map(|(_, dip)| pip + dip)
-            },
-            hand.mcp_limit,
-        )
-        .ok_or(penetrates(1))?;
-        let (theta2, _) = distal(theta1).ok_or(penetrates(2))?;
-        let [_, pip, dip, tip] = chain(links, theta1, theta2);
-        finger.angles = [theta1, theta2, theta2 * T::of(2.0 / 3.0)];
-        finger.distances = [
-            d_mcp,
-            section.distance(pip[0], pip[1]),
-            section.distance(dip[0], dip[1]),
-            section.distance(tip[0], tip[1]),
-        ];
-        finger.mcp = mcp;
-        total += d_mcp + finger.distances[1] + finger.distances[2];
+    for (i, finger) in out.fingers.iter_mut().enumerate() {
+        let (posture, share) = finger_posture(hand, object, &map, x, alpha, i)?;
+        *finger = posture;
+        total += share;
     }
     out.objective = total;
     if total.is_finite() {

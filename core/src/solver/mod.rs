@@ -8,6 +8,7 @@ pub mod eigen3;
 pub mod levenberg_marquardt;
 pub mod linear;
 pub mod nelder_mead;
+pub mod scalar;
 
 pub use eigen3::symmetric_eigen3;
 pub use levenberg_marquardt::{
@@ -16,6 +17,6 @@ pub use levenberg_marquardt::{
 };
 pub use linear::solve_linear;
 pub use nelder_mead::{
-    NelderMeadError, NelderMeadOptions, NelderMeadReport, StopReason, minimise_1, minimise_2,
-    minimise_3,
+    NelderMead, NelderMeadError, NelderMeadOptions, NelderMeadReport, StopReason, minimise_1,
+    minimise_2, minimise_3,
 };

@@ -74,27 +74,103 @@ pub enum NelderMeadError {
     NotFiniteAtStart,
 }
 
-/// Minimises `f` from `x0` with a simplex of `M = N + 1` vertices (the
-/// public functions fix `M`; stable Rust cannot write `N + 1` in a type).
-fn search<T: Real, const N: usize, const M: usize>(
-    f: &mut dyn FnMut(&[T; N]) -> T,
-    x0: [T; N],
-    options: &NelderMeadOptions,
-) -> Result<NelderMeadReport<T, N>, NelderMeadError> {
-    let infinite = T::one() / T::zero();
-    let mut evaluations = 0u32;
-    let mut eval = |x: &[T; N], evaluations: &mut u32| -> T {
-        *evaluations = evaluations.saturating_add(1);
-        let v = f(x);
-        if v.is_finite() { v } else { infinite }
-    };
-    let f0 = eval(&x0, &mut evaluations);
-    if !f0.is_finite() {
-        return Err(NelderMeadError::NotFiniteAtStart);
+/// Where a [`NelderMead`] search stands: which point it waits for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase<T, const N: usize> {
+    /// The start point.
+    Start,
+    /// Vertex `k` of the initial simplex.
+    Vertex(usize),
+    /// The reflection of the worst vertex.
+    Reflect,
+    /// The expansion, after a reflection better than the best.
+    Expand { reflected: [T; N], f_r: T },
+    /// The contraction outside, after a reflection between the second
+    /// worst and the worst.
+    Outside { f_r: T },
+    /// The contraction inside, after a reflection worse than the worst.
+    Inside,
+    /// Vertex `k` shrunk towards the best.
+    Shrink(usize),
+    /// Finished.
+    Done(Result<StopReason, NelderMeadError>),
+}
+
+/// A Nelder-Mead search that asks for one point at a time: the caller
+/// evaluates [`NelderMead::point`] however and whenever it likes (a control
+/// loop, one finger per period) and hands the value to
+/// [`NelderMead::tell`]. The evaluations and the path are those of
+/// [`minimise_2`] and its siblings, which drive this state machine in a
+/// loop. `M = N + 1` vertices (stable Rust cannot write `N + 1` in a type);
+/// the whole state is a few fixed arrays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NelderMead<T, const N: usize, const M: usize> {
+    options: NelderMeadOptions,
+    start: [T; N],
+    points: [[T; N]; M],
+    values: [T; M],
+    evaluations: u32,
+    iterations: u32,
+    pending: [T; N],
+    centroid: [T; N],
+    worst: [T; N],
+    phase: Phase<T, N>,
+}
+
+impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
+    /// A search from `x0`; its first point is `x0`.
+    pub fn new(x0: [T; N], options: &NelderMeadOptions) -> Self {
+        NelderMead {
+            options: *options,
+            start: x0,
+            points: [x0; M],
+            values: [T::zero(); M],
+            evaluations: 0,
+            iterations: 0,
+            pending: x0,
+            centroid: x0,
+            worst: x0,
+            phase: Phase::Start,
+        }
     }
-    let mut points = [x0; M];
-    let mut values = [f0; M];
-    for (k, (point, value)) in points.iter_mut().zip(values.iter_mut()).enumerate().skip(1) {
+
+    /// The point whose value the search needs next; `None` once finished.
+    pub fn point(&self) -> Option<[T; N]> {
+        match self.phase {
+            Phase::Done(_) => None,
+            _ => Some(self.pending),
+        }
+    }
+
+    /// Evaluations so far.
+    pub fn evaluations(&self) -> u32 {
+        self.evaluations
+    }
+
+    /// The outcome, once finished.
+    pub fn report(&self) -> Option<Result<NelderMeadReport<T, N>, NelderMeadError>> {
+        let Phase::Done(result) = self.phase else {
+            return None;
+        };
+        Some(result.map(|stop| {
+            let (x, f) = match (self.points.first(), self.values.first()) {
+                (Some(x), Some(f)) => (*x, *f),
+                _ => (self.start, T::zero()),
+            };
+            NelderMeadReport {
+                x,
+                f,
+                evaluations: self.evaluations,
+                iterations: self.iterations,
+                stop,
+            }
+        }))
+    }
+
+    /// The initial simplex's vertex `k` (1..M): `x0` with coordinate `k - 1`
+    /// stepped by 5 % (0.00025 when it is zero).
+    fn vertex(&self, k: usize) -> [T; N] {
+        let mut point = self.start;
         if let Some(c) = point.get_mut(k - 1) {
             *c = if *c != T::zero() {
                 *c * T::of(1.05)
@@ -102,124 +178,214 @@ fn search<T: Real, const N: usize, const M: usize>(
                 T::of(0.00025)
             };
         }
-        *value = eval(point, &mut evaluations);
+        point
     }
-    let (half, two) = (T::of(0.5), T::of(2.0));
-    let mut iterations = 0u32;
-    let order = |points: &mut [[T; N]; M], values: &mut [T; M]| {
+
+    fn along(&self, t: T) -> [T; N] {
+        core::array::from_fn(|k| {
+            let c = self.centroid.get(k).copied().unwrap_or_else(T::zero);
+            let w = self.worst.get(k).copied().unwrap_or_else(T::zero);
+            c + t * (c - w)
+        })
+    }
+
+    fn order(&mut self) {
         // Insertion sort by value: M is small.
         for i in 1..M {
             let mut j = i;
             while j > 0 {
-                let (Some(&a), Some(&b)) = (values.get(j - 1), values.get(j)) else {
+                let (Some(&a), Some(&b)) = (self.values.get(j - 1), self.values.get(j)) else {
                     break;
                 };
                 if b < a {
-                    values.swap(j - 1, j);
-                    points.swap(j - 1, j);
+                    self.values.swap(j - 1, j);
+                    self.points.swap(j - 1, j);
                     j -= 1;
                 } else {
                     break;
                 }
             }
         }
-    };
-    order(&mut points, &mut values);
-    let stop = loop {
-        let (Some(best), Some(&f_best), Some(&f_worst)) =
-            (points.first().copied(), values.first(), values.last())
-        else {
-            break StopReason::Converged;
+    }
+
+    /// Checks the stopping rules, then starts an iteration: the reflection.
+    fn begin_iteration(&mut self) {
+        let (Some(best), Some(&f_best), Some(&f_worst)) = (
+            self.points.first().copied(),
+            self.values.first(),
+            self.values.last(),
+        ) else {
+            self.phase = Phase::Done(Ok(StopReason::Converged));
+            return;
         };
-        let size = points
+        let size = self
+            .points
             .iter()
             .flat_map(|p| p.iter().zip(best.iter()).map(|(a, b)| (*a - *b).abs()))
             .fold(T::zero(), |m, d| if d > m { d } else { m });
-        if size <= T::of(options.x_tolerance)
+        let options = &self.options;
+        self.phase = if size <= T::of(options.x_tolerance)
             && (f_worst - f_best).abs() <= T::of(options.f_tolerance)
         {
-            break StopReason::Converged;
-        }
-        if evaluations >= options.max_evaluations {
-            break StopReason::MaxEvaluations;
-        }
-        if iterations >= options.max_iterations {
-            break StopReason::MaxIterations;
-        }
-        iterations += 1;
-        // Centroid of all but the worst.
-        let n = T::of(N as f64);
-        let mut centroid = [T::zero(); N];
-        for p in points.iter().take(N) {
-            for (c, v) in centroid.iter_mut().zip(p) {
-                *c += *v / n;
-            }
-        }
-        let worst = points.last().copied().unwrap_or(best);
-        let along = |t: T| -> [T; N] {
-            core::array::from_fn(|k| {
-                let c = centroid.get(k).copied().unwrap_or_else(T::zero);
-                let w = worst.get(k).copied().unwrap_or_else(T::zero);
-                c + t * (c - w)
-            })
-        };
-        let second_worst = values.get(N.saturating_sub(1)).copied().unwrap_or(f_worst);
-        let reflected = along(T::one());
-        let f_r = eval(&reflected, &mut evaluations);
-        let mut replacement = None;
-        if f_r < f_best {
-            let expanded = along(two);
-            let f_e = eval(&expanded, &mut evaluations);
-            replacement = Some(if f_e < f_r {
-                (expanded, f_e)
-            } else {
-                (reflected, f_r)
-            });
-        } else if f_r < second_worst {
-            replacement = Some((reflected, f_r));
-        } else if f_r < f_worst {
-            let outside = along(half);
-            let f_c = eval(&outside, &mut evaluations);
-            if f_c <= f_r {
-                replacement = Some((outside, f_c));
-            }
+            Phase::Done(Ok(StopReason::Converged))
+        } else if self.evaluations >= options.max_evaluations {
+            Phase::Done(Ok(StopReason::MaxEvaluations))
+        } else if self.iterations >= options.max_iterations {
+            Phase::Done(Ok(StopReason::MaxIterations))
         } else {
-            let inside = along(-half);
-            let f_c = eval(&inside, &mut evaluations);
-            if f_c < f_worst {
-                replacement = Some((inside, f_c));
-            }
-        }
-        match replacement {
-            Some((point, value)) => {
-                if let (Some(p), Some(v)) = (points.last_mut(), values.last_mut()) {
-                    *p = point;
-                    *v = value;
+            self.iterations += 1;
+            // Centroid of all but the worst.
+            let n = T::of(N as f64);
+            let mut centroid = [T::zero(); N];
+            for p in self.points.iter().take(N) {
+                for (c, v) in centroid.iter_mut().zip(p) {
+                    *c += *v / n;
                 }
             }
-            None => {
-                // Shrink towards the best vertex.
-                for (p, v) in points.iter_mut().zip(values.iter_mut()).skip(1) {
-                    for (c, b) in p.iter_mut().zip(best.iter()) {
-                        *c = *b + half * (*c - *b);
-                    }
-                    *v = eval(p, &mut evaluations);
+            self.centroid = centroid;
+            self.worst = self.points.last().copied().unwrap_or(best);
+            self.pending = self.along(T::one());
+            Phase::Reflect
+        };
+    }
+
+    fn replace_worst(&mut self, point: [T; N], value: T) {
+        if let (Some(p), Some(v)) = (self.points.last_mut(), self.values.last_mut()) {
+            *p = point;
+            *v = value;
+        }
+        self.order();
+        self.begin_iteration();
+    }
+
+    /// Shrinks vertex `k` towards the best and asks for its value.
+    fn shrink(&mut self, k: usize) {
+        let best = self.points.first().copied().unwrap_or(self.start);
+        let half = T::of(0.5);
+        if let Some(p) = self.points.get_mut(k) {
+            for (c, b) in p.iter_mut().zip(best.iter()) {
+                *c = *b + half * (*c - *b);
+            }
+            self.pending = *p;
+        }
+        self.phase = Phase::Shrink(k);
+    }
+
+    /// The value at [`NelderMead::point`]; a non-finite value counts as
+    /// `+infinity`. Ignored once finished.
+    pub fn tell(&mut self, value: T) {
+        if let Phase::Done(_) = self.phase {
+            return;
+        }
+        self.evaluations = self.evaluations.saturating_add(1);
+        let v = if value.is_finite() {
+            value
+        } else {
+            T::one() / T::zero()
+        };
+        let f_worst = self.values.last().copied().unwrap_or(v);
+        let half = T::of(0.5);
+        match self.phase {
+            Phase::Start => {
+                if !v.is_finite() {
+                    self.phase = Phase::Done(Err(NelderMeadError::NotFiniteAtStart));
+                    return;
+                }
+                self.values = [v; M];
+                if M > 1 {
+                    self.pending = self.vertex(1);
+                    self.phase = Phase::Vertex(1);
+                } else {
+                    self.begin_iteration();
                 }
             }
+            Phase::Vertex(k) => {
+                if let (Some(p), Some(slot)) = (self.points.get_mut(k), self.values.get_mut(k)) {
+                    *p = self.pending;
+                    *slot = v;
+                }
+                if k + 1 < M {
+                    self.pending = self.vertex(k + 1);
+                    self.phase = Phase::Vertex(k + 1);
+                } else {
+                    self.order();
+                    self.begin_iteration();
+                }
+            }
+            Phase::Reflect => {
+                let f_best = self.values.first().copied().unwrap_or(v);
+                let second_worst = self
+                    .values
+                    .get(N.saturating_sub(1))
+                    .copied()
+                    .unwrap_or(f_worst);
+                let f_r = v;
+                if f_r < f_best {
+                    self.phase = Phase::Expand {
+                        reflected: self.pending,
+                        f_r,
+                    };
+                    self.pending = self.along(T::of(2.0));
+                } else if f_r < second_worst {
+                    self.replace_worst(self.pending, f_r);
+                } else if f_r < f_worst {
+                    self.phase = Phase::Outside { f_r };
+                    self.pending = self.along(half);
+                } else {
+                    self.phase = Phase::Inside;
+                    self.pending = self.along(-half);
+                }
+            }
+            Phase::Expand { reflected, f_r } => {
+                if v < f_r {
+                    self.replace_worst(self.pending, v);
+                } else {
+                    self.replace_worst(reflected, f_r);
+                }
+            }
+            Phase::Outside { f_r } => {
+                if v <= f_r {
+                    self.replace_worst(self.pending, v);
+                } else {
+                    self.shrink(1);
+                }
+            }
+            Phase::Inside => {
+                if v < f_worst {
+                    self.replace_worst(self.pending, v);
+                } else {
+                    self.shrink(1);
+                }
+            }
+            Phase::Shrink(k) => {
+                if let Some(slot) = self.values.get_mut(k) {
+                    *slot = v;
+                }
+                if k + 1 < M {
+                    self.shrink(k + 1);
+                } else {
+                    self.order();
+                    self.begin_iteration();
+                }
+            }
+            Phase::Done(_) => {}
         }
-        order(&mut points, &mut values);
-    };
-    let (x, f) = match (points.first(), values.first()) {
-        (Some(x), Some(f)) => (*x, *f),
-        _ => (x0, f0),
-    };
-    Ok(NelderMeadReport {
-        x,
-        f,
-        evaluations,
-        iterations,
-        stop,
-    })
+    }
+}
+
+/// Minimises `f` from `x0`: [`NelderMead`] driven to the end.
+fn search<T: Real, const N: usize, const M: usize>(
+    f: &mut dyn FnMut(&[T; N]) -> T,
+    x0: [T; N],
+    options: &NelderMeadOptions,
+) -> Result<NelderMeadReport<T, N>, NelderMeadError> {
+    let mut search = NelderMead::<T, N, M>::new(x0, options);
+    while let Some(point) = search.point() {
+        search.tell(f(&point));
+    }
+    search
+        .report()
+        .unwrap_or(Err(NelderMeadError::NotFiniteAtStart))
 }
 
 /// Minimises `f` over one coordinate.

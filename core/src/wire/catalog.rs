@@ -54,11 +54,19 @@ pub enum MessageKind {
     PlanResult,
     /// The recognised grasp, `0x350`.
     GraspClass,
+    /// Ask for the cost table, reset it or probe a stage, `0x0A7`.
+    CostRequest,
+    /// One stage's calls and worst case, `0x360`.
+    StageCostReport,
+    /// One stage's total ticks, `0x361`.
+    StageTotalReport,
+    /// The firmware's stack and static memory, `0x362`.
+    Footprint,
 }
 
 impl MessageKind {
     /// Number of message kinds (counting each group and finger).
-    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS + 11;
+    pub const COUNT: usize = 6 + POT_FRAMES + FINGERS + 15;
 
     /// Every kind, in [`MessageKind::index`] order.
     pub const ALL: [MessageKind; Self::COUNT] = [
@@ -87,6 +95,10 @@ impl MessageKind {
         MessageKind::PlanRequest,
         MessageKind::PlanResult,
         MessageKind::GraspClass,
+        MessageKind::CostRequest,
+        MessageKind::StageCostReport,
+        MessageKind::StageTotalReport,
+        MessageKind::Footprint,
     ];
 
     /// The kind sent on standard identifier `id`, if any.
@@ -110,6 +122,10 @@ impl MessageKind {
             0x0A6 => Some(MessageKind::PlanRequest),
             0x340 => Some(MessageKind::PlanResult),
             0x350 => Some(MessageKind::GraspClass),
+            0x0A7 => Some(MessageKind::CostRequest),
+            0x360 => Some(MessageKind::StageCostReport),
+            0x361 => Some(MessageKind::StageTotalReport),
+            0x362 => Some(MessageKind::Footprint),
             _ => None,
         }
     }
@@ -135,6 +151,10 @@ impl MessageKind {
             MessageKind::PlanRequest => 0x0A6,
             MessageKind::PlanResult => 0x340,
             MessageKind::GraspClass => 0x350,
+            MessageKind::CostRequest => 0x0A7,
+            MessageKind::StageCostReport => 0x360,
+            MessageKind::StageTotalReport => 0x361,
+            MessageKind::Footprint => 0x362,
         }
     }
 
@@ -168,6 +188,10 @@ impl MessageKind {
             MessageKind::PlanRequest => 0x0B,
             MessageKind::PlanResult => 0x40,
             MessageKind::GraspClass => 0x50,
+            MessageKind::CostRequest => 0x0C,
+            MessageKind::StageCostReport => 0x60,
+            MessageKind::StageTotalReport => 0x61,
+            MessageKind::Footprint => 0x62,
         };
         u16::from_le_bytes([low, DATA_ID_HIGH_BYTE])
     }
@@ -193,6 +217,10 @@ impl MessageKind {
             MessageKind::PlanRequest => 22,
             MessageKind::PlanResult => 23,
             MessageKind::GraspClass => 24,
+            MessageKind::CostRequest => 25,
+            MessageKind::StageCostReport => 26,
+            MessageKind::StageTotalReport => 27,
+            MessageKind::Footprint => 28,
         }
     }
 
@@ -206,7 +234,8 @@ impl MessageKind {
             | MessageKind::GraspHeights
             | MessageKind::GraspBox
             | MessageKind::GraspCommand
-            | MessageKind::PlanRequest => Direction::ToController,
+            | MessageKind::PlanRequest
+            | MessageKind::CostRequest => Direction::ToController,
             MessageKind::Fault
             | MessageKind::JointCommand(_)
             | MessageKind::Status
@@ -216,7 +245,10 @@ impl MessageKind {
             | MessageKind::ObjectOrientation
             | MessageKind::SolvedJoints(_)
             | MessageKind::PlanResult
-            | MessageKind::GraspClass => Direction::FromController,
+            | MessageKind::GraspClass
+            | MessageKind::StageCostReport
+            | MessageKind::StageTotalReport
+            | MessageKind::Footprint => Direction::FromController,
         }
     }
 

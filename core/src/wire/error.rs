@@ -38,6 +38,10 @@ pub enum Field {
     Duration,
     /// An inclination beyond 80 degrees.
     Inclination,
+    /// A stage code without a stage.
+    Stage,
+    /// The action of a cost request.
+    CostAction,
 }
 
 /// Why a frame was not accepted. Every variant names the identifier.

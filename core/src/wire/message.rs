@@ -6,6 +6,7 @@ use super::{
     ObjectOrientation, ObjectPosition, PlanRequest, PlanResult, PotSamples, ProfileCommand,
     SolvedJoints, Status,
 };
+use super::{CostRequest, Footprint, StageCostReport, StageTotalReport};
 use crate::CanFrame;
 use crate::e2e::AliveCounter;
 
@@ -48,6 +49,14 @@ pub enum Message {
     PlanResult(PlanResult),
     /// See [`GraspClassReport`].
     GraspClass(GraspClassReport),
+    /// See [`CostRequest`].
+    CostRequest(CostRequest),
+    /// See [`StageCostReport`].
+    StageCostReport(StageCostReport),
+    /// See [`StageTotalReport`].
+    StageTotalReport(StageTotalReport),
+    /// See [`Footprint`].
+    Footprint(Footprint),
 }
 
 impl Message {
@@ -72,6 +81,10 @@ impl Message {
             Message::PlanRequest(_) => MessageKind::PlanRequest,
             Message::PlanResult(_) => MessageKind::PlanResult,
             Message::GraspClass(_) => MessageKind::GraspClass,
+            Message::CostRequest(_) => MessageKind::CostRequest,
+            Message::StageCostReport(_) => MessageKind::StageCostReport,
+            Message::StageTotalReport(_) => MessageKind::StageTotalReport,
+            Message::Footprint(_) => MessageKind::Footprint,
         }
     }
 
@@ -123,6 +136,14 @@ impl Message {
             MessageKind::PlanRequest => Message::PlanRequest(PlanRequest::parse(&payload)?),
             MessageKind::PlanResult => Message::PlanResult(PlanResult::parse(&payload)?),
             MessageKind::GraspClass => Message::GraspClass(GraspClassReport::parse(&payload)?),
+            MessageKind::CostRequest => Message::CostRequest(CostRequest::parse(&payload)?),
+            MessageKind::StageCostReport => {
+                Message::StageCostReport(StageCostReport::parse(&payload)?)
+            }
+            MessageKind::StageTotalReport => {
+                Message::StageTotalReport(StageTotalReport::parse(&payload)?)
+            }
+            MessageKind::Footprint => Message::Footprint(Footprint::parse(&payload)?),
         };
         Ok((message, payload.counter()))
     }
@@ -148,6 +169,10 @@ impl Message {
             Message::PlanRequest(m) => m.emit(),
             Message::PlanResult(m) => m.emit(),
             Message::GraspClass(m) => m.emit(),
+            Message::CostRequest(m) => m.emit(),
+            Message::StageCostReport(m) => m.emit(),
+            Message::StageTotalReport(m) => m.emit(),
+            Message::Footprint(m) => m.emit(),
         };
         payload.seal(self.kind(), counter)
     }
@@ -241,5 +266,29 @@ impl From<PlanResult> for Message {
 impl From<GraspClassReport> for Message {
     fn from(m: GraspClassReport) -> Self {
         Message::GraspClass(m)
+    }
+}
+
+impl From<CostRequest> for Message {
+    fn from(m: CostRequest) -> Self {
+        Message::CostRequest(m)
+    }
+}
+
+impl From<StageCostReport> for Message {
+    fn from(m: StageCostReport) -> Self {
+        Message::StageCostReport(m)
+    }
+}
+
+impl From<StageTotalReport> for Message {
+    fn from(m: StageTotalReport) -> Self {
+        Message::StageTotalReport(m)
+    }
+}
+
+impl From<Footprint> for Message {
+    fn from(m: Footprint) -> Self {
+        Message::Footprint(m)
     }
 }

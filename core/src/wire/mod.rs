@@ -17,6 +17,7 @@
 
 mod calibration;
 mod catalog;
+mod cost;
 mod decoder;
 mod error;
 mod fault;
@@ -32,6 +33,7 @@ mod status;
 
 pub use calibration::{CalibrationAction, CalibrationCommand, CalibrationResult};
 pub use catalog::{DATA_ID_HIGH_BYTE, Direction, MessageKind};
+pub use cost::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
 pub use decoder::{Decoded, Decoder, Encoder};
 pub use error::{Error, ErrorKind, Field};
 pub use fault::{Fault, FaultCode, FaultFlags};

@@ -9,6 +9,7 @@
 pub mod mps2_an386;
 
 use handctl_core::acquisition::CalibrationStore;
+use handctl_core::cost::CycleCounter;
 use handctl_core::{CanFrame, Instant};
 
 /// A hand-controller board.
@@ -27,6 +28,12 @@ pub trait Board {
 
     /// The calibration store.
     fn store(&mut self) -> &mut Self::Store;
+
+    /// A free-running counter of the processor clock for the controller's
+    /// cost table, if the board has one.
+    fn cycle_counter(&self) -> Option<CycleCounter> {
+        None
+    }
 
     /// Waits, at most about a millisecond, for something to do (a byte, a
     /// tick). A board may simply return.

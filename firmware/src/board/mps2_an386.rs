@@ -9,6 +9,7 @@ use super::Board;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::{NVIC, SYST};
 use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
+use handctl_core::cost::CycleCounter;
 use handctl_core::slcan::{self, DeviceLink};
 use handctl_core::{CanFrame, Instant};
 
@@ -53,6 +54,17 @@ impl Board for Mps2An386 {
 
     fn can(&mut self) -> &mut SlcanUart {
         &mut self.can
+    }
+
+    /// SysTick, read as an up-counter of 24 bits at the core clock. (The
+    /// DWT cycle counter would be the choice on hardware; QEMU does not
+    /// model it.) Under QEMU with `-icount shift=0`, one tick is 40
+    /// instructions.
+    fn cycle_counter(&self) -> Option<CycleCounter> {
+        Some(CycleCounter {
+            read: || SYSTICK_RELOAD - SYST::get_current(),
+            mask: SYSTICK_RELOAD,
+        })
     }
 
     type Store = RetainedRam;

@@ -179,6 +179,28 @@ enum Command {
         #[arg(long)]
         figures: Option<PathBuf>,
     },
+    /// Measure the release firmware in QEMU: instructions per stage and per 50 Hz step of
+    /// every scenario, the probes, the flash, static RAM and stack, checked against the budgets.
+    Bench {
+        /// What to measure (the firmware on the target).
+        #[arg(value_enum)]
+        what: BenchWhat,
+        /// Firmware ELF (default: build firmware/ in release and use it).
+        #[arg(long)]
+        elf: Option<PathBuf>,
+        /// The QEMU binary.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: String,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Print the report as the Markdown of docs/performance.md.
+        #[arg(long)]
+        markdown: bool,
+        /// Only the scenarios whose name contains this (e.g. `plans`), and the probes.
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Feed a candump log to an in-process controller.
     Replay {
         /// The candump log (`(time) iface ID#DATA` lines).
@@ -193,6 +215,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// What `handctl bench` measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum BenchWhat {
+    /// The firmware ELF in QEMU mps2-an386 with -icount shift=0.
+    Target,
 }
 
 fn main() -> ExitCode {
@@ -571,6 +600,41 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     .with_context(|| format!("writing {}", path.display()))?;
             }
             finish(&report, json, &report.summary(), true)
+        }
+        Command::Bench {
+            what: BenchWhat::Target,
+            elf,
+            qemu: program,
+            json,
+            markdown,
+            only,
+        } => {
+            let elf = match elf {
+                Some(elf) => elf,
+                None => {
+                    eprintln!("handctl: building the firmware (release)...");
+                    qemu::build_firmware()?
+                }
+            };
+            let root = qemu::repository_root();
+            let report = handctl_host_sim::bench::run(
+                &root,
+                &elf,
+                &program,
+                only.as_deref(),
+                &mut |what| {
+                    eprintln!("handctl: bench: {what}");
+                },
+            )?;
+            if markdown {
+                print!("{}", report.markdown());
+                return Ok(if report.passed {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::FAILURE
+                });
+            }
+            finish(&report, json, &report.summary(), report.passed)
         }
         Command::Validation { figures } => {
             let root = qemu::repository_root();
