@@ -2,8 +2,10 @@
 //!
 //! The main loop is the whole program: read the clock, hand every received
 //! CAN frame to the controller, run its timers, send what it produced. No
-//! heap, no interrupts, no global state: the controller, its outbox and the
-//! board live on the stack of `main`, which never returns.
+//! heap, no interrupts, no global state but what `main` owns: the
+//! controller, its outbox and the board are `cortex_m::singleton!`s (static
+//! memory, handed to `main` once), so the stack keeps its budget for the
+//! solvers.
 //!
 //! The board sits behind [`board::Board`]; `board::mps2_an386` carries CAN
 //! frames as SLCAN over the UART that QEMU wires to a TCP socket.
@@ -24,21 +26,39 @@ use handctl_core::wire::Footprint;
 #[cortex_m_rt::entry]
 fn main() -> ! {
     stack::paint();
-    let Some(peripherals) = cortex_m::Peripherals::take() else {
-        // `take` succeeds on the first call, which this is.
+    let Some((board, controller, outbox)) = start() else {
         halt()
     };
-    let mut board = board::mps2_an386::Mps2An386::new(peripherals.SYST, peripherals.NVIC);
+    run(board, controller, outbox)
+}
+
+type Mps2 = board::mps2_an386::Mps2An386;
+
+/// The board, the controller with the stored calibration and the outbox, in
+/// their singletons. Not inlined: its temporaries (a `ControllerConfig`
+/// and more, about 2 KiB) leave the stack before the loop starts.
+#[inline(never)]
+fn start() -> Option<(
+    &'static mut Mps2,
+    &'static mut Controller,
+    &'static mut Outbox<RECOMMENDED_OUTBOX>,
+)> {
+    // `take` succeeds on the first call, which this is.
+    let peripherals = cortex_m::Peripherals::take()?;
+    // Made before it moves into its singleton: `new` leaves PRIMASK set,
+    // which the singleton's critical section then restores, not clears.
+    let board = Mps2::new(peripherals.SYST, peripherals.NVIC);
+    let board = cortex_m::singleton!(: Mps2 = board)?;
     let calibration = stored_calibration(board.store());
-    let mut controller = Controller::new(ControllerConfig {
+    let controller = cortex_m::singleton!(: Controller = Controller::new(ControllerConfig {
         calibration,
         ..ControllerConfig::default()
-    });
+    }))?;
     if let Some(counter) = board.cycle_counter() {
         controller.set_cycle_counter(counter);
     }
-    let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
-    run(&mut board, &mut controller, &mut outbox)
+    let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
+    Some((board, controller, outbox))
 }
 
 /// The control loop, for any board.

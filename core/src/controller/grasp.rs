@@ -308,6 +308,9 @@ impl GraspSession {
         }
     }
 
+    // Not inlined into `sample`: its solver's frame and the tracker's would
+    // otherwise be on the stack together.
+    #[inline(never)]
     fn initial_grasp(&mut self, command: &GraspCommand, mean: [f32; 12]) -> GraspResult {
         let Some(shape) = self.shape(command.shape) else {
             return result(GraspOutcome::Refused, 0, 0.0, 0.0);

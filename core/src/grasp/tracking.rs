@@ -302,34 +302,105 @@ impl<T: Real> FingerStep<T> {
         contact: Contact<T>,
         q: [T; 4],
     ) -> [T; 7] {
+        let frame = self.finger.fingertip_frame(q);
+        let finger = self.finger_side(&frame, q, contact.alpha, contact.beta);
+        let surface = self.surface_side(contact.eta, contact.zeta);
+        let object = self.object_side(
+            position,
+            delta_theta,
+            &self.orientation_of(delta_theta),
+            &surface,
+        );
+        combine(&finger, &object)
+    }
+
+    /// `A_B = A_B,prev R(delta theta)`.
+    fn orientation_of(&self, delta_theta: Vector3<T>) -> Matrix3<T> {
+        self.previous_orientation * rotation(delta_theta)
+    }
+
+    /// What the residuals need from the finger: the contact point and
+    /// normal, and the finger's half of the rolling constraint (3').
+    fn finger_side(
+        &self,
+        frame: &(Vector3<T>, Matrix3<T>),
+        q: [T; 4],
+        alpha: T,
+        beta: T,
+    ) -> FingerSide<T> {
         let finger = &self.finger;
-        let a_b = self.previous_orientation * rotation(delta_theta);
-        let (on_finger, finger_normal) = finger.contact(q, contact.alpha, contact.beta);
-        let (c_b, _) = self.surface.at(contact.eta, contact.zeta);
-        let d = on_finger - (position + a_b * c_b);
-        let (u, v) = self.surface.tangents(contact.eta, contact.zeta);
-        let (t1, t2) = (a_b * u, a_b * v);
-        // (3'): the material points at the previous contact move alike.
-        let origin = on_finger - finger_normal * finger.fingertip_radius;
-        let delta_ot = origin - self.previous_origin;
+        let (on_finger, normal) = finger.contact_in(frame, alpha, beta);
+        let origin = on_finger - normal * finger.fingertip_radius;
         let dq = SVector::<T, 4>::from_fn(|k, _| {
             q.get(k).copied().unwrap_or_else(T::zero)
                 - self.previous_q.get(k).copied().unwrap_or_else(T::zero)
         });
         let omega_t = self.jacobian * dq;
-        let omega_b = self.previous_orientation * delta_theta;
-        let roll = delta_ot + omega_t.cross(&self.lever_t)
-            - ((position - self.previous_position) + omega_b.cross(&self.lever_b));
-        [
-            d.x,
-            d.y,
-            d.z,
-            finger_normal.dot(&t1),
-            finger_normal.dot(&t2),
-            roll.dot(&t1),
-            roll.dot(&t2),
-        ]
+        FingerSide {
+            on_finger,
+            normal,
+            roll: (origin - self.previous_origin) + omega_t.cross(&self.lever_t),
+        }
     }
+
+    /// The object's surface at `(eta, zeta)`: point and tangents, frame B.
+    fn surface_side(&self, eta: T, zeta: T) -> (Vector3<T>, Vector3<T>, Vector3<T>) {
+        let (c_b, _) = self.surface.at(eta, zeta);
+        let (u, v) = self.surface.tangents(eta, zeta);
+        (c_b, u, v)
+    }
+
+    /// What the residuals need from the object at `position` turned by
+    /// `delta_theta` (`a_b` its orientation).
+    fn object_side(
+        &self,
+        position: Vector3<T>,
+        delta_theta: Vector3<T>,
+        a_b: &Matrix3<T>,
+        surface: &(Vector3<T>, Vector3<T>, Vector3<T>),
+    ) -> ObjectSide<T> {
+        let (c_b, u, v) = surface;
+        let omega_b = self.previous_orientation * delta_theta;
+        ObjectSide {
+            point: position + a_b * c_b,
+            t1: a_b * u,
+            t2: a_b * v,
+            roll: (position - self.previous_position) + omega_b.cross(&self.lever_b),
+        }
+    }
+}
+
+/// The finger's half of a finger's residuals.
+#[derive(Clone, Copy, Debug)]
+struct FingerSide<T: Real> {
+    on_finger: Vector3<T>,
+    normal: Vector3<T>,
+    roll: Vector3<T>,
+}
+
+/// The object's half of a finger's residuals.
+#[derive(Clone, Copy, Debug)]
+struct ObjectSide<T: Real> {
+    point: Vector3<T>,
+    t1: Vector3<T>,
+    t2: Vector3<T>,
+    roll: Vector3<T>,
+}
+
+/// The 7 residuals from their two halves.
+fn combine<T: Real>(finger: &FingerSide<T>, object: &ObjectSide<T>) -> [T; 7] {
+    let d = finger.on_finger - object.point;
+    // (3'): the material points at the previous contact move alike.
+    let roll = finger.roll - object.roll;
+    [
+        d.x,
+        d.y,
+        d.z,
+        finger.normal.dot(&object.t1),
+        finger.normal.dot(&object.t2),
+        roll.dot(&object.t1),
+        roll.dot(&object.t2),
+    ]
 }
 
 /// The 7 residuals of one finger ([`FingerStep::residuals`]); zeros when
@@ -459,34 +530,106 @@ pub fn track<T: Real>(
     };
     // Central differences that know the structure: a finger's 7 rows
     // depend on the pose (columns 0-5), its own contact (4 columns) and its
-    // own re-solved joints; the pull rows are linear. 72 finger
-    // evaluations per Jacobian instead of 147.
+    // own re-solved joints; the pull rows are linear. Each residual is a
+    // finger half (forward kinematics) and an object half (the pose, the
+    // surface): a column recomputes only the half it moves, and the
+    // fingertip frame is computed once per joint setting.
     let jacobian = |x: &SVector<T, 24>| {
         let mut jac = nalgebra::SMatrix::<T, 27, 24>::zeros();
         let relative = crate::solver::difference_step::<T>();
-        for column in 0..24usize {
-            let owner = match column {
-                0..=5 => None,
-                6..=17 => Some((column - 6) / 4),
-                _ => unknown.get(column - 18).map(|&(f, _)| f),
-            };
-            let xk = x.get(column).copied().unwrap_or_else(T::zero);
-            let h = relative * xk.abs().max(T::one());
-            let (mut plus, mut minus) = (*x, *x);
-            if let (Some(p), Some(m)) = (plus.get_mut(column), minus.get_mut(column)) {
-                *p += h;
-                *m -= h;
+        let (position, delta_theta, contacts, q) = decode(x);
+        let v = |i: usize| x.get(i).copied().unwrap_or_else(T::zero);
+        let step_of = |value: T| relative * value.abs().max(T::one());
+        let axis = |k: usize, h: T| {
+            let mut e = Vector3::zeros();
+            if let Some(slot) = e.get_mut(k) {
+                *slot = h;
             }
-            for i in 0..3 {
-                if owner.is_some_and(|o| o != i) {
-                    continue;
-                }
-                let (up, down) = (finger_rows(i, &plus), finger_rows(i, &minus));
+            e
+        };
+        for (i, step) in steps.iter().enumerate() {
+            let (Some(step), Some(contact), Some(&qi)) = (step, contacts.get(i), q.get(i)) else {
+                continue;
+            };
+            let frame = step.finger.fingertip_frame(qi);
+            let finger = step.finger_side(&frame, qi, contact.alpha, contact.beta);
+            let surface = step.surface_side(contact.eta, contact.zeta);
+            let a_b = step.orientation_of(delta_theta);
+            let object = step.object_side(position, delta_theta, &a_b, &surface);
+            let mut column = |c: usize, h: T, up: [T; 7], down: [T; 7]| {
                 for (k, (a, b)) in up.into_iter().zip(down).enumerate() {
-                    if let Some(slot) = jac.get_mut((7 * i + k, column)) {
+                    if let Some(slot) = jac.get_mut((7 * i + k, c)) {
                         *slot = (a - b) / (h + h);
                     }
                 }
+            };
+            // The pose: the object half only.
+            for k in 0..3 {
+                let h = step_of(v(k));
+                let moved = |d: T| {
+                    let p = position + axis(k, d);
+                    combine(&finger, &step.object_side(p, delta_theta, &a_b, &surface))
+                };
+                column(k, h, moved(h), moved(-h));
+            }
+            for k in 0..3 {
+                let h = step_of(v(3 + k));
+                let moved = |d: T| {
+                    let turned = delta_theta + axis(k, d);
+                    let a = step.orientation_of(turned);
+                    combine(&finger, &step.object_side(position, turned, &a, &surface))
+                };
+                column(3 + k, h, moved(h), moved(-h));
+            }
+            // The contact: latitude and longitude move the finger half
+            // (in the same fingertip frame), eta and zeta the object half.
+            let base = 6 + 4 * i;
+            let h = step_of(contact.alpha);
+            let moved = |d: T| {
+                combine(
+                    &step.finger_side(&frame, qi, contact.alpha + d, contact.beta),
+                    &object,
+                )
+            };
+            column(base, h, moved(h), moved(-h));
+            let h = step_of(contact.beta);
+            let moved = |d: T| {
+                combine(
+                    &step.finger_side(&frame, qi, contact.alpha, contact.beta + d),
+                    &object,
+                )
+            };
+            column(base + 1, h, moved(h), moved(-h));
+            let h = step_of(contact.eta);
+            let moved = |d: T| {
+                let s = step.surface_side(contact.eta + d, contact.zeta);
+                combine(&finger, &step.object_side(position, delta_theta, &a_b, &s))
+            };
+            column(base + 2, h, moved(h), moved(-h));
+            let h = step_of(contact.zeta);
+            let moved = |d: T| {
+                let s = step.surface_side(contact.eta, contact.zeta + d);
+                combine(&finger, &step.object_side(position, delta_theta, &a_b, &s))
+            };
+            column(base + 3, h, moved(h), moved(-h));
+            // Its re-solved joints: the finger half, a new frame each.
+            for (k, &(f, j)) in unknown.iter().enumerate() {
+                if f != i {
+                    continue;
+                }
+                let h = step_of(v(18 + k));
+                let moved = |d: T| {
+                    let mut qq = qi;
+                    if let Some(slot) = qq.get_mut(j) {
+                        *slot += d;
+                    }
+                    let frame = step.finger.fingertip_frame(qq);
+                    combine(
+                        &step.finger_side(&frame, qq, contact.alpha, contact.beta),
+                        &object,
+                    )
+                };
+                column(18 + k, h, moved(h), moved(-h));
             }
         }
         for k in 0..6 {
@@ -647,6 +790,8 @@ impl<T: Real> Tracker<T> {
     }
 
     /// One step with new joint readings.
+    // Not inlined: its solver's frame stays out of its callers'.
+    #[inline(never)]
     pub fn step(&mut self, readings: [[T; 4]; 3]) -> TrackOutcome<T> {
         let finite = readings.iter().flatten().all(|v| v.is_finite());
         let result = if finite {

@@ -147,15 +147,28 @@ impl<T: Real> FingerGeometry<T> {
     /// latitude `alpha` and longitude `beta` (appendix, frame T), in the palm
     /// frame: `O_T + A r (Ca Cb, Ca Sb, Sa)` and `A (Ca Cb, Ca Sb, Sa)`.
     pub fn contact(&self, q: [T; 4], alpha: T, beta: T) -> (Vector3<T>, Vector3<T>) {
+        self.contact_in(&self.fingertip_frame(q), alpha, beta)
+    }
+
+    /// `(O_T, ^P A_T)`: the fingertip frame for `q`, the forward kinematics
+    /// [`FingerGeometry::contact`] needs, to reuse for several contacts.
+    pub fn fingertip_frame(&self, q: [T; 4]) -> (Vector3<T>, Matrix3<T>) {
+        (self.fingertip_origin(q), self.orientation(q))
+    }
+
+    /// [`FingerGeometry::contact`] in a frame from
+    /// [`FingerGeometry::fingertip_frame`].
+    pub fn contact_in(
+        &self,
+        frame: &(Vector3<T>, Matrix3<T>),
+        alpha: T,
+        beta: T,
+    ) -> (Vector3<T>, Vector3<T>) {
         let (sa, ca) = alpha.sine_cosine();
         let (sb, cb) = beta.sine_cosine();
         let normal_t = Vector3::new(ca * cb, ca * sb, sa);
-        let a = self.orientation(q);
-        let normal = a * normal_t;
-        (
-            self.fingertip_origin(q) + normal * self.fingertip_radius,
-            normal,
-        )
+        let normal = frame.1 * normal_t;
+        (frame.0 + normal * self.fingertip_radius, normal)
     }
 }
 

@@ -11,7 +11,7 @@
 //! Cost per iteration: `2N + 1` evaluations of the residual and one `N x N`
 //! LU solve.
 
-use super::linear::solve_linear;
+use super::linear::solve_spd;
 use crate::real::Real;
 use nalgebra::{SMatrix, SVector};
 
@@ -100,6 +100,44 @@ fn norm<T: Real, const M: usize>(r: &SVector<T, M>) -> T {
     r.norm_squared().square_root()
 }
 
+/// Adds the upper triangle of `J^T J` (all that [`solve_spd`] reads) to
+/// `jtj` (zero on entry), row by
+/// row over each row's non-zero entries: a sparse Jacobian (the tracker's
+/// finger rows touch 12 of its 24 columns) costs its non-zeros squared, not
+/// `M N^2`.
+fn normal_matrix<T: Real, const M: usize, const N: usize>(
+    jacobian: &SMatrix<T, M, N>,
+    jtj: &mut SMatrix<T, N, N>,
+) {
+    let entries = jacobian.as_slice();
+    let out = jtj.as_mut_slice();
+    let mut nonzero = [(0usize, T::zero()); N];
+    for row in 0..M {
+        let mut count = 0;
+        for column in 0..N {
+            let v = entries
+                .get(column * M + row)
+                .copied()
+                .unwrap_or_else(T::zero);
+            if v != T::zero()
+                && let Some(slot) = nonzero.get_mut(count)
+            {
+                *slot = (column, v);
+                count += 1;
+            }
+        }
+        let used = nonzero.get(..count).unwrap_or(&[]);
+        for (k, &(cj, vj)) in used.iter().enumerate() {
+            // Column cj of the output, rows ci <= cj.
+            for &(ci, vi) in used.get(..=k).unwrap_or(&[]) {
+                if let Some(slot) = out.get_mut(cj * N + ci) {
+                    *slot += vi * vj;
+                }
+            }
+        }
+    }
+}
+
 /// The step of the central differences for `T`: `1e-6` relative in `f64`,
 /// `3e-3` in `f32` (near the cube root of the precision, which balances
 /// truncation and rounding).
@@ -166,9 +204,14 @@ pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
                 },
             ));
         }
+        // The Jacobian's scope ends here: its stack slot (2.6 KiB for the
+        // tracker in f32) is free for the damped matrix below.
+        // One Jacobian and one matrix for the damped normal equations, which
+        // the Cholesky factorisation overwrites: each damping trial forms
+        // `J^T J` again (cheap with its sparsity) rather than keeping a copy
+        // (2.3 KiB of stack for the tracker in f32).
         let jacobian = jacobian_of(&x);
-        let jtj = jacobian.transpose() * jacobian;
-        let gradient = jacobian.transpose() * r;
+        let gradient = jacobian.tr_mul(&r);
         let acceptable = T::of(options.acceptable_residual);
         if gradient.norm_squared().square_root()
             <= T::of(options.gradient_tolerance) * (T::one() + cost)
@@ -188,13 +231,14 @@ pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
         }
         let mut accepted = false;
         for _ in 0..16 {
-            let mut damped = jtj;
+            let mut damped = SMatrix::<T, N, N>::zeros();
+            normal_matrix(&jacobian, &mut damped);
             for i in 0..N {
                 if let Some(d) = damped.get_mut((i, i)) {
                     *d += lambda * (*d).max(T::of(1e-12));
                 }
             }
-            let Some(step) = solve_linear(damped, gradient) else {
+            let Some(step) = solve_spd(&mut damped, gradient) else {
                 lambda *= T::of(4.0);
                 continue;
             };

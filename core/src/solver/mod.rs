@@ -15,7 +15,7 @@ pub use levenberg_marquardt::{
     LmOptions, LmReport, SolveError, central_differences, difference_step, solve,
     solve_with_jacobian,
 };
-pub use linear::solve_linear;
+pub use linear::{solve_linear, solve_spd};
 pub use nelder_mead::{
     NelderMead, NelderMeadError, NelderMeadOptions, NelderMeadReport, StopReason, minimise_1,
     minimise_2, minimise_3,
