@@ -296,7 +296,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
         Some(path) => {
             let plan = PlanFile::load(path)?;
             let mut target = launch(elf, program, true)?;
-            let report = crate::plan_run::run(&plan, &mut target)?;
+            let report = crate::plan_run::run(&plan, &mut target, None)?;
             (format!("plan {}", path.display()), report.passed, target)
         }
     };
@@ -333,18 +333,32 @@ pub const PROBES: [Stage; 6] = [
     Stage::Surrogate,
 ];
 
-fn run_probes(elf: &Path, program: &str) -> Result<(Vec<StageFigures>, Option<FootprintFigures>)> {
+/// Idle mode for one second of exoskeleton samples (decoded, calibrated,
+/// supervised, nothing commanded), then the probes on the same firmware.
+fn run_probes(
+    elf: &Path,
+    program: &str,
+) -> Result<(ScenarioCosts, Vec<StageFigures>, Option<FootprintFigures>)> {
+    use handctl_core::wire::{Mode, ModeCommand, PotSamples};
     let mut encoder = Encoder::new();
     let mut target = launch(elf, program, true)?;
-    // Idle: no mode traffic meters into the probes.
-    target.send(
-        &encoder.encode(
-            &handctl_core::wire::ModeCommand {
-                mode: handctl_core::wire::Mode::Idle,
-            }
-            .into(),
-        ),
-    )?;
+    target.send(&encoder.encode(&ModeCommand { mode: Mode::Idle }.into()))?;
+    let samples = 50u32;
+    for k in 0..samples {
+        for group in 0..4u8 {
+            let counts = [2048 + (k % 7) as u16; 4];
+            target.send(&encoder.encode(&PotSamples::saturating(group, counts).into()))?;
+        }
+        target.advance(Duration::from_millis(20 * u64::from(k + 1)))?;
+        while target.receive(Duration::ZERO)?.is_some() {}
+    }
+    let (stages, footprint) = collect(&mut target, &mut encoder, CostAction::Report)?;
+    let idle = ScenarioCosts {
+        scenario: format!("idle ({samples} samples of the exoskeleton)"),
+        passed: stages.values().any(|f| f.stage == Stage::StepIdle.name()),
+        stages: stages.into_values().collect(),
+        footprint,
+    };
     let mut probes = Vec::new();
     let mut footprint = None;
     for stage in PROBES {
@@ -363,7 +377,7 @@ fn run_probes(elf: &Path, program: &str) -> Result<(Vec<StageFigures>, Option<Fo
         };
         probes.push(f.clone());
     }
-    Ok((probes, footprint))
+    Ok((idle, probes, footprint))
 }
 
 /// The sizes of `elf`'s allocated sections (ELF32, little endian).
@@ -469,8 +483,9 @@ pub fn run(
             .replace(&file.display().to_string(), &relative.display().to_string());
         scenarios.push(costs);
     }
-    progress("probes");
-    let (probes, probe_footprint) = run_probes(elf, program)?;
+    progress("idle and probes");
+    let (idle, probes, probe_footprint) = run_probes(elf, program)?;
+    scenarios.push(idle);
     let size = elf_sizes(elf)?;
     let tick = INSTRUCTIONS_PER_TICK;
     let mut budgets = Vec::new();

@@ -91,7 +91,11 @@ pub fn request_of(file: &PlanFile) -> Option<PlanRequest> {
 }
 
 /// Sends the plan request and follows the stream until the motion is over.
-pub fn run(file: &PlanFile, target: &mut dyn Target) -> Result<PlanRunReport, TransportError> {
+pub fn run(
+    file: &PlanFile,
+    target: &mut dyn Target,
+    mut log: Option<&mut crate::candump::FrameLog>,
+) -> Result<PlanRunReport, TransportError> {
     let mut report = PlanRunReport {
         name: file.name.clone(),
         target: target.name().to_string(),
@@ -112,16 +116,22 @@ pub fn run(file: &PlanFile, target: &mut dyn Target) -> Result<PlanRunReport, Tr
     let mut decoder = Decoder::new(3);
     let mut at = Duration::ZERO;
     let period = Duration::from_millis(20);
-    target.send(
-        &encoder.encode(
-            &ModeCommand {
-                mode: Mode::Profile,
-            }
-            .into(),
-        ),
-    )?;
+    let mode = encoder.encode(
+        &ModeCommand {
+            mode: Mode::Profile,
+        }
+        .into(),
+    );
+    if let Some(log) = log.as_deref_mut() {
+        log.record_at(at, &mode);
+    }
+    target.send(&mode)?;
     target.advance(at)?;
-    target.send(&encoder.encode(&request.into()))?;
+    let request_frame = encoder.encode(&request.into());
+    if let Some(log) = log.as_deref_mut() {
+        log.record_at(at, &request_frame);
+    }
+    target.send(&request_frame)?;
     let asked = Instant::now();
     let duration = f64::from(request.duration_quarter_s) * 0.25;
     let mut result = None;
@@ -138,6 +148,9 @@ pub fn run(file: &PlanFile, target: &mut dyn Target) -> Result<PlanRunReport, Tr
         at += period;
         target.advance(at)?;
         while let Some(frame) = target.receive(wait)? {
+            if let Some(log) = log.as_deref_mut() {
+                log.record_at(at, &frame);
+            }
             let Ok(decoded) = decoder.decode(&frame) else {
                 report
                     .failures

@@ -111,36 +111,45 @@ fn planner(c: &mut Criterion) {
     use handctl_core::solver::NelderMeadOptions;
     let mut group = c.benchmark_group("planner");
     group.sample_size(10);
+    group.bench_function("plan: inclined cylinder, f64, start [0, 5]", |b| {
+        let hand = PlannerHand::<f64>::table_i();
+        let object = Cylinder::seed(20f64.to_radians());
+        b.iter(|| {
+            GraspPlan::new(
+                &hand,
+                black_box(&object),
+                [0.0, 5.0],
+                &NelderMeadOptions::fminsearch(2),
+                1.0,
+            )
+        })
+    });
     group.bench_function(
-        "plan: inclined cylinder, f64, start [0, 5] (163 evaluations)",
+        "plan: inclined cylinder, f32, as the controller plans it",
         |b| {
-            let hand = PlannerHand::<f64>::table_i();
-            let object = Cylinder::seed(20f64.to_radians());
-            b.iter(|| {
-                GraspPlan::new(
-                    &hand,
-                    black_box(&object),
-                    [0.0, 5.0],
-                    &NelderMeadOptions::fminsearch(2),
-                    1.0,
-                )
-            })
+            let config = handctl_core::controller::PlannerConfig::table_i();
+            let object = Cylinder::seed(20f32.to_radians());
+            let start = [95.0 - config.hand.palm / 20f32.to_radians().cos(), 20.0];
+            b.iter(|| GraspPlan::new(&config.hand, black_box(&object), start, &config.search, 1.0))
         },
     );
+    group.bench_function("one finger's share of eq. (1), f32", |b| {
+        let hand = PlannerHand::<f32>::table_i();
+        let object = Cylinder::seed(20f32.to_radians());
+        let alpha = 20f32.to_radians();
+        let map = handctl_core::planner::SectionMap::new(&object, alpha).expect("a map");
+        b.iter(|| {
+            handctl_core::planner::finger_posture(&hand, black_box(&object), &map, 15.19, alpha, 1)
+        })
+    });
     group.bench_function(
-        "plan: inclined cylinder, f32, the controller's start (76 evaluations)",
+        "one sample of a streamed plan (three fingers' IK), f32",
         |b| {
-            let hand = PlannerHand::<f32>::table_i();
+            let config = handctl_core::controller::PlannerConfig::table_i();
             let object = Cylinder::seed(20f32.to_radians());
-            b.iter(|| {
-                GraspPlan::new(
-                    &hand,
-                    black_box(&object),
-                    [20.0, 20.0],
-                    &NelderMeadOptions::fminsearch(2),
-                    1.0,
-                )
-            })
+            let plan = GraspPlan::new(&config.hand, &object, [15.19, 20.0], &config.search, 1.0)
+                .expect("a plan");
+            b.iter(|| plan.angles_at(black_box(0.5f32)))
         },
     );
     group.bench_function("objective: one evaluation of eq. (1), f64", |b| {
@@ -151,5 +160,63 @@ fn planner(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, models, planner);
+/// The per-frame and per-finger stages the firmware's probes measure, and
+/// whole controller steps, on the host.
+fn stages(c: &mut Criterion) {
+    use handctl_core::Instant;
+    use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+    use handctl_core::wire::{Decoder, Encoder, JointCommand, Message, PotSamples};
+    let mut group = c.benchmark_group("stages");
+    let mut encoder = Encoder::new();
+    let frame = encoder.encode(&PotSamples::saturating(0, [1000, 2000, 3000, 4000]).into());
+    group.bench_function("decode: one frame (CRC, counter, fields)", |b| {
+        b.iter(|| {
+            let mut decoder = Decoder::new(3);
+            decoder.decode(black_box(&frame))
+        })
+    });
+    let command: Message =
+        JointCommand::from_angles(1, false, [handctl_core::posture::JointAngle::ZERO; 4])
+            .expect("a command")
+            .into();
+    group.bench_function("encode: one frame", |b| {
+        b.iter(|| encoder.encode(black_box(&command)))
+    });
+    let config = ControllerConfig::default();
+    let counts: [u16; 16] = core::array::from_fn(|c| 1500 + 37 * c as u16);
+    group.bench_function("calibration: one sample of 16 channels", |b| {
+        b.iter(|| config.calibration.posture(black_box(&counts)).channels())
+    });
+    let lms = handctl_core::kinematics::LmsHand::<f32>::average_adult();
+    let [_, index, _] = lms.tracking_fingers();
+    group.bench_function("kinematics: one LMS finger's fingertip frame, f32", |b| {
+        b.iter(|| index.fingertip_frame(black_box([0.1, 0.5, 0.6, 0.4])))
+    });
+    let finger = case_index::<f32>();
+    let lo = finger.interval().min + 10.0;
+    let surrogate =
+        handctl_core::joint_model::FingerSurrogate::fit(&finger, lo, 240.0).expect("a fit");
+    group.bench_function("surrogate: joints and tip of one finger, f32", |b| {
+        b.iter(|| surrogate.eval(black_box(31.0f32)))
+    });
+    // Whole controller steps: one complete sample in exoskeleton mode (four
+    // frames, the commands, a heartbeat at times).
+    let mut controller = Controller::new(ControllerConfig::default());
+    let mut host = Encoder::new();
+    let mut t = 0u64;
+    group.bench_function("step: one exoskeleton sample, no grasp", |b| {
+        b.iter(|| {
+            t += 20;
+            let frames: Vec<_> = (0..4u8)
+                .map(|g| host.encode(&PotSamples::saturating(g, [2048; 4]).into()))
+                .collect();
+            let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+            controller.step(Instant::from_millis(t), &frames, &mut outbox);
+            outbox.len()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, models, planner, stages);
 criterion_main!(benches);

@@ -251,3 +251,75 @@ fn a_full_outbox_is_counted_and_reported() {
     assert_eq!(controller.statistics().frames_dropped, 3);
     assert!(controller.faults().contains(FaultFlags::TX_OVERFLOW));
 }
+
+static TICKS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
+
+/// A counter that advances by 7 on every read.
+fn advancing() -> u32 {
+    TICKS.fetch_add(7, core::sync::atomic::Ordering::Relaxed)
+}
+
+#[test]
+fn the_cost_table_is_reported_reset_and_probed_on_request() {
+    use crate::cost::{CycleCounter, Stage};
+    use crate::wire::{CostAction, CostRequest};
+    let mut bench = Bench::new();
+    // Without a counter, a report is only the footprint request.
+    let report = CostRequest {
+        action: CostAction::Report,
+    };
+    let frame = bench.host.encode(&report.into());
+    let out = bench.step(0, &[frame]);
+    assert!(
+        !out.iter()
+            .flatten()
+            .any(|m| matches!(m, Message::StageCostReport(_)))
+    );
+    assert!(bench.controller.take_footprint_request());
+    assert!(!bench.controller.take_footprint_request());
+    bench.controller.set_cycle_counter(CycleCounter {
+        read: advancing,
+        mask: u32::MAX,
+    });
+    let frames = bench.sample_frames([2048; 16]);
+    bench.step(20, &frames);
+    let frame = bench.host.encode(&report.into());
+    let out = bench.step(40, &[frame]);
+    let reported = |stage: Stage| {
+        out.iter().flatten().find_map(|m| match m {
+            Message::StageCostReport(r) if r.stage == stage => Some(*r),
+            _ => None,
+        })
+    };
+    // The sample: four decodes, one calibration, one exoskeleton period.
+    assert_eq!(reported(Stage::Decode).map(|r| r.calls), Some(5));
+    assert_eq!(reported(Stage::Calibration).map(|r| r.calls), Some(1));
+    assert!(reported(Stage::StepExoskeleton).is_some_and(|r| r.calls == 1 && r.max_ticks > 0));
+    assert!(
+        out.iter()
+            .flatten()
+            .any(|m| matches!(m, Message::StageTotalReport(t)
+        if t.stage == Stage::Decode && t.total_ticks > 0))
+    );
+    // Reset, then a probe of 50 decodes: only those.
+    let reset = bench.host.encode(
+        &CostRequest {
+            action: CostAction::Reset,
+        }
+        .into(),
+    );
+    bench.step(60, &[reset]);
+    let probe = bench.host.encode(
+        &CostRequest {
+            action: CostAction::Probe {
+                stage: Stage::JointModel,
+                repetitions: 50,
+            },
+        }
+        .into(),
+    );
+    bench.step(80, &[probe]);
+    let cost = bench.controller.meter().cost(Stage::JointModel);
+    assert_eq!(cost.calls, 50);
+    assert!(cost.max > 0 && cost.total >= u64::from(cost.max));
+}

@@ -271,9 +271,11 @@ pub const FINGER_SURROGATE_TERMS: usize = 6;
 pub struct FingerSurrogate<T> {
     lo: T,
     hi: T,
-    /// MCP, PIP, DIP angle (rad), tip x, tip y (mm) in the variable
-    /// `u` in `[-1, 1]` that maps `1/hi .. 1/lo`; `c_0` already halved.
-    series: [[T; FINGER_SURROGATE_TERMS]; 5],
+    /// Term `k` of the five series (MCP, PIP, DIP angle in rad, tip x, tip
+    /// y in mm) in the variable `u` in `[-1, 1]` that maps `1/hi .. 1/lo`;
+    /// `c_0` already halved. Term-major, so that the recurrence runs over
+    /// contiguous memory.
+    series: [[T; 5]; FINGER_SURROGATE_TERMS],
     max_error: [T; 5],
 }
 
@@ -294,19 +296,20 @@ impl<T: Real> FingerSurrogate<T> {
             let [.., tip] = posture.points;
             Ok([a, b, c, tip.x, tip.y])
         };
-        let mut series = [[T::zero(); FINGER_SURROGATE_TERMS]; 5];
+        let mut series = [[T::zero(); 5]; FINGER_SURROGATE_TERMS];
         for j in 0..n {
             let phase = T::pi() * (T::of(j as f64) + T::of(0.5)) / nf;
             let at = values(T::one() / (mid + half * phase.cosine()))?;
-            for (coefficients, value) in series.iter_mut().zip(at) {
-                for (k, c) in coefficients.iter_mut().enumerate() {
-                    *c += T::of(2.0) / nf * value * (T::of(k as f64) * phase).cosine();
+            for (k, term) in series.iter_mut().enumerate() {
+                let weight = T::of(2.0) / nf * (T::of(k as f64) * phase).cosine();
+                for (c, value) in term.iter_mut().zip(at) {
+                    *c += weight * value;
                 }
             }
         }
-        for coefficients in &mut series {
-            if let Some(c0) = coefficients.first_mut() {
-                *c0 *= T::of(0.5);
+        if let Some(c0) = series.first_mut() {
+            for c in c0 {
+                *c *= T::of(0.5);
             }
         }
         let mut surrogate = FingerSurrogate {
@@ -357,29 +360,19 @@ impl<T: Real> FingerSurrogate<T> {
         let two_u = u + u;
         let mut b1 = [T::zero(); 5];
         let mut b2 = [T::zero(); 5];
-        for k in (1..FINGER_SURROGATE_TERMS).rev() {
-            for ((s, x1), x2) in self.series.iter().zip(&mut b1).zip(&mut b2) {
-                let c = s.get(k).copied().unwrap_or_else(T::zero);
-                let next = c + two_u * *x1 - *x2;
+        for term in self.series.iter().skip(1).rev() {
+            for ((c, x1), x2) in term.iter().zip(&mut b1).zip(&mut b2) {
+                let next = *c + two_u * *x1 - *x2;
                 *x2 = *x1;
                 *x1 = next;
             }
         }
-        let value = |i: usize| {
-            let c0 = self
-                .series
-                .get(i)
-                .and_then(|s| s.first())
-                .copied()
-                .unwrap_or_else(T::zero);
-            let x1 = b1.get(i).copied().unwrap_or_else(T::zero);
-            let x2 = b2.get(i).copied().unwrap_or_else(T::zero);
-            c0 + u * x1 - x2
-        };
-        Ok((
-            [value(0), value(1), value(2)],
-            Point::new(value(3), value(4)),
-        ))
+        let c0 = self.series.first().copied().unwrap_or([T::zero(); 5]);
+        let [a, b, c, x, y]: [T; 5] = core::array::from_fn(|i| {
+            let at = |v: &[T; 5]| v.get(i).copied().unwrap_or_else(T::zero);
+            at(&c0) + u * at(&b1) - at(&b2)
+        });
+        Ok(([a, b, c], Point::new(x, y)))
     }
 }
 

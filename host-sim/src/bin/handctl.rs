@@ -155,6 +155,9 @@ enum Command {
         /// Draw the hand, the object and the spirals into this SVG (and the joint angles beside it).
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// With --target: write every frame, both directions, to this candump log.
+        #[arg(long)]
+        log: Option<PathBuf>,
         /// Send the plan as a PlanRequest to a controller and check what it streams.
         #[arg(long, value_enum)]
         target: Option<TargetKind>,
@@ -542,6 +545,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             plot: plot_file,
             target,
             elf,
+            log,
         } => {
             let plan_file = handctl_host_sim::plan::PlanFile::load(&file)?;
             if let Some(kind) = target {
@@ -553,7 +557,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     Calibration::NOMINAL,
                     true,
                 )?;
-                let report = handctl_host_sim::plan_run::run(&plan_file, target.as_mut());
+                let mut log = open_log(log.as_ref())?;
+                let report =
+                    handctl_host_sim::plan_run::run(&plan_file, target.as_mut(), log.as_mut());
                 drop(target);
                 let report = report?;
                 return finish(&report, json, &report.summary(), report.passed);
