@@ -353,6 +353,10 @@ fn a_plan_spread_over_slices_is_the_plan_computed_at_once() {
         let options = NelderMeadOptions::fminsearch(2);
         let start = [T::of(15.0), T::of(18.0)];
         let at_once = GraspPlan::new(&hand, &object, start, &options, T::of(1.0)).unwrap();
+        // The search of `optimise` (Nelder-Mead over eq. (1) at once).
+        let (posture, search) =
+            handctl_core::planner::optimise(&hand, &object, start, &options).unwrap();
+        assert_eq!((at_once.posture, at_once.search), (posture, search));
         let mut job = PlanJob::new(&hand, &object, start, &options, T::of(1.0));
         let mut calls = 0;
         let sliced = loop {

@@ -46,3 +46,30 @@ fn firmware_in_qemu_matches_the_in_process_core() {
     );
     let _ = std::fs::remove_file(&options.log);
 }
+
+/// The bench's reading of the ELF: the sections add up, the flash holds
+/// the vector table first, and the retained calibration record is static.
+#[test]
+fn the_bench_reads_the_firmware_sections() {
+    let Ok(elf) = build_firmware() else {
+        // Without the target toolchain there is no ELF to read.
+        assert!(
+            std::env::var("HANDCTL_REQUIRE_QEMU").is_err(),
+            "no firmware"
+        );
+        return;
+    };
+    let size = handctl_host_sim::bench::elf_sizes(&elf).unwrap();
+    assert_eq!(size.vector_table, 1024);
+    assert!(size.text > 10_000);
+    assert_eq!(
+        size.flash,
+        size.vector_table + size.text + size.rodata + size.data
+    );
+    assert_eq!(size.static_ram, size.data + size.bss + size.uninit);
+    assert!(size.uninit >= handctl_core::acquisition::RECORD_LEN as u64);
+    let not_an_elf = std::env::temp_dir().join(format!("handctl-not-elf-{}", std::process::id()));
+    std::fs::write(&not_an_elf, b"not an ELF").unwrap();
+    assert!(handctl_host_sim::bench::elf_sizes(&not_an_elf).is_err());
+    let _ = std::fs::remove_file(not_an_elf);
+}

@@ -381,6 +381,15 @@ mod tests {
     use super::*;
     use crate::joint_model::{Bend, Phalanges};
 
+    /// The case-study index finger of seed 000, section 4 (mm).
+    fn case_study_index<T: Real>() -> WrapFinger<T> {
+        let p = Phalanges {
+            thickness: [15.1, 13.1, 9.4, 4.9].map(T::of),
+            length: [45.4, 22.9, 17.6].map(T::of),
+        };
+        WrapFinger::new(p, Bend::Flexion).unwrap()
+    }
+
     #[test]
     fn a_polynomial_is_recovered_exactly() {
         let truth = Polynomial::new(&[3.0, -2.0, 0.5, 1e-3]).unwrap();
@@ -402,14 +411,7 @@ mod tests {
     /// its last printed digit.
     #[test]
     fn case_study_index_reproduces_eq_11c_and_11d() {
-        let finger = WrapFinger::new(
-            Phalanges {
-                thickness: [15.1, 13.1, 9.4, 4.9],
-                length: [45.4, 22.9, 17.6],
-            },
-            Bend::Flexion,
-        )
-        .unwrap();
+        let finger = case_study_index::<f64>();
         let fit = TipSurrogate::fit(&finger, 25.0, 240.0, 216, 5, 3).unwrap();
         // (printed value, unit of its last digit), ascending powers.
         let x = [
@@ -444,14 +446,7 @@ mod tests {
 
     #[test]
     fn the_finger_surrogate_states_and_keeps_its_error() {
-        let index = WrapFinger::new(
-            Phalanges {
-                thickness: [15.1, 13.1, 9.4, 4.9],
-                length: [45.4, 22.9, 17.6],
-            },
-            Bend::Flexion,
-        )
-        .unwrap();
+        let index = case_study_index::<f64>();
         let min = index.interval().min;
         let (lo, hi) = (min + 10.0, 240.0);
         let s = FingerSurrogate::fit(&index, lo, hi).unwrap();
@@ -476,14 +471,7 @@ mod tests {
         assert!(bound[3..].iter().all(|e| *e < 0.05), "{bound:?}");
         assert!(s.eval(lo - 1.0).is_err() && s.eval(f64::NAN).is_err());
         // The f32 fit, as the controller makes it, keeps its bound as well.
-        let index32 = WrapFinger::new(
-            Phalanges {
-                thickness: [15.1f32, 13.1, 9.4, 4.9],
-                length: [45.4, 22.9, 17.6],
-            },
-            Bend::Flexion,
-        )
-        .unwrap();
+        let index32 = case_study_index::<f32>();
         let s32 = FingerSurrogate::fit(&index32, lo as f32, hi as f32).unwrap();
         for (e32, e64) in s32.max_error().iter().zip(bound) {
             assert!(f64::from(*e32) <= e64 * 1.5 + 1e-4, "{e32} vs {e64}");

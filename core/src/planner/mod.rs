@@ -60,9 +60,14 @@ impl<T: Real> GraspPlan<T> {
         options: &NelderMeadOptions,
         duration: T,
     ) -> Result<Self, PlanError> {
-        let (posture, search) =
-            optimise(hand, object, start, options).map_err(PlanError::Posture)?;
-        Self::from_posture(hand, posture, search, duration)
+        // The job driven to its end: one path for the plan computed at once
+        // and the plan spread over control periods.
+        let mut job = PlanJob::new(hand, object, start, options, duration);
+        loop {
+            if let Some(plan) = job.advance(usize::MAX) {
+                return plan;
+            }
+        }
     }
 
     /// The plan of an optimised `posture`: one spiral per finger.
