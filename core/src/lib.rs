@@ -13,7 +13,8 @@
 //! * No `unsafe` (`forbid(unsafe_code)`), and no panics on any input: every
 //!   fallible operation returns a small typed error. The crate is linted with
 //!   clippy's `unwrap_used`, `expect_used`, `panic` and `indexing_slicing`.
-//! * Time is passed in as an [`Instant`]; the core never reads a clock.
+//! * Time is passed in as an [`Instant`]; the core never reads a clock (nor
+//!   a cycle counter: the firmware hands one in, [`cost::CycleCounter`]).
 //! * The acquisition path (12-bit ADC counts to calibrated joint angles) is
 //!   integer fixed point, so the host and the target compute the same bits.
 //!
@@ -43,7 +44,13 @@
 //!   coordination; [`kinematics`], [`grasp`], [`acquisition`]: seed 003's
 //!   exoskeleton reader; [`planner`]: seed 001's power-grasp planner;
 //!   [`recognition`]: seed 004's virtual fingers and grasp cohesive index;
-//!   [`solver`]: Levenberg-Marquardt and Nelder-Mead on fixed arrays.
+//!   [`solver`]: Levenberg-Marquardt, Nelder-Mead (also as an ask/tell state
+//!   machine), Brent, regula falsi and Cholesky on fixed arrays.
+//! * [`math`]: single-precision sine, cosine, arctangent, arcsine and
+//!   arccosine with stated error bounds, and the FPU's square root; the
+//!   models reach them through [`real::Real`].
+//! * [`cost`]: the stage meter the firmware drives with its cycle counter,
+//!   reported on the bus (`docs/performance.md`).
 //!
 //! ## Costs
 //!

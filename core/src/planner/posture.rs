@@ -29,7 +29,7 @@
 //! fingertip) at least `r_obj + t_j` from the axis and `theta3 = 2/3 theta2`
 //! (eq. 10), inside the joint limits: for each MCP flexion `theta1` the PIP
 //! flexion `theta2` that brings the DIP nearest, then the `theta1` whose
-//! PIP and DIP are nearest together (see [`wrap`]'s documentation for the
+//! PIP and DIP are nearest together (see the private `wrap`'s documentation for the
 //! searches: the first contact by a scan and regula falsi, the DIP's
 //! nearest heading as the root of a trigonometric polynomial, Brent's method
 //! where the MCP stops before its contact); the finger ends wrapped with its
