@@ -213,8 +213,12 @@ impl Meter {
         ticks
     }
 
-    /// Adds one call of `ticks` to `stage`.
+    /// Adds one call of `ticks` to `stage`; nothing without a counter (the
+    /// table stays empty, as it does for measured stages).
     pub fn record(&mut self, stage: Stage, ticks: u32) {
+        if !self.is_counting() {
+            return;
+        }
         if let Some(cost) = self.table.get_mut(usize::from(stage.code())) {
             cost.add(ticks);
         }

@@ -366,9 +366,7 @@ impl Controller {
                 Mode::Exoskeleton => Stage::StepExoskeleton,
                 Mode::Profile => Stage::StepProfile,
             };
-            if self.meter.is_counting() {
-                self.meter.record(stage, self.period_ticks);
-            }
+            self.meter.record(stage, self.period_ticks);
             self.period_ticks = 0;
         }
     }
@@ -458,9 +456,7 @@ impl Controller {
     fn timers<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
         if self.mode == Mode::Profile && now >= self.next_profile_at {
             self.period_ends = Some(Mode::Profile);
-            if self.planning.is_some() {
-                self.plan_slice(outbox);
-            }
+            self.plan_slice(outbox);
             self.next_profile_at = self.next_profile_at + self.config.hold_period;
             if self.next_profile_at <= now {
                 self.next_profile_at = now + self.config.hold_period;
@@ -679,9 +675,7 @@ impl Controller {
             self.planning = Some(planning);
             return;
         };
-        if self.meter.is_counting() {
-            self.meter.record(Stage::Planning, planning.ticks);
-        }
+        self.meter.record(Stage::Planning, planning.ticks);
         let plan = match planned {
             Ok(plan) => plan,
             Err(_) => {

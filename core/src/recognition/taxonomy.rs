@@ -102,12 +102,7 @@ fn fits<T: Real>(contacts: &[(Vector3<T>, Vector3<T>)]) -> [T; 2] {
     let mut b = Vector3::<T>::zeros();
     let mut normals = Matrix3::<T>::zeros();
     for (p, n) in contacts {
-        let length = n.norm_squared().square_root();
-        let n = if length > T::EPSILON {
-            n / length
-        } else {
-            Vector3::z()
-        };
+        let n = crate::real::try_unit(n, T::EPSILON).unwrap_or_else(Vector3::z);
         let projector = Matrix3::identity() - n * n.transpose();
         a += projector;
         b += projector * p;
@@ -122,12 +117,7 @@ fn fits<T: Real>(contacts: &[(Vector3<T>, Vector3<T>)]) -> [T; 2] {
             let mut sum = T::zero();
             let mut reach = T::zero();
             for (p, n) in contacts {
-                let length = n.norm_squared().square_root();
-                let n = if length > T::EPSILON {
-                    n / length
-                } else {
-                    Vector3::z()
-                };
+                let n = crate::real::try_unit(n, T::EPSILON).unwrap_or_else(Vector3::z);
                 let d = p - centre;
                 let off = d - n * d.dot(&n);
                 sum += off.norm_squared();
