@@ -53,6 +53,7 @@ impl GraspConfig {
                 acceptable_residual: 0.05,
                 gradient_tolerance: 1e-6,
                 cost_tolerance: 1e-4,
+                max_trials: 16,
             },
         }
     }

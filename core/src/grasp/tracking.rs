@@ -19,6 +19,15 @@
 //! follow), 27 residuals in 24 unknowns, solved by Levenberg-Marquardt
 //! (Newton-Raphson with damping). Exact readings give an exact solution.
 //!
+//! The Jacobian is exact: the pose's columns from the rotation's right
+//! Jacobian ([`rotation_right_jacobian`]), the contact's from the fingertip
+//! sphere and [`Surface::derivatives`], a joint's from its axis and pivot
+//! ([`crate::kinematics::Chain`]). It is a block arrow (the pose shared by
+//! the three fingers, each finger's contact and joints its own), and its
+//! normal equations are solved by their Schur complement
+//! ([`crate::solver::arrow`]): about 50 000 instructions a step on the
+//! target with [`TRACKING_OPTIONS_F32`] (docs/performance.md).
+//!
 //! The orientation is updated with the exact rotation of `delta theta`
 //! ([`rotation`]; the paper's small-rotation matrix `A_theta`,
 //! [`small_rotation`], is its first-order form and not orthonormal), kept
@@ -29,10 +38,11 @@
 //! The same residuals, with other unknowns, give the ground truth of a
 //! prescribed object motion (the Kerr-Roth inverse step, [`follow`]).
 
-use crate::kinematics::FingerGeometry;
+use crate::kinematics::{Chain, FingerGeometry};
 use crate::real::Real;
+use crate::solver::arrow::ArrowJacobian;
 use crate::solver::{LmOptions, LmReport, SolveError, solve, solve_with_jacobian};
-use nalgebra::{Matrix3, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// The object's surface under one fingertip, parametrised by `(eta, zeta)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -77,6 +87,40 @@ impl<T: Real> Surface<T> {
         }
     }
 
+    /// The derivatives of the point and of the two [`Surface::tangents`]
+    /// by `eta` and by `zeta`, frame `B`: what the tracker's Jacobian needs
+    /// of the surface, exact.
+    pub fn derivatives(&self, eta: T, zeta: T) -> SurfaceDerivatives<T> {
+        let zero = Vector3::zeros();
+        match *self {
+            Surface::Cylinder { radius } => {
+                let (s, c) = eta.sine_cosine();
+                SurfaceDerivatives {
+                    point: [Vector3::new(-s, c, T::zero()) * radius, Vector3::z()],
+                    first: [Vector3::new(-c, -s, T::zero()), zero],
+                    second: [zero, zero],
+                }
+            }
+            Surface::Sphere { radius } => {
+                let (se, ce) = eta.sine_cosine();
+                let (sz, cz) = zeta.sine_cosine();
+                let u = Vector3::new(-se, ce, T::zero());
+                let v = Vector3::new(-sz * ce, -sz * se, cz);
+                let n = Vector3::new(cz * ce, cz * se, sz);
+                SurfaceDerivatives {
+                    point: [u * (radius * cz), v * radius],
+                    first: [Vector3::new(-ce, -se, T::zero()), zero],
+                    second: [-(u * sz), -n],
+                }
+            }
+            Surface::BoxFace { .. } => SurfaceDerivatives {
+                point: [Vector3::x(), Vector3::z()],
+                first: [zero, zero],
+                second: [zero, zero],
+            },
+        }
+    }
+
     /// Point and outward normal at `(eta, zeta)`, frame `B`.
     pub fn at(&self, eta: T, zeta: T) -> (Vector3<T>, Vector3<T>) {
         match *self {
@@ -99,6 +143,17 @@ impl<T: Real> Surface<T> {
             ),
         }
     }
+}
+
+/// [`Surface::derivatives`]: each pair is `(d/d eta, d/d zeta)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceDerivatives<T: Real> {
+    /// Of the point.
+    pub point: [Vector3<T>; 2],
+    /// Of the first tangent.
+    pub first: [Vector3<T>; 2],
+    /// Of the second tangent.
+    pub second: [Vector3<T>; 2],
 }
 
 /// Contact coordinates of one finger.
@@ -131,6 +186,10 @@ pub struct TrackState<T: Real> {
 /// Which six joints are unknowns: `(finger, joint)` pairs.
 pub type UnknownJoints = [(usize, usize); 6];
 
+/// A finger's own unknowns at most: its contact `(alpha, beta, eta,
+/// zeta)` and up to four re-solved joints.
+const OWN_COLUMNS: usize = 6;
+
 /// The paper's case 1: `q0` and `q1` of every finger (the thumb's
 /// abduction and first flexion; the fingers' first flexion and abduction).
 pub const CASE_1: UnknownJoints = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)];
@@ -152,19 +211,27 @@ pub const TRACKING_OPTIONS: LmOptions = LmOptions {
     acceptable_residual: 2.0,
     gradient_tolerance: 1e-10,
     cost_tolerance: 1e-12,
+    max_trials: 16,
 };
 
-/// The same in `f32`: a residual of 1e-4 mm is as small as `f32` resolves
-/// at 100 mm from the palm; a step that lowers the residual by less than
-/// 1e-4 of itself ends the solve; at most 40 iterations.
+/// The same in `f32`, for the controller: one iteration per sample (a
+/// real-time iteration: the warm start, the previous step's motion, is
+/// within the Newton step's quadratic reach, and the next sample continues
+/// from where this one ended) with at most two damping trials, so that a
+/// step's cost is bounded: one Jacobian, at most two damped solves and
+/// three residuals. Against solving each sample to convergence (3.2
+/// iterations on average at one LSB of noise) the tracking errors of
+/// docs/validation.md move in their third decimal. A residual of 1e-4 mm is
+/// as small as `f32` resolves at 100 mm from the palm.
 pub const TRACKING_OPTIONS_F32: LmOptions = LmOptions {
-    max_iterations: 40,
+    max_iterations: 1,
     residual_tolerance: 1e-4,
     step_tolerance: 1e-6,
     initial_lambda: 1e-3,
     acceptable_residual: 2.0,
     gradient_tolerance: 1e-6,
     cost_tolerance: 1e-4,
+    max_trials: 2,
 };
 
 /// [`TRACKING_OPTIONS`] or [`TRACKING_OPTIONS_F32`], by the precision of `T`.
@@ -223,6 +290,28 @@ pub fn rotation<T: Real>(d: Vector3<T>) -> Matrix3<T> {
         T::zero(),
     );
     Matrix3::identity() + cross * s + cross * cross * (T::one() - c)
+}
+
+/// The right Jacobian of [`rotation`]: `rotation(d + e) = rotation(d)
+/// rotation(J e)` to first order in `e`, so the derivative of
+/// `rotation(d) w` by `d_k` is `rotation(d) (J e_k x w)`.
+/// `J = I - (1 - C t) / t^2 [d]x + (t - S t) / t^3 [d]x^2`, `t = |d|`; below
+/// `t = 0.1` the two coefficients are their series to `t^2` (the next terms
+/// are below `t^4 / 720 = 1.4e-7`).
+pub fn rotation_right_jacobian<T: Real>(d: Vector3<T>) -> Matrix3<T> {
+    let t2 = d.norm_squared();
+    let (first, second) = if t2 < T::of(0.01) {
+        (
+            T::of(0.5) - t2 / T::of(24.0),
+            T::of(1.0 / 6.0) - t2 / T::of(120.0),
+        )
+    } else {
+        let t = t2.square_root();
+        let (s, c) = t.sine_cosine();
+        ((T::one() - c) / t2, (t - s) / (t2 * t))
+    };
+    let cross = d.cross_matrix();
+    Matrix3::identity() - cross * first + cross * cross * second
 }
 
 /// The nearest rotation by Gram-Schmidt on the columns.
@@ -302,16 +391,151 @@ impl<T: Real> FingerStep<T> {
         contact: Contact<T>,
         q: [T; 4],
     ) -> [T; 7] {
-        let frame = self.finger.fingertip_frame(q);
-        let finger = self.finger_side(&frame, q, contact.alpha, contact.beta);
-        let surface = self.surface_side(contact.eta, contact.zeta);
-        let object = self.object_side(
+        self.residuals_turned(
             position,
             delta_theta,
             &self.orientation_of(delta_theta),
-            &surface,
-        );
+            contact,
+            q,
+        )
+    }
+
+    /// [`FingerStep::residuals`] with the object's orientation `a_b`
+    /// ([`FingerStep::orientation_of`] `delta_theta`) given: the fingers of
+    /// one step share it.
+    fn residuals_turned(
+        &self,
+        position: Vector3<T>,
+        delta_theta: Vector3<T>,
+        a_b: &Matrix3<T>,
+        contact: Contact<T>,
+        q: [T; 4],
+    ) -> [T; 7] {
+        let frame = self.finger.fingertip_frame(q);
+        let finger = self.finger_side(&frame, q, contact.alpha, contact.beta);
+        let surface = self.surface_side(contact.eta, contact.zeta);
+        let object = self.object_side(position, delta_theta, a_b, &surface);
         combine(&finger, &object)
+    }
+
+    /// The derivatives of [`FingerStep::residuals`] by the object's
+    /// displacement (3), its rotation `delta theta` (3; `turn` is
+    /// [`rotation_right_jacobian`] there) and the contact `(alpha, beta,
+    /// eta, zeta)` (4), at a point whose halves are `finger` and `object`:
+    /// exact, from the residuals' form (the joints' columns are the
+    /// caller's, by differences through the forward kinematics).
+    #[allow(clippy::too_many_arguments)]
+    fn analytic_columns(
+        &self,
+        frame: &(Vector3<T>, Matrix3<T>),
+        contact: &Contact<T>,
+        surface: &(Vector3<T>, Vector3<T>, Vector3<T>),
+        object: &ObjectSide<T>,
+        finger: &FingerSide<T>,
+        a_b: &Matrix3<T>,
+        turn: &Matrix3<T>,
+    ) -> [[T; 7]; 10] {
+        let (c_b, u, v) = surface;
+        let normal = finger.normal;
+        let roll = finger.roll - object.roll;
+        let rows = |d_point: Vector3<T>, d_t1: Vector3<T>, d_t2: Vector3<T>, d_roll: Vector3<T>| {
+            [
+                -d_point.x,
+                -d_point.y,
+                -d_point.z,
+                normal.dot(&d_t1),
+                normal.dot(&d_t2),
+                roll.dot(&d_t1) - d_roll.dot(&object.t1),
+                roll.dot(&d_t2) - d_roll.dot(&object.t2),
+            ]
+        };
+        let zero = Vector3::zeros();
+        let mut out = [[T::zero(); 7]; 10];
+        for (k, slot) in out.iter_mut().enumerate().take(3) {
+            let mut e = Vector3::zeros();
+            if let Some(entry) = e.get_mut(k) {
+                *entry = T::one();
+            }
+            *slot = rows(e, zero, zero, e);
+        }
+        for (slot, (g, axis)) in out.iter_mut().skip(3).zip(
+            turn.column_iter()
+                .zip(self.previous_orientation.column_iter()),
+        ) {
+            let (g, axis): (Vector3<T>, Vector3<T>) = (g.into_owned(), axis.into_owned());
+            *slot = rows(
+                a_b * g.cross(c_b),
+                a_b * g.cross(u),
+                a_b * g.cross(v),
+                axis.cross(&self.lever_b),
+            );
+        }
+        let (sa, ca) = contact.alpha.sine_cosine();
+        let (sb, cb) = contact.beta.sine_cosine();
+        let radius = self.finger.fingertip_radius;
+        for (slot, d_normal_t) in out.iter_mut().skip(6).zip([
+            Vector3::new(-sa * cb, -sa * sb, ca),
+            Vector3::new(-ca * sb, ca * cb, T::zero()),
+        ]) {
+            let d_normal = frame.1 * d_normal_t;
+            let d = d_normal * radius;
+            *slot = [
+                d.x,
+                d.y,
+                d.z,
+                d_normal.dot(&object.t1),
+                d_normal.dot(&object.t2),
+                T::zero(),
+                T::zero(),
+            ];
+        }
+        let derivatives = self.surface.derivatives(contact.eta, contact.zeta);
+        for (j, slot) in out.iter_mut().skip(8).enumerate() {
+            let pick = |pair: &[Vector3<T>; 2]| pair.get(j).copied().unwrap_or(zero);
+            *slot = rows(
+                a_b * pick(&derivatives.point),
+                a_b * pick(&derivatives.first),
+                a_b * pick(&derivatives.second),
+                zero,
+            );
+        }
+        out
+    }
+
+    /// The derivative of [`FingerStep::residuals`] by joint `joint` of
+    /// the finger, from its axis and pivot in `chain` (the chain at the
+    /// point whose halves are `finger` and `object`): the contact point
+    /// and normal turn about the axis, and so does the fingertip's origin
+    /// in the rolling constraint, whose finger half also has the joint's
+    /// share of `J_w dq`. Zeros for a joint that is not 0 to 3.
+    fn joint_column(
+        &self,
+        chain: &Chain<T>,
+        joint: usize,
+        finger: &FingerSide<T>,
+        object: &ObjectSide<T>,
+    ) -> [T; 7] {
+        let (Some(axis), Some(pivot)) = (chain.axes.get(joint), chain.pivots.get(joint)) else {
+            return [T::zero(); 7];
+        };
+        let previous_axis = Vector3::from_fn(|row, _| {
+            self.jacobian
+                .get((row, joint))
+                .copied()
+                .unwrap_or_else(T::zero)
+        });
+        let d_point = axis.cross(&(finger.on_finger - pivot));
+        let d_normal = axis.cross(&finger.normal);
+        let d_roll = axis.cross(&(chain.origin - pivot)) + previous_axis.cross(&self.lever_t);
+        [
+            d_point.x,
+            d_point.y,
+            d_point.z,
+            d_normal.dot(&object.t1),
+            d_normal.dot(&object.t2),
+            d_roll.dot(&object.t1),
+            d_roll.dot(&object.t2),
+        ]
     }
 
     /// `A_B = A_B,prev R(delta theta)`.
@@ -492,15 +716,6 @@ pub fn track<T: Real>(
         let (finger, surface) = (fingers.get(i)?, surfaces.get(i)?);
         FingerStep::new(finger, surface, previous, i)
     });
-    let finger_rows = |i: usize, x: &SVector<T, 24>| -> [T; 7] {
-        let (position, delta_theta, contacts, q) = decode(x);
-        match (steps.get(i).copied().flatten(), contacts.get(i), q.get(i)) {
-            (Some(step), Some(contact), Some(qi)) => {
-                step.residuals(position, delta_theta, *contact, *qi)
-            }
-            _ => [T::zero(); 7],
-        }
-    };
     let pull = T::of(MEASUREMENT_PULL);
     let f = |x: &SVector<T, 24>| {
         let mut r = SVector::<T, 27>::zeros();
@@ -519,8 +734,13 @@ pub fn track<T: Real>(
                 *slot = pull * (solved - read);
             }
         }
-        for i in 0..3 {
-            for (k, v) in finger_rows(i, x).into_iter().enumerate() {
+        let (position, delta_theta, contacts, q) = decode(x);
+        // Every finger's step has the same previous orientation.
+        let a_b = previous.orientation * rotation(delta_theta);
+        for (i, ((step, contact), qi)) in steps.iter().zip(&contacts).zip(&q).enumerate() {
+            let Some(step) = step else { continue };
+            let rows = step.residuals_turned(position, delta_theta, &a_b, *contact, *qi);
+            for (k, v) in rows.into_iter().enumerate() {
                 if let Some(slot) = r.get_mut(7 * i + k) {
                     *slot = v;
                 }
@@ -528,116 +748,67 @@ pub fn track<T: Real>(
         }
         r
     };
-    // Central differences that know the structure: a finger's 7 rows
-    // depend on the pose (columns 0-5), its own contact (4 columns) and its
-    // own re-solved joints; the pull rows are linear. Each residual is a
-    // finger half (forward kinematics) and an object half (the pose, the
-    // surface): a column recomputes only the half it moves, and the
-    // fingertip frame is computed once per joint setting.
+    // The Jacobian is an arrow: a finger's 7 rows depend on the pose
+    // (columns 0-5, shared), its own contact (4 columns) and its own
+    // re-solved joints; the pull rows are a weighted diagonal. The pose and
+    // contact columns are exact; the joints' by differences of the finger
+    // half alone (forward kinematics), the object half kept.
+    // Which of a finger's own columns (its contact, then its re-solved
+    // joints) is which unknown; the pull rows are the weighted diagonal.
+    let own_index: [[Option<usize>; OWN_COLUMNS]; 3] = core::array::from_fn(|i| {
+        let mut index = [None; OWN_COLUMNS];
+        let joints = unknown
+            .iter()
+            .enumerate()
+            .filter(|(_, (f, _))| *f == i)
+            .map(|(k, _)| 18 + k);
+        for (slot, k) in index.iter_mut().zip((6 + 4 * i..10 + 4 * i).chain(joints)) {
+            *slot = Some(k);
+        }
+        index
+    });
+    let diagonal: [(usize, usize, T); 6] = core::array::from_fn(|k| (21 + k, 18 + k, pull));
     let jacobian = |x: &SVector<T, 24>| {
-        let mut jac = nalgebra::SMatrix::<T, 27, 24>::zeros();
-        let relative = crate::solver::difference_step::<T>();
         let (position, delta_theta, contacts, q) = decode(x);
-        let v = |i: usize| x.get(i).copied().unwrap_or_else(T::zero);
-        let step_of = |value: T| relative * value.abs().max(T::one());
-        let axis = |k: usize, h: T| {
-            let mut e = Vector3::zeros();
-            if let Some(slot) = e.get_mut(k) {
-                *slot = h;
-            }
-            e
-        };
-        for (i, step) in steps.iter().enumerate() {
-            let (Some(step), Some(contact), Some(&qi)) = (step, contacts.get(i), q.get(i)) else {
-                continue;
-            };
-            let frame = step.finger.fingertip_frame(qi);
-            let finger = step.finger_side(&frame, qi, contact.alpha, contact.beta);
-            let surface = step.surface_side(contact.eta, contact.zeta);
-            let a_b = step.orientation_of(delta_theta);
-            let object = step.object_side(position, delta_theta, &a_b, &surface);
-            let mut column = |c: usize, h: T, up: [T; 7], down: [T; 7]| {
-                for (k, (a, b)) in up.into_iter().zip(down).enumerate() {
-                    if let Some(slot) = jac.get_mut((7 * i + k, c)) {
-                        *slot = (a - b) / (h + h);
+        let turn = rotation_right_jacobian(delta_theta);
+        let a_b = previous.orientation * rotation(delta_theta);
+        ArrowJacobian::from_blocks(
+            own_index,
+            diagonal,
+            |i, shared: &mut SMatrix<T, 7, 6>, own: &mut SMatrix<T, 7, OWN_COLUMNS>| {
+                let (Some(Some(step)), Some(contact), Some(&qi)) =
+                    (steps.get(i), contacts.get(i), q.get(i))
+                else {
+                    return;
+                };
+                let chain = step.finger.chain(qi);
+                let frame = (chain.origin, chain.orientation);
+                let finger = step.finger_side(&frame, qi, contact.alpha, contact.beta);
+                let surface = step.surface_side(contact.eta, contact.zeta);
+                let object = step.object_side(position, delta_theta, &a_b, &surface);
+                // Every column exact: the pose, the contact and the surface.
+                let exact =
+                    step.analytic_columns(&frame, contact, &surface, &object, &finger, &a_b, &turn);
+                // Columns as slices (column-major storage): no view that
+                // could be out of range.
+                let columns = (shared.as_mut_slice().chunks_exact_mut(7))
+                    .chain(own.as_mut_slice().chunks_exact_mut(7).take(4));
+                for (column, derivative) in columns.zip(exact) {
+                    for (slot, v) in column.iter_mut().zip(derivative) {
+                        *slot = v;
                     }
                 }
-            };
-            // The pose: the object half only.
-            for k in 0..3 {
-                let h = step_of(v(k));
-                let moved = |d: T| {
-                    let p = position + axis(k, d);
-                    combine(&finger, &step.object_side(p, delta_theta, &a_b, &surface))
-                };
-                column(k, h, moved(h), moved(-h));
-            }
-            for k in 0..3 {
-                let h = step_of(v(3 + k));
-                let moved = |d: T| {
-                    let turned = delta_theta + axis(k, d);
-                    let a = step.orientation_of(turned);
-                    combine(&finger, &step.object_side(position, turned, &a, &surface))
-                };
-                column(3 + k, h, moved(h), moved(-h));
-            }
-            // The contact: latitude and longitude move the finger half
-            // (in the same fingertip frame), eta and zeta the object half.
-            let base = 6 + 4 * i;
-            let h = step_of(contact.alpha);
-            let moved = |d: T| {
-                combine(
-                    &step.finger_side(&frame, qi, contact.alpha + d, contact.beta),
-                    &object,
-                )
-            };
-            column(base, h, moved(h), moved(-h));
-            let h = step_of(contact.beta);
-            let moved = |d: T| {
-                combine(
-                    &step.finger_side(&frame, qi, contact.alpha, contact.beta + d),
-                    &object,
-                )
-            };
-            column(base + 1, h, moved(h), moved(-h));
-            let h = step_of(contact.eta);
-            let moved = |d: T| {
-                let s = step.surface_side(contact.eta + d, contact.zeta);
-                combine(&finger, &step.object_side(position, delta_theta, &a_b, &s))
-            };
-            column(base + 2, h, moved(h), moved(-h));
-            let h = step_of(contact.zeta);
-            let moved = |d: T| {
-                let s = step.surface_side(contact.eta, contact.zeta + d);
-                combine(&finger, &step.object_side(position, delta_theta, &a_b, &s))
-            };
-            column(base + 3, h, moved(h), moved(-h));
-            // Its re-solved joints: the finger half, a new frame each.
-            for (k, &(f, j)) in unknown.iter().enumerate() {
-                if f != i {
-                    continue;
-                }
-                let h = step_of(v(18 + k));
-                let moved = |d: T| {
-                    let mut qq = qi;
-                    if let Some(slot) = qq.get_mut(j) {
-                        *slot += d;
+                // Its re-solved joints: turning about their axes.
+                let joints = unknown.iter().filter(|(f, _)| *f == i);
+                let columns = own.as_mut_slice().chunks_exact_mut(7).skip(4);
+                for (&(_, j), column) in joints.zip(columns) {
+                    let derivative = step.joint_column(&chain, j, &finger, &object);
+                    for (slot, v) in column.iter_mut().zip(derivative) {
+                        *slot = v;
                     }
-                    let frame = step.finger.fingertip_frame(qq);
-                    combine(
-                        &step.finger_side(&frame, qq, contact.alpha, contact.beta),
-                        &object,
-                    )
-                };
-                column(18 + k, h, moved(h), moved(-h));
-            }
-        }
-        for k in 0..6 {
-            if let Some(slot) = jac.get_mut((21 + k, 18 + k)) {
-                *slot = pull;
-            }
-        }
-        jac
+                }
+            },
+        )
     };
     let (x, report) = solve_with_jacobian(&f, &jacobian, x0, options)?;
     let (position, delta_theta, contacts, q) = decode(&x);
@@ -851,6 +1022,135 @@ mod tests {
         let angles = pitch_yaw_roll_of(&locked);
         assert_eq!(angles[2], 0.0);
         assert!((pitch_yaw_roll(angles) - locked).abs().max() < 1e-9);
+    }
+
+    /// The exact columns of [`FingerStep::analytic_columns`] against
+    /// central differences of the residuals (f64, step 1e-6: truncation
+    /// and rounding below 1e-7), for each kind of surface, away from the
+    /// previous state so that no term vanishes by symmetry.
+    #[test]
+    fn the_exact_jacobian_columns_are_the_residuals_derivatives() {
+        let fingers = crate::kinematics::LmsHand::<f64>::average_adult().tracking_fingers();
+        let surfaces = [
+            Surface::Cylinder { radius: 30.0 },
+            Surface::Sphere { radius: 35.0 },
+            Surface::BoxFace {
+                side: -1.0,
+                half_width: 22.0,
+            },
+        ];
+        let previous = TrackState {
+            position: Vector3::new(40.0, -10.0, 60.0),
+            orientation: pitch_yaw_roll([0.2, -0.3, 0.4]),
+            contacts: [Contact {
+                alpha: 0.3,
+                beta: -0.5,
+                eta: 0.7,
+                zeta: 0.2,
+            }; 3],
+            q: [
+                [0.2, 0.3, 0.4, 0.5],
+                [0.1, 0.2, 0.6, 0.4],
+                [-0.1, 0.1, 0.5, 0.3],
+            ],
+        };
+        let position = Vector3::new(40.3, -9.8, 60.4);
+        let delta_theta = Vector3::new(0.02, -0.15, 0.08);
+        let contact = Contact {
+            alpha: 0.35,
+            beta: -0.45,
+            eta: 0.74,
+            zeta: 0.23,
+        };
+        let q = [0.15, 0.35, 0.45, 0.55];
+        let turn = rotation_right_jacobian(delta_theta);
+        for (i, (finger, surface)) in fingers.iter().zip(&surfaces).enumerate() {
+            let step = FingerStep::new(finger, surface, &previous, i).unwrap();
+            let frame = finger.fingertip_frame(q);
+            let finger_half = step.finger_side(&frame, q, contact.alpha, contact.beta);
+            let surface_half = step.surface_side(contact.eta, contact.zeta);
+            let a_b = step.orientation_of(delta_theta);
+            let object = step.object_side(position, delta_theta, &a_b, &surface_half);
+            let exact = step.analytic_columns(
+                &frame,
+                &contact,
+                &surface_half,
+                &object,
+                &finger_half,
+                &a_b,
+                &turn,
+            );
+            let h = 1e-6;
+            for (column, exact) in exact.iter().enumerate() {
+                let at = |d: f64| {
+                    let mut x = [0.0; 10];
+                    x[column] = d;
+                    let moved = Contact {
+                        alpha: contact.alpha + x[6],
+                        beta: contact.beta + x[7],
+                        eta: contact.eta + x[8],
+                        zeta: contact.zeta + x[9],
+                    };
+                    step.residuals(
+                        position + Vector3::new(x[0], x[1], x[2]),
+                        delta_theta + Vector3::new(x[3], x[4], x[5]),
+                        moved,
+                        q,
+                    )
+                };
+                let (up, down) = (at(h), at(-h));
+                for row in 0..7 {
+                    let difference = (up[row] - down[row]) / (2.0 * h);
+                    assert!(
+                        (difference - exact[row]).abs() <= 1e-6 * (1.0 + difference.abs()),
+                        "surface {i}, column {column}, row {row}: {difference} against {}",
+                        exact[row]
+                    );
+                }
+            }
+            let chain = finger.chain(q);
+            for joint in 0..4 {
+                let exact = step.joint_column(&chain, joint, &finger_half, &object);
+                let at = |d: f64| {
+                    let mut moved = q;
+                    moved[joint] += d;
+                    step.residuals(position, delta_theta, contact, moved)
+                };
+                let (up, down) = (at(h), at(-h));
+                for row in 0..7 {
+                    let difference = (up[row] - down[row]) / (2.0 * h);
+                    assert!(
+                        (difference - exact[row]).abs() <= 1e-6 * (1.0 + difference.abs()),
+                        "surface {i}, joint {joint}, row {row}: {difference} against {}",
+                        exact[row]
+                    );
+                }
+            }
+        }
+    }
+
+    /// The right Jacobian against differences of the rotation itself, on
+    /// both sides of the series' switch.
+    #[test]
+    fn the_rotation_right_jacobian_is_the_rotation_derivative() {
+        let w = Vector3::new(0.3, -1.2, 0.7);
+        for d in [
+            Vector3::new(0.01, -0.02, 0.03),
+            Vector3::new(0.05, 0.06, -0.04),
+            Vector3::new(0.4, -0.9, 0.2),
+        ] {
+            let turn = rotation_right_jacobian(d);
+            for k in 0..3 {
+                let mut e = Vector3::zeros();
+                e[k] = 1e-6;
+                let difference = (rotation(d + e) * w - rotation(d - e) * w) / 2e-6;
+                let exact = rotation(d) * turn.column(k).into_owned().cross(&w);
+                assert!(
+                    (difference - exact).amax() < 1e-8,
+                    "{d} {k}: {difference} {exact}"
+                );
+            }
+        }
     }
 
     #[test]

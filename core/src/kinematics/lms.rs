@@ -152,8 +152,65 @@ impl<T: Real> FingerGeometry<T> {
 
     /// `(O_T, ^P A_T)`: the fingertip frame for `q`, the forward kinematics
     /// [`FingerGeometry::contact`] needs, to reuse for several contacts.
+    /// The same bits as [`FingerGeometry::fingertip_origin`] and
+    /// [`FingerGeometry::orientation`], each joint's sine and cosine
+    /// computed once for both.
     pub fn fingertip_frame(&self, q: [T; 4]) -> (Vector3<T>, Matrix3<T>) {
-        (self.fingertip_origin(q), self.orientation(q))
+        let rotations = self.rotations(q);
+        (
+            self.base + rotations.base * (rotations.first_two * rotations.reach()),
+            rotations.base * rotations.in_base,
+        )
+    }
+
+    /// The fingertip frame at `q` with each joint's axis and a point on
+    /// it, in the palm frame: what the derivatives of the frame need
+    /// (`d O_T / d q_k = axis_k x (O_T - pivot_k)`, `d A_T / d q_k =
+    /// [axis_k]x A_T`). The frame has the bits of
+    /// [`FingerGeometry::fingertip_frame`], the axes those of
+    /// [`FingerGeometry::rotational_jacobian`].
+    pub fn chain(&self, q: [T; 4]) -> Chain<T> {
+        let r = self.rotations(q);
+        let x = |l: T| Vector3::new(l, T::zero(), T::zero());
+        let [l1, l2, _] = self.lengths;
+        let (first, later) = match self.kind {
+            FingerKind::Finger => (Vector3::y(), r.first_two * Vector3::y()),
+            FingerKind::Thumb => (Vector3::x(), r.first * Vector3::z()),
+        };
+        let second = match self.kind {
+            FingerKind::Finger => r.first * Vector3::z(),
+            FingerKind::Thumb => later,
+        };
+        let middle = self.base + r.base * (r.first_two * x(l1));
+        let last = self.base + r.base * (r.first_two * (x(l1) + r.second * x(l2)));
+        Chain {
+            origin: self.base + r.base * (r.first_two * r.reach()),
+            orientation: r.base * r.in_base,
+            axes: [first, second, later, later].map(|a| r.base * a),
+            pivots: [self.base, self.base, middle, last],
+        }
+    }
+
+    /// Each joint's rotation, their sines and cosines computed once.
+    fn rotations(&self, q: [T; 4]) -> Rotations<T> {
+        let [q0, q1, q2, q3] = q;
+        let (first, turn, second, third, distal) = match self.kind {
+            FingerKind::Finger => (ry(q0), rz(q1), ry(q2), ry(q3), ry(q2 + q3)),
+            FingerKind::Thumb => (rx(q0), rz(q1), rz(q2), rz(q3), rz(q1 + q2 + q3)),
+        };
+        let first_two = first * turn;
+        Rotations {
+            base: self.base_rotation(),
+            first,
+            first_two,
+            second,
+            third,
+            in_base: match self.kind {
+                FingerKind::Finger => first_two * distal,
+                FingerKind::Thumb => first * distal,
+            },
+            lengths: self.lengths,
+        }
     }
 
     /// [`FingerGeometry::contact`] in a frame from
@@ -169,6 +226,40 @@ impl<T: Real> FingerGeometry<T> {
         let normal_t = Vector3::new(ca * cb, ca * sb, sa);
         let normal = frame.1 * normal_t;
         (frame.0 + normal * self.fingertip_radius, normal)
+    }
+}
+
+/// [`FingerGeometry::chain`]: the fingertip frame and the joints' axes
+/// and pivots, palm frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chain<T: Real> {
+    /// `O_T`.
+    pub origin: Vector3<T>,
+    /// `^P A_T`.
+    pub orientation: Matrix3<T>,
+    /// Joint `k`'s axis (unit).
+    pub axes: [Vector3<T>; 4],
+    /// A point on joint `k`'s axis.
+    pub pivots: [Vector3<T>; 4],
+}
+
+/// The rotations of one joint setting.
+struct Rotations<T: Real> {
+    base: Matrix3<T>,
+    first: Matrix3<T>,
+    first_two: Matrix3<T>,
+    second: Matrix3<T>,
+    third: Matrix3<T>,
+    in_base: Matrix3<T>,
+    lengths: [T; 3],
+}
+
+impl<T: Real> Rotations<T> {
+    /// `L1 x + R_2 (L2 x + R_3 L3 x)`.
+    fn reach(&self) -> Vector3<T> {
+        let x = |l: T| Vector3::new(l, T::zero(), T::zero());
+        let [l1, l2, l3] = self.lengths;
+        x(l1) + self.second * (x(l2) + self.third * x(l3))
     }
 }
 
@@ -233,6 +324,42 @@ impl<T: Real> LmsHand<T> {
 #[allow(clippy::disallowed_methods)]
 mod tests {
     use super::*;
+
+    /// The chain's frame is the separate functions' to the bit, its axes
+    /// the rotational Jacobian's, and its axes and pivots give the frame's
+    /// derivatives (against central differences, f64), for both chains.
+    #[test]
+    fn the_chain_gives_the_frame_and_its_derivatives() {
+        let hand = LmsHand::<f64>::average_adult();
+        for finger in [hand.fingers[0], hand.fingers[1]] {
+            for q in [[0.2, 0.3, 0.4, 0.5], [-0.3, 0.1, 1.1, 0.7]] {
+                let chain = finger.chain(q);
+                assert_eq!(chain.origin, finger.fingertip_origin(q));
+                assert_eq!(chain.orientation, finger.orientation(q));
+                assert_eq!(finger.fingertip_frame(q), (chain.origin, chain.orientation));
+                let jacobian = finger.rotational_jacobian(q);
+                for k in 0..4 {
+                    assert_eq!(chain.axes[k], jacobian.column(k).into_owned());
+                    let h = 1e-6;
+                    let (mut up, mut down) = (q, q);
+                    up[k] += h;
+                    down[k] -= h;
+                    let d_origin =
+                        (finger.fingertip_origin(up) - finger.fingertip_origin(down)) / (2.0 * h);
+                    let d_orientation =
+                        (finger.orientation(up) - finger.orientation(down)) / (2.0 * h);
+                    let axis = chain.axes[k];
+                    let exact_origin = axis.cross(&(chain.origin - chain.pivots[k]));
+                    let exact_orientation = axis.cross_matrix() * chain.orientation;
+                    assert!(
+                        (d_origin - exact_origin).amax() < 1e-7,
+                        "{k}: {d_origin} {exact_origin}"
+                    );
+                    assert!((d_orientation - exact_orientation).amax() < 1e-8, "{k}");
+                }
+            }
+        }
+    }
 
     fn finger() -> FingerGeometry<f64> {
         FingerGeometry {

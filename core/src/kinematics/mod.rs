@@ -11,4 +11,4 @@
 
 pub mod lms;
 
-pub use lms::{FingerGeometry, FingerKind, LmsHand};
+pub use lms::{Chain, FingerGeometry, FingerKind, LmsHand};

@@ -8,8 +8,10 @@
 //! the fraction `cost_tolerance`) no longer lowers `|r|` (then
 //! converged only if `|r|` is within tolerance), or after `max_iterations`:
 //! [`SolveError::NonConvergence`] with the count and the residual.
-//! Cost per iteration: `2N + 1` evaluations of the residual and one `N x N`
-//! LU solve.
+//! Cost per iteration: one Jacobian (by central differences `2N`
+//! evaluations of the residual, or the caller's) and, per damping trial,
+//! one solve of the damped normal equations ([`NormalEquations`]: a dense
+//! `N x N` Cholesky, or the caller's structure) and one residual.
 
 use super::linear::solve_spd;
 use crate::real::Real;
@@ -38,6 +40,9 @@ pub struct LmOptions {
     /// `f32` the gradient test cannot be met at a nonzero residual: this is
     /// the test that ends such a solve.
     pub cost_tolerance: f64,
+    /// Damping trials per iteration at most (each a factorisation and a
+    /// residual): the iteration ends as a stall when none lowers `|r|`.
+    pub max_trials: u32,
 }
 
 impl Default for LmOptions {
@@ -50,6 +55,7 @@ impl Default for LmOptions {
             acceptable_residual: 1e-9,
             gradient_tolerance: 1e-12,
             cost_tolerance: 0.0,
+            max_trials: 16,
         }
     }
 }
@@ -138,6 +144,39 @@ fn normal_matrix<T: Real, const M: usize, const N: usize>(
     }
 }
 
+/// What Levenberg-Marquardt needs of a Jacobian `J`: the gradient `J^T r`
+/// and the damped Gauss-Newton step. A dense matrix is one (its normal
+/// equations by [`solve_spd`]); a structured Jacobian solves them its own
+/// way ([`super::arrow::ArrowJacobian`]).
+pub trait NormalEquations<T: Real, const M: usize, const N: usize> {
+    /// `J^T r`.
+    fn gradient(&self, residual: &SVector<T, M>) -> SVector<T, N>;
+    /// `(J^T J + lambda D)^-1 g`, `D` the diagonal of `J^T J`, each entry
+    /// at least `1e-12`; `None` when that matrix is not numerically positive
+    /// definite (or not finite).
+    fn damped_step(&self, lambda: T, gradient: &SVector<T, N>) -> Option<SVector<T, N>>;
+}
+
+impl<T: Real, const M: usize, const N: usize> NormalEquations<T, M, N> for SMatrix<T, M, N> {
+    fn gradient(&self, residual: &SVector<T, M>) -> SVector<T, N> {
+        self.tr_mul(residual)
+    }
+
+    /// One matrix for the damped normal equations, which the Cholesky
+    /// factorisation overwrites: each damping trial forms `J^T J` again
+    /// (cheap with its sparsity) rather than keeping a copy.
+    fn damped_step(&self, lambda: T, gradient: &SVector<T, N>) -> Option<SVector<T, N>> {
+        let mut damped = SMatrix::<T, N, N>::zeros();
+        normal_matrix(self, &mut damped);
+        for i in 0..N {
+            if let Some(d) = damped.get_mut((i, i)) {
+                *d += lambda * (*d).max(T::of(1e-12));
+            }
+        }
+        solve_spd(&mut damped, *gradient)
+    }
+}
+
 /// The step of the central differences for `T`: `1e-6` relative in `f64`,
 /// `3e-3` in `f32` (near the cube root of the precision, which balances
 /// truncation and rounding).
@@ -180,9 +219,9 @@ pub fn solve<T: Real, const M: usize, const N: usize>(
 
 /// Minimises `|f(x)|` from `x0` with the caller's Jacobian (e.g. one that
 /// knows which residuals depend on which unknowns).
-pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
+pub fn solve_with_jacobian<T: Real, J: NormalEquations<T, M, N>, const M: usize, const N: usize>(
     f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
-    jacobian_of: &dyn Fn(&SVector<T, N>) -> SMatrix<T, M, N>,
+    jacobian_of: &dyn Fn(&SVector<T, N>) -> J,
     x0: SVector<T, N>,
     options: &LmOptions,
 ) -> Result<(SVector<T, N>, LmReport), SolveError> {
@@ -204,14 +243,8 @@ pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
                 },
             ));
         }
-        // The Jacobian's scope ends here: its stack slot (2.6 KiB for the
-        // tracker in f32) is free for the damped matrix below.
-        // One Jacobian and one matrix for the damped normal equations, which
-        // the Cholesky factorisation overwrites: each damping trial forms
-        // `J^T J` again (cheap with its sparsity) rather than keeping a copy
-        // (2.3 KiB of stack for the tracker in f32).
         let jacobian = jacobian_of(&x);
-        let gradient = jacobian.tr_mul(&r);
+        let gradient = jacobian.gradient(&r);
         let acceptable = T::of(options.acceptable_residual);
         if gradient.norm_squared().square_root()
             <= T::of(options.gradient_tolerance) * (T::one() + cost)
@@ -230,15 +263,8 @@ pub fn solve_with_jacobian<T: Real, const M: usize, const N: usize>(
             };
         }
         let mut accepted = false;
-        for _ in 0..16 {
-            let mut damped = SMatrix::<T, N, N>::zeros();
-            normal_matrix(&jacobian, &mut damped);
-            for i in 0..N {
-                if let Some(d) = damped.get_mut((i, i)) {
-                    *d += lambda * (*d).max(T::of(1e-12));
-                }
-            }
-            let Some(step) = solve_spd(&mut damped, gradient) else {
+        for _ in 0..options.max_trials {
+            let Some(step) = jacobian.damped_step(lambda, &gradient) else {
                 lambda *= T::of(4.0);
                 continue;
             };

@@ -58,9 +58,31 @@ pub fn solve_spd<T: Real, const N: usize>(
     a: &mut SMatrix<T, N, N>,
     b: SVector<T, N>,
 ) -> Option<SVector<T, N>> {
-    let dot = |x: &[T], y: &[T]| x.iter().zip(y).fold(T::zero(), |s, (p, q)| s + *p * *q);
+    cholesky_factor(a)?;
+    cholesky_solve(a, b)
+}
+
+/// `x . y` over the shorter of the two.
+fn dot<T: Real>(x: &[T], y: &[T]) -> T {
+    x.iter().zip(y).fold(T::zero(), |s, (p, q)| s + *p * *q)
+}
+
+/// Factors `a` (symmetric positive definite; only its upper triangle is
+/// read) in place: its upper triangle becomes `U`, `A = U^T U`. `None` when
+/// a pivot is not positive or not finite (`a` is then partly overwritten).
+pub fn cholesky_factor<T: Real, const N: usize>(a: &mut SMatrix<T, N, N>) -> Option<()> {
+    cholesky_factor_leading(a, N)
+}
+
+/// [`cholesky_factor`] of the leading `used x used` block of `a` (the rest
+/// is neither read nor written): a matrix sized for the most unknowns
+/// costs only the ones in use.
+pub fn cholesky_factor_leading<T: Real, const N: usize>(
+    a: &mut SMatrix<T, N, N>,
+    used: usize,
+) -> Option<()> {
     let u = a.as_mut_slice();
-    for j in 0..N {
+    for j in 0..used.min(N) {
         let (left, right) = u.split_at_mut(j * N);
         let column_j = right.get_mut(..N)?;
         for k in 0..j {
@@ -77,18 +99,61 @@ pub fn solve_spd<T: Real, const N: usize>(
         }
         *diagonal = d.square_root();
     }
-    // U^T y = b, then U x = y, column by column.
+    Some(())
+}
+
+/// `x` with `U^T U x = b`, `U` the upper triangle [`cholesky_factor`] left
+/// in `u`: `N^2` multiply-adds.
+pub fn cholesky_solve<T: Real, const N: usize>(
+    u: &SMatrix<T, N, N>,
+    b: SVector<T, N>,
+) -> Option<SVector<T, N>> {
+    cholesky_solve_leading(u, b, N)
+}
+
+/// [`cholesky_solve`] with the factor of [`cholesky_factor_leading`]: the
+/// entries of `b` past `used` are returned as they are.
+pub fn cholesky_solve_leading<T: Real, const N: usize>(
+    u: &SMatrix<T, N, N>,
+    b: SVector<T, N>,
+    used: usize,
+) -> Option<SVector<T, N>> {
+    back_substitute_leading(u, forward_substitute_leading(u, b, used)?, used)
+}
+
+/// `y` with `U^T y = b` over the leading `used` entries (the others are
+/// returned as they are), `U` from [`cholesky_factor_leading`]: half of a
+/// [`cholesky_solve_leading`], `used^2 / 2` multiply-adds.
+pub fn forward_substitute_leading<T: Real, const N: usize>(
+    u: &SMatrix<T, N, N>,
+    b: SVector<T, N>,
+    used: usize,
+) -> Option<SVector<T, N>> {
+    let u = u.as_slice();
     let mut y = b;
-    let y = y.as_mut_slice();
-    for j in 0..N {
+    let slots = y.as_mut_slice();
+    for j in 0..used.min(N) {
         let column_j = u.get(j * N..j * N + N)?;
-        let (done, rest) = y.split_at_mut(j);
+        let (done, rest) = slots.split_at_mut(j);
         let entry = rest.first_mut()?;
         *entry = (*entry - dot(column_j.get(..j)?, done)) / *column_j.get(j)?;
     }
-    for j in (0..N).rev() {
+    Some(y)
+}
+
+/// `x` with `U x = y` over the leading `used` entries (the others are
+/// returned as they are): the other half.
+pub fn back_substitute_leading<T: Real, const N: usize>(
+    u: &SMatrix<T, N, N>,
+    y: SVector<T, N>,
+    used: usize,
+) -> Option<SVector<T, N>> {
+    let u = u.as_slice();
+    let mut x = y;
+    let slots = x.as_mut_slice();
+    for j in (0..used.min(N)).rev() {
         let column_j = u.get(j * N..j * N + N)?;
-        let (above, rest) = y.split_at_mut(j);
+        let (above, rest) = slots.split_at_mut(j);
         let entry = rest.first_mut()?;
         *entry /= *column_j.get(j)?;
         let xj = *entry;
@@ -96,7 +161,7 @@ pub fn solve_spd<T: Real, const N: usize>(
             *target -= *coefficient * xj;
         }
     }
-    Some(SVector::<T, N>::from_column_slice(y))
+    Some(x)
 }
 
 #[cfg(test)]
@@ -125,6 +190,15 @@ mod tests {
         let solved = solve_spd(&mut a.clone(), b).unwrap();
         assert!((solved - x).norm_squared().sqrt() < 1e-9);
         assert_eq!(solve_spd(&mut -a, b), None);
+        // The leading 3 x 3 alone, the rest left as it is.
+        let mut leading = a;
+        leading[(4, 4)] = f64::NAN;
+        cholesky_factor_leading(&mut leading, 3).unwrap();
+        let small = a.fixed_view::<3, 3>(0, 0).into_owned();
+        let x3 = solve_spd(&mut small.clone(), b.fixed_rows::<3>(0).into_owned()).unwrap();
+        let solved = cholesky_solve_leading(&leading, b, 3).unwrap();
+        assert!((solved.fixed_rows::<3>(0) - x3).amax() < 1e-12);
+        assert_eq!(solved.fixed_rows::<2>(3), b.fixed_rows::<2>(3));
         let mut nan = a;
         nan[(2, 2)] = f64::NAN;
         assert_eq!(solve_spd(&mut nan, b), None);

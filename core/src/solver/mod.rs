@@ -4,6 +4,7 @@
 //!   unknowns (`M >= N`), with a finite-difference Jacobian.
 //! * [`nelder_mead`]: derivative-free simplex minimisation (`fminsearch`).
 
+pub mod arrow;
 pub mod eigen3;
 pub mod levenberg_marquardt;
 pub mod linear;
@@ -12,10 +13,10 @@ pub mod scalar;
 
 pub use eigen3::symmetric_eigen3;
 pub use levenberg_marquardt::{
-    LmOptions, LmReport, SolveError, central_differences, difference_step, solve,
+    LmOptions, LmReport, NormalEquations, SolveError, central_differences, difference_step, solve,
     solve_with_jacobian,
 };
-pub use linear::{solve_linear, solve_spd};
+pub use linear::{cholesky_factor, cholesky_solve, solve_linear, solve_spd};
 pub use nelder_mead::{
     NelderMead, NelderMeadError, NelderMeadOptions, NelderMeadReport, StopReason, minimise_1,
     minimise_2, minimise_3,
