@@ -79,7 +79,9 @@ fn reduce(x: f32) -> Option<(f32, u32)> {
 
 /// `(sin x, cos x)`, each within [`SIN_COS_MAX_ERROR`] for
 /// `|x| <= TRIG_DOMAIN`, NaN beyond. About 40 instructions on the M4F.
-#[inline]
+// Out of line: the models call it in some sixty places, and inlined it
+// costs about 250 bytes of flash at each (a call costs a few instructions).
+#[inline(never)]
 #[must_use]
 pub fn sin_cos(x: f32) -> (f32, f32) {
     let Some((r, quadrant)) = reduce(x) else {

@@ -199,6 +199,25 @@ fn grasp_command(samples: u8) -> Message {
     .into()
 }
 
+/// Samples `still` until the initial grasp's outcome: the samples that
+/// average, then one `Solving` answer per iteration (at least one: the
+/// solve starts in the last averaged sample and iterates in the next ones),
+/// then the outcome, which is returned.
+fn grasp_while_still(rig: &mut Rig, still: [u16; 16]) -> GraspOutcome {
+    let mut solving = 0;
+    for _ in 0..80 {
+        for outcome in results(&rig.sample(still)) {
+            if outcome == GraspOutcome::Solving {
+                solving += 1;
+            } else {
+                assert!(solving >= 2, "{solving} solving answers before {outcome:?}");
+                return outcome;
+            }
+        }
+    }
+    panic!("no outcome after 80 samples ({solving} solving)");
+}
+
 fn results(out: &[Message]) -> Vec<GraspOutcome> {
     out.iter()
         .filter_map(|m| match m {
@@ -239,11 +258,7 @@ fn a_step_that_cannot_converge_is_held_flagged_and_recovers() {
     let (truth, mut rig) = cylinder_rig();
     rig.send(grasp_command(4));
     let still = counts_of(&truth.steps[0].state.q);
-    let mut grasped = Vec::new();
-    for _ in 0..4 {
-        grasped.extend(results(&rig.sample(still)));
-    }
-    assert_eq!(grasped, [GraspOutcome::Grasped]);
+    assert_eq!(grasp_while_still(&mut rig, still), GraspOutcome::Grasped);
     let pose = |out: &[Message]| {
         out.iter().find_map(|m| match m {
             Message::ObjectPosition(p) => Some(*p),
@@ -298,8 +313,7 @@ fn a_faulty_channel_of_the_three_fingers_holds_the_pose() {
     let (truth, mut rig) = cylinder_rig();
     rig.send(grasp_command(2));
     let still = counts_of(&truth.steps[0].state.q);
-    rig.sample(still);
-    rig.sample(still);
+    assert_eq!(grasp_while_still(&mut rig, still), GraspOutcome::Grasped);
     rig.sample(still);
     let mut broken = still;
     broken[6] = 4095; // index PIP wiper at the rail

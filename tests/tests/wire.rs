@@ -93,13 +93,14 @@ fn any_message() -> impl Strategy<Value = Message> {
             })
         }),
         Just(Message::GraspCommand(GraspCommand::RELEASE)),
-        (0usize..4, any::<u8>(), any::<u16>(), any::<u16>()).prop_map(|(o, i, d, r)| {
+        (0usize..5, any::<u8>(), any::<u16>(), any::<u16>()).prop_map(|(o, i, d, r)| {
             Message::GraspResult(GraspResult {
                 outcome: [
                     GraspOutcome::Grasped,
                     GraspOutcome::NotConverged,
                     GraspOutcome::Refused,
                     GraspOutcome::Released,
+                    GraspOutcome::Solving,
                 ][o],
                 iterations: i,
                 dimension_centimm: d,

@@ -5,8 +5,11 @@
 //!    known dimensions ([`GraspBox`]), then a [`GraspCommand`].
 //! 2. The controller averages the next `samples` samples of thumb, index
 //!    and middle, guesses the object from the fingertips
-//!    ([`guess_initial_grasp`]), solves the initial grasp
-//!    ([`solve_initial_grasp`]) and answers with a [`GraspResult`].
+//!    ([`guess_initial_grasp`]), then solves the initial grasp
+//!    ([`InitialGraspSolve`]) one iteration per sample, answering each
+//!    sample with a [`GraspResult`] `Solving` until the outcome (about
+//!    60 000 instructions a sample on the target, where the whole solve in
+//!    one sample was 0.5-0.65 M).
 //! 3. From the next sample on, each sample's joint angles, smoothed by an
 //!    alpha-beta filter ([`Smoother`]), make one tracking step; the
 //!    controller sends [`ObjectPosition`], [`ObjectOrientation`] and the two
@@ -19,7 +22,7 @@
 use crate::acquisition::{AlphaBeta, Smoother};
 use crate::cost::{Meter, Stage};
 use crate::grasp::tracking::{CASE_1, CASE_2, TrackState, Tracker, UnknownJoints};
-use crate::grasp::{ObjectShape, guess_initial_grasp, solve_initial_grasp};
+use crate::grasp::{InitialGraspSolve, ObjectShape, guess_initial_grasp};
 use crate::kinematics::FingerGeometry;
 use crate::solver::LmOptions;
 use crate::wire::{
@@ -91,6 +94,15 @@ struct Capture {
     count: u8,
 }
 
+/// An initial grasp being solved, one iteration per sample.
+#[derive(Clone, Copy, Debug)]
+struct Solving {
+    solve: InitialGraspSolve<f32>,
+    command: GraspCommand,
+    shape: ObjectShape<f32>,
+    mean: [f32; 12],
+}
+
 /// The grasp state of the controller.
 #[derive(Clone, Debug)]
 pub struct GraspSession {
@@ -98,6 +110,7 @@ pub struct GraspSession {
     heights: Option<[f32; 3]>,
     box_dims: Option<[f32; 3]>,
     capture: Option<Capture>,
+    solving: Option<Solving>,
     tracker: Option<(Tracker<f32>, UnknownSet)>,
     smoother: Smoother<f32, 12>,
     last: Option<PoseFrames>,
@@ -125,6 +138,7 @@ impl GraspSession {
             heights: None,
             box_dims: None,
             capture: None,
+            solving: None,
             tracker: None,
             smoother: Smoother::new(config.smoothing),
             last: None,
@@ -161,6 +175,7 @@ impl GraspSession {
     /// Stops everything (mode change).
     pub fn stop(&mut self) {
         self.capture = None;
+        self.solving = None;
         self.tracker = None;
         self.last = None;
         self.smoother.reset();
@@ -171,6 +186,7 @@ impl GraspSession {
         match command.action {
             GraspAction::Release => {
                 self.capture = None;
+                self.solving = None;
                 self.tracker = None;
                 self.last = None;
                 Some(result(GraspOutcome::Released, 0, 0.0, 0.0))
@@ -182,6 +198,7 @@ impl GraspSession {
                     return Some(result(GraspOutcome::Refused, 0, 0.0, 0.0));
                 }
                 self.tracker = None;
+                self.solving = None;
                 self.last = None;
                 self.capture = Some(Capture {
                     command: *command,
@@ -231,7 +248,13 @@ impl GraspSession {
             let n = f32::from(capture.count);
             let mean = capture.sum.map(|s| s / n);
             let initial = meter.start();
-            let result = self.initial_grasp(&capture.command, mean);
+            let result = self.start_initial_grasp(&capture.command, mean);
+            meter.stop(Stage::InitialGrasp, initial);
+            return GraspEvent::Result(result);
+        }
+        if self.solving.is_some() {
+            let initial = meter.start();
+            let result = self.advance_initial_grasp();
             meter.stop(Stage::InitialGrasp, initial);
             return GraspEvent::Result(result);
         }
@@ -309,10 +332,12 @@ impl GraspSession {
         }
     }
 
+    /// The guess and the residual at it: the solve starts, its iterations
+    /// follow one per sample ([`GraspSession::advance_initial_grasp`]).
     // Not inlined into `sample`: its solver's frame and the tracker's would
     // otherwise be on the stack together.
     #[inline(never)]
-    fn initial_grasp(&mut self, command: &GraspCommand, mean: [f32; 12]) -> GraspResult {
+    fn start_initial_grasp(&mut self, command: &GraspCommand, mean: [f32; 12]) -> GraspResult {
         let Some(shape) = self.shape(command.shape) else {
             return result(GraspOutcome::Refused, 0, 0.0, 0.0);
         };
@@ -322,11 +347,50 @@ impl GraspSession {
         let Ok(guess) = guess_initial_grasp(&fingers, &q, &shape, nominal) else {
             return result(GraspOutcome::Refused, 0, 0.0, 0.0);
         };
-        match solve_initial_grasp(&fingers, &q, &shape, &guess, &self.config.initial) {
+        match InitialGraspSolve::start(&fingers, &q, &shape, &guess, &self.config.initial) {
+            Ok(solve) => {
+                let residual = solve.residual() as f32;
+                self.solving = Some(Solving {
+                    solve,
+                    command: *command,
+                    shape,
+                    mean,
+                });
+                result(GraspOutcome::Solving, 0, 0.0, residual)
+            }
+            Err(_) => result(GraspOutcome::NotConverged, 0, 0.0, f32::INFINITY),
+        }
+    }
+
+    /// One iteration of the initial grasp; on its end, the tracker starts
+    /// from it.
+    #[inline(never)]
+    fn advance_initial_grasp(&mut self) -> GraspResult {
+        let Some(mut solving) = self.solving.take() else {
+            return refused();
+        };
+        let Some(done) = solving.solve.advance(&self.config.initial) else {
+            let (iterations, residual) = (solving.solve.iterations(), solving.solve.residual());
+            self.solving = Some(solving);
+            return result(GraspOutcome::Solving, iterations, 0.0, residual as f32);
+        };
+        let Solving {
+            command,
+            shape,
+            mean,
+            ..
+        } = solving;
+        match done {
             Ok(grasp) => {
+                let q = as_fingers(mean);
                 let (start, surfaces) = grasp.tracking_start(&shape, q);
                 self.tracker = Some((
-                    Tracker::new(fingers, surfaces, unknown_joints(command.unknown), start),
+                    Tracker::new(
+                        self.config.fingers,
+                        surfaces,
+                        unknown_joints(command.unknown),
+                        start,
+                    ),
                     command.unknown,
                 ));
                 self.smoother.reset();

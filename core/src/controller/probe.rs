@@ -71,8 +71,7 @@ pub(super) fn run(controller: &mut Controller, stage: Stage, repetitions: u16) {
                 let t = (k % 100) as f32 * 0.01;
                 let q = [0.1 * t, 0.2 + t, 0.3 + 0.5 * t, 0.2 + 0.4 * t];
                 let mark = controller.meter.start();
-                black_box(index.fingertip_origin(black_box(q)));
-                black_box(index.orientation(black_box(q)));
+                black_box(index.fingertip_frame(black_box(q)));
                 controller.meter.stop(Stage::Kinematics, mark);
             }
         }

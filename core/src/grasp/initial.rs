@@ -21,8 +21,8 @@
 
 use crate::kinematics::FingerGeometry;
 use crate::real::Real;
-use crate::solver::{LmOptions, LmReport, SolveError, solve};
-use nalgebra::{Matrix3, SVector, Vector3};
+use crate::solver::{LmOptions, LmReport, LmSolve, SolveError};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Known geometry of the grasped object and of its contact points.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -194,28 +194,95 @@ pub fn residuals<T: Real>(
     shape: &ObjectShape<T>,
     x: &Unknowns<T>,
 ) -> SVector<T, 18> {
-    let InitialGrasp {
-        position,
-        angles,
-        fingertip_contacts: contacts,
-        shape_unknowns: s,
-        ..
-    } = unpack(x);
-    let a_b = pitch_yaw_roll(angles);
-    let mut out = SVector::<T, 18>::zeros();
-    for (i, ((finger, q), (alpha, beta))) in fingers.iter().zip(q).zip(contacts).enumerate() {
-        let (on_finger, finger_normal) = finger.contact(*q, alpha, beta);
-        let (c_b, n_b) = shape.contact(i, s);
-        let on_object = position + a_b * c_b;
-        let d = on_finger - on_object;
+    let frames = core::array::from_fn(|i| match (fingers.get(i), q.get(i)) {
+        (Some(finger), Some(q)) => finger.fingertip_frame(*q),
+        _ => (Vector3::zeros(), Matrix3::identity()),
+    });
+    Equations {
+        fingers: *fingers,
+        frames,
+        shape: *shape,
+    }
+    .residuals(x)
+}
+
+/// The equations at one joint setting: the fingertip frames computed once
+/// (the joints do not move during the solve).
+#[derive(Clone, Copy, Debug)]
+struct Equations<T: Real> {
+    fingers: [FingerGeometry<T>; 3],
+    frames: [(Vector3<T>, Matrix3<T>); 3],
+    shape: ObjectShape<T>,
+}
+
+impl<T: Real> Equations<T> {
+    /// Finger `i`'s six residuals at `x`, the object turned by `a_b`.
+    // Out of line, as the two below: called from many places of one
+    // iteration, inlined it would be copied into each (flash).
+    #[inline(never)]
+    fn finger_rows(&self, i: usize, x: &Unknowns<T>, a_b: &Matrix3<T>) -> [T; 6] {
+        let v = |k: usize| x.get(k).copied().unwrap_or_else(T::zero);
+        let (Some(finger), Some(frame)) = (self.fingers.get(i), self.frames.get(i)) else {
+            return [T::zero(); 6];
+        };
+        let (on_finger, finger_normal) = finger.contact_in(frame, v(6 + 2 * i), v(7 + 2 * i));
+        let (c_b, n_b) = self.shape.contact(i, [v(12), v(13), v(14)]);
+        let d = on_finger - (Vector3::new(v(0), v(1), v(2)) + a_b * c_b);
         let n = finger_normal + a_b * n_b;
-        for (k, v) in [d.x, d.y, d.z, n.x, n.y, n.z].into_iter().enumerate() {
-            if let Some(slot) = out.get_mut(6 * i + k) {
+        [d.x, d.y, d.z, n.x, n.y, n.z]
+    }
+
+    fn orientation(x: &Unknowns<T>) -> Matrix3<T> {
+        let v = |k: usize| x.get(k).copied().unwrap_or_else(T::zero);
+        pitch_yaw_roll([v(3), v(4), v(5)])
+    }
+
+    #[inline(never)]
+    fn residuals(&self, x: &Unknowns<T>) -> SVector<T, 18> {
+        let a_b = Self::orientation(x);
+        let mut out = SVector::<T, 18>::zeros();
+        for (i, rows) in out.as_mut_slice().chunks_exact_mut(6).enumerate() {
+            for (slot, v) in rows.iter_mut().zip(self.finger_rows(i, x, &a_b)) {
                 *slot = v;
             }
         }
+        out
     }
-    out
+
+    /// Central differences ([`crate::solver::central_differences`], the
+    /// same bits) that know the structure: a fingertip's `(alpha, beta)`
+    /// moves only its own six rows, so those six columns evaluate one
+    /// finger, not three (22 residual evaluations' worth instead of 30).
+    #[inline(never)]
+    fn jacobian(&self, x: &Unknowns<T>) -> SMatrix<T, 18, 15> {
+        let relative = crate::solver::difference_step::<T>();
+        let mut jacobian = SMatrix::<T, 18, 15>::zeros();
+        let a_b = Self::orientation(x);
+        for (k, column) in jacobian.as_mut_slice().chunks_exact_mut(18).enumerate() {
+            let xk = x.get(k).copied().unwrap_or_else(T::zero);
+            let h = relative * xk.abs().max(T::one());
+            let (mut plus, mut minus) = (*x, *x);
+            if let (Some(p), Some(m)) = (plus.get_mut(k), minus.get_mut(k)) {
+                *p += h;
+                *m -= h;
+            }
+            if (6..12).contains(&k) {
+                let i = (k - 6) / 2;
+                let up = self.finger_rows(i, &plus, &a_b);
+                let down = self.finger_rows(i, &minus, &a_b);
+                let rows = column.iter_mut().skip(6 * i).take(6);
+                for (slot, (a, b)) in rows.zip(up.into_iter().zip(down)) {
+                    *slot = (a - b) / (h + h);
+                }
+            } else {
+                let (up, down) = (self.residuals(&plus), self.residuals(&minus));
+                for (slot, (a, b)) in column.iter_mut().zip(up.iter().zip(down.iter())) {
+                    *slot = (*a - *b) / (h + h);
+                }
+            }
+        }
+        jacobian
+    }
 }
 
 /// Solves the initial grasp from an initial guess of the unknowns (the
@@ -227,33 +294,92 @@ pub fn solve_initial_grasp<T: Real>(
     guess: &InitialGrasp<T>,
     options: &LmOptions,
 ) -> Result<InitialGrasp<T>, SolveError> {
-    let mut x0 = Unknowns::<T>::zeros();
-    let values = [
-        guess.position.x,
-        guess.position.y,
-        guess.position.z,
-        guess.angles[0],
-        guess.angles[1],
-        guess.angles[2],
-        guess.fingertip_contacts[0].0,
-        guess.fingertip_contacts[0].1,
-        guess.fingertip_contacts[1].0,
-        guess.fingertip_contacts[1].1,
-        guess.fingertip_contacts[2].0,
-        guess.fingertip_contacts[2].1,
-        guess.shape_unknowns[0],
-        guess.shape_unknowns[1],
-        guess.shape_unknowns[2],
-    ];
-    for (slot, v) in x0.iter_mut().zip(values) {
-        *slot = v;
+    let mut solve = InitialGraspSolve::start(fingers, q, shape, guess, options)?;
+    loop {
+        if let Some(done) = solve.advance(options) {
+            return done;
+        }
     }
-    let f = |x: &Unknowns<T>| residuals(fingers, q, shape, x);
-    let (x, report) = solve(&f, x0, options)?;
-    Ok(InitialGrasp {
-        report,
-        ..unpack(&x)
-    })
+}
+
+/// [`solve_initial_grasp`] one Levenberg-Marquardt iteration at a time
+/// ([`InitialGraspSolve::advance`]), for a controller that spreads it over
+/// its samples: each call costs one Jacobian (22 residual evaluations'
+/// worth), at most `max_trials` damped 15 x 15 solves and as many
+/// residuals.
+#[derive(Clone, Copy, Debug)]
+pub struct InitialGraspSolve<T: Real> {
+    equations: Equations<T>,
+    solve: LmSolve<T, 18, 15>,
+}
+
+impl<T: Real> InitialGraspSolve<T> {
+    /// The fingertip frames at `q` and the residual at `guess`.
+    pub fn start(
+        fingers: &[FingerGeometry<T>; 3],
+        q: &[[T; 4]; 3],
+        shape: &ObjectShape<T>,
+        guess: &InitialGrasp<T>,
+        options: &LmOptions,
+    ) -> Result<Self, SolveError> {
+        let frames = core::array::from_fn(|i| match (fingers.get(i), q.get(i)) {
+            (Some(finger), Some(q)) => finger.fingertip_frame(*q),
+            _ => (Vector3::zeros(), Matrix3::identity()),
+        });
+        let equations = Equations {
+            fingers: *fingers,
+            frames,
+            shape: *shape,
+        };
+        let mut x0 = Unknowns::<T>::zeros();
+        let values = [
+            guess.position.x,
+            guess.position.y,
+            guess.position.z,
+            guess.angles[0],
+            guess.angles[1],
+            guess.angles[2],
+            guess.fingertip_contacts[0].0,
+            guess.fingertip_contacts[0].1,
+            guess.fingertip_contacts[1].0,
+            guess.fingertip_contacts[1].1,
+            guess.fingertip_contacts[2].0,
+            guess.fingertip_contacts[2].1,
+            guess.shape_unknowns[0],
+            guess.shape_unknowns[1],
+            guess.shape_unknowns[2],
+        ];
+        for (slot, v) in x0.iter_mut().zip(values) {
+            *slot = v;
+        }
+        let solve = LmSolve::start(&|x| equations.residuals(x), x0, options)?;
+        Ok(InitialGraspSolve { equations, solve })
+    }
+
+    /// One iteration: `Some` with the grasp (or why not) when the solve has
+    /// ended, `None` to go on. The same `options` as at the start.
+    pub fn advance(&mut self, options: &LmOptions) -> Option<Result<InitialGrasp<T>, SolveError>> {
+        let equations = self.equations;
+        let done = self.solve.iterate(
+            &|x| equations.residuals(x),
+            &|x| equations.jacobian(x),
+            options,
+        )?;
+        Some(done.map(|(x, report)| InitialGrasp {
+            report,
+            ..unpack(&x)
+        }))
+    }
+
+    /// Iterations so far.
+    pub fn iterations(&self) -> u32 {
+        self.solve.iterations()
+    }
+
+    /// The residual norm so far.
+    pub fn residual(&self) -> f64 {
+        self.solve.residual()
+    }
 }
 
 /// The circumcentre of three points and the unit normal of their plane

@@ -10,6 +10,6 @@ pub mod initial;
 pub mod tracking;
 
 pub use initial::{
-    GuessError, InitialGrasp, ObjectShape, circumcentre, guess_initial_grasp, pitch_yaw_roll,
-    solve_initial_grasp,
+    GuessError, InitialGrasp, InitialGraspSolve, ObjectShape, circumcentre, guess_initial_grasp,
+    pitch_yaw_roll, solve_initial_grasp,
 };

@@ -89,7 +89,7 @@ impl<T: Real> FingerGeometry<T> {
 
     /// `^P A_T = A_gamma A_T`.
     pub fn orientation(&self, q: [T; 4]) -> Matrix3<T> {
-        self.base_rotation() * self.orientation_in_base(q)
+        self.fingertip_frame(q).1
     }
 
     /// The appendix's finger matrix written out entry by entry (with the
@@ -112,16 +112,10 @@ impl<T: Real> FingerGeometry<T> {
         )
     }
 
-    /// The fingertip frame's origin `O_T` in the palm frame.
+    /// The fingertip frame's origin `O_T` in the palm frame:
+    /// `O_F + A_gamma R_0 R_1 (L1 x + R_2 (L2 x + R_3 L3 x))`.
     pub fn fingertip_origin(&self, q: [T; 4]) -> Vector3<T> {
-        let [q0, q1, q2, q3] = q;
-        let [l1, l2, l3] = self.lengths;
-        let x = |l: T| Vector3::new(l, T::zero(), T::zero());
-        let local = match self.kind {
-            FingerKind::Finger => ry(q0) * rz(q1) * (x(l1) + ry(q2) * (x(l2) + ry(q3) * x(l3))),
-            FingerKind::Thumb => rx(q0) * rz(q1) * (x(l1) + rz(q2) * (x(l2) + rz(q3) * x(l3))),
-        };
-        self.base + self.base_rotation() * local
+        self.fingertip_frame(q).0
     }
 
     /// `^P J_w = A_gamma J_w`: column `k` is joint `k`'s axis.
@@ -325,6 +319,18 @@ impl<T: Real> LmsHand<T> {
 mod tests {
     use super::*;
 
+    /// The fingertip's origin written out as the module documents it.
+    fn reference_origin(finger: &FingerGeometry<f64>, q: [f64; 4]) -> Vector3<f64> {
+        let [q0, q1, q2, q3] = q;
+        let [l1, l2, l3] = finger.lengths;
+        let x = |l: f64| Vector3::new(l, 0.0, 0.0);
+        let local = match finger.kind {
+            FingerKind::Finger => ry(q0) * rz(q1) * (x(l1) + ry(q2) * (x(l2) + ry(q3) * x(l3))),
+            FingerKind::Thumb => rx(q0) * rz(q1) * (x(l1) + rz(q2) * (x(l2) + rz(q3) * x(l3))),
+        };
+        finger.base + finger.base_rotation() * local
+    }
+
     /// The chain's frame is the separate functions' to the bit, its axes
     /// the rotational Jacobian's, and its axes and pivots give the frame's
     /// derivatives (against central differences, f64), for both chains.
@@ -334,8 +340,11 @@ mod tests {
         for finger in [hand.fingers[0], hand.fingers[1]] {
             for q in [[0.2, 0.3, 0.4, 0.5], [-0.3, 0.1, 1.1, 0.7]] {
                 let chain = finger.chain(q);
-                assert_eq!(chain.origin, finger.fingertip_origin(q));
-                assert_eq!(chain.orientation, finger.orientation(q));
+                assert_eq!(chain.origin, reference_origin(&finger, q));
+                assert_eq!(
+                    chain.orientation,
+                    finger.base_rotation() * finger.orientation_in_base(q)
+                );
                 assert_eq!(finger.fingertip_frame(q), (chain.origin, chain.orientation));
                 let jacobian = finger.rotational_jacobian(q);
                 for k in 0..4 {

@@ -225,111 +225,137 @@ pub fn solve_with_jacobian<T: Real, J: NormalEquations<T, M, N>, const M: usize,
     x0: SVector<T, N>,
     options: &LmOptions,
 ) -> Result<(SVector<T, N>, LmReport), SolveError> {
-    let mut x = x0;
-    let mut r = f(&x);
-    let mut cost = norm(&r);
-    if !cost.is_finite() {
-        return Err(SolveError::NotFinite);
-    }
-    let mut lambda = T::of(options.initial_lambda);
-    let tolerance = T::of(options.residual_tolerance);
-    for iteration in 0..options.max_iterations {
-        if cost <= tolerance {
-            return Ok((
-                x,
-                LmReport {
-                    iterations: iteration,
-                    residual: cost.to_f64(),
-                },
-            ));
+    let mut solve = LmSolve::start(f, x0, options)?;
+    loop {
+        if let Some(done) = solve.iterate(f, jacobian_of, options) {
+            return done;
         }
-        let jacobian = jacobian_of(&x);
-        let gradient = jacobian.gradient(&r);
+    }
+}
+
+/// A solve one iteration at a time ([`solve_with_jacobian`] is
+/// [`LmSolve::start`] and [`LmSolve::iterate`] until it answers): a
+/// controller spreads a solve over its samples with it, each call bounded
+/// by one Jacobian and `max_trials` damped steps. The same `f`, Jacobian
+/// and options must be passed to every call.
+#[derive(Clone, Copy, Debug)]
+pub struct LmSolve<T: Real, const M: usize, const N: usize> {
+    x: SVector<T, N>,
+    r: SVector<T, M>,
+    cost: T,
+    lambda: T,
+    iteration: u32,
+}
+
+impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
+    /// The residual at `x0`; [`SolveError::NotFinite`] when it is not
+    /// finite.
+    pub fn start(
+        f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+        x0: SVector<T, N>,
+        options: &LmOptions,
+    ) -> Result<Self, SolveError> {
+        let r = f(&x0);
+        let cost = norm(&r);
+        if !cost.is_finite() {
+            return Err(SolveError::NotFinite);
+        }
+        Ok(LmSolve {
+            x: x0,
+            r,
+            cost,
+            lambda: T::of(options.initial_lambda),
+            iteration: 0,
+        })
+    }
+
+    /// Iterations done.
+    pub fn iterations(&self) -> u32 {
+        self.iteration
+    }
+
+    /// The residual norm at the current point.
+    pub fn residual(&self) -> f64 {
+        self.cost.to_f64()
+    }
+
+    fn report(&self, iterations: u32) -> LmReport {
+        LmReport {
+            iterations,
+            residual: self.cost.to_f64(),
+        }
+    }
+
+    /// `Ok` with the point when `|r|` is within `limit`, else
+    /// [`SolveError::NonConvergence`].
+    fn finish(&self, iterations: u32, limit: T) -> Result<(SVector<T, N>, LmReport), SolveError> {
+        if self.cost <= limit {
+            Ok((self.x, self.report(iterations)))
+        } else {
+            Err(SolveError::NonConvergence {
+                iterations,
+                residual: self.cost.to_f64(),
+            })
+        }
+    }
+
+    /// One iteration; `Some` with the answer when the solve has ended
+    /// (converged, stalled, or out of iterations), `None` to go on.
+    pub fn iterate<J: NormalEquations<T, M, N>>(
+        &mut self,
+        f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+        jacobian_of: &dyn Fn(&SVector<T, N>) -> J,
+        options: &LmOptions,
+    ) -> Option<Result<(SVector<T, N>, LmReport), SolveError>> {
+        let tolerance = T::of(options.residual_tolerance);
         let acceptable = T::of(options.acceptable_residual);
+        let iteration = self.iteration;
+        if iteration >= options.max_iterations {
+            return Some(self.finish(iteration, tolerance.max(acceptable)));
+        }
+        if self.cost <= tolerance {
+            return Some(Ok((self.x, self.report(iteration))));
+        }
+        let jacobian = jacobian_of(&self.x);
+        let gradient = jacobian.gradient(&self.r);
         if gradient.norm_squared().square_root()
-            <= T::of(options.gradient_tolerance) * (T::one() + cost)
+            <= T::of(options.gradient_tolerance) * (T::one() + self.cost)
         {
-            let report = LmReport {
-                iterations: iteration,
-                residual: cost.to_f64(),
-            };
-            return if cost <= acceptable {
-                Ok((x, report))
-            } else {
-                Err(SolveError::NonConvergence {
-                    iterations: iteration,
-                    residual: cost.to_f64(),
-                })
-            };
+            return Some(self.finish(iteration, acceptable));
         }
         let mut accepted = false;
         for _ in 0..options.max_trials {
-            let Some(step) = jacobian.damped_step(lambda, &gradient) else {
-                lambda *= T::of(4.0);
+            let Some(step) = jacobian.damped_step(self.lambda, &gradient) else {
+                self.lambda *= T::of(4.0);
                 continue;
             };
-            let candidate = x - step;
+            let candidate = self.x - step;
             let r_new = f(&candidate);
             let cost_new = norm(&r_new);
-            if cost_new.is_finite() && cost_new < cost {
+            if cost_new.is_finite() && cost_new < self.cost {
                 let small = step.norm_squared().square_root()
-                    <= T::of(options.step_tolerance) * (T::one() + x.norm_squared().square_root())
-                    || cost - cost_new <= T::of(options.cost_tolerance) * cost;
-                x = candidate;
-                r = r_new;
-                cost = cost_new;
-                lambda = (lambda / T::of(3.0)).max(T::of(1e-12));
+                    <= T::of(options.step_tolerance)
+                        * (T::one() + self.x.norm_squared().square_root())
+                    || self.cost - cost_new <= T::of(options.cost_tolerance) * self.cost;
+                self.x = candidate;
+                self.r = r_new;
+                self.cost = cost_new;
+                self.lambda = (self.lambda / T::of(3.0)).max(T::of(1e-12));
                 accepted = true;
                 if small {
                     // Stalled on a tiny step: done, converged or not.
-                    let report = LmReport {
-                        iterations: iteration + 1,
-                        residual: cost.to_f64(),
-                    };
-                    return if cost <= acceptable.max(tolerance) {
-                        Ok((x, report))
-                    } else {
-                        Err(SolveError::NonConvergence {
-                            iterations: report.iterations,
-                            residual: report.residual,
-                        })
-                    };
+                    return Some(self.finish(iteration + 1, acceptable.max(tolerance)));
                 }
                 break;
             }
-            lambda *= T::of(4.0);
+            self.lambda *= T::of(4.0);
         }
         if !accepted {
             // Stalled: no damped step lowers the residual.
-            return if cost <= T::of(options.acceptable_residual).max(tolerance) {
-                Ok((
-                    x,
-                    LmReport {
-                        iterations: iteration + 1,
-                        residual: cost.to_f64(),
-                    },
-                ))
-            } else {
-                Err(SolveError::NonConvergence {
-                    iterations: iteration + 1,
-                    residual: cost.to_f64(),
-                })
-            };
+            return Some(self.finish(iteration + 1, acceptable.max(tolerance)));
         }
-    }
-    if cost <= tolerance.max(T::of(options.acceptable_residual)) {
-        Ok((
-            x,
-            LmReport {
-                iterations: options.max_iterations,
-                residual: cost.to_f64(),
-            },
-        ))
-    } else {
-        Err(SolveError::NonConvergence {
-            iterations: options.max_iterations,
-            residual: cost.to_f64(),
-        })
+        self.iteration = iteration + 1;
+        None
     }
 }
 

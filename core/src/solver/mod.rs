@@ -13,8 +13,8 @@ pub mod scalar;
 
 pub use eigen3::symmetric_eigen3;
 pub use levenberg_marquardt::{
-    LmOptions, LmReport, NormalEquations, SolveError, central_differences, difference_step, solve,
-    solve_with_jacobian,
+    LmOptions, LmReport, LmSolve, NormalEquations, SolveError, central_differences,
+    difference_step, solve, solve_with_jacobian,
 };
 pub use linear::{cholesky_factor, cholesky_solve, solve_linear, solve_spd};
 pub use nelder_mead::{

@@ -263,12 +263,16 @@ pub enum GraspOutcome {
     Refused = 2,
     /// Tracking stopped on a release command.
     Released = 3,
+    /// The initial grasp is being solved, one iteration per sample: sent
+    /// with each sample until the outcome (iterations so far and residual
+    /// given).
+    Solving = 4,
 }
 
 /// The answer to a [`GraspCommand`].
 ///
 /// Layout: byte 1 high nibble = outcome (0 grasped, 1 not converged, 2
-/// refused, 3 released); byte 2 solver iterations (saturated at 255); bytes
+/// refused, 3 released, 4 solving); byte 2 solver iterations (saturated at 255); bytes
 /// 3-4 the estimated dimension (`R` or `l`), u16 LE in 0.01 mm; bytes 5-6
 /// the residual, u16 LE in 0.001 mm (saturated); byte 7 reserved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -291,6 +295,7 @@ impl GraspResult {
             1 => GraspOutcome::NotConverged,
             2 => GraspOutcome::Refused,
             3 => GraspOutcome::Released,
+            4 => GraspOutcome::Solving,
             other => {
                 return Err(Error::OutOfRange {
                     id,

@@ -485,6 +485,10 @@ pub fn run(
         let result_due = waiting && k + 1 >= usize::from(scenario.grasp_samples);
         let answer = s.sample(&counts, grasped || result_due)?;
         if let Some(result) = answer.grasp {
+            if result.outcome == GraspOutcome::Solving {
+                // One iteration per sample: the outcome comes later.
+                continue;
+            }
             waiting = false;
             match result.outcome {
                 GraspOutcome::Grasped => {
