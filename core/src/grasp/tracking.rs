@@ -217,9 +217,11 @@ pub const TRACKING_OPTIONS: LmOptions = LmOptions {
 /// The same in `f32`, for the controller: one iteration per sample (a
 /// real-time iteration: the warm start, the previous step's motion, is
 /// within the Newton step's quadratic reach, and the next sample continues
-/// from where this one ended) with at most two damping trials, so that a
-/// step's cost is bounded: one Jacobian, at most two damped solves and
-/// three residuals. Against solving each sample to convergence (3.2
+/// from where this one ended) with one damping trial, so that every step
+/// costs the same: one Jacobian, one damped solve and two residuals. A
+/// refused trial ends the step by the solver's stall rule (the start is
+/// kept if its residual is acceptable, else the step is not converged and
+/// the pose is held). Against solving each sample to convergence (3.2
 /// iterations on average at one LSB of noise) the tracking errors of
 /// docs/validation.md move in their third decimal. A residual of 1e-4 mm is
 /// as small as `f32` resolves at 100 mm from the palm.
@@ -231,7 +233,7 @@ pub const TRACKING_OPTIONS_F32: LmOptions = LmOptions {
     acceptable_residual: 2.0,
     gradient_tolerance: 1e-6,
     cost_tolerance: 1e-4,
-    max_trials: 2,
+    max_trials: 1,
 };
 
 /// [`TRACKING_OPTIONS`] or [`TRACKING_OPTIONS_F32`], by the precision of `T`.
