@@ -253,6 +253,17 @@ impl Rig {
 
     /// One step with a complete sample of the 16 channels.
     pub fn sample(&mut self, counts: [u16; 16]) -> Vec<handctl_core::wire::Message> {
+        self.sample_partial(counts, [true; 4])
+    }
+
+    /// One step with the sample's frames of the groups marked `delivered`
+    /// (every group is encoded, so a lost frame's counter step is lost
+    /// too, as on a bus).
+    pub fn sample_partial(
+        &mut self,
+        counts: [u16; 16],
+        delivered: [bool; 4],
+    ) -> Vec<handctl_core::wire::Message> {
         let frames: Vec<CanFrame> = (0..4u8)
             .map(|g| {
                 let group: [u16; 4] = core::array::from_fn(|i| counts[4 * usize::from(g) + i]);
@@ -262,6 +273,8 @@ impl Rig {
                         .into(),
                 )
             })
+            .zip(delivered)
+            .filter_map(|(frame, delivered)| delivered.then_some(frame))
             .collect();
         self.step(&frames)
     }

@@ -55,6 +55,7 @@ use crate::acquisition::{
 };
 use crate::calibration::Calibration;
 use crate::cost::{CycleCounter, Meter, Stage};
+use crate::e2e::{CheckStatus, Supervision, SupervisionConfig, SupervisionState};
 use crate::joint_model::{RProfile, WrapHandModel};
 use crate::posture::JointAngle;
 use crate::posture::Posture;
@@ -97,7 +98,13 @@ pub struct ControllerConfig {
     pub grasp: Option<GraspConfig>,
     /// The power-grasp planner of [`Mode::Profile`]; `None` refuses plans.
     pub planner: Option<PlannerConfig>,
+    /// The E2E state machine of the potentiometer stream (its window is
+    /// [`SUPERVISION_WINDOW`] frames).
+    pub supervision: SupervisionConfig,
 }
+
+/// Frames in the potentiometer stream's supervision window (four samples).
+pub const SUPERVISION_WINDOW: usize = 16;
 
 /// The power-grasp planner's settings (seed 001).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -148,6 +155,26 @@ struct Planning {
     ticks: u32,
 }
 
+/// The supervision check of a potentiometer frame that failed to decode;
+/// `None` for any other stream's frame.
+fn pot_check(error: &Error) -> Option<CheckStatus> {
+    let pot = (0..4u8).any(|g| MessageKind::PotSamples(g).can_id() == error.id());
+    if !pot {
+        return None;
+    }
+    Some(match error {
+        Error::CounterRepeated { .. } => CheckStatus::Repeated,
+        Error::CounterJump { .. } => CheckStatus::WrongSequence,
+        Error::WrongLength { .. }
+        | Error::BadCrc { .. }
+        | Error::ReservedBits { .. }
+        | Error::OutOfRange { .. } => CheckStatus::Error,
+        Error::ExtendedId { .. } | Error::RemoteFrame { .. } | Error::UnknownId { .. } => {
+            return None;
+        }
+    })
+}
+
 fn refused_plan(outcome: PlanOutcome) -> PlanResult {
     PlanResult {
         outcome,
@@ -174,6 +201,7 @@ impl Default for ControllerConfig {
             limits: PlausibilityLimits::DEFAULT,
             grasp: Some(GraspConfig::average_adult()),
             planner: Some(PlannerConfig::table_i()),
+            supervision: SupervisionConfig::POT_STREAM,
         }
     }
 }
@@ -200,6 +228,9 @@ pub struct Statistics {
     pub frames_sent: u32,
     /// Frames refused by a full outbox.
     pub frames_dropped: u32,
+    /// Potentiometer frames not used because their stream's E2E
+    /// supervision was not valid.
+    pub frames_untrusted: u32,
 }
 
 /// The controller state machine. See the [module documentation](self).
@@ -227,6 +258,8 @@ pub struct Controller {
     pending_save: Option<CalibrationRecord>,
     grasp: Option<GraspSession>,
     tracking_failures_reported: bool,
+    pot_supervision: Supervision<SUPERVISION_WINDOW>,
+    input_invalid: bool,
     plan: Option<ActivePlan>,
     planning: Option<Planning>,
     meter: Meter,
@@ -243,6 +276,8 @@ impl Controller {
         Controller {
             grasp: config.grasp.map(GraspSession::new),
             tracking_failures_reported: false,
+            pot_supervision: Supervision::new(config.supervision),
+            input_invalid: false,
             plan: None,
             planning: None,
             meter: Meter::new(),
@@ -275,6 +310,7 @@ impl Controller {
                 samples_accepted: 0,
                 frames_sent: 0,
                 frames_dropped: 0,
+                frames_untrusted: 0,
             },
         }
     }
@@ -301,6 +337,9 @@ impl Controller {
         }
         if self.tracking_failures_reported {
             flags = flags.union(FaultFlags::TRACKING_HELD);
+        }
+        if self.input_invalid {
+            flags = flags.union(FaultFlags::INPUT_INVALID);
         }
         flags
     }
@@ -406,7 +445,9 @@ impl Controller {
         match decoded {
             Ok(decoded) => match decoded.message {
                 Message::PotSamples(samples) => {
-                    self.accept_pot_frame(now, decoded.counter, &samples, outbox)
+                    if self.supervise(now, CheckStatus::Ok, frame, outbox) {
+                        self.accept_pot_frame(now, decoded.counter, &samples, outbox)
+                    }
                 }
                 Message::ModeCommand(command) => self.select_mode(now, command.mode, outbox),
                 Message::ProfileCommand(command) => self.start_profile(now, &command, outbox),
@@ -441,8 +482,50 @@ impl Controller {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 }
             },
-            Err(error) => self.reject(&error, outbox),
+            Err(error) => {
+                if let Some(status) = pot_check(&error) {
+                    self.supervise(now, status, frame, outbox);
+                }
+                self.reject(&error, outbox);
+            }
         }
+    }
+
+    /// Feeds one check of the potentiometer stream to its E2E state
+    /// machine; true when the stream is valid (its frame may be used). On
+    /// leaving `Valid` an `input-invalid` fault names the frame that tipped
+    /// it; while invalid, samples are dropped, so the input goes stale
+    /// (three periods) and the last measured posture is held.
+    fn supervise<const N: usize>(
+        &mut self,
+        now: Instant,
+        status: CheckStatus,
+        frame: &CanFrame,
+        outbox: &mut Outbox<N>,
+    ) -> bool {
+        let valid = self.pot_supervision.check(status) == SupervisionState::Valid;
+        if !valid
+            && !self.input_invalid
+            && self.pot_supervision.state() == SupervisionState::Invalid
+        {
+            self.input_invalid = true;
+            // The heartbeat carries the new condition in this same step.
+            self.next_heartbeat_at = Some(now);
+            let id = embedded_can::Frame::id(frame);
+            let raw = match id {
+                embedded_can::Id::Standard(s) => s.as_raw(),
+                embedded_can::Id::Extended(_) => 0,
+            };
+            self.send_fault(FaultCode::InputInvalid, 0, raw, outbox);
+        }
+        if valid {
+            self.input_invalid = false;
+        }
+        self.statistics.frames_untrusted = self
+            .statistics
+            .frames_untrusted
+            .wrapping_add(u32::from(!valid));
+        valid
     }
 
     /// Runs the timers at `now`: input timeout, held posture, heartbeat.

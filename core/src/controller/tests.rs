@@ -323,3 +323,74 @@ fn the_cost_table_is_reported_reset_and_probed_on_request() {
     assert_eq!(cost.calls, 50);
     assert!(cost.max > 0 && cost.total >= u64::from(cost.max));
 }
+
+/// The E2E supervision of the potentiometer stream: three corrupted frames
+/// among the last sixteen make it invalid (one `input-invalid` fault naming
+/// the frame), good samples are then not used, so the input goes stale and
+/// the last measured posture is held three periods after the onset; four
+/// clean samples make it valid again and fresh commands resume.
+#[test]
+fn corruption_makes_the_stream_invalid_and_the_posture_held_within_three_periods() {
+    let mut bench = Bench::new();
+    let counts = [2100u16; 16];
+    for k in 0..5 {
+        let frames = bench.sample_frames(counts);
+        assert_eq!(joints(&bench.step(20 * k, &frames)).count(), 4);
+    }
+    // Onset at 100 ms: three of the sample's four frames corrupted.
+    let mut frames = bench.sample_frames(counts);
+    for frame in frames.iter_mut().take(3) {
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(frame.data());
+        bytes[5] ^= 0x01;
+        *frame = CanFrame::standard(frame.raw_id() as u16, &bytes).unwrap();
+    }
+    let out = bench.step(100, &frames);
+    let invalid = || faults(&out).filter(|f| f.code == FaultCode::InputInvalid);
+    assert_eq!(invalid().count(), 1, "reported once");
+    assert_eq!(
+        invalid().next().unwrap().source_id,
+        frames[2].raw_id() as u16
+    );
+    assert!(
+        status(&out)
+            .unwrap()
+            .faults
+            .contains(FaultFlags::INPUT_INVALID)
+    );
+    assert_eq!(joints(&out).count(), 0);
+    // Good samples while invalid: not used; at 160 ms (three periods after
+    // the onset, 80 ms after the last good sample) the held posture.
+    let mut held_at = None;
+    let mut invalid_reports = 0;
+    for t in [120u64, 140, 160] {
+        let frames = bench.sample_frames(counts);
+        let out = bench.step(t, &frames);
+        invalid_reports += faults(&out)
+            .filter(|f| f.code == FaultCode::InputInvalid)
+            .count();
+        assert!(joints(&out).all(|c| c.held()), "{t}: no fresh command");
+        if joints(&out).count() > 0 && held_at.is_none() {
+            held_at = Some(t);
+        }
+    }
+    assert_eq!(invalid_reports, 0, "one report per episode");
+    let onset_to_hold = held_at.expect("the posture is held") - 100;
+    assert!(onset_to_hold <= 60, "{onset_to_hold} ms");
+    // Clean samples: valid again once the window has no error.
+    let mut fresh_at = None;
+    for t in (180u64..400).step_by(20) {
+        let frames = bench.sample_frames(counts);
+        let out = bench.step(t, &frames);
+        if joints(&out).count() == 4 && joints(&out).all(|c| !c.held()) {
+            assert!(faults(&out).any(|f| f.code == FaultCode::ErrorReset));
+            fresh_at = Some(t);
+            break;
+        }
+    }
+    let fresh_at = fresh_at.expect("fresh commands resume");
+    assert!(fresh_at <= 200, "valid again at {fresh_at} ms");
+    let heartbeat = status(&bench.step(300, &[])).unwrap();
+    assert!(!heartbeat.faults.contains(FaultFlags::INPUT_INVALID));
+    assert!(bench.controller.statistics().frames_untrusted > 0);
+}

@@ -17,9 +17,11 @@
 
 pub mod counter;
 pub mod crc8;
+pub mod supervision;
 
 pub use counter::{AliveCounter, CounterMonitor, CounterStatus};
 pub use crc8::Crc8H2f;
+pub use supervision::{CheckStatus, Supervision, SupervisionConfig, SupervisionState};
 
 /// Length of every E2E-protected payload.
 pub const PAYLOAD_LEN: usize = 8;

@@ -30,8 +30,12 @@ impl FaultFlags {
     /// The grasp tracker holds its last good pose (condition: set while it
     /// lasts).
     pub const TRACKING_HELD: FaultFlags = FaultFlags(1 << 8);
+    /// The potentiometer stream's E2E supervision is not valid (too many
+    /// corrupted frames in its window): its samples are not used
+    /// (condition: set while it lasts).
+    pub const INPUT_INVALID: FaultFlags = FaultFlags(1 << 9);
     /// Every defined flag.
-    pub const ALL: FaultFlags = FaultFlags(0x1FF);
+    pub const ALL: FaultFlags = FaultFlags(0x3FF);
 
     /// `None` when an undefined bit is set.
     pub const fn from_bits(bits: u16) -> Option<Self> {
@@ -103,11 +107,14 @@ pub enum FaultCode {
     /// A grasp-tracking step did not converge (or its input was faulty):
     /// the last good pose is repeated, flagged held, until a step succeeds.
     TrackingHeld = 0x6310,
+    /// The potentiometer stream's E2E supervision left `Valid`: its samples
+    /// are dropped until it is valid again (once per episode).
+    InputInvalid = 0x8240,
 }
 
 impl FaultCode {
     /// Every code.
-    pub const ALL: [FaultCode; 14] = [
+    pub const ALL: [FaultCode; 15] = [
         FaultCode::ErrorReset,
         FaultCode::TxOverflow,
         FaultCode::InputTimeout,
@@ -122,6 +129,7 @@ impl FaultCode {
         FaultCode::SensorStuck,
         FaultCode::CalibrationFailed,
         FaultCode::TrackingHeld,
+        FaultCode::InputInvalid,
     ];
 
     /// Position in [`FaultCode::ALL`].
@@ -141,6 +149,7 @@ impl FaultCode {
             FaultCode::SensorStuck => 11,
             FaultCode::CalibrationFailed => 12,
             FaultCode::TrackingHeld => 13,
+            FaultCode::InputInvalid => 14,
         }
     }
 
@@ -171,6 +180,7 @@ impl FaultCode {
             FaultCode::SensorStuck => "sensor-stuck",
             FaultCode::CalibrationFailed => "calibration-failed",
             FaultCode::TrackingHeld => "tracking-held",
+            FaultCode::InputInvalid => "input-invalid",
         }
     }
 
@@ -185,6 +195,7 @@ impl FaultCode {
             | FaultCode::SensorStuck => FaultFlags::CHANNEL,
             FaultCode::CalibrationFailed => FaultFlags::CALIBRATION,
             FaultCode::TrackingHeld => FaultFlags::TRACKING_HELD,
+            FaultCode::InputInvalid => FaultFlags::INPUT_INVALID,
             FaultCode::InputTimeout => FaultFlags::INPUT_STALE,
             FaultCode::CrcError => FaultFlags::CRC,
             FaultCode::SequenceError => FaultFlags::SEQUENCE,
@@ -250,6 +261,10 @@ mod tests {
             assert_eq!(FaultCode::from_code(code.code()), Some(*code));
         }
         assert_eq!(FaultCode::from_code(0x1234), None);
-        assert_eq!(FaultFlags::from_bits(0x200), None);
+        assert_eq!(FaultFlags::from_bits(0x400), None);
+        assert_eq!(
+            FaultFlags::from_bits(0x200),
+            Some(FaultFlags::INPUT_INVALID)
+        );
     }
 }

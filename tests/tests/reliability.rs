@@ -1,0 +1,273 @@
+//! The reliability figures of docs/reliability.md, each computed
+//! exhaustively and printed (`cargo test -p handctl-tests --release --test
+//! reliability -- --nocapture`):
+//!
+//! * every 1-, 2- and 3-bit corruption of every frame type is detected by
+//!   its CRC (all bit positions of the 8-byte payload, three payloads per
+//!   type);
+//! * a payload on another message's identifier (a wrong data ID) is
+//!   rejected, for every ordered pair of types;
+//! * every (previous, received) alive-counter pair is classified as the
+//!   E2E counter rules say;
+//! * under random frame loss (10 %, 30 %, 50 %) every fresh joint command
+//!   is the calibration of one complete sample whose four frames all
+//!   arrived verified.
+
+use handctl_core::CanFrame;
+use handctl_core::controller::ControllerConfig;
+use handctl_core::e2e::counter::classify;
+use handctl_core::e2e::{AliveCounter, CounterStatus, payload_crc, protect};
+use handctl_core::wire::{Error, Message, MessageKind};
+use handctl_tests::Rig;
+
+/// Three payloads per type: zeros, ones, and a pattern; byte 0 (CRC) and
+/// the counter nibble set by [`protect`].
+fn protected_payloads(kind: MessageKind) -> [[u8; 8]; 3] {
+    let mut payloads = [
+        [0u8; 8],
+        [0xFF; 8],
+        [0, 0x50, 0x12, 0x34, 0x56, 0x78, 0x9A, 0xBC],
+    ];
+    for (k, p) in payloads.iter_mut().enumerate() {
+        protect(kind.data_id(), AliveCounter::new(k as u8 * 5).unwrap(), p);
+    }
+    payloads
+}
+
+/// Every pattern of `bits` (1 to 3) distinct bit positions among 64.
+fn masks(bits: u32) -> Vec<u64> {
+    let mut out = Vec::new();
+    for a in 0..64 {
+        if bits == 1 {
+            out.push(1u64 << a);
+            continue;
+        }
+        for b in a + 1..64 {
+            if bits == 2 {
+                out.push((1u64 << a) | (1 << b));
+                continue;
+            }
+            for c in b + 1..64 {
+                out.push((1u64 << a) | (1 << b) | (1 << c));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_mask_enumeration_is_complete() {
+    assert_eq!(masks(1).len(), 64);
+    assert_eq!(masks(2).len(), 64 * 63 / 2);
+    assert!(masks(2).iter().all(|m| m.count_ones() == 2));
+    assert!(masks(3).iter().all(|m| m.count_ones() == 3));
+    let mut sorted = masks(3);
+    sorted.sort_unstable();
+    sorted.dedup();
+    assert_eq!(sorted.len(), 41_664);
+}
+
+#[test]
+fn every_corruption_of_up_to_three_bits_is_detected() {
+    for bits in 1..=3u32 {
+        let (mut tried, mut detected) = (0u64, 0u64);
+        for kind in MessageKind::ALL {
+            for payload in protected_payloads(kind) {
+                let word = u64::from_le_bytes(payload);
+                for &mask in &masks(bits) {
+                    let corrupted = (word ^ mask).to_le_bytes();
+                    tried += 1;
+                    let frame = CanFrame::standard(kind.can_id(), &corrupted).unwrap();
+                    let by_crc = payload_crc(kind.data_id(), &corrupted) != corrupted[0];
+                    let rejected = matches!(Message::parse(&frame), Err(Error::BadCrc { .. }));
+                    assert_eq!(by_crc, rejected, "{kind:?} {mask:#x}");
+                    detected += u64::from(rejected);
+                }
+            }
+        }
+        println!(
+            "{bits}-bit corruptions: {detected} of {tried} detected ({} frame types x 3 payloads x every position)",
+            MessageKind::ALL.len()
+        );
+        assert_eq!(detected, tried);
+    }
+}
+
+#[test]
+fn every_payload_on_a_wrong_identifier_is_rejected() {
+    let (mut tried, mut rejected) = (0u32, 0u32);
+    for sent in MessageKind::ALL {
+        for payload in protected_payloads(sent) {
+            let own = CanFrame::standard(sent.can_id(), &payload).unwrap();
+            assert!(
+                !matches!(Message::parse(&own), Err(Error::BadCrc { .. })),
+                "{sent:?}: its own identifier passes the CRC"
+            );
+            for received in MessageKind::ALL.into_iter().filter(|&k| k != sent) {
+                let moved = CanFrame::standard(received.can_id(), &payload).unwrap();
+                tried += 1;
+                rejected += u32::from(matches!(Message::parse(&moved), Err(Error::BadCrc { .. })));
+            }
+        }
+    }
+    println!("wrong data ID: {rejected} of {tried} frames rejected (every ordered pair of types)");
+    assert_eq!(rejected, tried);
+}
+
+#[test]
+fn every_counter_pair_is_classified() {
+    let mut counts = [0u32; 4];
+    for previous in 0..16u8 {
+        for received in 0..16u8 {
+            let delta = (received + 16 - previous) % 16;
+            let status = classify(
+                AliveCounter::new(previous).unwrap(),
+                AliveCounter::new(received).unwrap(),
+                3,
+            );
+            let expected = match delta {
+                0 => CounterStatus::Repeated,
+                1 => CounterStatus::Ok,
+                2 | 3 => CounterStatus::OkSomeLost { lost: delta - 1 },
+                _ => CounterStatus::WrongSequence { delta },
+            };
+            assert_eq!(status, expected, "{previous} -> {received}");
+            counts[match status {
+                CounterStatus::Ok => 0,
+                CounterStatus::OkSomeLost { .. } => 1,
+                CounterStatus::Repeated => 2,
+                _ => 3,
+            }] += 1;
+        }
+    }
+    println!(
+        "counter pairs: 256 of 256 classified (ok {}, ok with loss {}, repeated {}, wrong sequence {})",
+        counts[0], counts[1], counts[2], counts[3]
+    );
+}
+
+/// A small deterministic generator (xorshift), so the figures repeat.
+struct Random(u64);
+
+impl Random {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64 <= p
+    }
+}
+
+#[test]
+fn under_random_loss_every_fresh_command_is_one_whole_verified_sample() {
+    for loss in [0.1, 0.3, 0.5] {
+        let mut rig = Rig::new(ControllerConfig::default());
+        let mut random = Random(0x9E37_79B9_7F4A_7C15);
+        let (mut samples, mut complete, mut fresh, mut held, mut commanded) = (0, 0, 0, 0, 0);
+        for k in 0..1000u16 {
+            // A smooth motion of every channel: each sample's counts differ.
+            let counts: [u16; 16] = core::array::from_fn(|c| {
+                (2048.0 + 600.0 * (f64::from(k) * 0.05 + c as f64).sin()).round() as u16
+            });
+            let delivered: [bool; 4] = core::array::from_fn(|_| !random.chance(loss));
+            samples += 1;
+            let out = rig.sample_partial(counts, delivered);
+            let whole = delivered.iter().all(|&d| d);
+            complete += usize::from(whole);
+            let fresh_before = fresh;
+            for command in out.iter().filter_map(|m| match m {
+                Message::JointCommand(j) => Some(*j),
+                _ => None,
+            }) {
+                if command.held() {
+                    held += 1;
+                    continue;
+                }
+                fresh += 1;
+                assert!(
+                    whole,
+                    "sample {k}: a fresh command from an incomplete sample"
+                );
+                let finger = usize::from(command.finger());
+                let expected = handctl_core::wire::JointCommand::from_angles(
+                    command.finger(),
+                    false,
+                    core::array::from_fn(|j| {
+                        ControllerConfig::default().calibration.channels[4 * finger + j]
+                            .angle(counts[4 * finger + j])
+                    }),
+                )
+                .unwrap();
+                assert_eq!(command, expected, "sample {k}, finger {finger}");
+            }
+            commanded += usize::from(fresh > fresh_before);
+        }
+        println!(
+            "loss {:>2.0} %: {samples} samples, {complete} arrived whole, {commanded} commanded ({fresh} fresh commands, each the calibration of its own whole verified sample), {held} held commands",
+            loss * 100.0,
+        );
+        assert!(commanded > 0 && commanded <= complete);
+    }
+}
+
+/// Samples of a still hand, every 20 ms, until `onset`; then `fault` for
+/// each sample after it; returns the milliseconds from the onset to the
+/// first held command, and whether any fresh command came in between.
+fn onset_to_hold(fault: impl Fn(&mut Rig, [u16; 16]) -> Vec<Message>) -> (u64, bool) {
+    let mut rig = Rig::new(ControllerConfig::default());
+    let counts = [2100u16; 16];
+    for _ in 0..10 {
+        rig.sample(counts);
+    }
+    let onset = rig.now_ms;
+    let mut fresh = false;
+    for _ in 0..20 {
+        let at = rig.now_ms;
+        let out = fault(&mut rig, counts);
+        let commands: Vec<_> = out
+            .iter()
+            .filter_map(|m| match m {
+                Message::JointCommand(j) => Some(*j),
+                _ => None,
+            })
+            .collect();
+        fresh |= commands.iter().any(|c| !c.held());
+        if commands.iter().any(|c| c.held()) {
+            return (at - onset, fresh);
+        }
+    }
+    panic!("never held");
+}
+
+#[test]
+fn the_safe_state_comes_within_three_frame_periods() {
+    // Silence: no frame at all.
+    let (silent, fresh) = onset_to_hold(|rig, _| rig.step(&[]));
+    assert!(!fresh);
+    // Corruption: every frame's payload with one bit flipped.
+    let (corrupt, fresh_corrupt) = onset_to_hold(|rig, counts| {
+        let frames: Vec<CanFrame> = (0..4u8)
+            .map(|g| {
+                let group: [u16; 4] = core::array::from_fn(|i| counts[4 * usize::from(g) + i]);
+                let frame = rig.exoskeleton.encode(
+                    &handctl_core::wire::PotSamples::new(g, group)
+                        .unwrap()
+                        .into(),
+                );
+                let mut bytes = [0u8; 8];
+                bytes.copy_from_slice(frame.data());
+                bytes[3] ^= 0x04;
+                CanFrame::standard(frame.raw_id() as u16, &bytes).unwrap()
+            })
+            .collect();
+        rig.step(&frames)
+    });
+    assert!(!fresh_corrupt);
+    println!(
+        "onset to safe state (the last measured posture held): silence {silent} ms, corrupted frames {corrupt} ms (3 periods = 60 ms)"
+    );
+    assert!(silent <= 60 && corrupt <= 60);
+}
