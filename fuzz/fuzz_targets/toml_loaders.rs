@@ -1,10 +1,11 @@
-//! Any text as each of the simulator's TOML files: every loader answers
+//! Any text as each of the simulator's TOML files (fault plans too): every loader answers
 //! with a value or a `ConfigError` naming the file and the field, never a
 //! panic. The loaders read files (hands are named relative to their
 //! scenario), so the input is written to one scratch file per process.
 #![no_main]
 
 use handctl_host_sim::circles_file::CircleProblem;
+use handctl_host_sim::faults::FaultPlan;
 use handctl_host_sim::grasp::scenario::GraspScenario;
 use handctl_host_sim::hand::Hand;
 use handctl_host_sim::lms_hand::LmsHandFile;
@@ -29,6 +30,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let path = scratch();
     let _ = Hand::parse(path, text);
+    let _ = FaultPlan::parse(path, text);
     if std::fs::write(path, text).is_err() {
         return;
     }

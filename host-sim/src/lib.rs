@@ -12,6 +12,7 @@ pub mod bench;
 pub mod candump;
 pub mod circles_file;
 pub mod config;
+pub mod faults;
 pub mod grasp;
 pub mod hand;
 pub mod lms_hand;

@@ -78,6 +78,9 @@ enum Command {
         /// Grasp scenarios: write SVG plots (joints, pose against the truth, contact paths) into this directory.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Inject the faults of this file (e.g. faults/all.toml) and check every reaction (in process).
+        #[arg(long)]
+        faults: Option<PathBuf>,
     },
     /// Expose the controller as an SLCAN device on a TCP address.
     Serve {
@@ -331,6 +334,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             noise,
             unknown,
             plot: plot_dir,
+            faults,
         } => {
             if let Some(path) = scenario
                 .as_ref()
@@ -357,6 +361,39 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         eprintln!("handctl: wrote {}", file.display());
                     }
                 }
+                return finish(&report, json, &report.summary(), report.passed);
+            }
+            if let Some(faults) = faults {
+                if scenario
+                    .as_ref()
+                    .is_some_and(|p| GraspScenario::is_grasp_file(p))
+                {
+                    bail!("--faults applies to the joint scenarios, not to grasp scenarios");
+                }
+                if target != TargetKind::Inproc {
+                    bail!(
+                        "--faults runs in process: each answer is matched to the step that caused it"
+                    );
+                }
+                let mut scenario = match scenario {
+                    Some(path) => Scenario::load(&path)?,
+                    None => Scenario::builtin()?,
+                };
+                if let Some(seed) = seed {
+                    scenario.seed = seed;
+                }
+                let plan = handctl_host_sim::faults::FaultPlan::load(&faults)?;
+                let mut log = open_log(log.as_ref())?;
+                let mut target = make_target(
+                    target,
+                    elf,
+                    program,
+                    json,
+                    scenario.hand.calibration(),
+                    false,
+                )?;
+                let report =
+                    handctl_host_sim::faults::run(&scenario, &plan, target.as_mut(), log.as_mut())?;
                 return finish(&report, json, &report.summary(), report.passed);
             }
             if noise.is_some() || unknown.is_some() || plot_dir.is_some() {
