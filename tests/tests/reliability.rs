@@ -271,3 +271,46 @@ fn the_safe_state_comes_within_three_frame_periods() {
     );
     assert!(silent <= 60 && corrupt <= 60);
 }
+
+/// The grasp tracker under random loss of potentiometer frames once it
+/// tracks: a sample with a lost frame gets no step (the controller never
+/// steps on an incomplete sample), the next complete one bridges the gap.
+/// The errors against the truth are printed for docs/reliability.md.
+#[test]
+fn tracking_errors_under_random_frame_loss() {
+    use handctl_host_sim::grasp::run::run_scenario;
+    use handctl_host_sim::grasp::scenario::GraspScenario;
+    use handctl_host_sim::target::inproc::InProcess;
+    for name in ["cylinder-rotation", "box-translation"] {
+        let path = handctl_tests::repository_root().join(format!("scenarios/grasp/{name}.toml"));
+        let mut samples = None;
+        for loss in [0.0, 0.1, 0.3, 0.5] {
+            let mut scenario = GraspScenario::load(&path).unwrap();
+            scenario.frame_loss = loss;
+            let mut target = InProcess::new(ControllerConfig::default());
+            let report = run_scenario(&scenario, &mut target, None).unwrap();
+            println!(
+                "{name} at {:>2.0} % loss: {} steps tracked, {} samples without a step ({} frames lost), {} held; \
+                 position worst {:.3} rms {:.3} mm, orientation worst {:.3} rms {:.3} deg, re-solved joints worst {:.3} deg",
+                loss * 100.0,
+                report.steps,
+                report.untracked_samples,
+                report.frames_lost,
+                report.held_steps,
+                report.worst_position_mm,
+                report.rms_position_mm,
+                report.worst_orientation_deg,
+                report.rms_orientation_deg,
+                report.worst_joints_deg
+            );
+            assert!(report.steps > 0 && report.rms_orientation_deg.is_finite());
+            // Every sample of the motion either made a step or, a frame of
+            // it lost, none.
+            let total = *samples.get_or_insert(report.steps);
+            assert_eq!(report.steps + report.untracked_samples, total);
+            if loss > 0.0 {
+                assert!(report.frames_lost > 0 && report.untracked_samples > 0);
+            }
+        }
+    }
+}

@@ -81,6 +81,9 @@ enum Command {
         /// Inject the faults of this file (e.g. faults/all.toml) and check every reaction (in process).
         #[arg(long)]
         faults: Option<PathBuf>,
+        /// Grasp scenarios: lose each potentiometer frame with this probability (0 to 1) once tracking runs.
+        #[arg(long)]
+        loss: Option<f64>,
     },
     /// Expose the controller as an SLCAN device on a TCP address.
     Serve {
@@ -335,6 +338,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             unknown,
             plot: plot_dir,
             faults,
+            loss,
         } => {
             if let Some(path) = scenario
                 .as_ref()
@@ -349,6 +353,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 }
                 if let Some(unknown) = unknown {
                     scenario.set_unknown(&unknown).map_err(anyhow::Error::msg)?;
+                }
+                if let Some(loss) = loss {
+                    if !(0.0..=1.0).contains(&loss) {
+                        bail!("--loss {loss}: a probability, 0 to 1");
+                    }
+                    scenario.frame_loss = loss;
                 }
                 let mut log = open_log(log.as_ref())?;
                 let mut target =
@@ -396,9 +406,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     handctl_host_sim::faults::run(&scenario, &plan, target.as_mut(), log.as_mut())?;
                 return finish(&report, json, &report.summary(), report.passed);
             }
-            if noise.is_some() || unknown.is_some() || plot_dir.is_some() {
+            if noise.is_some() || unknown.is_some() || plot_dir.is_some() || loss.is_some() {
                 bail!(
-                    "--noise, --unknown and --plot apply to grasp scenarios (files with an [object] table)"
+                    "--noise, --unknown, --plot and --loss apply to grasp scenarios (files with an [object] table)"
                 );
             }
             let mut scenario = match scenario {

@@ -108,6 +108,12 @@ pub struct GraspReport {
     pub steps: usize,
     /// Steps the controller held.
     pub held_steps: usize,
+    /// Frame loss applied once tracking ran (`frame_loss`).
+    pub frame_loss: f64,
+    /// Potentiometer frames lost.
+    pub frames_lost: usize,
+    /// Samples without a tracking step (a frame of theirs lost).
+    pub untracked_samples: usize,
     /// Worst position error, mm.
     pub worst_position_mm: f64,
     /// Worst orientation error, degrees.
@@ -162,6 +168,14 @@ impl GraspReport {
             "motion         {:.1} deg, {:.1} mm over {} tracked steps ({} held)\n",
             self.rotation_deg, self.translation_mm, self.steps, self.held_steps
         );
+        if self.frame_loss > 0.0 {
+            out += &format!(
+                "frame loss     {:.0} %: {} frames lost, {} samples without a step\n",
+                self.frame_loss * 100.0,
+                self.frames_lost,
+                self.untracked_samples
+            );
+        }
         out += &format!(
             "position       worst {:.3} mm, rms {:.3} mm\n",
             self.worst_position_mm, self.rms_position_mm
@@ -270,6 +284,9 @@ struct Session<'a> {
     frames_received: usize,
     samples: usize,
     faults: Vec<String>,
+    /// Frame loss once tracking runs: probability and the draws.
+    loss: Option<(f64, SplitMix64)>,
+    frames_lost: usize,
 }
 
 /// What arrived in answer to one sample.
@@ -307,6 +324,12 @@ impl Session<'_> {
             let samples = PotSamples::new(group, values)
                 .ok_or_else(|| RunError::Protocol(format!("pot group {group}")))?;
             let frame = self.exoskeleton.encode(&samples.into());
+            if let Some((p, draws)) = self.loss.as_mut()
+                && draws.next_unit() < *p
+            {
+                self.frames_lost += 1;
+                continue;
+            }
             self.put(&frame)?;
         }
         self.target.advance(self.at)?;
@@ -392,6 +415,8 @@ pub fn run(
         frames_received: 0,
         samples: 0,
         faults: Vec::new(),
+        loss: None,
+        frames_lost: 0,
     };
     s.send(
         &ModeCommand {
@@ -493,6 +518,10 @@ pub fn run(
             match result.outcome {
                 GraspOutcome::Grasped => {
                     grasped = true;
+                    if scenario.frame_loss > 0.0 {
+                        s.loss =
+                            Some((scenario.frame_loss, SplitMix64::new(scenario.seed ^ 0x1055)));
+                    }
                     report.dimension_mm = f64::from(result.dimension_centimm) / 100.0;
                     report.grasp_iterations = result.iterations;
                     report.dimension_error_mm =
@@ -513,6 +542,11 @@ pub fn run(
         let (Some(p), Some(o), [Some(j0), Some(j1)]) =
             (answer.position, answer.orientation, answer.solved)
         else {
+            if s.loss.is_some() {
+                // A frame of this sample was lost: no step, by design.
+                report.untracked_samples += 1;
+                continue;
+            }
             return Err(RunError::Protocol(format!(
                 "sample {}: pose frames missing",
                 s.samples
@@ -590,6 +624,8 @@ pub fn run(
     }
     report.samples = s.samples;
     report.frames_received = s.frames_received;
+    report.frame_loss = scenario.frame_loss;
+    report.frames_lost = s.frames_lost;
     report.faults = s.faults;
     let t = &scenario.targets;
     let mut misses = Vec::new();

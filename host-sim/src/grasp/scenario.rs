@@ -202,6 +202,10 @@ pub struct GraspScenario {
     pub inverted_channels: Vec<usize>,
     /// Accuracy targets.
     pub targets: Targets,
+    /// Probability that each potentiometer frame is lost once tracking has
+    /// begun (0 unless set, e.g. by `handctl sim --loss`): a sample with a
+    /// lost frame gets no tracking step, and the next one bridges the gap.
+    pub frame_loss: f64,
 }
 
 impl GraspScenario {
@@ -361,6 +365,7 @@ impl GraspScenario {
             sensor_gain_spread: file.sensors.gain_fraction,
             inverted_channels: file.sensors.inverted_channels,
             targets: file.targets.unwrap_or_default(),
+            frame_loss: 0.0,
         })
     }
 
