@@ -12,8 +12,10 @@
 //!   completed it, within the scenario's tolerance of that sample's truth;
 //!   a `held` command repeats, joint by joint, the last commanded angle (or,
 //!   for a finger with a faulty channel, the current sample's measured
-//!   angle of a good joint); every fault frame is one an active fault
-//!   explains;
+//!   angle of a good joint); a `limited` one (the way back from a hold)
+//!   answers a verified sample too, its difference to the truth shrinking
+//!   by at most the return's velocity a sample; every fault frame is one an
+//!   active fault explains;
 //! * **per fault**: the fault frame its kind must raise (`crc-error`,
 //!   `sequence-error`, `input-timeout` within three periods of a silence,
 //!   `input-invalid` when the corruption is dense, `sensor-stuck`,
@@ -279,6 +281,9 @@ pub struct FaultReport {
     pub fresh_commands: usize,
     /// Held commands, each checked against the last commanded angles.
     pub held_commands: usize,
+    /// Limited commands (on the way back from a hold), each checked to close
+    /// on the truth within the return's velocity.
+    pub limited_commands: usize,
     /// Largest |commanded - true| of a fresh command, degrees.
     pub max_error_deg: f64,
     /// Every fault's reaction.
@@ -295,7 +300,7 @@ impl FaultReport {
         let mut out = format!(
             "scenario       {} with {}\n\
              samples        {} produced, {} arrived intact, {} answered\n\
-             commands       {} fresh (each its own verified sample's, worst error {:.3} deg), {} held\n",
+             commands       {} fresh (each its own verified sample's, worst error {:.3} deg), {} held, {} limited on the way back\n",
             self.scenario,
             self.faults_file,
             self.samples,
@@ -303,7 +308,8 @@ impl FaultReport {
             self.answered_samples,
             self.fresh_commands,
             self.max_error_deg,
-            self.held_commands
+            self.held_commands,
+            self.limited_commands
         );
         for r in &self.reactions {
             out.push_str(&format!(
@@ -384,6 +390,7 @@ pub fn run(
     // The newest sample delivered per group stream, to see reordering.
     let mut newest: [Option<usize>; POT_FRAMES] = [None; POT_FRAMES];
     let mut last_commanded: [Option<[i16; 4]>; FINGERS] = [None; FINGERS];
+    let mut last_step = [[None::<f64>; 4]; FINGERS];
     // Recent potentiometer frames: corrupted or not (for the density).
     let mut recent: Vec<Vec<bool>> = plan.faults.iter().map(|_| Vec::new()).collect();
 
@@ -608,6 +615,7 @@ pub fn run(
                     &completed,
                     &mut flights,
                     &mut last_commanded,
+                    &mut last_step,
                     &mut answered_now,
                     scenario.tolerance_deg,
                     &mut report,
@@ -709,6 +717,7 @@ fn check_command(
     completed: &[usize],
     flights: &mut [InFlight],
     last_commanded: &mut [Option<[i16; 4]>; FINGERS],
+    last_step: &mut [[Option<f64>; 4]; FINGERS],
     answered_now: &mut Vec<usize>,
     tolerance_deg: f64,
     report: &mut FaultReport,
@@ -731,7 +740,13 @@ fn check_command(
         let expected = truth.get(finger * 4 + joint).copied().unwrap_or(f64::NAN);
         (f64::from(angles[joint]) / 10.0 - expected).abs()
     };
-    if command.held() {
+    if command.held() && !command.limited() {
+        // A hold is at rest: the way back from it starts from zero speed.
+        if let Some(offsets) = last_step.get_mut(finger) {
+            *offsets = [None; 4];
+        }
+    }
+    if command.held() && !command.limited() {
         report.held_commands += 1;
         for (f, fault) in faults.iter().enumerate() {
             if fault.active(t_s) {
@@ -754,7 +769,13 @@ fn check_command(
             }
         }
     } else {
-        report.fresh_commands += 1;
+        // Fresh, or limited (a finger held for a faulty channel may be on
+        // the way back too): the answer to a verified sample.
+        if command.limited() {
+            report.limited_commands += 1;
+        } else {
+            report.fresh_commands += 1;
+        }
         let (Some(sample), Some(truth)) = (target, truth) else {
             fail(
                 report,
@@ -766,6 +787,29 @@ fn check_command(
             return;
         };
         for joint in 0..4 {
+            if command.limited() {
+                // On the way back from a hold: the difference to the truth
+                // closes, by at most the return's velocity (360 deg/s at
+                // 50 Hz) a sample, to the tolerance.
+                let commanded = f64::from(angles[joint]) / 10.0;
+                let expected = truth.get(finger * 4 + joint).copied().unwrap_or(f64::NAN);
+                let offset = commanded - expected;
+                let tolerance = 2.0 * tolerance_deg;
+                if let Some(before) = last_step[finger][joint]
+                    && (offset.abs() > before.abs() + tolerance
+                        || (offset - before).abs() > 7.2 + tolerance)
+                {
+                    fail(
+                        report,
+                        format!(
+                            "sample {sample}: finger {finger} joint {joint} limited at {commanded:.1} deg, {offset:.2} from the truth after {before:.2}"
+                        ),
+                    );
+                }
+                last_step[finger][joint] = Some(offset);
+                continue;
+            }
+            last_step[finger][joint] = None;
             // A stuck channel's reading is commanded until the plausibility
             // check has seen it unchanged long enough: the sensor lies, the
             // frames do not.

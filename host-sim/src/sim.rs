@@ -6,7 +6,9 @@
 //! * each angle is within the scenario's tolerance of the true angle.
 //!
 //! While the input is silent, `held` commands must repeat the last commanded
-//! posture bit for bit (the controller never extrapolates). Every fault frame
+//! posture bit for bit (the controller never extrapolates); after it, the
+//! `limited` commands of the way back must close on the true angle, by at
+//! most the return's velocity a sample. Every fault frame
 //! must be one the scenario expects.
 
 use crate::candump::FrameLog;
@@ -157,6 +159,11 @@ pub type Progress<'a> = &'a mut dyn FnMut(usize, usize) -> bool;
 
 const MAX_LISTED_FAILURES: usize = 10;
 
+/// The largest change a sample of a limited command's difference to the
+/// measured posture, degrees: the default return's velocity over one 50 Hz
+/// period.
+const RETURN_STEP_DEG: f64 = 360.0 * 0.02;
+
 /// A sample the controller must answer, waiting for its joint commands.
 struct Outstanding {
     sample: usize,
@@ -170,6 +177,9 @@ struct Checker<'s> {
     squared_error_sum: f64,
     errors_counted: usize,
     last_commanded: [Option<[i16; 4]>; FINGERS],
+    /// Per joint, how far the last limited command was from the truth
+    /// (`None` after a fresh or held one).
+    last_offset: [[Option<f64>; 4]; FINGERS],
     digest: Fnv1a,
     /// Unexpected input-timeout and error-reset faults, when they arrived.
     timing_faults: Vec<(Instant, FaultCode)>,
@@ -208,9 +218,10 @@ impl Checker<'_> {
         };
         match message {
             Message::JointCommand(command) => {
-                if !command.held() {
-                    // The content, not the bytes: held frames, which depend
-                    // on timing, also advance the alive counter.
+                if !command.held() && !command.limited() {
+                    // The content, not the bytes: held and limited frames,
+                    // which depend on timing, also advance the alive
+                    // counter.
                     self.digest.update(&[command.finger()]);
                     for angle in command.decidegrees() {
                         self.digest.update(&angle.to_le_bytes());
@@ -271,7 +282,10 @@ impl Checker<'_> {
         self.report.joint_frames += 1;
         let finger = usize::from(command.finger());
         let mut ok = true;
-        if command.held() {
+        if command.held() && !command.limited() {
+            if let Some(offsets) = self.last_offset.get_mut(finger) {
+                *offsets = [None; 4];
+            }
             self.report.held_frames += 1;
             let last = self.last_commanded.get(finger).copied().flatten();
             if last != Some(command.decidegrees()) {
@@ -305,7 +319,27 @@ impl Checker<'_> {
                     let (sample, truth) = (head.sample, head.truth);
                     for (joint, &decidegrees) in command.decidegrees().iter().enumerate() {
                         let expected = truth.get(finger * 4 + joint).copied().unwrap_or(f64::NAN);
-                        let error = (f64::from(decidegrees) / 10.0 - expected).abs();
+                        let commanded = f64::from(decidegrees) / 10.0;
+                        if command.limited() {
+                            // On the way back from a hold: the difference to
+                            // the truth closes, by at most the return's
+                            // velocity a sample (to the tolerance).
+                            let offset = commanded - expected;
+                            let tolerance = 2.0 * self.scenario.tolerance_deg;
+                            if let Some(before) = self.last_offset[finger][joint]
+                                && (offset.abs() > before.abs() + tolerance
+                                    || (offset - before).abs() > RETURN_STEP_DEG + tolerance)
+                            {
+                                ok = false;
+                                self.fail(format!(
+                                    "sample {sample}: finger {finger} joint {joint}: limited {commanded:.1} deg, {offset:.2} from the truth after {before:.2}"
+                                ));
+                            }
+                            self.last_offset[finger][joint] = Some(offset);
+                            continue;
+                        }
+                        self.last_offset[finger][joint] = None;
+                        let error = (commanded - expected).abs();
                         self.squared_error_sum += error * error;
                         self.errors_counted += 1;
                         self.report.max_error_deg = self.report.max_error_deg.max(error);
@@ -376,6 +410,7 @@ pub fn run(
         squared_error_sum: 0.0,
         errors_counted: 0,
         last_commanded: [None; FINGERS],
+        last_offset: [[None; 4]; FINGERS],
         digest: Fnv1a::new(),
         timing_faults: Vec::new(),
         stalls: Vec::new(),

@@ -167,6 +167,7 @@ fn under_random_loss_every_fresh_command_is_one_whole_verified_sample() {
         let mut rig = Rig::new(ControllerConfig::default());
         let mut random = Random(0x9E37_79B9_7F4A_7C15);
         let (mut samples, mut complete, mut fresh, mut held, mut commanded) = (0, 0, 0, 0, 0);
+        let mut limited = 0;
         for k in 0..1000u16 {
             // A smooth motion of every channel: each sample's counts differ.
             let counts: [u16; 16] = core::array::from_fn(|c| {
@@ -184,6 +185,16 @@ fn under_random_loss_every_fresh_command_is_one_whole_verified_sample() {
             }) {
                 if command.held() {
                     held += 1;
+                    continue;
+                }
+                if command.limited() {
+                    // On the way back from a hold: from a whole sample too,
+                    // its values on their limited way to the calibration.
+                    assert!(
+                        whole,
+                        "sample {k}: a limited command from an incomplete sample"
+                    );
+                    limited += 1;
                     continue;
                 }
                 fresh += 1;
@@ -206,7 +217,7 @@ fn under_random_loss_every_fresh_command_is_one_whole_verified_sample() {
             commanded += usize::from(fresh > fresh_before);
         }
         println!(
-            "loss {:>2.0} %: {samples} samples, {complete} arrived whole, {commanded} commanded ({fresh} fresh commands, each the calibration of its own whole verified sample), {held} held commands",
+            "loss {:>2.0} %: {samples} samples, {complete} arrived whole, {commanded} commanded ({fresh} fresh commands, each the calibration of its own whole verified sample; {limited} limited on the way back from a hold), {held} held commands",
             loss * 100.0,
         );
         assert!(commanded > 0 && commanded <= complete);

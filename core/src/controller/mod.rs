@@ -43,6 +43,7 @@ mod assembler;
 pub mod grasp;
 mod outbox;
 mod probe;
+pub mod recovery;
 
 pub use assembler::SampleAssembler;
 pub use grasp::{GraspConfig, GraspEvent, GraspSession};
@@ -69,6 +70,7 @@ use crate::wire::{
 };
 use crate::wire::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
 use grasp::PoseFrames;
+use recovery::{PostureReturn, ReturnLimits};
 
 /// An outbox capacity that no step of the current modes can exceed.
 pub const RECOMMENDED_OUTBOX: usize = 40;
@@ -101,6 +103,12 @@ pub struct ControllerConfig {
     /// The E2E state machine of the potentiometer stream (its window is
     /// [`SUPERVISION_WINDOW`] frames).
     pub supervision: SupervisionConfig,
+    /// The way back from a hold (`recovery`): velocity, acceleration and
+    /// jerk of the commanded posture until it meets the measured one.
+    pub return_limits: ReturnLimits,
+    /// The exoskeleton's sample period, which the return's limits are
+    /// counted in.
+    pub sample_period: Duration,
 }
 
 /// Frames in the potentiometer stream's supervision window (four samples).
@@ -202,6 +210,8 @@ impl Default for ControllerConfig {
             grasp: Some(GraspConfig::average_adult()),
             planner: Some(PlannerConfig::table_i()),
             supervision: SupervisionConfig::POT_STREAM,
+            return_limits: ReturnLimits::DEFAULT,
+            sample_period: Duration::from_millis(20),
         }
     }
 }
@@ -260,6 +270,10 @@ pub struct Controller {
     tracking_failures_reported: bool,
     pot_supervision: Supervision<SUPERVISION_WINDOW>,
     input_invalid: bool,
+    returning: Option<PostureReturn>,
+    /// The last commanded posture while it is not the measured one (on the
+    /// way back from a hold): what a new hold repeats.
+    last_commanded: Option<Posture>,
     plan: Option<ActivePlan>,
     planning: Option<Planning>,
     meter: Meter,
@@ -278,6 +292,8 @@ impl Controller {
             tracking_failures_reported: false,
             pot_supervision: Supervision::new(config.supervision),
             input_invalid: false,
+            returning: None,
+            last_commanded: None,
             plan: None,
             planning: None,
             meter: Meter::new(),
@@ -318,6 +334,12 @@ impl Controller {
     /// The current mode.
     pub const fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// What the controller last commanded: the measured posture, or on the
+    /// way back from a hold the limited one.
+    fn commanded_posture(&self) -> Option<Posture> {
+        self.last_commanded.or(self.measured)
     }
 
     /// The last measured posture, if any sample was accepted.
@@ -562,7 +584,7 @@ impl Controller {
         }
         if self.stale && now >= self.next_hold_at {
             self.next_hold_at = now + self.config.hold_period;
-            if let Some(posture) = self.measured {
+            if let Some(posture) = self.commanded_posture() {
                 self.command(&posture, true, outbox);
             }
         }
@@ -635,6 +657,8 @@ impl Controller {
         }
         // Input supervision restarts with the next sample of the new mode.
         self.last_sample_at = None;
+        self.returning = None;
+        self.last_commanded = None;
         if core::mem::take(&mut self.stale) {
             self.send_fault(FaultCode::ErrorReset, 0, 0, outbox);
         }
@@ -924,24 +948,57 @@ impl Controller {
             );
         }
         let posture = Posture::from_channels(used);
+        // The posture the hold repeated, for the way back from it.
+        let held_posture = self.commanded_posture();
         self.measured = Some(posture);
         self.last_sample_at = Some(now);
         self.statistics.samples_accepted = self.statistics.samples_accepted.wrapping_add(1);
         if self.stale {
             self.stale = false;
             self.send_fault(FaultCode::ErrorReset, 0, 0, outbox);
+            if let Some(from) = held_posture
+                && self.mode == Mode::Exoskeleton
+            {
+                let limits = self
+                    .config
+                    .return_limits
+                    .per_sample(self.config.sample_period);
+                self.returning = Some(PostureReturn::between(
+                    from.channels(),
+                    posture.channels(),
+                    limits,
+                ));
+            }
         }
         if self.mode != Mode::Exoskeleton {
+            self.returning = None;
             return;
         }
-        for (finger, angles) in (0u8..).zip(posture.angles.iter()).take(FINGERS) {
+        // On the way back from a hold, the limited posture; the measured
+        // one once they meet.
+        let (commanded, limited) = match self.returning.as_mut() {
+            Some(way) => {
+                let (angles, arrived) = way.step(&posture.channels());
+                if arrived {
+                    self.returning = None;
+                }
+                (Posture::from_channels(angles), !arrived)
+            }
+            None => (posture, false),
+        };
+        if limited {
+            self.last_commanded = Some(commanded);
+        } else {
+            self.last_commanded = None;
+        }
+        for (finger, angles) in (0u8..).zip(commanded.angles.iter()).take(FINGERS) {
             let index = usize::from(finger);
             if !usable.get(index).copied().unwrap_or(false) {
                 continue;
             }
             let held = held.get(index).copied().unwrap_or(true);
             if let Some(command) = JointCommand::from_angles(finger, held, *angles) {
-                self.send(&command.into(), outbox);
+                self.send(&command.with_limited(limited).into(), outbox);
             }
         }
         // Thumb, index and middle: tracked only when none of their twelve

@@ -394,3 +394,47 @@ fn corruption_makes_the_stream_invalid_and_the_posture_held_within_three_periods
     assert!(!heartbeat.faults.contains(FaultFlags::INPUT_INVALID));
     assert!(bench.controller.statistics().frames_untrusted > 0);
 }
+
+/// After a hold, the commanded posture returns to the measured one with
+/// bounded steps, flagged `limited`, and then commands the measured one
+/// again: the operator's hand moved 20 degrees during the silence.
+#[test]
+fn the_way_back_from_a_hold_is_limited_and_ends_on_the_measured_posture() {
+    let mut bench = Bench::new();
+    let at = |degrees: f64| [(2048.0 + degrees / (300.0 / 4096.0)).round() as u16; 16];
+    for k in 0..5 {
+        let frames = bench.sample_frames(at(10.0));
+        bench.step(20 * k, &frames);
+    }
+    // Silence: held at 10 degrees.
+    for t in [100u64, 120, 140, 160] {
+        bench.step(t, &[]);
+    }
+    let held = joints(&bench.step(180, &[])).next().unwrap();
+    assert!(held.held() && !held.limited());
+    let start = held.decidegrees()[0];
+    // The hand is at 30 degrees now.
+    let mut previous = start;
+    let mut limited = 0;
+    for k in 0..60u64 {
+        let frames = bench.sample_frames(at(30.0));
+        let out = bench.step(200 + 20 * k, &frames);
+        let command = joints(&out).next().unwrap();
+        assert!(!command.held());
+        let angle = command.decidegrees()[0];
+        // 360 deg/s at 50 Hz: at most 7.2 degrees a sample, never past.
+        assert!(
+            (angle - previous).abs() <= 72 + 1,
+            "{k}: {previous} -> {angle}"
+        );
+        assert!(angle >= previous && angle <= 300);
+        previous = angle;
+        if !command.limited() {
+            assert_eq!(angle, 300, "the measured posture once the way back ends");
+            break;
+        }
+        limited += 1;
+    }
+    assert!(limited >= 3, "{limited} limited samples");
+    assert_eq!(previous, 300);
+}

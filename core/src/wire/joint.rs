@@ -9,17 +9,21 @@ use crate::posture::JointAngle;
 pub const JOINT_ANGLE_LIMIT_DECIDEGREES: i16 = 1800;
 
 const HELD_FLAG: u8 = 0x1;
+const LIMITED_FLAG: u8 = 0x2;
 
 /// Joint angles of one finger in the unit of the wire, 0.1 degree.
 ///
 /// Layout: byte 1 bit 4 = `held` (the controller holds the last measured
-/// posture because its input is stale), bits 5-7 reserved; bytes 2..8 hold
+/// posture because its input is stale), bit 5 = `limited` (on the way back
+/// from a hold: the posture is on its velocity-, acceleration- and
+/// jerk-limited way to the measured one), bits 6-7 reserved; bytes 2..8 hold
 /// four signed 12-bit angles in 0.1 degree, little-endian, joint 0 (nearest
 /// the palm) in bits 0-11. Valid range -180.0 to +180.0 degrees.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct JointCommand {
     finger: u8,
     held: bool,
+    limited: bool,
     decidegrees: [i16; JOINTS_PER_FINGER],
 }
 
@@ -33,8 +37,21 @@ impl JointCommand {
         .then_some(JointCommand {
             finger,
             held,
+            limited: false,
             decidegrees,
         })
+    }
+
+    /// The same command flagged `limited` (or not).
+    #[must_use]
+    pub const fn with_limited(self, limited: bool) -> Self {
+        JointCommand { limited, ..self }
+    }
+
+    /// True on the way back from a hold: the angles are on their limited
+    /// way to the measured ones, not yet them.
+    pub const fn limited(&self) -> bool {
+        self.limited
     }
 
     /// A command from calibrated angles, rounded to 0.1 degree and saturated
@@ -69,7 +86,7 @@ impl JointCommand {
 
     pub(super) fn parse(payload: &E2ePayload, finger: u8) -> Result<Self, Error> {
         let kind = MessageKind::JointCommand(finger);
-        payload.check_flags(kind, HELD_FLAG)?;
+        payload.check_flags(kind, HELD_FLAG | LIMITED_FLAG)?;
         let raw = unpack_12bit(payload.signals());
         let mut decidegrees = [0i16; JOINTS_PER_FINGER];
         for ((joint, out), value) in (0u8..).zip(decidegrees.iter_mut()).zip(raw) {
@@ -87,12 +104,14 @@ impl JointCommand {
         Ok(JointCommand {
             finger,
             held: payload.flags() & HELD_FLAG != 0,
+            limited: payload.flags() & LIMITED_FLAG != 0,
             decidegrees,
         })
     }
 
     pub(super) fn emit(&self) -> E2ePayload {
-        let flags = if self.held { HELD_FLAG } else { 0 };
+        let flags =
+            if self.held { HELD_FLAG } else { 0 } | if self.limited { LIMITED_FLAG } else { 0 };
         E2ePayload::with_signals(flags, pack_12bit(self.decidegrees.map(|a| a as u16)))
     }
 }
