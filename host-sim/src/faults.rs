@@ -34,6 +34,7 @@ use crate::scenario::Scenario;
 use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
+use handctl_core::controller::TransportEvent;
 use handctl_core::wire::{
     CHANNELS_PER_POT_FRAME, Encoder, FINGERS, FaultCode, JointCommand, Message, MessageKind, Mode,
     ModeCommand, POT_FRAMES, PotSamples,
@@ -91,6 +92,9 @@ pub enum FaultKind {
         /// 0 to 15.
         channel: u8,
     },
+    /// The controller's transport bus-off for the window: it receives
+    /// nothing, what it had queued is lost, and it is told when it is back.
+    BusOff,
     /// Another node flooding the bus: `per_period` frames every sample
     /// period on identifier `id` with random payloads.
     Babble {
@@ -124,6 +128,7 @@ impl Fault {
         let what = match self.kind {
             FaultKind::Loss { probability } => format!("loss {:.0} %", probability * 100.0),
             FaultKind::BurstLoss => "burst loss".into(),
+            FaultKind::BusOff => "bus-off of the controller's transport".into(),
             FaultKind::Duplicate { probability } => {
                 format!("duplication {:.0} %", probability * 100.0)
             }
@@ -238,7 +243,7 @@ impl FaultPlan {
                         "frames",
                     )?;
                 }
-                FaultKind::BurstLoss => {}
+                FaultKind::BurstLoss | FaultKind::BusOff => {}
             }
         }
         Ok(FaultPlan {
@@ -345,6 +350,10 @@ struct Tally {
     answered: usize,
     /// Densest corruption: most corrupted frames among 16 consecutive.
     densest: usize,
+    /// Frames from the controller while its transport was bus-off.
+    sent_while_off: usize,
+    /// Answers to verified samples within a second after the fault.
+    resumed: usize,
 }
 
 /// A sample on its way: which of its frames arrived intact.
@@ -382,6 +391,7 @@ pub fn run(
     let mut babbler = SplitMix64::new(plan.seed ^ 0xBABB1E);
     let mut tallies: Vec<Tally> = plan.faults.iter().map(|_| Tally::default()).collect();
     let mut frozen: Vec<Option<u16>> = plan.faults.iter().map(|_| None).collect();
+    let mut bus_off: Vec<bool> = plan.faults.iter().map(|_| false).collect();
     // Frames held back: (step to deliver at, sample, group, frame,
     // overtaken by its stream's next frame rather than delayed with its
     // sample).
@@ -437,6 +447,21 @@ pub fn run(
             let channels = core::array::from_fn(|i| counts.get(start + i).copied().unwrap_or(0));
             exoskeleton.encode(&PotSamples::saturating(group as u8, channels).into())
         });
+        for (f, fault) in plan.faults.iter().enumerate() {
+            if fault.kind != FaultKind::BusOff {
+                continue;
+            }
+            if fault.active(t_s) != bus_off[f] {
+                bus_off[f] = fault.active(t_s);
+                let event = if bus_off[f] {
+                    TransportEvent::BusOff
+                } else {
+                    TransportEvent::Recovered
+                };
+                target.transport(at, event)?;
+            }
+        }
+        let off = bus_off.iter().any(|&b| b);
         flights.push(InFlight {
             sample: step,
             truth,
@@ -522,7 +547,14 @@ pub fn run(
                     _ => {}
                 }
             }
-            if lost {
+            if lost || off {
+                if off {
+                    for (f, spec) in plan.faults.iter().enumerate() {
+                        if spec.kind == FaultKind::BusOff && bus_off[f] {
+                            tallies[f].injected += 1;
+                        }
+                    }
+                }
                 continue;
             }
             if let Some((f, periods)) = delay {
@@ -543,7 +575,7 @@ pub fn run(
         // passed them.
         deliveries.extend(overtaken_now);
         let mut babble = Vec::new();
-        for (f, fault) in plan.faults.iter().enumerate() {
+        for (f, fault) in plan.faults.iter().enumerate().filter(|_| !off) {
             if let FaultKind::Babble { id, per_period } = fault.kind
                 && fault.active(t_s)
             {
@@ -601,6 +633,11 @@ pub fn run(
         // The answers of this step.
         let mut answered_now: Vec<usize> = Vec::new();
         while let Some(frame) = target.receive(Duration::ZERO)? {
+            for (f, spec) in plan.faults.iter().enumerate() {
+                if spec.kind == FaultKind::BusOff && bus_off[f] {
+                    tallies[f].sent_while_off += 1;
+                }
+            }
             if let Some(log) = log.as_deref_mut() {
                 log.record_at(at, &frame);
             }
@@ -650,6 +687,11 @@ pub fn run(
         }
         answered_now.sort_unstable();
         answered_now.dedup();
+        for (spec, tally) in plan.faults.iter().zip(tallies.iter_mut()) {
+            if t_s >= spec.to_s && t_s < spec.to_s + 1.0 {
+                tally.resumed += answered_now.len();
+            }
+        }
         report.answered_samples += answered_now.len();
         for (f, fault) in plan.faults.iter().enumerate() {
             if fault.active(t_s) {
@@ -672,7 +714,7 @@ pub fn run(
 /// The fault codes a fault may raise (near its window).
 fn allowed_codes(kind: &FaultKind) -> &'static [FaultCode] {
     use FaultCode::{
-        CrcError, ErrorReset, InputInvalid, InputTimeout, LengthError, ReservedBits,
+        BusOff, CrcError, ErrorReset, InputInvalid, InputTimeout, LengthError, ReservedBits,
         SensorOpenOrShorted, SensorStuck, SequenceError, ValueOutOfRange,
     };
     match kind {
@@ -690,6 +732,7 @@ fn allowed_codes(kind: &FaultKind) -> &'static [FaultCode] {
             SequenceError,
         ],
         FaultKind::Stuck { .. } => &[SensorStuck],
+        FaultKind::BusOff => &[BusOff, InputTimeout, ErrorReset, SequenceError],
         FaultKind::Open { .. } | FaultKind::Short { .. } => &[SensorOpenOrShorted],
         FaultKind::Babble { id, .. } => {
             if MessageKind::from_id(*id).is_some() {
@@ -977,6 +1020,18 @@ fn judge(fault: &Fault, tally: &Tally, period_s: f64, rate_hz: f64) -> Reaction 
                         s.saturating_sub(from)
                     )),
                     tally.held
+                ),
+            )
+        }
+        FaultKind::BusOff => {
+            let reports = codes(FaultCode::BusOff);
+            (
+                format!("{} frames not received while off", tally.injected),
+                "nothing sent while off (what was queued dropped), one bus-off fault on recovery, answers again after".into(),
+                tally.sent_while_off == 0 && reports == 1 && tally.resumed > 0,
+                format!(
+                    "{} frames sent while off, {reports} bus-off fault(s), {} samples answered in the second after; {observed_codes}",
+                    tally.sent_while_off, tally.resumed
                 ),
             )
         }

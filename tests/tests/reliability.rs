@@ -325,3 +325,93 @@ fn tracking_errors_under_random_frame_loss() {
         }
     }
 }
+
+/// Loads a file, answering its error's message.
+type Loader = fn(&std::path::Path) -> Option<String>;
+
+/// Bad input in the command-line files gets an error naming the file, the
+/// field and what is wrong: a negative length, NaN, an unknown field, for
+/// the plan, wrap-hand and LMS-hand files (the scenario files:
+/// `tests/tests/sim.rs`; fault plans: `tests/tests/faults.rs`).
+#[test]
+fn bad_values_in_the_files_name_the_file_and_the_field() {
+    use handctl_host_sim::lms_hand::LmsHandFile;
+    use handctl_host_sim::plan::PlanFile;
+    use handctl_host_sim::wrap_hand::WrapHand;
+    let root = handctl_tests::repository_root();
+    let dir = std::env::temp_dir().join(format!("handctl-bad-values-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let plan = std::fs::read_to_string(root.join("plans/inclined.toml")).unwrap();
+    let wrap = std::fs::read_to_string(root.join("hands/wrap/case-study.toml")).unwrap();
+    let lms = std::fs::read_to_string(root.join("hands/lms/average-adult.toml")).unwrap();
+    let cases: Vec<(std::path::PathBuf, &str, Loader)> = vec![
+        (
+            write(
+                "plan-nan.toml",
+                plan.replacen("rate_hz = 50.0", "rate_hz = nan", 1),
+            ),
+            "rate_hz: NaN is outside",
+            |p| PlanFile::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "plan-negative.toml",
+                plan.replacen("radius_mm = ", "radius_mm = -", 1),
+            ),
+            "object.radius_mm: -",
+            |p| PlanFile::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write("plan-unknown.toml", format!("{plan}\nbogus = 1\n")),
+            "unknown field `bogus`",
+            |p| PlanFile::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "wrap-negative.toml",
+                wrap.replacen("length_mm = [45.4", "length_mm = [-45.4", 1),
+            ),
+            "fingers[0].length_mm[0]: -45.4 is outside",
+            |p| WrapHand::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "wrap-nan.toml",
+                wrap.replacen("length_mm = [45.4", "length_mm = [nan", 1),
+            ),
+            "fingers[0].length_mm[0]: NaN is outside",
+            |p| WrapHand::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "lms-negative.toml",
+                lms.replacen("fingertip_radius_mm = 9.0", "fingertip_radius_mm = -9.0", 1),
+            ),
+            "fingertip_radius_mm: -9 is outside",
+            |p| LmsHandFile::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "lms-unknown.toml",
+                lms.replacen("gamma_deg = 45.0", "gamma_deg = 45.0\ncolour = \"red\"", 1),
+            ),
+            "unknown field `colour`",
+            |p| LmsHandFile::load(p).err().map(|e| e.to_string()),
+        ),
+    ];
+    for (path, wanted, load) in cases {
+        let message = load(&path).unwrap_or_else(|| panic!("{}: accepted", path.display()));
+        let file = path.file_name().unwrap().to_string_lossy().to_string();
+        assert!(
+            message.contains(wanted) && message.contains(&file),
+            "{file}: {message}"
+        );
+        println!("{message}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

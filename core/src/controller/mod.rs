@@ -111,6 +111,15 @@ pub struct ControllerConfig {
     pub sample_period: Duration,
 }
 
+/// What the transport under the controller reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransportEvent {
+    /// Bus-off: the CAN controller has left the bus.
+    BusOff,
+    /// Back on the bus.
+    Recovered,
+}
+
 /// Frames in the potentiometer stream's supervision window (four samples).
 pub const SUPERVISION_WINDOW: usize = 16;
 
@@ -271,6 +280,8 @@ pub struct Controller {
     pot_supervision: Supervision<SUPERVISION_WINDOW>,
     input_invalid: bool,
     returning: Option<PostureReturn>,
+    /// The transport is bus-off: nothing is sent until it recovers.
+    bus_off: bool,
     /// The last commanded posture while it is not the measured one (on the
     /// way back from a hold): what a new hold repeats.
     last_commanded: Option<Posture>,
@@ -293,6 +304,7 @@ impl Controller {
             pot_supervision: Supervision::new(config.supervision),
             input_invalid: false,
             returning: None,
+            bus_off: false,
             last_commanded: None,
             plan: None,
             planning: None,
@@ -548,6 +560,37 @@ impl Controller {
             .frames_untrusted
             .wrapping_add(u32::from(!valid));
         valid
+    }
+
+    /// The transport's state changed at `now` (the firmware's CAN driver,
+    /// the simulator's bus). On [`TransportEvent::BusOff`] the frames
+    /// queued in `outbox` are dropped (stale by any recovery) and nothing is
+    /// queued until [`TransportEvent::Recovered`], which sends one
+    /// `bus-off` fault and sets [`FaultFlags::BUS_OFF`] in the next
+    /// heartbeat, and sends the heartbeat at once. Input keeps being read:
+    /// the held posture and the stale timer go on as they would.
+    pub fn transport<const N: usize>(
+        &mut self,
+        now: Instant,
+        event: TransportEvent,
+        outbox: &mut Outbox<N>,
+    ) {
+        match event {
+            TransportEvent::BusOff => {
+                let dropped = u32::try_from(outbox.as_slice().len()).unwrap_or(u32::MAX);
+                self.statistics.frames_dropped =
+                    self.statistics.frames_dropped.wrapping_add(dropped);
+                outbox.clear();
+                self.bus_off = true;
+            }
+            TransportEvent::Recovered => {
+                if core::mem::take(&mut self.bus_off) {
+                    self.reported = self.reported.union(FaultFlags::BUS_OFF);
+                    self.send_fault(FaultCode::BusOff, 0, 0, outbox);
+                    self.next_heartbeat_at = Some(now);
+                }
+            }
+        }
     }
 
     /// Runs the timers at `now`: input timeout, held posture, heartbeat.
@@ -1196,6 +1239,11 @@ impl Controller {
     }
 
     fn push<const N: usize>(&mut self, frame: CanFrame, outbox: &mut Outbox<N>) -> bool {
+        if self.bus_off {
+            // Nothing can go out; by the recovery it would be stale.
+            self.statistics.frames_dropped = self.statistics.frames_dropped.wrapping_add(1);
+            return false;
+        }
         match outbox.push(frame) {
             Ok(()) => {
                 self.statistics.frames_sent = self.statistics.frames_sent.wrapping_add(1);

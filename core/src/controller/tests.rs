@@ -438,3 +438,59 @@ fn the_way_back_from_a_hold_is_limited_and_ends_on_the_measured_posture() {
     assert!(limited >= 3, "{limited} limited samples");
     assert_eq!(previous, 300);
 }
+
+/// A bus-off of the transport: what was queued is dropped, nothing is
+/// queued while it lasts, and the recovery sends one `bus-off` fault and a
+/// heartbeat with `BUS_OFF`; the input's supervision goes on meanwhile.
+#[test]
+fn a_bus_off_is_survived_and_reported_once() {
+    let mut bench = Bench::new();
+    let frames = bench.sample_frames([2100; 16]);
+    bench.outbox.clear();
+    bench
+        .controller
+        .step(Instant::from_micros(0), &frames, &mut bench.outbox);
+    assert!(bench.outbox.as_slice().len() >= 4, "four commands queued");
+    bench.controller.transport(
+        Instant::from_micros(5 * MS),
+        TransportEvent::BusOff,
+        &mut bench.outbox,
+    );
+    assert!(
+        bench.outbox.as_slice().is_empty(),
+        "the stale queue dropped"
+    );
+    for t in [20u64, 40, 60, 80, 100, 120] {
+        let frames = bench.sample_frames([2100; 16]);
+        assert_eq!(
+            bench.step(t, &frames).iter().flatten().count(),
+            0,
+            "{t}: nothing sent"
+        );
+    }
+    bench.outbox.clear();
+    bench.controller.transport(
+        Instant::from_micros(130 * MS),
+        TransportEvent::Recovered,
+        &mut bench.outbox,
+    );
+    let reports: usize = bench
+        .outbox
+        .as_slice()
+        .iter()
+        .filter(|f| matches!(Message::parse(f), Ok((Message::Fault(x), _)) if x.code == FaultCode::BusOff))
+        .count();
+    assert_eq!(reports, 1);
+    // A second recovery without a bus-off reports nothing.
+    bench.outbox.clear();
+    bench.controller.transport(
+        Instant::from_micros(135 * MS),
+        TransportEvent::Recovered,
+        &mut bench.outbox,
+    );
+    assert!(bench.outbox.as_slice().is_empty());
+    let frames = bench.sample_frames([2100; 16]);
+    let out = bench.step(140, &frames);
+    assert!(status(&out).unwrap().faults.contains(FaultFlags::BUS_OFF));
+    assert_eq!(joints(&out).count(), 4);
+}

@@ -34,8 +34,11 @@ impl FaultFlags {
     /// corrupted frames in its window): its samples are not used
     /// (condition: set while it lasts).
     pub const INPUT_INVALID: FaultFlags = FaultFlags(1 << 9);
+    /// The transport went bus-off since the previous heartbeat (and has
+    /// recovered, or this would not be sent).
+    pub const BUS_OFF: FaultFlags = FaultFlags(1 << 10);
     /// Every defined flag.
-    pub const ALL: FaultFlags = FaultFlags(0x3FF);
+    pub const ALL: FaultFlags = FaultFlags(0x7FF);
 
     /// `None` when an undefined bit is set.
     pub const fn from_bits(bits: u16) -> Option<Self> {
@@ -110,11 +113,14 @@ pub enum FaultCode {
     /// The potentiometer stream's E2E supervision left `Valid`: its samples
     /// are dropped until it is valid again (once per episode).
     InputInvalid = 0x8240,
+    /// The transport recovered from bus-off (CANopen's 0x8140): what was
+    /// queued before it was dropped, stale (once per episode).
+    BusOff = 0x8140,
 }
 
 impl FaultCode {
     /// Every code.
-    pub const ALL: [FaultCode; 15] = [
+    pub const ALL: [FaultCode; 16] = [
         FaultCode::ErrorReset,
         FaultCode::TxOverflow,
         FaultCode::InputTimeout,
@@ -130,6 +136,7 @@ impl FaultCode {
         FaultCode::CalibrationFailed,
         FaultCode::TrackingHeld,
         FaultCode::InputInvalid,
+        FaultCode::BusOff,
     ];
 
     /// Position in [`FaultCode::ALL`].
@@ -150,6 +157,7 @@ impl FaultCode {
             FaultCode::CalibrationFailed => 12,
             FaultCode::TrackingHeld => 13,
             FaultCode::InputInvalid => 14,
+            FaultCode::BusOff => 15,
         }
     }
 
@@ -181,6 +189,7 @@ impl FaultCode {
             FaultCode::CalibrationFailed => "calibration-failed",
             FaultCode::TrackingHeld => "tracking-held",
             FaultCode::InputInvalid => "input-invalid",
+            FaultCode::BusOff => "bus-off",
         }
     }
 
@@ -196,6 +205,7 @@ impl FaultCode {
             FaultCode::CalibrationFailed => FaultFlags::CALIBRATION,
             FaultCode::TrackingHeld => FaultFlags::TRACKING_HELD,
             FaultCode::InputInvalid => FaultFlags::INPUT_INVALID,
+            FaultCode::BusOff => FaultFlags::BUS_OFF,
             FaultCode::InputTimeout => FaultFlags::INPUT_STALE,
             FaultCode::CrcError => FaultFlags::CRC,
             FaultCode::SequenceError => FaultFlags::SEQUENCE,
@@ -261,7 +271,7 @@ mod tests {
             assert_eq!(FaultCode::from_code(code.code()), Some(*code));
         }
         assert_eq!(FaultCode::from_code(0x1234), None);
-        assert_eq!(FaultFlags::from_bits(0x400), None);
+        assert_eq!(FaultFlags::from_bits(0x800), None);
         assert_eq!(
             FaultFlags::from_bits(0x200),
             Some(FaultFlags::INPUT_INVALID)

@@ -66,6 +66,25 @@ impl Target for InProcess {
     fn response_timeout(&self) -> Duration {
         Duration::ZERO
     }
+
+    fn transport(
+        &mut self,
+        at: Duration,
+        event: handctl_core::controller::TransportEvent,
+    ) -> Result<(), TransportError> {
+        // Frames the controller queued and the bus has not delivered are
+        // lost with the bus-off, as a CAN controller's transmit buffers are.
+        if event == handctl_core::controller::TransportEvent::BusOff {
+            while self.host.receive().is_ok() {}
+        }
+        self.outbox.clear();
+        let now = Instant::from_micros(at.as_micros() as u64);
+        self.controller.transport(now, event, &mut self.outbox);
+        for frame in self.outbox.as_slice() {
+            self.device.transmit(frame).map_err(nb_error)?;
+        }
+        Ok(())
+    }
 }
 
 pub(crate) fn nb_error(error: nb::Error<TransportError>) -> TransportError {

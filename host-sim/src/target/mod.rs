@@ -32,4 +32,17 @@ pub trait Target {
     /// How long an answer may take to arrive (zero when answers are
     /// synchronous).
     fn response_timeout(&self) -> Duration;
+
+    /// Tells the controller its transport went bus-off or recovered, at
+    /// `at` (fault injection); a target that cannot refuses.
+    fn transport(
+        &mut self,
+        at: Duration,
+        event: handctl_core::controller::TransportEvent,
+    ) -> Result<(), TransportError> {
+        let _ = (at, event);
+        Err(TransportError::Refused {
+            command: "a transport event (only the in-process target models bus-off)".into(),
+        })
+    }
 }
