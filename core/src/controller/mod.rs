@@ -348,6 +348,39 @@ impl Controller {
         self.mode
     }
 
+    /// Starts the way back from the held posture `from` to the measured
+    /// `to`. Out of line, as [`Controller::on_the_way_back`]: the return's
+    /// state is over a kilobyte, and inlined its temporaries would sit in
+    /// the sample's frame under the tracker's.
+    #[inline(never)]
+    fn start_return(&mut self, from: &Posture, to: &Posture) {
+        let limits = self
+            .config
+            .return_limits
+            .per_sample(self.config.sample_period);
+        self.returning = Some(PostureReturn::between(
+            from.channels(),
+            to.channels(),
+            limits,
+        ));
+    }
+
+    /// The posture to command for the measured `posture`, and whether it is
+    /// on the limited way back.
+    #[inline(never)]
+    fn on_the_way_back(&mut self, posture: &Posture) -> (Posture, bool) {
+        match self.returning.as_mut() {
+            Some(way) => {
+                let (angles, arrived) = way.step(&posture.channels());
+                if arrived {
+                    self.returning = None;
+                }
+                (Posture::from_channels(angles), !arrived)
+            }
+            None => (*posture, false),
+        }
+    }
+
     /// What the controller last commanded: the measured posture, or on the
     /// way back from a hold the limited one.
     fn commanded_posture(&self) -> Option<Posture> {
@@ -1002,15 +1035,7 @@ impl Controller {
             if let Some(from) = held_posture
                 && self.mode == Mode::Exoskeleton
             {
-                let limits = self
-                    .config
-                    .return_limits
-                    .per_sample(self.config.sample_period);
-                self.returning = Some(PostureReturn::between(
-                    from.channels(),
-                    posture.channels(),
-                    limits,
-                ));
+                self.start_return(&from, &posture);
             }
         }
         if self.mode != Mode::Exoskeleton {
@@ -1019,16 +1044,7 @@ impl Controller {
         }
         // On the way back from a hold, the limited posture; the measured
         // one once they meet.
-        let (commanded, limited) = match self.returning.as_mut() {
-            Some(way) => {
-                let (angles, arrived) = way.step(&posture.channels());
-                if arrived {
-                    self.returning = None;
-                }
-                (Posture::from_channels(angles), !arrived)
-            }
-            None => (posture, false),
-        };
+        let (commanded, limited) = self.on_the_way_back(&posture);
         if limited {
             self.last_commanded = Some(commanded);
         } else {

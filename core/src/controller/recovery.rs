@@ -68,7 +68,7 @@ impl ReturnLimits {
 }
 
 /// Samples of the longest moving average.
-pub const MAX_AVERAGE: usize = 16;
+pub const MAX_AVERAGE: usize = 12;
 
 /// The three stages' settings, per sample: the rate limit and the two
 /// averages' lengths.
