@@ -194,16 +194,7 @@ pub fn residuals<T: Real>(
     shape: &ObjectShape<T>,
     x: &Unknowns<T>,
 ) -> SVector<T, 18> {
-    let frames = core::array::from_fn(|i| match (fingers.get(i), q.get(i)) {
-        (Some(finger), Some(q)) => finger.fingertip_frame(*q),
-        _ => (Vector3::zeros(), Matrix3::identity()),
-    });
-    Equations {
-        fingers: *fingers,
-        frames,
-        shape: *shape,
-    }
-    .residuals(x)
+    Equations::new(fingers, q, shape).residuals(x)
 }
 
 /// The equations at one joint setting: the fingertip frames computed once
@@ -216,6 +207,19 @@ struct Equations<T: Real> {
 }
 
 impl<T: Real> Equations<T> {
+    /// The equations of `fingers` at `q` on `shape`, the frames computed.
+    fn new(fingers: &[FingerGeometry<T>; 3], q: &[[T; 4]; 3], shape: &ObjectShape<T>) -> Self {
+        let frames = core::array::from_fn(|i| match (fingers.get(i), q.get(i)) {
+            (Some(finger), Some(q)) => finger.fingertip_frame(*q),
+            _ => (Vector3::zeros(), Matrix3::identity()),
+        });
+        Equations {
+            fingers: *fingers,
+            frames,
+            shape: *shape,
+        }
+    }
+
     /// Finger `i`'s six residuals at `x`, the object turned by `a_b`.
     // Out of line, as the two below: called from many places of one
     // iteration, inlined it would be copied into each (flash).
@@ -322,15 +326,7 @@ impl<T: Real> InitialGraspSolve<T> {
         guess: &InitialGrasp<T>,
         options: &LmOptions,
     ) -> Result<Self, SolveError> {
-        let frames = core::array::from_fn(|i| match (fingers.get(i), q.get(i)) {
-            (Some(finger), Some(q)) => finger.fingertip_frame(*q),
-            _ => (Vector3::zeros(), Matrix3::identity()),
-        });
-        let equations = Equations {
-            fingers: *fingers,
-            frames,
-            shape: *shape,
-        };
+        let equations = Equations::new(fingers, q, shape);
         let mut x0 = Unknowns::<T>::zeros();
         let values = [
             guess.position.x,

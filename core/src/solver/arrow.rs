@@ -18,7 +18,7 @@
 
 use super::levenberg_marquardt::NormalEquations;
 use super::linear::{
-    back_substitute_leading, cholesky_factor, cholesky_factor_leading, cholesky_solve,
+    back_substitute_leading, cholesky_factor, cholesky_factor_leading, cholesky_solve, dot,
     forward_substitute_leading,
 };
 use crate::real::Real;
@@ -122,11 +122,6 @@ impl<T: Real, const B: usize, const R: usize, const S: usize, const Q: usize, co
         }
         jacobian
     }
-}
-
-/// `x . y` over the shorter of the two.
-fn dot<T: Real>(x: &[T], y: &[T]) -> T {
-    x.iter().zip(y).fold(T::zero(), |s, (p, q)| s + *p * *q)
 }
 
 /// `out += sign a^T a`, its upper triangle only (all that the Cholesky

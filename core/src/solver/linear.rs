@@ -63,7 +63,7 @@ pub fn solve_spd<T: Real, const N: usize>(
 }
 
 /// `x . y` over the shorter of the two.
-fn dot<T: Real>(x: &[T], y: &[T]) -> T {
+pub(super) fn dot<T: Real>(x: &[T], y: &[T]) -> T {
     x.iter().zip(y).fold(T::zero(), |s, (p, q)| s + *p * *q)
 }
 
