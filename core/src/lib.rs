@@ -1,8 +1,23 @@
 //! # handctl-core
 //!
-//! The control core of a robotic or prosthetic hand: everything that must
-//! behave the same on a Cortex-M4F hand controller and on a PC running the
-//! hardware-in-the-loop simulator.
+//! The hand controller: the state machine shared by the firmware and the
+//! simulator, over the protocol of `handctl-wire` and the models of
+//! `handctl-models`. Everything that must behave the same on a Cortex-M4F
+//! hand controller and on a PC running the hardware-in-the-loop simulator.
+//!
+//! ## Layers
+//!
+//! ```text
+//! handctl-wire    frame, time, E2E, the message catalogue, SLCAN   (no nalgebra)
+//! handctl-models  real, math, solvers, joint model, circles, kinematics,
+//!                 grasp, planner, recognition                       (nalgebra)
+//! handctl-core    acquisition, calibration, controller, cost        (this crate)
+//! ```
+//!
+//! This crate re-exports both layers under their old paths
+//! (`handctl_core::wire`, `handctl_core::e2e`, `handctl_core::planner`...), so
+//! a board or a tool depends on one crate; one that only speaks the
+//! protocol depends on `handctl-wire` alone.
 //!
 //! ## Promises
 //!
@@ -22,64 +37,41 @@
 //!
 //! A hand controller runs for hours in a loop whose memory use must be known
 //! before it is flashed. Fixed arrays make the worst case visible in the
-//! types (`Outbox<32>` holds thirty-two frames, not "some"), remove
-//! allocation failure as a run-time fault, and keep the cost of each call
-//! proportional to its inputs. When a fixed buffer is full, the operation
-//! hands the value back ([`controller::CapacityError`]) so the caller decides
-//! what to drop.
+//! types (`Outbox<40>` holds forty frames, not "some"), remove allocation
+//! failure as a run-time fault, and keep the cost of each call proportional
+//! to its inputs. When a fixed buffer is full, the operation hands the value
+//! back ([`controller::CapacityError`]) so the caller decides what to drop.
 //!
 //! ## Map
 //!
-//! * [`frame`]: a classic CAN 2.0 frame implementing [`embedded_can::Frame`].
-//! * [`e2e`]: end-to-end protection, CRC-8H2F with a data ID and a 4-bit
-//!   alive counter.
-//! * [`wire`]: the handctl CAN messages as checked byte views (`new_checked`,
-//!   `parse`, `emit`), the message catalogue and a stateful decoder.
-//! * [`slcan`]: the Lawicel ASCII serial-line CAN protocol, both sides.
-//! * [`calibration`] and [`posture`]: fixed-point potentiometer calibration
-//!   and the 16 joint angles of the 4-finger, 4-DOF exoskeleton.
-//! * [`controller`]: the state machine shared by the firmware and the
-//!   simulator: `step(now, incoming, outbox)`.
-//! * [`joint_model`], [`circles`]: seed 000's one-parameter joint
-//!   coordination; [`kinematics`], [`grasp`], [`acquisition`]: seed 003's
-//!   exoskeleton reader; [`planner`]: seed 001's power-grasp planner;
-//!   [`recognition`]: seed 004's virtual fingers and grasp cohesive index;
-//!   [`solver`]: Levenberg-Marquardt, Nelder-Mead (also as an ask/tell state
-//!   machine), Brent, regula falsi and Cholesky on fixed arrays.
-//! * [`math`]: single-precision sine, cosine, arctangent, arcsine and
-//!   arccosine with stated error bounds, and the FPU's square root; the
-//!   models reach them through [`real::Real`].
+//! * [`acquisition`], [`calibration`]: fixed-point potentiometer
+//!   calibration, the two-pose calibrator, plausibility and the record a
+//!   board stores.
+//! * [`controller`]: the state machine: `step(now, incoming, outbox)` and
+//!   `poll_at(now)`, the next instant it needs to run.
 //! * [`cost`]: the stage meter the firmware drives with its cycle counter,
 //!   reported on the bus (`docs/performance.md`).
+//! * From `handctl-wire`: [`frame`], [`time`], [`e2e`], [`wire`], [`slcan`],
+//!   [`posture`].
+//! * From `handctl-models`: [`joint_model`], [`circles`], [`kinematics`],
+//!   [`grasp`], [`planner`], [`recognition`], [`solver`], [`math`], [`real`].
 //!
 //! ## Costs
 //!
-//! Decoding a frame is a bounds-checked copy of at most 8 bytes plus a
-//! table-driven CRC over 9 bytes. A controller step is linear in the number
-//! of incoming frames; its memory is `size_of::<Controller>()` (a few hundred
-//! bytes) plus the caller's outbox.
+//! A controller step is linear in the number of incoming frames; its memory
+//! is `size_of::<Controller>()` plus the caller's outbox. The per-stage
+//! instruction counts on the target are in `docs/performance.md`.
 #![no_std]
 #![forbid(unsafe_code)]
 
 pub mod acquisition;
 pub mod calibration;
-pub mod circles;
 pub mod controller;
 pub mod cost;
-pub mod e2e;
-pub mod frame;
-pub mod grasp;
-pub mod joint_model;
-pub mod kinematics;
-pub mod math;
-pub mod planner;
-pub mod posture;
-pub mod real;
-pub mod recognition;
-pub mod slcan;
-pub mod solver;
-pub mod time;
-pub mod wire;
 
-pub use frame::CanFrame;
-pub use time::{Duration, Instant};
+pub use handctl_models::{
+    circles, grasp, joint_model, kinematics, math, planner, real, recognition, solver,
+};
+pub use handctl_wire::{self as wire, e2e, frame, posture, slcan, time};
+
+pub use handctl_wire::{CanFrame, Duration, Instant};

@@ -8,7 +8,7 @@ use handctl_core::grasp::tracking::{
     Contact, Surface, TRACKING_OPTIONS, TrackState, follow, orthonormalise, rotation,
 };
 use handctl_core::grasp::{ObjectShape, circumcentre};
-use handctl_core::joint_model::ProfileShape;
+use handctl_core::joint_model::{ProfileShape, ShapeProgress};
 use handctl_core::kinematics::FingerGeometry;
 use handctl_core::solver::{LmOptions, solve};
 use nalgebra::{Matrix3, SVector, Vector3};

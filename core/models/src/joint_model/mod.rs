@@ -19,7 +19,7 @@ pub mod surrogate;
 pub mod wrap;
 
 pub use ellipse::{EllipseError, EllipticFinger, EllipticPosture};
-pub use profile::{ProfileShape, RProfile, WrapHandModel};
+pub use profile::{ProfileShape, RProfile, ShapeProgress, WrapHandModel};
 pub use surrogate::{FINGER_SURROGATE_TERMS, FingerSurrogate, FitError, Polynomial, TipSurrogate};
 pub use wrap::{
     Bend, FingerPosture, LinearFractional, ModelError, Phalanges, RInterval, WrapFinger,

@@ -1,7 +1,6 @@
 //! `ProfileCommand`: a radius profile for one finger, `0x0A1`.
 
 use super::{E2ePayload, Error, FINGERS, Field, MessageKind};
-use crate::joint_model::ProfileShape;
 
 /// Units of the duration field.
 pub const PROFILE_DURATION_UNIT_MS: u64 = 20;
@@ -72,4 +71,42 @@ impl ProfileCommand {
             [self.shape.code(), s0, s1, e0, e1, self.duration_20ms],
         )
     }
+}
+
+/// How `R` goes from its start to its end value; `tau = t / duration` in
+/// `[0, 1]` and `s(tau)` (`handctl_models::joint_model::ShapeProgress`) the fraction of the way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProfileShape {
+    /// `s = tau`.
+    Linear,
+    /// `s = 10 tau^3 - 15 tau^4 + 6 tau^5`: zero velocity and acceleration
+    /// at both ends (Flash and Hogan).
+    MinimumJerk,
+    /// `s = (1 + k) tau / (1 + k tau)` with `k = 4`: a hyperbola, fast first
+    /// and slowing down as the fingers close, the shape of Fig. 8(a).
+    Hyperbolic,
+}
+
+impl ProfileShape {
+    /// Wire code.
+    pub const fn code(self) -> u8 {
+        match self {
+            ProfileShape::Linear => 0,
+            ProfileShape::MinimumJerk => 1,
+            ProfileShape::Hyperbolic => 2,
+        }
+    }
+
+    /// The shape with wire code `code`.
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            0 => Some(ProfileShape::Linear),
+            1 => Some(ProfileShape::MinimumJerk),
+            2 => Some(ProfileShape::Hyperbolic),
+            _ => None,
+        }
+    }
+
+    /// Steepness `k` of [`ProfileShape::Hyperbolic`].
+    pub const HYPERBOLA_K: f64 = 4.0;
 }

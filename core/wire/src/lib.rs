@@ -1,10 +1,26 @@
-//! The handctl CAN protocol: message catalogue, checked byte views and
-//! `parse`/`emit` representations, in the style of smoltcp's `wire` module.
+//! # handctl-wire
+//!
+//! The handctl CAN protocol, and nothing else: the frame, time, end-to-end
+//! protection, the message catalogue as checked byte views, and SLCAN. It is
+//! what a host tool, a bootloader or another node needs to speak to a hand
+//! controller, without the models (no nalgebra, no floating-point kernels:
+//! `cargo tree -p handctl-wire` lists `embedded-can` alone).
+//!
+//! ## Promises
+//!
+//! * `#![no_std]`, no `alloc`, no heap, `forbid(unsafe_code)`, and no panic
+//!   on any input: decoding returns a typed [`Error`] that names the
+//!   identifier and the field.
+//! * Time is passed in ([`Instant`]); nothing here reads a clock.
+//!
+//! ## The protocol
 //!
 //! Every message is a classic CAN data frame with an 11-bit identifier and
-//! exactly 8 data bytes, E2E-protected as [`crate::e2e`] describes. The
-//! normative description, with bit layouts, is `docs/protocol.md`; the
-//! machine-readable one is `can/handctl.dbc`.
+//! exactly 8 data bytes, E2E-protected as [`e2e`] describes. The normative
+//! description, with bit layouts, is `docs/protocol.md`; the
+//! machine-readable one is `can/handctl.dbc`. The catalogue
+//! ([`MessageKind`]) is one table from which identifiers, data IDs,
+//! directions and the controller's acceptance filters derive.
 //!
 //! Decoding goes in two layers:
 //!
@@ -14,6 +30,33 @@
 //!   (repetitions and jumps), which needs memory of the previous frame.
 //!
 //! [`Encoder`] is the sending side: it keeps one alive counter per message.
+//!
+//! ## Map
+//!
+//! * [`frame`]: a classic CAN 2.0 frame implementing [`embedded_can::Frame`].
+//! * [`time`]: [`Instant`] and [`Duration`] in microseconds.
+//! * [`e2e`]: CRC-8H2F with a data ID, the 4-bit alive counter and the E2E
+//!   state machine over a window of checks.
+//! * [`posture`]: the 16 joint angles of the 4-finger, 4-DOF exoskeleton in
+//!   fixed point, as the joint commands carry them.
+//! * [`slcan`]: the Lawicel ASCII serial-line CAN protocol, both sides.
+//! * The messages themselves, at the crate root.
+//!
+//! ## Costs
+//!
+//! Decoding a frame is a bounds-checked copy of at most 8 bytes plus a
+//! table-driven CRC over 9 bytes; the catalogue's lookups are `match`es.
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod e2e;
+pub mod frame;
+pub mod posture;
+pub mod slcan;
+pub mod time;
+
+pub use frame::CanFrame;
+pub use time::{Duration, Instant};
 
 mod calibration;
 mod catalog;
@@ -29,6 +72,7 @@ mod payload;
 mod plan;
 mod pot;
 mod profile;
+mod stage;
 mod status;
 
 pub use calibration::{CalibrationAction, CalibrationCommand, CalibrationResult};
@@ -37,10 +81,10 @@ pub use cost::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalRe
 pub use decoder::{Decoded, Decoder, Encoder};
 pub use error::{Error, ErrorKind, Field};
 pub use fault::{Fault, FaultCode, FaultFlags};
-pub(crate) use grasp::to_i16_units;
 pub use grasp::{
     GraspAction, GraspBox, GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult,
     GraspShape, ObjectOrientation, ObjectPosition, POSE_HELD, SolvedJoints, UnknownSet,
+    to_i16_units,
 };
 pub use joint::{JOINT_ANGLE_LIMIT_DECIDEGREES, JointCommand};
 pub use message::Message;
@@ -48,7 +92,8 @@ pub use mode::{Mode, ModeCommand};
 pub use payload::E2ePayload;
 pub use plan::{PLAN_INCLINATION_LIMIT, PlanOutcome, PlanRequest, PlanResult};
 pub use pot::{COUNTS_MAX, PotSamples};
-pub use profile::{PROFILE_DURATION_UNIT_MS, ProfileCommand};
+pub use profile::{PROFILE_DURATION_UNIT_MS, ProfileCommand, ProfileShape};
+pub use stage::{STAGES, Stage};
 pub use status::Status;
 
 /// Number of potentiometer channels of the exoskeleton.

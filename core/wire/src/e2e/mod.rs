@@ -8,7 +8,7 @@
 //! | 2..8 | signals |
 //!
 //! The data ID is not transmitted: sender and receiver know it from the
-//! message catalogue ([`crate::wire::MessageKind::data_id`]). A frame that
+//! message catalogue ([`crate::MessageKind::data_id`]). A frame that
 //! arrives on the wrong identifier, or a payload of one message replayed as
 //! another, fails the CRC. All data IDs share their high byte, so two of them
 //! differ in one byte only, and a one-byte difference always changes a CRC

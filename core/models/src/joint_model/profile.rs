@@ -11,47 +11,17 @@ use super::wrap::{Bend, ModelError, Phalanges, WrapFinger};
 use crate::posture::JointAngle;
 use crate::real::Real;
 use crate::time::Duration;
+pub use crate::wire::ProfileShape;
 use crate::wire::{FINGERS, JOINTS_PER_FINGER};
 
-/// How `R` goes from its start to its end value; `tau = t / duration` in
-/// `[0, 1]` and `s(tau)` the fraction of the way.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ProfileShape {
-    /// `s = tau`.
-    Linear,
-    /// `s = 10 tau^3 - 15 tau^4 + 6 tau^5`: zero velocity and acceleration
-    /// at both ends (Flash and Hogan).
-    MinimumJerk,
-    /// `s = (1 + k) tau / (1 + k tau)` with `k = 4`: a hyperbola, fast first
-    /// and slowing down as the fingers close, the shape of Fig. 8(a).
-    Hyperbolic,
+/// The shapes' fraction of the way, in the models' float types.
+pub trait ShapeProgress {
+    /// `s(tau)`, `tau` clamped to `[0, 1]`.
+    fn progress<T: Real>(self, tau: T) -> T;
 }
 
-impl ProfileShape {
-    /// Wire code.
-    pub const fn code(self) -> u8 {
-        match self {
-            ProfileShape::Linear => 0,
-            ProfileShape::MinimumJerk => 1,
-            ProfileShape::Hyperbolic => 2,
-        }
-    }
-
-    /// The shape with wire code `code`.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            0 => Some(ProfileShape::Linear),
-            1 => Some(ProfileShape::MinimumJerk),
-            2 => Some(ProfileShape::Hyperbolic),
-            _ => None,
-        }
-    }
-
-    /// Steepness `k` of [`ProfileShape::Hyperbolic`].
-    pub const HYPERBOLA_K: f64 = 4.0;
-
-    /// `s(tau)`, `tau` clamped to `[0, 1]`.
-    pub fn progress<T: Real>(self, tau: T) -> T {
+impl ShapeProgress for ProfileShape {
+    fn progress<T: Real>(self, tau: T) -> T {
         let tau = tau.clamp(T::zero(), T::one());
         match self {
             ProfileShape::Linear => tau,

@@ -9,7 +9,7 @@
 use super::{E2ePayload, Error, Field, MessageKind};
 
 /// Saturating conversion of `value / unit` to the nearest `i16`.
-pub(crate) fn to_i16_units(value: f32, unit: f32) -> i16 {
+pub fn to_i16_units(value: f32, unit: f32) -> i16 {
     let scaled = value / unit;
     if scaled.is_nan() {
         0

@@ -2,7 +2,7 @@
 //! `StageTotalReport` (`0x361`) and `Footprint` (`0x362`).
 
 use super::{E2ePayload, Error, Field, MessageKind};
-use crate::cost::Stage;
+use crate::Stage;
 
 /// What a [`CostRequest`] asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -24,7 +24,7 @@
 //! fully flexed finger reaches, farther than the open one, or needing an
 //! MCP angle outside its limit is [`IkError`].
 
-use crate::joint_model::ProfileShape;
+use crate::joint_model::{ProfileShape, ShapeProgress};
 use crate::real::Real;
 
 /// Why a fingertip point has no posture.

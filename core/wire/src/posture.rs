@@ -5,7 +5,7 @@
 //! from the palm outwards in the kinematic order of the LMS hand (fingers:
 //! flexion, abduction, flexion, flexion; thumb: abduction first).
 
-use crate::wire::{CHANNELS, FINGERS, JOINT_ANGLE_LIMIT_DECIDEGREES, JOINTS_PER_FINGER};
+use crate::{CHANNELS, FINGERS, JOINT_ANGLE_LIMIT_DECIDEGREES, JOINTS_PER_FINGER};
 
 /// A joint angle in millidegrees (1/1000 degree), the unit of the
 /// acquisition path. Integer, so host and target agree bit for bit.
