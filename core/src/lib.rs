@@ -69,6 +69,7 @@ pub mod calibration;
 pub mod controller;
 pub mod cost;
 
+#[cfg(feature = "models")]
 pub use handctl_models::{
     circles, grasp, joint_model, kinematics, math, planner, real, recognition, solver,
 };

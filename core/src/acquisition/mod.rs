@@ -14,12 +14,14 @@
 
 pub mod plausibility;
 pub mod record;
+#[cfg(feature = "models")]
 pub mod smoothing;
 pub mod store;
 pub mod two_pose;
 
 pub use plausibility::{ChannelFault, PlausibilityLimits, PlausibilityMonitor};
 pub use record::{CalibrationRecord, RECORD_LEN, RecordError};
+#[cfg(feature = "models")]
 pub use smoothing::{AlphaBeta, Smoother};
 pub use store::{CalibrationStore, RamStore};
 pub use two_pose::{CalibrationFailure, CaptureDone, Jig, TwoPoseCalibrator};

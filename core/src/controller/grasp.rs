@@ -283,9 +283,15 @@ impl GraspSession {
                 .unwrap_or(0.0)
         });
         let [s0, s1, s2, s3, s4, s5] = solved.map(|v| to_i16_units(v, CENTIDEG_RAD));
-        let recognition = meter.start();
-        let class = recognise(tracker);
-        meter.stop(Stage::Recognition, recognition);
+        #[cfg(feature = "recognition")]
+        let class = {
+            let recognition = meter.start();
+            let class = recognise(tracker);
+            meter.stop(Stage::Recognition, recognition);
+            class
+        };
+        #[cfg(not(feature = "recognition"))]
+        let class = None;
         let frames = PoseFrames {
             class,
             position: ObjectPosition {
@@ -414,6 +420,7 @@ impl GraspSession {
     }
 }
 
+#[cfg(feature = "recognition")]
 /// The grasp recognised (seed 004) from the three tracked fingertip
 /// contacts: thumb (1), index (2), middle (3), each a fingertip with the
 /// object's normal there.
@@ -481,8 +488,8 @@ fn recognise(tracker: &Tracker<f32>) -> Option<GraspClassReport> {
 }
 
 /// The answer to a command the controller cannot carry out.
-pub fn refused() -> GraspResult {
-    result(GraspOutcome::Refused, 0, 0.0, 0.0)
+pub const fn refused() -> GraspResult {
+    GraspResult::REFUSED
 }
 
 fn result(outcome: GraspOutcome, iterations: u32, dimension: f32, residual: f32) -> GraspResult {

@@ -14,6 +14,7 @@ use super::Controller;
 use crate::acquisition::PlausibilityMonitor;
 use crate::cost::Stage;
 use crate::e2e::AliveCounter;
+#[cfg(feature = "profile")]
 use crate::joint_model::FingerSurrogate;
 use crate::wire::{Decoder, Encoder, JointCommand, Message, PotSamples};
 use core::hint::black_box;
@@ -62,6 +63,7 @@ pub(super) fn run(controller: &mut Controller, stage: Stage, repetitions: u16) {
                 controller.meter.stop(Stage::Calibration, mark);
             }
         }
+        #[cfg(feature = "tracking")]
         Stage::Kinematics => {
             let Some(grasp) = controller.config.grasp else {
                 return;
@@ -75,6 +77,7 @@ pub(super) fn run(controller: &mut Controller, stage: Stage, repetitions: u16) {
                 controller.meter.stop(Stage::Kinematics, mark);
             }
         }
+        #[cfg(feature = "profile")]
         Stage::JointModel | Stage::Surrogate => {
             let Some(finger) = controller
                 .config

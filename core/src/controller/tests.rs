@@ -1,5 +1,7 @@
 use super::*;
-use crate::wire::{Encoder, ModeCommand};
+use crate::wire::{
+    Fault, FaultCode, JointCommand, Message, MessageKind, ModeCommand, PotSamples, Status,
+};
 
 const MS: u64 = 1000;
 

@@ -288,6 +288,14 @@ pub struct GraspResult {
 }
 
 impl GraspResult {
+    /// The answer to a command the controller cannot carry out.
+    pub const REFUSED: GraspResult = GraspResult {
+        outcome: GraspOutcome::Refused,
+        iterations: 0,
+        dimension_centimm: 0,
+        residual_um: 0,
+    };
+
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
         let id = MessageKind::GraspResult.can_id();
         let outcome = match payload.flags() {

@@ -1,0 +1,78 @@
+//! Calibration on the bus: the two-pose capture, its result per channel,
+//! the nominal calibration restored, and the record handed to the board's
+//! store on `Save`.
+
+use super::Controller;
+use super::outbox::Outbox;
+use crate::acquisition::{CalibrationFailure, CalibrationRecord, CaptureDone};
+use crate::calibration::Calibration;
+use crate::wire::{
+    CalibrationAction, CalibrationCommand, CalibrationResult, FaultCode, FaultFlags, MessageKind,
+};
+
+impl Controller {
+    pub(super) fn calibration_step<const N: usize>(
+        &mut self,
+        command: &CalibrationCommand,
+        outbox: &mut Outbox<N>,
+    ) {
+        match command.action {
+            CalibrationAction::CaptureZero => self.calibrator.capture_zero(command.samples),
+            CalibrationAction::CaptureJig => self.calibrator.capture_jig(command.samples),
+            CalibrationAction::Save => {
+                self.pending_save = Some(CalibrationRecord {
+                    calibration: self.config.calibration,
+                });
+            }
+            CalibrationAction::RestoreNominal => {
+                self.config.calibration = Calibration::NOMINAL;
+                self.report_calibration(outbox);
+            }
+        }
+    }
+
+    pub(super) fn finish_capture<const N: usize>(
+        &mut self,
+        done: CaptureDone,
+        outbox: &mut Outbox<N>,
+    ) {
+        match done {
+            CaptureDone::Zero => {}
+            CaptureDone::Calibrated(Ok(calibration)) => {
+                self.config.calibration = calibration;
+                self.report_calibration(outbox);
+            }
+            CaptureDone::Calibrated(Err(failure)) => {
+                let detail = match failure {
+                    CalibrationFailure::NoZeroPose => 0xFF,
+                    CalibrationFailure::NoTravel { channel }
+                    | CalibrationFailure::InvalidGain { channel } => channel,
+                };
+                self.reported = self.reported.union(FaultFlags::CALIBRATION);
+                self.send_fault(
+                    FaultCode::CalibrationFailed,
+                    detail,
+                    MessageKind::CalibrationCommand.can_id(),
+                    outbox,
+                );
+            }
+        }
+    }
+
+    /// One [`CalibrationResult`] per channel.
+    fn report_calibration<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
+        let channels = self.config.calibration.channels;
+        for (channel, c) in (0u8..).zip(channels) {
+            let gain = u32::try_from(c.gain_q16()).unwrap_or(0);
+            let result = CalibrationResult {
+                channel,
+                applied: true,
+                inverted: c.inverted(),
+                saturated: gain > 0x00FF_FFFF,
+                offset_counts: c.offset_counts(),
+                gain_q16: gain.min(0x00FF_FFFF),
+            };
+            self.send(&result.into(), outbox);
+        }
+    }
+}

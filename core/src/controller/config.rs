@@ -1,0 +1,121 @@
+//! The controller's settings, fixed at start-up.
+
+use crate::acquisition::{Jig, PlausibilityLimits};
+use crate::calibration::Calibration;
+use crate::e2e::SupervisionConfig;
+use crate::time::Duration;
+use crate::wire::Mode;
+
+#[cfg(feature = "tracking")]
+use super::grasp::GraspConfig;
+use super::recovery::ReturnLimits;
+#[cfg(feature = "profile")]
+use crate::joint_model::WrapHandModel;
+
+/// Frames in the potentiometer stream's supervision window (four samples).
+pub const SUPERVISION_WINDOW: usize = 16;
+
+/// Settings fixed at start-up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig {
+    /// Per-channel gain, offset and sign.
+    pub calibration: Calibration,
+    /// Longest gap between complete samples before the input is stale.
+    pub input_timeout: Duration,
+    /// How often the held posture is re-sent while the input is stale.
+    pub hold_period: Duration,
+    /// The period of [`Mode::Profile`]: one joint command per finger, and
+    /// one slice of a plan in progress, per tick.
+    pub profile_period: Duration,
+    /// Interval between `Status` frames.
+    pub heartbeat_period: Duration,
+    /// Counter steps accepted between two frames of a stream (1 = no loss).
+    pub max_counter_delta: u8,
+    /// The mode after reset.
+    pub initial_mode: Mode,
+    /// The wrap-model hand of [`Mode::Profile`]; `None` refuses profiles.
+    #[cfg(feature = "profile")]
+    pub hand: Option<WrapHandModel<f32>>,
+    /// The calibration jig's second pose.
+    pub jig: Jig,
+    /// Limits of the per-channel plausibility checks.
+    pub limits: PlausibilityLimits,
+    /// The grasp tracker of [`Mode::Exoskeleton`]; `None` refuses grasps.
+    #[cfg(feature = "tracking")]
+    pub grasp: Option<GraspConfig>,
+    /// The power-grasp planner of [`Mode::Profile`]; `None` refuses plans.
+    #[cfg(feature = "planner")]
+    pub planner: Option<PlannerConfig>,
+    /// The E2E state machine of the potentiometer stream (its window is
+    /// [`SUPERVISION_WINDOW`] frames).
+    pub supervision: SupervisionConfig,
+    /// The way back from a hold (`recovery`): velocity, acceleration and
+    /// jerk of the commanded posture until it meets the measured one.
+    pub return_limits: ReturnLimits,
+    /// The exoskeleton's sample period, which the return's limits are
+    /// counted in.
+    pub sample_period: Duration,
+}
+
+impl Default for ControllerConfig {
+    /// 50 Hz input: 60 ms (three periods) timeout, 20 ms hold and profile
+    /// periods, 10 Hz heartbeat, two lost frames tolerated, nominal
+    /// calibration, the case-study hand of seed 000 for profiles, the
+    /// average adult hand for tracking, Table I's hand for plans.
+    fn default() -> Self {
+        ControllerConfig {
+            calibration: Calibration::NOMINAL,
+            input_timeout: Duration::from_millis(60),
+            hold_period: Duration::from_millis(20),
+            profile_period: Duration::from_millis(20),
+            heartbeat_period: Duration::from_millis(100),
+            max_counter_delta: 3,
+            initial_mode: Mode::Exoskeleton,
+            #[cfg(feature = "profile")]
+            hand: WrapHandModel::case_study().ok(),
+            jig: Jig::DEFAULT,
+            limits: PlausibilityLimits::DEFAULT,
+            #[cfg(feature = "tracking")]
+            grasp: Some(GraspConfig::average_adult()),
+            #[cfg(feature = "planner")]
+            planner: Some(PlannerConfig::table_i()),
+            supervision: SupervisionConfig::POT_STREAM,
+            return_limits: ReturnLimits::DEFAULT,
+            sample_period: Duration::from_millis(20),
+        }
+    }
+}
+
+/// The power-grasp planner's settings (seed 001).
+#[cfg(feature = "planner")]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannerConfig {
+    /// The hand.
+    pub hand: crate::planner::PlannerHand<f32>,
+    /// The posture search.
+    pub search: crate::solver::NelderMeadOptions,
+    /// Fingers wrapped per profile tick while planning: the slice of work
+    /// that keeps a control period within its budget (one finger's share
+    /// of eq. (1) costs about 20 000 instructions on the M4F,
+    /// docs/performance.md).
+    pub fingers_per_step: u8,
+}
+
+#[cfg(feature = "planner")]
+impl PlannerConfig {
+    /// Table I's hand, `fminsearch`'s method with tolerances of 0.001 mm
+    /// and 0.001 degree (a tenth of the `PlanResult`'s resolution; `f32`
+    /// resolves eq. (1) near 756 mm to 6e-5 mm, so `fminsearch`'s 1e-4 would
+    /// spend its last iterations on rounding), two fingers per tick.
+    pub fn table_i() -> Self {
+        PlannerConfig {
+            hand: crate::planner::PlannerHand::table_i(),
+            search: crate::solver::NelderMeadOptions {
+                x_tolerance: 1e-3,
+                f_tolerance: 1e-3,
+                ..crate::solver::NelderMeadOptions::fminsearch(2)
+            },
+            fingers_per_step: 2,
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! The potentiometer input: E2E supervision of the stream, samples joined
+//! from their four frames, calibrated, checked channel by channel, and
+//! handed to the exoskeleton mode.
+
+use super::Controller;
+use super::mode::ModeState;
+use super::outbox::Outbox;
+use crate::CanFrame;
+use crate::acquisition::ChannelFault;
+use crate::cost::Stage;
+use crate::e2e::{AliveCounter, CheckStatus, SupervisionState};
+use crate::posture::Posture;
+use crate::time::Instant;
+use crate::wire::{
+    CHANNELS, FINGERS, FaultCode, JOINTS_PER_FINGER, JointCommand, MessageKind, Mode, PotSamples,
+};
+
+impl Controller {
+    /// Feeds one check of the potentiometer stream to its E2E state
+    /// machine; true when the stream is valid (its frame may be used). On
+    /// leaving `Valid` an `input-invalid` fault names the frame that tipped
+    /// it; while invalid, samples are dropped, so the input goes stale
+    /// (three periods) and the last measured posture is held.
+    pub(super) fn supervise<const N: usize>(
+        &mut self,
+        now: Instant,
+        status: CheckStatus,
+        frame: &CanFrame,
+        outbox: &mut Outbox<N>,
+    ) -> bool {
+        let valid = self.pot_supervision.check(status) == SupervisionState::Valid;
+        if !valid
+            && !self.input_invalid
+            && self.pot_supervision.state() == SupervisionState::Invalid
+        {
+            self.input_invalid = true;
+            // The heartbeat carries the new condition in this same step.
+            self.next_heartbeat_at = Some(now);
+            let id = embedded_can::Frame::id(frame);
+            let raw = match id {
+                embedded_can::Id::Standard(s) => s.as_raw(),
+                embedded_can::Id::Extended(_) => 0,
+            };
+            self.send_fault(FaultCode::InputInvalid, 0, raw, outbox);
+        }
+        if valid {
+            self.input_invalid = false;
+        }
+        self.statistics.frames_untrusted = self
+            .statistics
+            .frames_untrusted
+            .wrapping_add(u32::from(!valid));
+        valid
+    }
+
+    /// One potentiometer frame; on the last of a sample, the sample.
+    pub(super) fn accept_pot_frame<const N: usize>(
+        &mut self,
+        now: Instant,
+        counter: AliveCounter,
+        samples: &PotSamples,
+        outbox: &mut Outbox<N>,
+    ) {
+        let Some(counts) = self.assembler.insert(counter, samples) else {
+            return;
+        };
+        self.period_ends = Some(self.mode()).filter(|&m| m != Mode::Profile);
+        if let Some(done) = self.calibrator.feed(&counts, &self.config.jig) {
+            self.finish_capture(done, outbox);
+        }
+        let calibration = self.meter.start();
+        let angles = self.config.calibration.posture(&counts).channels();
+        let faults = self
+            .plausibility
+            .check(&counts, &angles, &self.config.limits);
+        self.meter.stop(Stage::Calibration, calibration);
+        let mut used = angles;
+        let mut held = [false; FINGERS];
+        let mut usable = [true; FINGERS];
+        let mut onsets = [None; CHANNELS];
+        let mut previous_faults = self.channel_faults;
+        let mut last_good = self.last_good;
+        for (channel, ((angle, fault), ((previous, good), onset))) in (0u8..).zip(
+            used.iter_mut().zip(faults).zip(
+                previous_faults
+                    .iter_mut()
+                    .zip(last_good.iter_mut())
+                    .zip(onsets.iter_mut()),
+            ),
+        ) {
+            let finger = usize::from(channel) / JOINTS_PER_FINGER;
+            match fault {
+                None => *good = Some(*angle),
+                Some(kind) => {
+                    // Never used as if it were good: the last good angle, or
+                    // no command for the finger until there is one.
+                    match *good {
+                        Some(last) => *angle = last,
+                        None => {
+                            if let Some(u) = usable.get_mut(finger) {
+                                *u = false;
+                            }
+                        }
+                    }
+                    if let Some(h) = held.get_mut(finger) {
+                        *h = true;
+                    }
+                    if *previous != Some(kind) {
+                        *onset = Some(kind);
+                    }
+                }
+            }
+            *previous = fault;
+        }
+        self.channel_faults = previous_faults;
+        self.last_good = last_good;
+        for (channel, onset) in (0u8..).zip(onsets) {
+            let Some(kind) = onset else { continue };
+            let code = match kind {
+                ChannelFault::WiperOpenOrShorted => FaultCode::SensorOpenOrShorted,
+                ChannelFault::OutOfRange => FaultCode::SensorOutOfRange,
+                ChannelFault::Stuck => FaultCode::SensorStuck,
+            };
+            // The heartbeat carries the new condition in this same step.
+            self.next_heartbeat_at = Some(now);
+            self.send_fault(
+                code,
+                channel,
+                MessageKind::PotSamples(channel / 4).can_id(),
+                outbox,
+            );
+        }
+        let posture = Posture::from_channels(used);
+        // The posture the hold repeated, for the way back from it.
+        let held_posture = self.commanded_posture();
+        self.measured = Some(posture);
+        self.statistics.samples_accepted = self.statistics.samples_accepted.wrapping_add(1);
+        let ModeState::Exoskeleton(exoskeleton) = &mut self.mode else {
+            return;
+        };
+        exoskeleton.last_sample_at = Some(now);
+        if core::mem::take(&mut exoskeleton.stale) {
+            self.send_fault(FaultCode::ErrorReset, 0, 0, outbox);
+            if let Some(from) = held_posture {
+                self.start_return(&from, &posture);
+            }
+        }
+        // On the way back from a hold, the limited posture; the measured
+        // one once they meet.
+        let (commanded, limited) = self.on_the_way_back(&posture);
+        for (finger, angles) in (0u8..).zip(commanded.angles.iter()).take(FINGERS) {
+            let index = usize::from(finger);
+            if !usable.get(index).copied().unwrap_or(false) {
+                continue;
+            }
+            let held = held.get(index).copied().unwrap_or(true);
+            if let Some(command) = JointCommand::from_angles(finger, held, *angles) {
+                self.send(&command.with_limited(limited).into(), outbox);
+            }
+        }
+        // Thumb, index and middle: tracked only when none of their twelve
+        // channels is faulty.
+        let tracking_usable = faults.iter().take(12).all(Option::is_none);
+        self.grasp_sample(&posture, tracking_usable, outbox);
+    }
+}

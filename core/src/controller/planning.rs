@@ -1,0 +1,213 @@
+//! Power-grasp plans in [`Mode::Profile`] (seed 001): a `PlanRequest` starts
+//! a [`PlanJob`], advanced one slice per profile tick; its `PlanResult`
+//! goes out when it is done and the plan streams from that tick on, one
+//! sample per tick.
+//!
+//! Without the `planner` feature every request is refused.
+
+use super::Controller;
+#[cfg(feature = "planner")]
+use super::mode::{ModeState, Profile};
+use super::outbox::Outbox;
+use crate::wire::{MessageKind, PlanOutcome, PlanRequest, PlanResult};
+#[cfg(feature = "planner")]
+use crate::{cost::Stage, posture::JointAngle, real::Real, wire::FINGERS, wire::JointCommand};
+
+#[cfg(feature = "planner")]
+use crate::planner::{GraspPlan, PlanJob};
+#[cfg(doc)]
+use crate::wire::Mode;
+
+/// The plan of [`Mode::Profile`].
+#[cfg(feature = "planner")]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "no heap to box into: the controller lives in static memory, sized for its largest state"
+)]
+#[derive(Clone, Debug)]
+pub(super) enum PlanState {
+    /// None requested, or the last one ended.
+    None,
+    /// Being computed, a slice per profile tick.
+    Planning {
+        /// The search and the trajectory.
+        job: PlanJob<f32>,
+        /// Ticks of the slices so far.
+        ticks: u32,
+    },
+    /// Being streamed.
+    Streaming {
+        /// The plan.
+        plan: GraspPlan<f32>,
+        /// Profile ticks streamed so far: the stream's clock counts
+        /// periods, so the same request gives the same frames whatever the
+        /// jitter of the loop.
+        sample: u32,
+    },
+}
+
+fn refused_plan(outcome: PlanOutcome) -> PlanResult {
+    PlanResult {
+        outcome,
+        x_centimm: 0,
+        alpha_centideg: 0,
+        evaluations: 0,
+    }
+}
+
+impl Controller {
+    /// Starts planning a power grasp (profile mode): the work is done a
+    /// slice at a time on the profile ticks ([`Controller::plan_slice`]);
+    /// the result is sent and the stream starts when it is done.
+    pub(super) fn plan_grasp<const N: usize>(
+        &mut self,
+        request: &PlanRequest,
+        outbox: &mut Outbox<N>,
+    ) {
+        #[cfg(feature = "planner")]
+        if let (ModeState::Profile(profile), Some(planner)) = (&mut self.mode, self.config.planner)
+        {
+            let degree = core::f32::consts::PI / 180.0;
+            let object = crate::planner::Cylinder {
+                radius: f32::from(request.radius_decimm) * 0.1,
+                x: f32::from(request.x_decimm) * 0.1,
+                z: f32::from(request.z_decimm) * 0.1,
+                inclination: f32::from(request.inclination_twentieth_deg) * 0.05 * degree,
+            };
+            // Start with the hand aligned with the axis (alpha = beta) and its
+            // MCP row over it: the MCP of a finger on the palm's midline is at
+            // `x + a0 R_z(beta) x`, whose offset from the axis across it is
+            // `(x - x_o) cos(beta) + a0`.
+            let start = [
+                object.x - planner.hand.palm / object.inclination.cosine(),
+                f32::from(request.inclination_twentieth_deg) * 0.05,
+            ];
+            let duration = f32::from(request.duration_quarter_s) * 0.25;
+            profile.plan = PlanState::Planning {
+                job: PlanJob::new(&planner.hand, &object, start, &planner.search, duration),
+                ticks: 0,
+            };
+            return;
+        }
+        #[cfg(not(feature = "planner"))]
+        let _ = request;
+        self.reject_command_from(MessageKind::PlanRequest, 0, outbox);
+        self.send(&refused_plan(PlanOutcome::Refused).into(), outbox);
+    }
+
+    /// Ends the plan being computed or streamed.
+    #[cfg(any(feature = "profile", feature = "planner"))]
+    pub(super) fn stop_plan(&mut self) {
+        #[cfg(feature = "planner")]
+        if let ModeState::Profile(profile) = &mut self.mode {
+            profile.plan = PlanState::None;
+        }
+    }
+
+    /// One slice of the plan in progress: at most
+    /// [`crate::controller::PlannerConfig::fingers_per_step`] fingers
+    /// wrapped. When it is done, the result goes out and the stream starts
+    /// on this tick.
+    pub(super) fn plan_slice<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
+        #[cfg(feature = "planner")]
+        {
+            let Some(planner) = self.config.planner else {
+                return;
+            };
+            let ModeState::Profile(Profile {
+                plan: PlanState::Planning { job, ticks },
+                ..
+            }) = &mut self.mode
+            else {
+                return;
+            };
+            let slice = self.meter.start();
+            let done = job.advance(usize::from(planner.fingers_per_step));
+            let slice_ticks = self.meter.stop(Stage::PlanningSlice, slice);
+            *ticks = ticks.saturating_add(slice_ticks);
+            let Some(planned) = done else {
+                return;
+            };
+            let total = *ticks;
+            self.stop_plan();
+            self.meter.record(Stage::Planning, total);
+            let plan = match planned {
+                Ok(plan) => plan,
+                Err(_) => {
+                    self.reject_command_from(MessageKind::PlanRequest, 1, outbox);
+                    self.send(&refused_plan(PlanOutcome::NoPosture).into(), outbox);
+                    return;
+                }
+            };
+            let degree = core::f32::consts::PI / 180.0;
+            let centi = |v: f32| {
+                let scaled = v * 100.0;
+                if scaled.is_nan() {
+                    0
+                } else {
+                    (scaled + if scaled < 0.0 { -0.5 } else { 0.5 }) as i16
+                }
+            };
+            let result = PlanResult {
+                outcome: PlanOutcome::Planned,
+                x_centimm: centi(plan.posture.x),
+                alpha_centideg: centi(plan.posture.alpha / degree),
+                evaluations: u16::try_from(plan.search.evaluations).unwrap_or(u16::MAX),
+            };
+            self.send(&result.into(), outbox);
+            if let ModeState::Profile(profile) = &mut self.mode {
+                profile.plan = PlanState::Streaming { plan, sample: 0 };
+            }
+        }
+        #[cfg(not(feature = "planner"))]
+        let _ = outbox;
+    }
+
+    /// The streamed plan's joint angles now, if a plan is streaming:
+    /// index, middle and ring on the wire's fingers 1-3 as (MCP, 0, PIP,
+    /// DIP); the thumb (not planned) and the little finger (not on the
+    /// wire) are left out. False when no plan streams.
+    pub(super) fn command_plan<const N: usize>(&mut self, outbox: &mut Outbox<N>) -> bool {
+        #[cfg(feature = "planner")]
+        {
+            let period = self.config.profile_period.total_micros() as f32 * 1e-6;
+            let ModeState::Profile(Profile {
+                plan: PlanState::Streaming { plan, sample },
+                ..
+            }) = &mut self.mode
+            else {
+                return false;
+            };
+            let elapsed = *sample as f32 * period;
+            *sample = sample.saturating_add(1);
+            let mark = self.meter.start();
+            let angles = plan.angles_at(elapsed);
+            self.meter.stop(Stage::PlanSample, mark);
+            let Ok(angles) = angles else {
+                self.stop_plan();
+                self.reject_command_from(MessageKind::PlanRequest, 3, outbox);
+                return true;
+            };
+            let mdeg = |rad: f32| {
+                let v = rad * (180_000.0 / core::f32::consts::PI);
+                JointAngle::from_millidegrees(if v.is_nan() {
+                    0
+                } else {
+                    (v + if v < 0.0 { -0.5 } else { 0.5 }) as i32
+                })
+            };
+            for (finger, [mcp, pip, dip]) in (1u8..).zip(angles).take(FINGERS - 1) {
+                let wire = [mdeg(mcp), JointAngle::ZERO, mdeg(pip), mdeg(dip)];
+                if let Some(command) = JointCommand::from_angles(finger, false, wire) {
+                    self.send(&command.into(), outbox);
+                }
+            }
+            true
+        }
+        #[cfg(not(feature = "planner"))]
+        {
+            let _ = outbox;
+            false
+        }
+    }
+}
