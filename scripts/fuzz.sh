@@ -21,12 +21,18 @@ for target in $targets; do
         cp -r "corpus/$target/." "$corpus/"
     fi
     echo "== $target: $seconds s from $(ls "corpus/$target" | wc -l) corpus inputs"
+    log=$(mktemp)
+    status=0
     cargo +nightly fuzz run "$target" "$corpus" -- -max_total_time="$seconds" -max_len=4096 \
-        -print_final_stats=1 2>&1 | grep -E '^(Done|stat::number_of_executed_units|stat::new_units_added)|ERROR|panicked|SUMMARY' || true
-    if [ -n "$(ls -A "artifacts/$target" 2>/dev/null)" ]; then
-        echo "fuzz: $target crashed, inputs in fuzz/artifacts/$target" >&2
+        -print_final_stats=1 >"$log" 2>&1 || status=$?
+    # The summary; finding none of these lines is not itself a failure.
+    grep -E '^(Done|stat::number_of_executed_units|stat::new_units_added)|ERROR|panicked|SUMMARY' "$log" || true
+    if [ "$status" -ne 0 ] || [ -n "$(ls -A "artifacts/$target" 2>/dev/null)" ]; then
+        tail -n 40 "$log" >&2
+        echo "fuzz: $target failed (exit status $status), inputs in fuzz/artifacts/$target" >&2
         exit 1
     fi
+    rm -f "$log"
     if [ "$keep" = "--keep" ]; then
         cargo +nightly fuzz cmin "$target" "$corpus" -- -max_len=4096 >/dev/null 2>&1
     else

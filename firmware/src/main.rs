@@ -91,7 +91,9 @@ fn run<B: Board, const N: usize>(
             flush(board, outbox);
         }
         if !busy {
-            board.idle();
+            // Asleep until the controller's next deadline or a frame.
+            let now = board.now();
+            board.idle(now, controller.poll_at(now));
         }
     }
 }

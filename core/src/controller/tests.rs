@@ -496,3 +496,87 @@ fn a_bus_off_is_survived_and_reported_once() {
     assert!(status(&out).unwrap().faults.contains(FaultFlags::BUS_OFF));
     assert_eq!(joints(&out).count(), 4);
 }
+
+/// One input event of the poll-at property: after `gap` tens of
+/// milliseconds, a complete sample (`kind` 0-2: the counts `value` on
+/// every channel), a mode command (`kind` 3: mode `value % 3`), or nothing.
+fn event_frames(host: &mut Encoder, kind: u8, value: u16) -> ([CanFrame; 4], usize) {
+    let mode = [Mode::Idle, Mode::Exoskeleton, Mode::Profile][usize::from(value % 3)];
+    let filler = host.encode(&ModeCommand { mode }.into());
+    match kind {
+        0..=2 => (
+            core::array::from_fn(|g| {
+                host.encode(&PotSamples::new(g as u8, [value; 4]).unwrap().into())
+            }),
+            4,
+        ),
+        3 => ([filler; 4], 1),
+        _ => ([filler; 4], 0),
+    }
+}
+
+proptest::proptest! {
+    /// A loop that polls only at `poll_at` (and at each frame) sends the
+    /// same frames, in the same order, as one that polls every millisecond,
+    /// with far fewer calls. Frames arrive on a 10 ms grid, so that every
+    /// timer of the millisecond loop fires before the next frame, as it
+    /// does in the deadline loop.
+    #[test]
+    fn polling_at_poll_at_sends_what_polling_every_millisecond_sends(
+        events in proptest::collection::vec((1u64..=20, 0u8..5, 0u16..4096), 1..30)
+    ) {
+        extern crate std;
+        use std::vec::Vec;
+        let mut host = Encoder::new();
+        let mut every_ms = Controller::new(ControllerConfig::default());
+        let mut on_deadline = Controller::new(ControllerConfig::default());
+        let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+        let (mut sent_every_ms, mut sent_on_deadline) = (Vec::new(), Vec::new());
+        let (mut polls_every_ms, mut polls_on_deadline) = (0u32, 0u32);
+        let drain = |outbox: &mut Outbox<RECOMMENDED_OUTBOX>, log: &mut Vec<CanFrame>| {
+            log.extend_from_slice(outbox.as_slice());
+            outbox.clear();
+        };
+        // Both start with a poll at zero, which starts the heartbeat.
+        every_ms.poll(Instant::ZERO, &mut outbox);
+        drain(&mut outbox, &mut sent_every_ms);
+        on_deadline.poll(Instant::ZERO, &mut outbox);
+        drain(&mut outbox, &mut sent_on_deadline);
+        let mut now_ms = 0u64;
+        let mut last_poll = Instant::ZERO;
+        let end_event = (200u64 / 10, 4u8, 0u16);
+        for &(gap, kind, value) in events.iter().chain([end_event].iter()) {
+            let next_ms = now_ms + 10 * gap;
+            for t in now_ms + 1..next_ms {
+                every_ms.poll(Instant::from_micros(t * MS), &mut outbox);
+                polls_every_ms += 1;
+                drain(&mut outbox, &mut sent_every_ms);
+            }
+            let next = Instant::from_micros(next_ms * MS);
+            loop {
+                let at = on_deadline.poll_at(last_poll);
+                if at >= next {
+                    break;
+                }
+                let at = at.max(last_poll);
+                on_deadline.poll(at, &mut outbox);
+                polls_on_deadline += 1;
+                drain(&mut outbox, &mut sent_on_deadline);
+                proptest::prop_assert!(on_deadline.poll_at(at) > at, "no progress at {:?}", at);
+                last_poll = at;
+            }
+            let (frames, count) = event_frames(&mut host, kind, value);
+            let frames = frames.get(..count).unwrap();
+            every_ms.step(next, frames, &mut outbox);
+            drain(&mut outbox, &mut sent_every_ms);
+            on_deadline.step(next, frames, &mut outbox);
+            drain(&mut outbox, &mut sent_on_deadline);
+            polls_every_ms += 1;
+            polls_on_deadline += 1;
+            last_poll = next;
+            now_ms = next_ms;
+        }
+        proptest::prop_assert_eq!(&sent_every_ms, &sent_on_deadline);
+        proptest::prop_assert!(polls_on_deadline < polls_every_ms / 2);
+    }
+}

@@ -35,7 +35,10 @@ pub trait Board {
         None
     }
 
-    /// Waits, at most about a millisecond, for something to do (a byte, a
-    /// tick). A board may simply return.
-    fn idle(&mut self) {}
+    /// Waits until `until` (the controller's `poll_at`) or until a frame
+    /// may have arrived, whichever is first; `now` is the last reading of
+    /// [`Board::now`]. A board may simply return.
+    fn idle(&mut self, now: Instant, until: Instant) {
+        let _ = (now, until);
+    }
 }

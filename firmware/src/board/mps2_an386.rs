@@ -26,12 +26,12 @@ pub struct Mps2An386 {
 }
 
 impl Mps2An386 {
-    /// Starts SysTick, TIMER0 (the 1 kHz wake-up) and UART0, and unmasks
-    /// their interrupts in the NVIC with PRIMASK set: a pending interrupt
-    /// wakes `wfi` without running a handler.
+    /// Starts SysTick and UART0, and unmasks the interrupts of TIMER0 (the
+    /// wake-up at the controller's next deadline) and of UART0's receiver
+    /// in the NVIC with PRIMASK set: a pending interrupt wakes `wfi` without
+    /// running a handler.
     pub fn new(syst: SYST, nvic: NVIC) -> Self {
         cortex_m::interrupt::disable();
-        CmsdkTimer::TIMER0.start_millisecond_ticks();
         // SAFETY: with PRIMASK set no handler can run, so unmasking the two
         // lines only lets them wake `wfi`; nothing else touches the NVIC.
         unsafe {
@@ -73,11 +73,18 @@ impl Board for Mps2An386 {
         &mut self.store
     }
 
-    /// Clears the wake-up sources, then sleeps unless a byte is already
-    /// waiting. Sleeping keeps the emulator's I/O thread unstarved (a busy
-    /// loop delays UART bytes by tens of milliseconds under QEMU) and
-    /// saves power on hardware.
-    fn idle(&mut self) {
+    /// Arms TIMER0 for `until` (at most [`LONGEST_SLEEP_US`] away, so that
+    /// the clock is read before SysTick wraps), clears the wake-up sources,
+    /// then sleeps unless a byte is already waiting or `until` has passed.
+    /// Sleeping keeps the emulator's I/O thread unstarved (a busy loop
+    /// delays UART bytes by tens of milliseconds under QEMU) and saves power
+    /// on hardware.
+    fn idle(&mut self, now: Instant, until: Instant) {
+        if until <= now {
+            return;
+        }
+        let micros = (until - now).total_micros().min(LONGEST_SLEEP_US);
+        CmsdkTimer::TIMER0.start_one_shot(micros * TICKS_PER_MICROSECOND);
         self.can.uart.clear_rx_interrupt();
         CmsdkTimer::TIMER0.clear_interrupt();
         // SAFETY: write-one-to-clear of the two pending bits this board owns.
@@ -90,12 +97,15 @@ impl Board for Mps2An386 {
     }
 }
 
+/// The longest sleep: well inside SysTick's wrap of 2^24 ticks (0.67 s).
+const LONGEST_SLEEP_US: u64 = 500_000;
+
 /// UART0's receive interrupt line on the MPS2 images.
 const UART0_RX_IRQ: u32 = 0;
 /// TIMER0's interrupt line.
 const TIMER0_IRQ: u32 = 8;
 
-/// An Arm CMSDK APB timer, here only a periodic wake-up.
+/// An Arm CMSDK APB timer, here only the wake-up from `wfi`.
 #[derive(Clone, Copy)]
 struct CmsdkTimer {
     base: usize,
@@ -104,6 +114,7 @@ struct CmsdkTimer {
 impl CmsdkTimer {
     const TIMER0: CmsdkTimer = CmsdkTimer { base: 0x4000_0000 };
     const CTRL: usize = 0x00;
+    const VALUE: usize = 0x04;
     const RELOAD: usize = 0x08;
     const INTCLEAR: usize = 0x0C;
 
@@ -113,8 +124,13 @@ impl CmsdkTimer {
         unsafe { core::ptr::write_volatile((self.base + offset) as *mut u32, value) }
     }
 
-    fn start_millisecond_ticks(self) {
-        self.write(Self::RELOAD, (CORE_CLOCK_HZ / 1000) as u32 - 1);
+    /// Interrupts after `ticks` of the core clock (then every `ticks`
+    /// again, which the next `idle` re-arms first).
+    fn start_one_shot(self, ticks: u64) {
+        let ticks = u32::try_from(ticks).unwrap_or(u32::MAX).max(1);
+        self.write(Self::CTRL, 0);
+        self.write(Self::VALUE, ticks);
+        self.write(Self::RELOAD, ticks);
         // Enable, interrupt enable.
         self.write(Self::CTRL, 0b1001);
     }
