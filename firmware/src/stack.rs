@@ -15,6 +15,8 @@ const PAINT: u32 = 0xA5C3_5A3C;
 const MARGIN: usize = 64;
 
 unsafe extern "C" {
+    /// The first byte of RAM (cortex-m-rt's `link.x`, from `memory.x`).
+    static _ram_start: u32;
     /// The first byte above the static data (`.data`, `.bss`, `.uninit`):
     /// the stack's lowest address (cortex-m-rt's `link.x`).
     static _stack_end: u32;
@@ -25,6 +27,11 @@ unsafe extern "C" {
 fn stack_end() -> usize {
     // Only the symbol's address is taken, never its value.
     core::ptr::addr_of!(_stack_end) as usize
+}
+
+fn ram_start() -> usize {
+    // As above.
+    core::ptr::addr_of!(_ram_start) as usize
 }
 
 fn stack_start() -> usize {
@@ -39,7 +46,7 @@ pub fn size() -> usize {
 
 /// Statically allocated RAM, bytes: everything below the stack.
 pub fn static_ram() -> usize {
-    stack_end() - 0x2000_0000
+    stack_end() - ram_start()
 }
 
 /// Paints the unused stack. Call first thing in `main`.

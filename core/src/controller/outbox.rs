@@ -10,12 +10,12 @@ pub struct CapacityError<T>(pub T);
 ///
 /// A full outbox refuses further frames with [`CapacityError`], which holds
 /// the refused frame. The controller counts such drops and reports them with
-/// [`crate::wire::FaultFlags::TX_OVERFLOW`]. Thirty-two frames cover every
-/// step of the current modes (4 joint commands, a heartbeat, up to 16
-/// channel faults and a few others, or 16 calibration results) except one
-/// that completes a calibration while every channel faults at once: then the
-/// overflow is counted and flagged; see
-/// [`crate::controller::RECOMMENDED_OUTBOX`].
+/// [`crate::wire::FaultFlags::TX_OVERFLOW`].
+/// [`crate::controller::RECOMMENDED_OUTBOX`] (40) frames cover a step of
+/// the current modes (4 joint commands, a heartbeat, up to 16 channel
+/// faults and an error reset, 16 calibration results), but not one that
+/// also sends a tracked grasp's five pose frames: that step's overflow is
+/// counted and flagged.
 #[derive(Clone, Debug)]
 pub struct Outbox<const N: usize> {
     frames: [CanFrame; N],

@@ -252,6 +252,45 @@ impl MessageKind {
         }
     }
 
+    /// Number of kinds the controller receives.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "evaluated at compile time: an index out of range fails the build"
+    )]
+    pub const TO_CONTROLLER_COUNT: usize = {
+        let mut count = 0;
+        let mut i = 0;
+        while i < Self::COUNT {
+            if matches!(Self::ALL[i].direction(), Direction::ToController) {
+                count += 1;
+            }
+            i += 1;
+        }
+        count
+    };
+
+    /// The kinds the controller receives, in [`MessageKind::ALL`] order:
+    /// the list a board's CAN acceptance filters must pass (their
+    /// identifiers by [`MessageKind::can_id`]); every other identifier is
+    /// another node's.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "evaluated at compile time: an index out of range fails the build"
+    )]
+    pub const TO_CONTROLLER: [MessageKind; Self::TO_CONTROLLER_COUNT] = {
+        let mut kinds = [MessageKind::ModeCommand; Self::TO_CONTROLLER_COUNT];
+        let mut next = 0;
+        let mut i = 0;
+        while i < Self::COUNT {
+            if matches!(Self::ALL[i].direction(), Direction::ToController) {
+                kinds[next] = Self::ALL[i];
+                next += 1;
+            }
+            i += 1;
+        }
+        kinds
+    };
+
     /// Data length; every message is 8 bytes.
     pub const fn dlc(self) -> u8 {
         8
@@ -274,6 +313,10 @@ mod tests {
         data_ids.sort_unstable();
         assert!(data_ids.windows(2).all(|w| w[0] != w[1]), "data IDs unique");
         assert_eq!(MessageKind::from_id(0x114), None);
+        let received = MessageKind::ALL
+            .iter()
+            .filter(|k| k.direction() == Direction::ToController);
+        assert!(received.eq(MessageKind::TO_CONTROLLER.iter()));
         assert_eq!(MessageKind::from_id(0x334), None);
     }
 }
