@@ -76,7 +76,7 @@ mod stage;
 mod status;
 
 pub use calibration::{CalibrationAction, CalibrationCommand, CalibrationResult};
-pub use catalog::{DATA_ID_HIGH_BYTE, Direction, MessageKind};
+pub use catalog::{DATA_ID_HIGH_BYTE, Direction, Message, MessageKind};
 pub use cost::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
 pub use decoder::{Decoded, Decoder, Encoder};
 pub use error::{Error, ErrorKind, Field};
@@ -87,7 +87,6 @@ pub use grasp::{
     to_i16_units,
 };
 pub use joint::{JOINT_ANGLE_LIMIT_DECIDEGREES, JointCommand};
-pub use message::Message;
 pub use mode::{Mode, ModeCommand};
 pub use payload::E2ePayload;
 pub use plan::{PLAN_INCLINATION_LIMIT, PlanOutcome, PlanRequest, PlanResult};
