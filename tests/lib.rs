@@ -43,7 +43,7 @@ pub mod grasp {
     use super::repository_root;
     use handctl_core::kinematics::FingerGeometry;
     use handctl_core::solver::{LmOptions, solve};
-    use handctl_host_sim::lms_hand::LmsHandFile;
+    use handctl_host_sim::files::lms_hand::LmsHandFile;
     use nalgebra::{SVector, Vector3};
 
     /// The nominal joint angles of thumb, index and middle.
@@ -207,7 +207,7 @@ pub struct Rig {
     /// The host's messages.
     pub host: handctl_core::wire::Encoder,
     /// The exoskeleton's potentiometer frames.
-    pub exoskeleton: handctl_core::wire::Encoder,
+    pub exoskeleton: handctl_host_sim::exoskeleton::Exoskeleton,
     /// The next step's instant.
     pub now_ms: u64,
 }
@@ -218,7 +218,7 @@ impl Rig {
         Rig {
             controller: handctl_core::controller::Controller::new(config),
             host: handctl_core::wire::Encoder::new(),
-            exoskeleton: handctl_core::wire::Encoder::new(),
+            exoskeleton: handctl_host_sim::exoskeleton::Exoskeleton::new(),
             now_ms: 0,
         }
     }
@@ -264,15 +264,10 @@ impl Rig {
         counts: [u16; 16],
         delivered: [bool; 4],
     ) -> Vec<handctl_core::wire::Message> {
-        let frames: Vec<CanFrame> = (0..4u8)
-            .map(|g| {
-                let group: [u16; 4] = core::array::from_fn(|i| counts[4 * usize::from(g) + i]);
-                self.exoskeleton.encode(
-                    &handctl_core::wire::PotSamples::new(g, group)
-                        .unwrap()
-                        .into(),
-                )
-            })
+        let frames: Vec<CanFrame> = self
+            .exoskeleton
+            .frames(&counts)
+            .into_iter()
             .zip(delivered)
             .filter_map(|(frame, delivered)| delivered.then_some(frame))
             .collect();

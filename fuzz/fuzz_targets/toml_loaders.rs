@@ -4,15 +4,15 @@
 //! scenario), so the input is written to one scratch file per process.
 #![no_main]
 
-use handctl_host_sim::circles_file::CircleProblem;
-use handctl_host_sim::faults::FaultPlan;
-use handctl_host_sim::grasp::scenario::GraspScenario;
-use handctl_host_sim::hand::Hand;
-use handctl_host_sim::lms_hand::LmsHandFile;
-use handctl_host_sim::plan::PlanFile;
-use handctl_host_sim::profile_run::ProfileScenario;
-use handctl_host_sim::scenario::Scenario;
-use handctl_host_sim::wrap_hand::WrapHand;
+use handctl_host_sim::files::circles::CircleProblem;
+use handctl_host_sim::files::faults::FaultPlan;
+use handctl_host_sim::files::grasp::GraspScenario;
+use handctl_host_sim::files::hand::Hand;
+use handctl_host_sim::files::lms_hand::LmsHandFile;
+use handctl_host_sim::files::plan::PlanFile;
+use handctl_host_sim::files::profile::ProfileScenario;
+use handctl_host_sim::files::scenario::Scenario;
+use handctl_host_sim::files::wrap_hand::WrapHand;
 use libfuzzer_sys::fuzz_target;
 use std::path::PathBuf;
 use std::sync::OnceLock;

@@ -31,12 +31,11 @@ fn main() {
         std::process::exit(2);
     };
     let pinch = args.iter().any(|a| a == "--box");
-    let scenario =
-        handctl_host_sim::grasp::scenario::GraspScenario::load(std::path::Path::new(file))
-            .unwrap_or_else(|e| {
-                eprintln!("{e}");
-                std::process::exit(1)
-            });
+    let scenario = handctl_host_sim::files::grasp::GraspScenario::load(std::path::Path::new(file))
+        .unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(1)
+        });
     let f = scenario.hand.hand.fingers;
     let d = |x: f64| x.to_radians();
     // (cost, thumb, finger q0, finger q2, reached)

@@ -2,31 +2,27 @@
 //!
 //! The host side of handctl: a virtual exoskeleton that streams
 //! potentiometer frames over CAN to a controller and checks every frame it
-//! answers, with the controller either in this process
-//! ([`target::inproc`]) or as the real firmware ELF in QEMU
-//! ([`target::qemu`]); the CAN transports of the host shim
-//! ([`transport`]); candump logs ([`candump`]) and their replay
-//! ([`replay`]). The `handctl` binary is its command line.
+//! answers, with the controller either in this process or as the real
+//! firmware ELF in QEMU. By role:
+//!
+//! * [`files`]: every file kind it reads (scenarios, hands, plans, fault
+//!   plans, circle configurations, candump logs) and their one error type.
+//! * [`exoskeleton`]: the virtual operator, the potentiometer counts and
+//!   the frames they travel in.
+//! * [`target`]: where the controller runs (in process, QEMU), and
+//!   [`transport`]: the CAN transports of the host shim (in-process bus,
+//!   SLCAN over TCP, SocketCAN).
+//! * [`check`]: the judges of the joint commands, shared by the runs.
+//! * [`runs`]: the runs, each an input against a target with its checks.
+//! * [`report`]: drawings, the validation document, and the [`report::RunReport`]
+//!   trait of every run's report.
+//!
+//! The `handctl` binary is its command line.
 
-pub mod bench;
-pub mod candump;
-pub mod circles_file;
-pub mod config;
-pub mod faults;
-pub mod grasp;
-pub mod hand;
-pub mod lms_hand;
-pub mod operator;
-pub mod plan;
-pub mod plan_run;
-pub mod plot;
-pub mod profile_run;
-pub mod recognition_synth;
-pub mod recognize;
-pub mod replay;
-pub mod scenario;
-pub mod sim;
+pub mod check;
+pub mod exoskeleton;
+pub mod files;
+pub mod report;
+pub mod runs;
 pub mod target;
 pub mod transport;
-pub mod validation;
-pub mod wrap_hand;

@@ -4,7 +4,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use handctl_core::circles::RootOptions;
 use handctl_core::joint_model::{Bend, Phalanges, TipSurrogate, WrapFinger};
-use handctl_host_sim::circles_file::CircleProblem;
+use handctl_host_sim::files::circles::CircleProblem;
 use std::hint::black_box;
 
 fn case_index<T: handctl_core::real::Real>() -> WrapFinger<T> {
@@ -75,11 +75,11 @@ fn models(c: &mut Criterion) {
     });
     // The controller's tracker: f32, one step of the cylinder scenario in
     // the middle of its motion (readings exact).
-    let scenario = handctl_host_sim::grasp::scenario::GraspScenario::load(
+    let scenario = handctl_host_sim::files::grasp::GraspScenario::load(
         &handctl_tests::repository_root().join("scenarios/grasp/cylinder-rotation.toml"),
     )
     .expect("the scenario loads");
-    let truth = handctl_host_sim::grasp::truth::ground_truth(&scenario).expect("truth");
+    let truth = handctl_host_sim::runs::grasp::truth::ground_truth(&scenario).expect("truth");
     let mut tracker = truth.tracker_f32(CASE_1).expect("a tracker");
     let middle = truth.steps.len() / 2;
     for step in &truth.steps[1..middle] {

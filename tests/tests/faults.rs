@@ -5,8 +5,9 @@
 use handctl_core::CanFrame;
 use handctl_core::controller::ControllerConfig;
 use handctl_core::wire::Message;
-use handctl_host_sim::faults::{self, FaultPlan, FaultReport};
-use handctl_host_sim::scenario::Scenario;
+use handctl_host_sim::files::faults::FaultPlan;
+use handctl_host_sim::files::scenario::Scenario;
+use handctl_host_sim::runs::faults::{self, FaultReport};
 use handctl_host_sim::target::Target;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::transport::TransportError;

@@ -14,11 +14,11 @@ use handctl_core::wire::{
     FaultCode, GraspAction, GraspCommand, GraspHeights, GraspOutcome, GraspShape, Message,
     UnknownSet,
 };
-use handctl_host_sim::grasp::run::{GraspReport, run_scenario};
-use handctl_host_sim::grasp::scenario::GraspScenario;
-use handctl_host_sim::grasp::truth::ground_truth;
-use handctl_host_sim::grasp::validation::run_inproc;
-use handctl_host_sim::lms_hand::LmsHandFile;
+use handctl_host_sim::files::grasp::GraspScenario;
+use handctl_host_sim::files::lms_hand::LmsHandFile;
+use handctl_host_sim::report::grasp_validation::run_inproc;
+use handctl_host_sim::runs::grasp::run::{GraspReport, run_scenario};
+use handctl_host_sim::runs::grasp::truth::ground_truth;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
 use handctl_tests::{qemu_available, repository_root};
 
@@ -173,7 +173,7 @@ use handctl_tests::Rig;
 
 /// The cylinder scenario's truth, and a controller that knows its contact
 /// heights.
-fn cylinder_rig() -> (handctl_host_sim::grasp::truth::Truth, Rig) {
+fn cylinder_rig() -> (handctl_host_sim::runs::grasp::truth::Truth, Rig) {
     let truth = ground_truth(&scenario("cylinder-rotation.toml")).unwrap();
     let mut rig = Rig::new(ControllerConfig::default());
     let handctl_core::grasp::ObjectShape::Cylinder { a, b, c } = truth.shape else {

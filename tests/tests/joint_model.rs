@@ -7,8 +7,8 @@ use handctl_core::circles::{
 };
 use handctl_core::joint_model::{Bend, Phalanges, WrapFinger};
 use handctl_core::real::Point;
-use handctl_host_sim::circles_file::CircleProblem;
-use handctl_host_sim::validation::{PAPER_ROOTS, nearest};
+use handctl_host_sim::files::circles::CircleProblem;
+use handctl_host_sim::report::validation::{PAPER_ROOTS, nearest};
 use handctl_tests::repository_root;
 use proptest::prelude::*;
 

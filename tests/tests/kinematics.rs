@@ -2,7 +2,7 @@
 //! is the derivative of the orientation, and the printed J_w is not.
 
 use handctl_core::kinematics::{FingerGeometry, FingerKind};
-use handctl_host_sim::lms_hand::LmsHandFile;
+use handctl_host_sim::files::lms_hand::LmsHandFile;
 use handctl_tests::repository_root;
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use proptest::prelude::*;

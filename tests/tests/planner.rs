@@ -8,7 +8,7 @@ use handctl_core::planner::{
     posture,
 };
 use handctl_core::solver::{NelderMeadOptions, StopReason};
-use handctl_host_sim::plan::PlanFile;
+use handctl_host_sim::files::plan::PlanFile;
 use handctl_tests::repository_root;
 use proptest::prelude::*;
 
@@ -247,7 +247,7 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     use handctl_core::Instant;
     use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
     use handctl_core::wire::{Encoder, FaultCode, Message, Mode, ModeCommand, PlanOutcome};
-    use handctl_host_sim::plan_run;
+    use handctl_host_sim::runs::plan as plan_run;
 
     let file = plan_file("inclined.toml");
     let request = plan_run::request_of(&file).unwrap();

@@ -5,7 +5,8 @@ use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED
 use handctl_core::joint_model::ProfileShape;
 use handctl_core::wire::{Encoder, FaultCode, Message, Mode, ModeCommand, ProfileCommand};
 use handctl_core::{CanFrame, Instant};
-use handctl_host_sim::profile_run::{self, ProfileScenario};
+use handctl_host_sim::files::profile::ProfileScenario;
+use handctl_host_sim::runs::profile as profile_run;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
 

@@ -5,8 +5,8 @@
 //! unless `HANDCTL_REQUIRE_QEMU=1` (set by `.ci/run`), which makes it fail.
 
 use handctl_core::controller::ControllerConfig;
-use handctl_host_sim::scenario::Scenario;
-use handctl_host_sim::sim;
+use handctl_host_sim::files::scenario::Scenario;
+use handctl_host_sim::runs::sim;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
 use handctl_tests::qemu_available;
@@ -59,7 +59,7 @@ fn the_bench_reads_the_firmware_sections() {
         );
         return;
     };
-    let size = handctl_host_sim::bench::elf_sizes(&elf).unwrap();
+    let size = handctl_host_sim::runs::bench::elf_sizes(&elf).unwrap();
     assert_eq!(size.vector_table, 1024);
     assert!(size.text > 10_000);
     assert_eq!(
@@ -70,6 +70,6 @@ fn the_bench_reads_the_firmware_sections() {
     assert!(size.uninit >= handctl_core::acquisition::RECORD_LEN as u64);
     let not_an_elf = std::env::temp_dir().join(format!("handctl-not-elf-{}", std::process::id()));
     std::fs::write(&not_an_elf, b"not an ELF").unwrap();
-    assert!(handctl_host_sim::bench::elf_sizes(&not_an_elf).is_err());
+    assert!(handctl_host_sim::runs::bench::elf_sizes(&not_an_elf).is_err());
     let _ = std::fs::remove_file(not_an_elf);
 }

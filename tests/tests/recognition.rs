@@ -172,7 +172,7 @@ proptest! {
 
 #[test]
 fn the_shipped_example_files_give_the_seeds_figures() {
-    use handctl_host_sim::recognize::recognize;
+    use handctl_host_sim::runs::recognize::recognize;
     let root = handctl_tests::repository_root().join("examples/grasps");
     for (file, config, c_eff, runner_up) in [
         ("example-1.toml", "{(1)(23)}", 0.707, Some(0.550)),
@@ -298,8 +298,8 @@ fn without_measured_forces_each_finger_pushes_along_the_inward_normal() {
 /// every power-grasp class (docs/validation.md has the whole matrices).
 #[test]
 fn synthetic_power_grasps_are_recognised() {
-    use handctl_host_sim::recognition_synth::confusion;
-    use handctl_host_sim::wrap_hand::WrapHand;
+    use handctl_host_sim::files::wrap_hand::WrapHand;
+    use handctl_host_sim::report::recognition_synth::confusion;
     let hand = WrapHand::load(&handctl_tests::repository_root().join("hands/wrap/case-study.toml"))
         .unwrap();
     let m = confusion(&hand, 100, 7, 1.0, 5.0);

@@ -260,14 +260,11 @@ fn the_safe_state_comes_within_three_frame_periods() {
     assert!(!fresh);
     // Corruption: every frame's payload with one bit flipped.
     let (corrupt, fresh_corrupt) = onset_to_hold(|rig, counts| {
-        let frames: Vec<CanFrame> = (0..4u8)
-            .map(|g| {
-                let group: [u16; 4] = core::array::from_fn(|i| counts[4 * usize::from(g) + i]);
-                let frame = rig.exoskeleton.encode(
-                    &handctl_core::wire::PotSamples::new(g, group)
-                        .unwrap()
-                        .into(),
-                );
+        let frames: Vec<CanFrame> = rig
+            .exoskeleton
+            .frames(&counts)
+            .into_iter()
+            .map(|frame| {
                 let mut bytes = [0u8; 8];
                 bytes.copy_from_slice(frame.data());
                 bytes[3] ^= 0x04;
@@ -289,8 +286,8 @@ fn the_safe_state_comes_within_three_frame_periods() {
 /// The errors against the truth are printed for docs/reliability.md.
 #[test]
 fn tracking_errors_under_random_frame_loss() {
-    use handctl_host_sim::grasp::run::run_scenario;
-    use handctl_host_sim::grasp::scenario::GraspScenario;
+    use handctl_host_sim::files::grasp::GraspScenario;
+    use handctl_host_sim::runs::grasp::run::run_scenario;
     use handctl_host_sim::target::inproc::InProcess;
     for name in ["cylinder-rotation", "box-translation"] {
         let path = handctl_tests::repository_root().join(format!("scenarios/grasp/{name}.toml"));
@@ -335,9 +332,9 @@ type Loader = fn(&std::path::Path) -> Option<String>;
 /// `tests/tests/sim.rs`; fault plans: `tests/tests/faults.rs`).
 #[test]
 fn bad_values_in_the_files_name_the_file_and_the_field() {
-    use handctl_host_sim::lms_hand::LmsHandFile;
-    use handctl_host_sim::plan::PlanFile;
-    use handctl_host_sim::wrap_hand::WrapHand;
+    use handctl_host_sim::files::lms_hand::LmsHandFile;
+    use handctl_host_sim::files::plan::PlanFile;
+    use handctl_host_sim::files::wrap_hand::WrapHand;
     let root = handctl_tests::repository_root();
     let dir = std::env::temp_dir().join(format!("handctl-bad-values-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -2,10 +2,10 @@
 //! logs and their replay, and file errors.
 
 use handctl_core::controller::ControllerConfig;
-use handctl_host_sim::candump::{FrameLog, read_log};
-use handctl_host_sim::replay::replay;
-use handctl_host_sim::scenario::Scenario;
-use handctl_host_sim::sim::{self, Report};
+use handctl_host_sim::files::candump::{FrameLog, read_log};
+use handctl_host_sim::files::scenario::Scenario;
+use handctl_host_sim::runs::replay::replay;
+use handctl_host_sim::runs::sim::{self, Report};
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_tests::repository_root;
 

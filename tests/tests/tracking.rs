@@ -31,7 +31,7 @@ fn rotate_and_track_noisy(
     noise_rad: f64,
 ) -> (f64, f64, f64, Vec<u32>) {
     let mut iterations = Vec::new();
-    let mut rng = handctl_host_sim::operator::SplitMix64::new(7);
+    let mut rng = handctl_host_sim::exoskeleton::operator::SplitMix64::new(7);
     let f = fingers();
     let (start, surfaces) = planted_cylinder();
     let options = TRACKING_OPTIONS;

@@ -9,7 +9,7 @@
 //! SLCAN adapter, so python-can, cantools or any SLCAN tool can drive it.
 
 use super::TransportError;
-use crate::candump::FrameLog;
+use crate::files::candump::FrameLog;
 use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
 use handctl_core::slcan::{self, Bitrate, DeviceLine, DeviceLink, LineBuffer, LineEvent};
 use handctl_core::{CanFrame, Instant as CoreInstant};

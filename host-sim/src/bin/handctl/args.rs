@@ -1,0 +1,170 @@
+//! The argument groups that several subcommands share, and the set-up they
+//! share: the target, the firmware, the output, the log.
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use handctl_core::calibration::Calibration;
+use handctl_core::controller::ControllerConfig;
+use handctl_host_sim::files::candump::FrameLog;
+use handctl_host_sim::files::hand::Hand;
+use handctl_host_sim::report::RunReport;
+use handctl_host_sim::target::Target;
+use handctl_host_sim::target::inproc::InProcess;
+use handctl_host_sim::target::qemu::{self, Qemu, QemuOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Where the controller runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TargetKind {
+    /// The core's controller in this process, on simulated time.
+    Inproc,
+    /// The release firmware ELF in QEMU mps2-an386, over SLCAN on its UART.
+    Qemu,
+}
+
+/// The firmware and the emulator that runs it.
+#[derive(Args, Clone, Debug)]
+pub struct FirmwareArgs {
+    /// Firmware ELF (default: build firmware/ in release and use it).
+    #[arg(long)]
+    pub elf: Option<PathBuf>,
+    /// The QEMU binary.
+    #[arg(long, default_value = "qemu-system-arm")]
+    pub qemu: String,
+}
+
+/// A controller to run against.
+#[derive(Args, Clone, Debug)]
+pub struct TargetArgs {
+    /// Where the controller runs.
+    #[arg(long, value_enum, default_value = "inproc")]
+    pub target: TargetKind,
+    #[command(flatten)]
+    pub firmware: FirmwareArgs,
+}
+
+/// How the report is printed.
+#[derive(Args, Clone, Copy, Debug)]
+pub struct OutputArgs {
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// How the emulated target keeps time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Clock {
+    /// The host's wall clock: the exoskeleton streams on its own schedule.
+    RealTime,
+    /// One instruction per nanosecond (`-icount shift=0`), in lockstep.
+    Instructions,
+}
+
+impl FirmwareArgs {
+    /// The ELF to run: the given one, or the release build of `firmware/`.
+    pub fn elf(&self, quiet: bool) -> Result<PathBuf> {
+        Ok(match &self.elf {
+            Some(elf) => elf.clone(),
+            None => {
+                if !quiet {
+                    eprintln!("handctl: building the firmware (release)...");
+                }
+                qemu::build_firmware()?
+            }
+        })
+    }
+}
+
+impl TargetArgs {
+    /// The controller under test: in process with `calibration`, or the
+    /// firmware in QEMU (built unless `--elf` is given) on `clock`.
+    pub fn open(
+        &self,
+        quiet: bool,
+        calibration: Calibration,
+        clock: Clock,
+    ) -> Result<Box<dyn Target>> {
+        open_target(self.target, &self.firmware, quiet, calibration, clock)
+    }
+}
+
+/// The controller under test of kind `kind`.
+pub fn open_target(
+    kind: TargetKind,
+    firmware: &FirmwareArgs,
+    quiet: bool,
+    calibration: Calibration,
+    clock: Clock,
+) -> Result<Box<dyn Target>> {
+    Ok(match kind {
+        TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
+            calibration,
+            ..ControllerConfig::default()
+        })),
+        TargetKind::Qemu => {
+            let elf = firmware.elf(quiet)?;
+            let realtime = clock == Clock::RealTime;
+            let options = QemuOptions {
+                program: firmware.qemu.clone(),
+                realtime,
+                icount_shift: if realtime { None } else { Some(0) },
+                ..QemuOptions::default()
+            };
+            Box::new(
+                Qemu::launch(&elf, &options)
+                    .with_context(|| format!("starting {}", elf.display()))?,
+            )
+        }
+    })
+}
+
+/// The candump log at `path`, if one was asked for.
+pub fn open_log(path: Option<&PathBuf>) -> Result<Option<FrameLog>> {
+    path.map(|p| FrameLog::create(p, "can0").with_context(|| format!("creating {}", p.display())))
+        .transpose()
+}
+
+/// The calibration of a hand file's sensors, or the nominal one.
+pub fn calibration_of(hand: Option<&PathBuf>) -> Result<Calibration> {
+    Ok(match hand {
+        Some(path) => Hand::load(path)?.calibration(),
+        None => Calibration::NOMINAL,
+    })
+}
+
+/// A flag set by Ctrl-C.
+pub fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
+
+/// Prints a run's report (JSON or summary); the exit status says whether
+/// every check held.
+pub fn finish(report: &impl RunReport, output: OutputArgs) -> Result<ExitCode> {
+    if output.json {
+        println!("{}", serde_json::to_string_pretty(report)?);
+    } else {
+        print!("{}", report.summary());
+    }
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// A command line whose flags do not go together: clap's usage error
+/// (exit status 2), raised after a file showed what the run is.
+pub fn usage_error(message: impl std::fmt::Display) -> ! {
+    clap::Error::raw(
+        clap::error::ErrorKind::ArgumentConflict,
+        format!("{message}\n"),
+    )
+    .exit()
+}

@@ -1,0 +1,57 @@
+//! `handctl bench target`: the release firmware measured in QEMU.
+
+use crate::args::{self, FirmwareArgs, OutputArgs};
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+use handctl_host_sim::runs::bench;
+use handctl_host_sim::target::qemu;
+use std::process::ExitCode;
+
+/// What `handctl bench` measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchWhat {
+    /// The firmware ELF in QEMU mps2-an386 with -icount shift=0.
+    Target,
+}
+
+/// Measure the release firmware in QEMU: instructions per stage and per
+/// 50 Hz step of every scenario, the probes, the flash, static RAM and
+/// stack, checked against the budgets.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// What to measure (the firmware on the target).
+    #[arg(value_enum)]
+    what: BenchWhat,
+    #[command(flatten)]
+    firmware: FirmwareArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+    /// Print the report as the Markdown of docs/performance.md.
+    #[arg(long, conflicts_with = "json")]
+    markdown: bool,
+    /// Only the scenarios whose name contains this (e.g. `plans`), and the probes.
+    #[arg(long)]
+    only: Option<String>,
+}
+
+pub fn run(args: BenchArgs) -> Result<ExitCode> {
+    let BenchWhat::Target = args.what;
+    let elf = args.firmware.elf(false)?;
+    let root = qemu::repository_root();
+    let report = bench::run(
+        &root,
+        &elf,
+        &args.firmware.qemu,
+        args.only.as_deref(),
+        &mut |what| eprintln!("handctl: bench: {what}"),
+    )?;
+    if args.markdown {
+        print!("{}", report.markdown());
+        return Ok(if report.passed {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        });
+    }
+    args::finish(&report, args.output)
+}

@@ -1,0 +1,80 @@
+//! `handctl`: run the hand controller against a virtual exoskeleton, expose
+//! it as an SLCAN device, replay a candump log, compute the seeds' models.
+//!
+//! One module per subcommand, each with its own `clap::Args` and `run`;
+//! the groups several share (the target and the firmware, the output) and
+//! the set-up they share are in [`args`]. A subcommand is a module here and
+//! a line in [`Command`].
+
+mod args;
+mod bench;
+mod circles;
+mod plan;
+mod posture;
+mod profile;
+mod recognize;
+mod replay;
+mod serve;
+mod sim;
+mod validation;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "handctl",
+    version,
+    about = "Hand controller simulator: virtual exoskeleton, CAN transports, firmware in QEMU"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario (default: the built-in open-close) and check every joint command.
+    Sim(sim::SimArgs),
+    /// Expose the controller as an SLCAN device on a TCP address.
+    Serve(serve::ServeArgs),
+    /// Joint angles and positions of one finger of a wrap-model hand at radius R.
+    Posture(posture::PostureArgs),
+    /// Every root R of eq. 3, 4 and 5 for a circle configuration file.
+    Circles(circles::CirclesArgs),
+    /// Send radius profiles in profile mode and check every joint command against the wrap model.
+    Profile(profile::ProfileArgs),
+    /// Plan a power grasp (seed 001): the posture by Nelder-Mead, spiral fingertip paths, joint angles.
+    Plan(plan::PlanArgs),
+    /// Recognise a grasp from its contact web (seed 004): virtual fingers, C_eff, class.
+    Recognize(recognize::RecognizeArgs),
+    /// Print docs/validation.md: the seeds' tables and scenarios recomputed beside the paper's values.
+    Validation(validation::ValidationArgs),
+    /// Measure the release firmware in QEMU: instructions per stage and per 50 Hz step of
+    /// every scenario, the probes, the flash, static RAM and stack, checked against the budgets.
+    Bench(bench::BenchArgs),
+    /// Feed a candump log to an in-process controller.
+    Replay(replay::ReplayArgs),
+}
+
+fn main() -> ExitCode {
+    let outcome = match Cli::parse().command {
+        Command::Sim(args) => sim::run(args),
+        Command::Serve(args) => serve::run(args),
+        Command::Posture(args) => posture::run(args),
+        Command::Circles(args) => circles::run(args),
+        Command::Profile(args) => profile::run(args),
+        Command::Plan(args) => plan::run(args),
+        Command::Recognize(args) => recognize::run(args),
+        Command::Validation(args) => validation::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::Replay(args) => replay::run(args),
+    };
+    match outcome {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("handctl: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,36 @@
+//! `handctl profile [FILE]`: radius profiles streamed in profile mode, every
+//! joint command checked against the wrap model (seed 000).
+
+use crate::args::{self, Clock, OutputArgs, TargetArgs};
+use anyhow::Result;
+use clap::Args;
+use handctl_core::calibration::Calibration;
+use handctl_host_sim::files::profile::ProfileScenario;
+use handctl_host_sim::runs::profile;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Send radius profiles in profile mode and check every joint command
+/// against the wrap model.
+#[derive(Args, Debug)]
+pub struct ProfileArgs {
+    /// Profile scenario file; the built-in profiles/grasp.toml when absent.
+    file: Option<PathBuf>,
+    #[command(flatten)]
+    target: TargetArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+pub fn run(args: ProfileArgs) -> Result<ExitCode> {
+    let scenario = match &args.file {
+        Some(path) => ProfileScenario::load(path)?,
+        None => ProfileScenario::builtin()?,
+    };
+    let mut target = args
+        .target
+        .open(args.output.json, Calibration::NOMINAL, Clock::RealTime)?;
+    let report = profile::run(&scenario, target.as_mut());
+    drop(target);
+    args::finish(&report?, args.output)
+}

@@ -1,0 +1,187 @@
+//! `handctl sim [SCENARIO]`: a joint scenario (every joint command against
+//! the truth), a grasp scenario (the tracked pose against the ground truth),
+//! or a joint scenario with a fault plan (every reaction judged).
+
+use crate::args::{self, Clock, OutputArgs, TargetArgs, TargetKind};
+use anyhow::Result;
+use clap::Args;
+use handctl_core::calibration::Calibration;
+use handctl_host_sim::files::faults::FaultPlan;
+use handctl_host_sim::files::grasp::GraspScenario;
+use handctl_host_sim::files::scenario::Scenario;
+use handctl_host_sim::report::grasp_plots;
+use handctl_host_sim::runs::{faults, grasp, sim};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+
+/// Run a scenario (default: the built-in open-close) and check every answer.
+#[derive(Args, Debug)]
+pub struct SimArgs {
+    /// Scenario TOML file; the built-in scenarios/open-close.toml when absent.
+    scenario: Option<PathBuf>,
+    #[command(flatten)]
+    target: TargetArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+    /// Write every frame, both directions, to this candump log.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Override the scenario's noise seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    #[command(flatten)]
+    grasp: GraspArgs,
+    /// Joint scenarios: inject the faults of this file (e.g. faults/all.toml)
+    /// and check every reaction (in process).
+    #[arg(long, conflicts_with_all = ["noise", "unknown", "plot", "loss"])]
+    faults: Option<PathBuf>,
+}
+
+/// The flags of grasp scenarios (files with an `[object]` table).
+#[derive(Args, Debug)]
+struct GraspArgs {
+    /// Grasp scenarios: override the noise (counts rms).
+    #[arg(long)]
+    noise: Option<f64>,
+    /// Grasp scenarios: override the re-solved joints (case-1 or case-2).
+    #[arg(long)]
+    unknown: Option<String>,
+    /// Grasp scenarios: write SVG plots (joints, pose against the truth,
+    /// contact paths) into this directory.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Grasp scenarios: lose each potentiometer frame with this probability
+    /// (0 to 1) once tracking runs.
+    #[arg(long, value_parser = probability)]
+    loss: Option<f64>,
+}
+
+impl GraspArgs {
+    fn given(&self) -> bool {
+        self.noise.is_some() || self.unknown.is_some() || self.plot.is_some() || self.loss.is_some()
+    }
+}
+
+fn probability(text: &str) -> Result<f64, String> {
+    let p: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if (0.0..=1.0).contains(&p) {
+        Ok(p)
+    } else {
+        Err(format!("{p} is not a probability (0 to 1)"))
+    }
+}
+
+pub fn run(args: SimArgs) -> Result<ExitCode> {
+    let grasp_file = args
+        .scenario
+        .as_deref()
+        .filter(|path| GraspScenario::is_grasp_file(path));
+    match (grasp_file, &args.faults) {
+        (Some(path), _) => run_grasp(path, &args),
+        (None, Some(plan)) => run_faults(plan, &args),
+        (None, None) => run_joints(&args),
+    }
+}
+
+fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
+    if args.faults.is_some() {
+        args::usage_error("--faults applies to the joint scenarios, not to grasp scenarios");
+    }
+    let mut scenario = GraspScenario::load(path)?;
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    if let Some(noise) = args.grasp.noise {
+        scenario.noise_counts_rms = noise;
+    }
+    if let Some(unknown) = &args.grasp.unknown {
+        scenario.set_unknown(unknown).map_err(anyhow::Error::msg)?;
+    }
+    if let Some(loss) = args.grasp.loss {
+        scenario.frame_loss = loss;
+    }
+    let mut log = args::open_log(args.log.as_ref())?;
+    let mut target =
+        args.target
+            .open(args.output.json, Calibration::NOMINAL, Clock::Instructions)?;
+    let report = grasp::run::run_scenario(&scenario, target.as_mut(), log.as_mut());
+    drop(target);
+    let report = report?;
+    if let Some(dir) = &args.grasp.plot {
+        for file in grasp_plots::write_all(&report, dir)? {
+            eprintln!("handctl: wrote {}", file.display());
+        }
+    }
+    args::finish(&report, args.output)
+}
+
+fn joint_scenario(args: &SimArgs) -> Result<Scenario> {
+    if args.grasp.given() {
+        args::usage_error(
+            "--noise, --unknown, --plot and --loss apply to grasp scenarios (files with an [object] table)",
+        );
+    }
+    let mut scenario = match &args.scenario {
+        Some(path) => Scenario::load(path)?,
+        None => Scenario::builtin()?,
+    };
+    if let Some(seed) = args.seed {
+        scenario.seed = seed;
+    }
+    Ok(scenario)
+}
+
+fn run_faults(plan: &Path, args: &SimArgs) -> Result<ExitCode> {
+    if args.target.target != TargetKind::Inproc {
+        args::usage_error(
+            "--faults runs in process: each answer is matched to the step that caused it",
+        );
+    }
+    let scenario = joint_scenario(args)?;
+    let plan = FaultPlan::load(plan)?;
+    let mut log = args::open_log(args.log.as_ref())?;
+    let mut target = args.target.open(
+        args.output.json,
+        scenario.hand.calibration(),
+        Clock::Instructions,
+    )?;
+    let report = faults::run(&scenario, &plan, target.as_mut(), log.as_mut())?;
+    args::finish(&report, args.output)
+}
+
+fn run_joints(args: &SimArgs) -> Result<ExitCode> {
+    let scenario = joint_scenario(args)?;
+    let stop = args::interrupt_flag()?;
+    let mut log = args::open_log(args.log.as_ref())?;
+    let calibration = scenario.hand.calibration();
+    if args.target.target == TargetKind::Qemu && calibration != Calibration::NOMINAL {
+        eprintln!(
+            "handctl: warning: the firmware runs the nominal calibration; {}'s sensors differ",
+            scenario.hand.name
+        );
+    }
+    let mut target = args
+        .target
+        .open(args.output.json, calibration, Clock::RealTime)?;
+    let bar = if args.output.json || target.name() == "inproc" {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(scenario.samples() as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} samples")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} on {}", scenario.name, target.name()));
+    let mut progress = |done: usize, _total: usize| {
+        bar.set_position(done as u64);
+        !stop.load(Ordering::Relaxed)
+    };
+    let report = sim::run(&scenario, target.as_mut(), log.as_mut(), &mut progress);
+    bar.finish_and_clear();
+    drop(target);
+    let report = report?;
+    args::finish(&report, args.output)
+}

@@ -1,0 +1,109 @@
+//! Every file kind the simulator reads, and their one error type: each
+//! error names the file, the field and what is wrong.
+//!
+//! * [`scenario`]: joint scenarios (`scenarios/*.toml`); [`grasp`]: grasp
+//!   scenarios (`scenarios/grasp/`); [`profile`]: profile scenarios
+//!   (`profiles/`); [`faults`]: fault plans (`faults/`); [`plan`]: grasp
+//!   plans (`plans/`).
+//! * [`hand`]: exoskeleton hands (`hands/*.toml`); [`lms_hand`]: LMS
+//!   kinematics hands (`hands/lms/`); [`wrap_hand`]: wrap-model hands
+//!   (`hands/wrap/`); [`circles`]: circle configurations
+//!   (`examples/circles/`).
+//! * [`candump`]: candump logs, read and written.
+
+pub mod candump;
+pub mod circles;
+pub mod faults;
+pub mod grasp;
+pub mod hand;
+pub mod lms_hand;
+pub mod plan;
+pub mod profile;
+pub mod scenario;
+pub mod wrap_hand;
+
+use std::path::{Path, PathBuf};
+
+/// A hand or scenario file that could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML or does not have the expected fields (the
+    /// message names the line, the column and the key).
+    #[error("{path}: {message}")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// What the TOML parser said.
+        message: String,
+    },
+    /// A field has a value that cannot be used.
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The field, as a TOML path (`fingers[1].joints[0].closed_deg`).
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+impl ConfigError {
+    /// An [`ConfigError::Invalid`] for `field` of `path`.
+    pub fn invalid(path: &Path, field: impl Into<String>, message: impl Into<String>) -> Self {
+        ConfigError::Invalid {
+            path: path.to_path_buf(),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Parses `text` (the contents of `path`) as `T`, rejecting unknown fields
+/// where `T` says so.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    text: &str,
+) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| ConfigError::Syntax {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Reads and parses `path`.
+pub fn load_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_toml(path, &text)
+}
+
+/// Fails unless `value` is finite and within `min..=max`.
+pub fn check_range(
+    path: &Path,
+    field: &str,
+    value: f64,
+    min: f64,
+    max: f64,
+    unit: &str,
+) -> Result<(), ConfigError> {
+    if value.is_finite() && (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            path,
+            field,
+            format!("{value} is outside {min}..={max} {unit}"),
+        ))
+    }
+}

@@ -1,0 +1,200 @@
+//! The seed 003 part of `docs/validation.md`: the three section-4
+//! scenarios with case 1 and case 2, the accuracy against the noise level,
+//! and the error budget (what the tracker reaches from exact joint angles,
+//! from quantised ones, and with noise).
+
+use crate::files::grasp::GraspScenario;
+use crate::report::svg::{Series, line_chart};
+use crate::runs::grasp::run::{GraspReport, rotation_error_deg, run_scenario};
+use crate::runs::grasp::truth::ground_truth;
+use crate::target::inproc::InProcess;
+use handctl_core::controller::ControllerConfig;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The scenarios, in the paper's order.
+pub const SCENARIOS: [&str; 3] = [
+    "scenarios/grasp/cylinder-rotation.toml",
+    "scenarios/grasp/free-cylinder.toml",
+    "scenarios/grasp/box-translation.toml",
+];
+
+/// Noise levels of the sweep, counts rms.
+pub const NOISE_LEVELS: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
+
+/// Runs `scenario` in process; the plausibility check's stuck test is off
+/// when `noise` is 0 (quantised readings of a still joint never change,
+/// which the check rightly reports).
+pub fn run_inproc(scenario: &GraspScenario) -> Result<GraspReport, String> {
+    let mut config = ControllerConfig::default();
+    if scenario.noise_counts_rms == 0.0 {
+        config.limits.stuck_samples = u16::MAX;
+    }
+    let mut target = InProcess::new(config);
+    run_scenario(scenario, &mut target, None).map_err(|e| e.to_string())
+}
+
+/// The worst orientation error of the core's `f32` tracker fed the exact
+/// joint angles (no sensor, no smoothing): the floor of the method in
+/// `f32`. Degrees.
+pub fn exact_readings_floor(scenario: &GraspScenario) -> Result<f64, String> {
+    let truth = ground_truth(scenario).map_err(|e| e.to_string())?;
+    let mut tracker = truth.tracker_f32(scenario.unknown).ok_or("no steps")?;
+    let mut worst = 0.0f64;
+    for step in truth.steps.iter().skip(1) {
+        let outcome = tracker.step(step.state.q.map(|f| f.map(|x| x as f32)));
+        if outcome.held {
+            return Err(format!("held at t = {:.2} s", step.t_s));
+        }
+        worst = worst.max(rotation_error_deg(
+            &outcome.orientation.map(f64::from),
+            &step.state.orientation,
+        ));
+    }
+    Ok(worst)
+}
+
+fn row(out: &mut String, label: &str, result: &Result<GraspReport, String>) -> std::fmt::Result {
+    match result {
+        Ok(r) => writeln!(
+            out,
+            "| {label} | {:.3} | {:.3} | {:.3} ({:.3}) | {:.3} | {} | {} |",
+            r.dimension_error_mm,
+            r.worst_position_mm,
+            r.worst_orientation_deg,
+            r.rms_orientation_deg,
+            r.worst_joints_deg,
+            r.held_steps,
+            if r.passed { "yes" } else { "no" }
+        ),
+        Err(e) => writeln!(out, "| {label} | failed: {e} | | | | | no |"),
+    }
+}
+
+/// The section, and the SVG of the noise sweep (written to `figure`).
+pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
+    let mut out = String::new();
+    writeln!(out, "\n# Validation against seed 003: grasp tracking\n")?;
+    writeln!(
+        out,
+        "Each scenario (`scenarios/grasp/*.toml`) runs through the controller in process exactly as\n\
+         `handctl sim SCENARIO --json` does: the ground truth of the prescribed motion (the\n\
+         Kerr-Roth step), the exoskeleton's own potentiometers (offsets within 150 counts of\n\
+         nominal, gains within 4 %, three channels wired inverted) read with 12-bit quantisation\n\
+         and Gaussian noise, the two-pose calibration over 50 samples per pose, the initial grasp\n\
+         averaged over 40 samples while the hand holds still, then one tracking step per 50 Hz\n\
+         sample. Errors are the estimate's against the truth: dimension (R or l), position, the\n\
+         angle of the rotation between estimated and true orientation, the six re-solved joints.\n\
+         Targets: 0.1 mm, 0.5 mm, 0.5 degree, 0.5 degree.\n"
+    )?;
+    writeln!(
+        out,
+        "## The three scenarios at 1 LSB of noise, case 1 and case 2\n"
+    )?;
+    writeln!(
+        out,
+        "| scenario, unknowns | dimension (mm) | position (mm) | orientation, worst (rms) (deg) | re-solved joints (deg) | steps held | targets met |\n|---|---|---|---|---|---|---|"
+    )?;
+    for file in SCENARIOS {
+        let mut scenario = GraspScenario::load(&root.join(file))?;
+        for case in ["case-1", "case-2"] {
+            scenario.set_unknown(case).map_err(anyhow::Error::msg)?;
+            let result = run_inproc(&scenario);
+            row(&mut out, &format!("{}, {case}", scenario.name), &result)?;
+        }
+    }
+    writeln!(
+        out,
+        "\nThe paper's figures, for comparison: diameter 51.6 against 51.2 mm (R off by 0.2 mm),\n\
+         width 45.1 against 44.8 mm, re-solved joints within about 1.2 degrees, case 2 worse.\n"
+    )?;
+
+    let path = root.join(SCENARIOS[0]);
+    let mut scenario = GraspScenario::load(&path)?;
+    writeln!(
+        out,
+        "## Accuracy against the noise level ({})\n",
+        scenario.name
+    )?;
+    writeln!(
+        out,
+        "At 0 counts the plausibility check's stuck test is off (a still joint's quantised\n\
+         reading never changes); everything else is as above. The plot is\n\
+         `docs/figures/tracking-noise.svg`.\n"
+    )?;
+    writeln!(
+        out,
+        "| noise (counts rms) | unknowns | dimension (mm) | position (mm) | orientation, worst (rms) (deg) | re-solved joints (deg) | steps held | targets met |\n|---|---|---|---|---|---|---|---|"
+    )?;
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for case in ["case-1", "case-2"] {
+        scenario.set_unknown(case).map_err(anyhow::Error::msg)?;
+        let (mut orientation, mut position, mut joints) = (Vec::new(), Vec::new(), Vec::new());
+        for noise in NOISE_LEVELS {
+            scenario.noise_counts_rms = noise;
+            let result = run_inproc(&scenario);
+            let mut line = String::new();
+            row(&mut line, &format!("{noise} | {case}"), &result)?;
+            out.push_str(&line);
+            if let Ok(r) = &result {
+                orientation.push((noise, r.worst_orientation_deg));
+                position.push((noise, r.worst_position_mm));
+                joints.push((noise, r.worst_joints_deg));
+            }
+        }
+        curves.push((format!("{case} orientation (deg)"), orientation));
+        curves.push((format!("{case} position (mm)"), position));
+        curves.push((format!("{case} re-solved (deg)"), joints));
+    }
+    if let Some(figure) = figure {
+        let series: Vec<Series<'_>> = curves
+            .iter()
+            .enumerate()
+            .map(|(i, (name, points))| Series {
+                name,
+                points: points.clone(),
+                dashed: i >= 3,
+                colour: i % 3,
+            })
+            .collect();
+        if let Some(dir) = figure.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        std::fs::write(
+            figure,
+            line_chart(
+                "Worst errors against the reading noise (cylinder, 63 degrees)",
+                "noise (counts rms)",
+                "mm or degrees",
+                &series,
+            ),
+        )?;
+    }
+
+    writeln!(out, "\n## Error budget of the orientation\n")?;
+    writeln!(
+        out,
+        "| scenario | exact joint angles, f32 tracker (deg) | quantised, no noise (deg) | 1 LSB of noise (deg) |\n|---|---|---|---|"
+    )?;
+    for file in SCENARIOS {
+        let mut scenario = GraspScenario::load(&root.join(file))?;
+        let floor = exact_readings_floor(&scenario)
+            .map_or_else(|e| format!("failed: {e}"), |v| format!("{v:.3}"));
+        scenario.noise_counts_rms = 0.0;
+        let quantised = run_inproc(&scenario).map_or_else(
+            |e| format!("failed: {e}"),
+            |r| format!("{:.3}", r.worst_orientation_deg),
+        );
+        scenario.noise_counts_rms = 1.0;
+        let noisy = run_inproc(&scenario).map_or_else(
+            |e| format!("failed: {e}"),
+            |r| format!("{:.3}", r.worst_orientation_deg),
+        );
+        writeln!(
+            out,
+            "| {} | {floor} | {quantised} | {noisy} |",
+            scenario.name
+        )?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,338 @@
+//! `handctl plan PLAN.toml`: the plan's JSON report, the CSV trajectory and
+//! the SVG drawing (like the seed's Fig. 6-9).
+
+use crate::files::plan::PlanFile;
+use crate::report::svg::{Series, line_chart};
+use handctl_core::planner::GraspPlan;
+use handctl_core::solver::StopReason;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// One finger in the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct FingerReport {
+    /// Name.
+    pub name: &'static str,
+    /// MCP, PIP, DIP, degrees.
+    pub angles_deg: [f64; 3],
+    /// Distances of MCP, PIP, DIP and fingertip from the axis, mm.
+    pub distances_mm: [f64; 4],
+    /// The spiral: `a` (mm), `b` (per radian), start and end radius (mm)
+    /// and angle (degrees).
+    pub spiral: SpiralReport,
+}
+
+/// A spiral's parameters.
+#[derive(Clone, Debug, Serialize)]
+pub struct SpiralReport {
+    /// `a`, mm.
+    pub a: f64,
+    /// `b`, per radian.
+    pub b: f64,
+    /// `r_start`, mm.
+    pub r_start_mm: f64,
+    /// `r_end`, mm.
+    pub r_end_mm: f64,
+    /// `theta_start`, degrees.
+    pub theta_start_deg: f64,
+    /// `theta_end`, degrees.
+    pub theta_end_deg: f64,
+}
+
+/// What `handctl plan --json` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct PlanReport {
+    /// Plan name.
+    pub name: String,
+    /// CMC x, mm.
+    pub x_mm: f64,
+    /// Inclination, degrees.
+    pub alpha_deg: f64,
+    /// Eq. (1), mm.
+    pub objective_mm: f64,
+    /// Objective evaluations.
+    pub evaluations: u32,
+    /// Simplex iterations.
+    pub iterations: u32,
+    /// `converged`, `max-evaluations` or `max-iterations`.
+    pub stop: &'static str,
+    /// Per finger.
+    pub fingers: Vec<FingerReport>,
+    /// Trajectory samples (controller rate, both ends).
+    pub samples: usize,
+    /// Seconds.
+    pub duration_s: f64,
+    /// Largest |DIP - 2/3 PIP| over the trajectory, degrees.
+    pub worst_coupling_deg: f64,
+}
+
+const FINGERS: [&str; 4] = ["index", "middle", "ring", "little"];
+
+/// One trajectory sample: seconds, and each finger's MCP, PIP, DIP in
+/// degrees.
+pub type Sample = (f64, [[f64; 3]; 4]);
+
+/// Every sample's joint angles.
+pub fn trajectory(
+    file: &PlanFile,
+    plan: &GraspPlan<f64>,
+) -> Result<Vec<Sample>, handctl_core::planner::IkError> {
+    (0..file.samples())
+        .map(|k| {
+            let t = k as f64 / file.rate_hz;
+            plan.angles_at(t)
+                .map(|a| (t, a.map(|f| f.map(f64::to_degrees))))
+        })
+        .collect()
+}
+
+/// The report of a plan.
+pub fn report(
+    file: &PlanFile,
+    plan: &GraspPlan<f64>,
+) -> Result<PlanReport, handctl_core::planner::IkError> {
+    let samples = trajectory(file, plan)?;
+    let worst_coupling_deg = samples
+        .iter()
+        .flat_map(|(_, f)| f.iter().map(|a| (a[2] - a[1] * 2.0 / 3.0).abs()))
+        .fold(0.0, f64::max);
+    let fingers = plan
+        .posture
+        .fingers
+        .iter()
+        .zip(&plan.paths)
+        .zip(FINGERS)
+        .map(|((p, path), name)| {
+            let s = path.spiral;
+            FingerReport {
+                name,
+                angles_deg: p.angles.map(f64::to_degrees),
+                distances_mm: p.distances,
+                spiral: SpiralReport {
+                    a: s.a,
+                    b: s.b,
+                    r_start_mm: s.radius(s.theta_start),
+                    r_end_mm: s.radius(s.theta_end),
+                    theta_start_deg: s.theta_start.to_degrees(),
+                    theta_end_deg: s.theta_end.to_degrees(),
+                },
+            }
+        })
+        .collect();
+    Ok(PlanReport {
+        name: file.name.clone(),
+        x_mm: plan.posture.x,
+        alpha_deg: plan.posture.alpha.to_degrees(),
+        objective_mm: plan.posture.objective,
+        evaluations: plan.search.evaluations,
+        iterations: plan.search.iterations,
+        stop: match plan.search.stop {
+            StopReason::Converged => "converged",
+            StopReason::MaxEvaluations => "max-evaluations",
+            StopReason::MaxIterations => "max-iterations",
+        },
+        fingers,
+        samples: samples.len(),
+        duration_s: file.duration_s,
+        worst_coupling_deg,
+    })
+}
+
+impl PlanReport {
+    /// A few lines for a terminal.
+    pub fn summary(&self) -> String {
+        let mut out = format!(
+            "plan {}\nposture        x = {:.3} mm, alpha = {:.3} deg, objective {:.3} mm ({} evaluations, {} iterations, {})\n",
+            self.name,
+            self.x_mm,
+            self.alpha_deg,
+            self.objective_mm,
+            self.evaluations,
+            self.iterations,
+            self.stop
+        );
+        for f in &self.fingers {
+            let _ = writeln!(
+                out,
+                "{:7}        MCP {:6.2}  PIP {:6.2}  DIP {:6.2} deg; spiral r {:.1} -> {:.1} mm, theta {:.1} -> {:.1} deg",
+                f.name,
+                f.angles_deg[0],
+                f.angles_deg[1],
+                f.angles_deg[2],
+                f.spiral.r_start_mm,
+                f.spiral.r_end_mm,
+                f.spiral.theta_start_deg,
+                f.spiral.theta_end_deg
+            );
+        }
+        let _ = writeln!(
+            out,
+            "trajectory     {} samples over {} s, DIP = 2/3 PIP within {:.2e} deg",
+            self.samples, self.duration_s, self.worst_coupling_deg
+        );
+        out
+    }
+}
+
+/// The trajectory as CSV: `t_s` then each finger's MCP, PIP, DIP in degrees.
+pub fn csv(samples: &[Sample]) -> String {
+    let mut out = String::from("t_s");
+    for name in FINGERS {
+        for joint in ["mcp", "pip", "dip"] {
+            let _ = write!(out, ",{name}_{joint}_deg");
+        }
+    }
+    out.push('\n');
+    for (t, fingers) in samples {
+        let _ = write!(out, "{t:.4}");
+        for angles in fingers {
+            for a in angles {
+                let _ = write!(out, ",{a:.4}");
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Side view in the plane perpendicular to the object's axis (the seed's
+/// Fig. 6-9): the object's section and clearance circles, the palm, each
+/// finger at its final posture and its fingertip's spiral, and the joint
+/// angles over time.
+pub fn svg(file: &PlanFile, plan: &GraspPlan<f64>) -> String {
+    let hand = &file.hand;
+    let object = &file.object;
+    let posture = &plan.posture;
+    let Some(section_map) = handctl_core::planner::posture::SectionMap::new(object, posture.alpha)
+    else {
+        return String::new();
+    };
+    // Section coordinates relative to the object's centre, drawn with the
+    // object at (x_o, z_o) and z down the page reversed (palm at the top).
+    let to_view = |p: [f64; 2]| (object.x + p[0], object.z + p[1]);
+    let mut body = String::new();
+    let (cx, cz) = (object.x, object.z);
+    let scale = |v: f64| v;
+    let _ = writeln!(
+        body,
+        r##"<circle cx="{cx:.2}" cy="{cz:.2}" r="{:.2}" fill="#ddd" stroke="#444" stroke-width="0.5"/>"##,
+        object.radius
+    );
+    let colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+    for (i, (finger, path)) in posture.fingers.iter().zip(&plan.paths).enumerate() {
+        let colour = colours[i % 4];
+        let section = section_map.finger(object, finger.mcp);
+        let map = |s: f64, h: f64| to_view(section.point(s, h));
+        let joints =
+            handctl_core::planner::posture::chain(hand.links, finger.angles[0], finger.angles[1]);
+        let points: Vec<String> = joints
+            .iter()
+            .map(|[s, h]| {
+                let (x, z) = map(*s, *h);
+                format!("{:.2},{:.2}", scale(x), scale(z))
+            })
+            .collect();
+        let _ = writeln!(
+            body,
+            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="1.2"/>"#,
+            points.join(" ")
+        );
+        for [s, h] in &joints {
+            let (x, z) = map(*s, *h);
+            let _ = writeln!(
+                body,
+                r#"<circle cx="{x:.2}" cy="{z:.2}" r="1.2" fill="{colour}"/>"#
+            );
+        }
+        let spiral: Vec<String> = (0..=60)
+            .map(|k| {
+                let [s, h] = path.spiral.point(f64::from(k) / 60.0);
+                let (x, z) = map(s, h);
+                format!("{x:.2},{z:.2}")
+            })
+            .collect();
+        let _ = writeln!(
+            body,
+            r#"<polyline points="{}" fill="none" stroke="red" stroke-width="0.6" stroke-dasharray="2 1.5"/>"#,
+            spiral.join(" ")
+        );
+        if i == 0 {
+            // The palm: CMC to MCP.
+            let (x0, z0) = map(-hand.palm, 0.0);
+            let (x1, z1) = map(0.0, 0.0);
+            let _ = writeln!(
+                body,
+                r##"<line x1="{x0:.2}" y1="{z0:.2}" x2="{x1:.2}" y2="{z1:.2}" stroke="#000" stroke-width="2"/><circle cx="{x0:.2}" cy="{z0:.2}" r="2" fill="red"/>"##
+            );
+        }
+    }
+    for t in hand.thickness.iter().skip(1) {
+        let _ = writeln!(
+            body,
+            r##"<circle cx="{cx:.2}" cy="{cz:.2}" r="{:.2}" fill="none" stroke="#aaa" stroke-width="0.3" stroke-dasharray="1 1"/>"##,
+            object.radius + t
+        );
+    }
+    let reach: f64 = hand.links.iter().sum();
+    let mcp_x = posture
+        .fingers
+        .iter()
+        .map(|f| f.mcp[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (min_x, max_x) = (
+        posture.x - 20.0,
+        (object.x + object.radius + 40.0).max(mcp_x + reach + 10.0),
+    );
+    let (min_z, max_z) = (-30.0, object.z + object.radius + 20.0);
+    let side = format!(
+        r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{min_x:.1} {min_z:.1} {:.1} {:.1}" width="480" height="{:.0}" font-family="sans-serif" font-size="5">
+<rect x="{min_x:.1}" y="{min_z:.1}" width="{:.1}" height="{:.1}" fill="white"/>
+<text x="{:.1}" y="{:.1}">{} — x = {:.2} mm, alpha = {:.2} deg (section perpendicular to the axis; palm at z = 0, z downwards)</text>
+{body}</svg>
+"##,
+        max_x - min_x,
+        max_z - min_z,
+        480.0 * (max_z - min_z) / (max_x - min_x),
+        max_x - min_x,
+        max_z - min_z,
+        min_x + 2.0,
+        min_z + 6.0,
+        file.name,
+        posture.x,
+        posture.alpha.to_degrees()
+    );
+    let _ = to_view;
+    side
+}
+
+/// Joint angles over time as a chart.
+pub fn angles_svg(samples: &[Sample]) -> String {
+    let names = [
+        "index MCP",
+        "index PIP",
+        "index DIP",
+        "middle MCP",
+        "middle PIP",
+        "middle DIP",
+        "ring MCP",
+        "ring PIP",
+        "ring DIP",
+        "little MCP",
+        "little PIP",
+        "little DIP",
+    ];
+    let series: Vec<Series<'_>> = (0..12)
+        .map(|k| Series {
+            name: names[k],
+            points: samples.iter().map(|(t, f)| (*t, f[k / 3][k % 3])).collect(),
+            dashed: k % 3 == 2,
+            colour: k / 3,
+        })
+        .collect();
+    line_chart(
+        "Joint angles along the spirals",
+        "t (s)",
+        "degrees",
+        &series,
+    )
+}

@@ -1,0 +1,651 @@
+//! `handctl bench target`: what the shipped firmware costs on the target.
+//!
+//! Every scenario of the simulator runs against the release ELF in QEMU
+//! `mps2-an386` with `-icount shift=0`: one instruction is one nanosecond
+//! of virtual time, and the firmware's cycle counter (SysTick at 25 MHz)
+//! ticks every [`INSTRUCTIONS_PER_TICK`] instructions. After each scenario
+//! the bench asks the controller for its cost table (`CostRequest`) and the
+//! firmware for its stack high-water mark; then it probes the per-frame and
+//! per-finger stages on their own (1 000 calls each), and reads the ELF's
+//! sections for the flash and static RAM. Every figure is checked against
+//! its budget.
+//!
+//! The ELF measured is the ELF that ships: the meter and the probes are part
+//! of it, and cost about 20 instructions per metered stage.
+//!
+//! Resolution: a call is measured to one tick (40 instructions); the worst
+//! case is reported as the measured ticks times 40 and checked against the
+//! budget with one more tick, so a budget that holds holds for certain.
+//! Means over many calls are exact to well under a tick.
+
+use crate::files::grasp::GraspScenario;
+use crate::files::plan::PlanFile;
+use crate::files::profile::ProfileScenario;
+use crate::files::scenario::Scenario;
+use crate::target::Target;
+use crate::target::qemu::{Qemu, QemuOptions};
+use anyhow::{Context, Result, bail};
+use handctl_core::cost::Stage;
+use handctl_core::wire::{CostAction, CostRequest, Encoder, Footprint, Message};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Instructions per tick of the firmware's counter under `-icount shift=0`
+/// (1 ns per instruction, SysTick at 25 MHz).
+pub const INSTRUCTIONS_PER_TICK: u64 = 40;
+
+/// Calls of each probe.
+pub const PROBE_CALLS: u16 = 1000;
+
+/// The budgets (instructions or bytes).
+pub mod budget {
+    /// A whole 50 Hz step of any mode, worst case.
+    pub const STEP: u64 = 100_000;
+    /// The joints and tip of one finger, exact wrap model.
+    pub const JOINT_MODEL: u64 = 1_500;
+    /// The same from the surrogate.
+    pub const SURROGATE: u64 = 200;
+    /// Planning one grasp (posture and trajectory), over all its slices.
+    pub const PLANNING: u64 = 5_000_000;
+    /// Flash: text and read-only data (and the vector table).
+    pub const FLASH: u64 = 128 * 1024;
+    /// Statically allocated RAM.
+    pub const STATIC_RAM: u64 = 16 * 1024;
+    /// The stack's high-water mark.
+    pub const STACK: u64 = 16 * 1024;
+}
+
+/// One stage's cost in one run.
+#[derive(Clone, Debug, Serialize)]
+pub struct StageFigures {
+    /// The stage's name ([`Stage::name`]).
+    pub stage: String,
+    /// Calls.
+    pub calls: u64,
+    /// Mean instructions per call.
+    pub mean_instructions: f64,
+    /// The longest call, instructions (measured ticks times 40).
+    pub max_instructions: u64,
+    /// All calls, instructions.
+    pub total_instructions: u64,
+}
+
+/// The stack and static memory after a run.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct FootprintFigures {
+    /// Deepest stack use, bytes.
+    pub stack_peak_bytes: u64,
+    /// The stack's size, bytes.
+    pub stack_size_bytes: u64,
+    /// Static RAM, bytes.
+    pub static_ram_bytes: u64,
+}
+
+/// One scenario on the target.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScenarioCosts {
+    /// What ran (`sim`, `profile`, `grasp`, `plan`) and its file.
+    pub scenario: String,
+    /// The scenario's own checks passed.
+    pub passed: bool,
+    /// Metered stages that ran.
+    pub stages: Vec<StageFigures>,
+    /// Memory after the run.
+    pub footprint: Option<FootprintFigures>,
+}
+
+/// The ELF's sizes.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct SizeReport {
+    /// `.vector_table`, bytes.
+    pub vector_table: u64,
+    /// `.text`, bytes.
+    pub text: u64,
+    /// `.rodata`, bytes.
+    pub rodata: u64,
+    /// `.data` (in flash and in RAM), bytes.
+    pub data: u64,
+    /// `.bss`, bytes.
+    pub bss: u64,
+    /// `.uninit`, bytes.
+    pub uninit: u64,
+    /// Everything in flash, bytes.
+    pub flash: u64,
+    /// Everything statically in RAM, bytes.
+    pub static_ram: u64,
+}
+
+/// One budget and whether it holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct BudgetCheck {
+    /// What is bounded.
+    pub what: String,
+    /// The worst value found (instructions or bytes), upper bound.
+    pub worst: u64,
+    /// Where it was found.
+    pub at: String,
+    /// The budget.
+    pub budget: u64,
+    /// `worst <= budget`.
+    pub holds: bool,
+}
+
+/// Everything `handctl bench target` measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// The ELF.
+    pub elf: String,
+    /// Instructions per counter tick.
+    pub instructions_per_tick: u64,
+    /// Each scenario's costs.
+    pub scenarios: Vec<ScenarioCosts>,
+    /// The probes, [`PROBE_CALLS`] calls each.
+    pub probes: Vec<StageFigures>,
+    /// The ELF's sizes.
+    pub size: SizeReport,
+    /// Every budget.
+    pub budgets: Vec<BudgetCheck>,
+    /// Every budget holds and every scenario passed.
+    pub passed: bool,
+}
+
+/// The scenarios the bench runs: the simulator's default, the profile
+/// scenario, every grasp scenario and every plan file of the repository.
+pub fn scenario_files(root: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for dir in ["scenarios/grasp", "plans"] {
+        let mut found: Vec<PathBuf> = std::fs::read_dir(root.join(dir))
+            .with_context(|| format!("reading {dir}"))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        found.sort();
+        files.extend(found);
+    }
+    Ok(files)
+}
+
+fn launch(elf: &Path, program: &str, realtime: bool) -> Result<Qemu> {
+    let options = QemuOptions {
+        program: program.into(),
+        realtime,
+        icount_shift: Some(0),
+        ..QemuOptions::default()
+    };
+    Qemu::launch(elf, &options).with_context(|| format!("starting {}", elf.display()))
+}
+
+/// The cost table and footprint the controller reports now.
+fn collect(
+    target: &mut dyn Target,
+    encoder: &mut Encoder,
+    action: CostAction,
+) -> Result<(BTreeMap<u8, StageFigures>, Option<FootprintFigures>)> {
+    let mut raw: BTreeMap<u8, (u64, u64, u64)> = BTreeMap::new();
+    if let CostAction::Probe { .. } = action {
+        target.send(&encoder.encode(&CostRequest { action }.into()))?;
+    }
+    target.send(
+        &encoder.encode(
+            &CostRequest {
+                action: CostAction::Report,
+            }
+            .into(),
+        ),
+    )?;
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    let mut footprint = None;
+    while std::time::Instant::now() < deadline {
+        let Some(frame) = target.receive(Duration::from_millis(200))? else {
+            continue;
+        };
+        match Message::parse(&frame) {
+            Ok((Message::StageCostReport(r), _)) => {
+                let entry = raw.entry(r.stage.code()).or_default();
+                entry.0 = u64::from(r.calls);
+                entry.1 = u64::from(r.max_ticks);
+            }
+            Ok((Message::StageTotalReport(r), _)) => {
+                raw.entry(r.stage.code()).or_default().2 = r.total_ticks;
+            }
+            Ok((
+                Message::Footprint(Footprint {
+                    stack_peak,
+                    stack_size,
+                    static_ram,
+                }),
+                _,
+            )) => {
+                footprint = Some(FootprintFigures {
+                    stack_peak_bytes: u64::from(stack_peak),
+                    stack_size_bytes: u64::from(stack_size),
+                    static_ram_bytes: u64::from(static_ram),
+                });
+                break;
+            }
+            _ => {}
+        }
+    }
+    if footprint.is_none() {
+        bail!("the firmware did not answer the cost report within 20 s");
+    }
+    let figures = raw
+        .into_iter()
+        .filter_map(|(code, (calls, max, total))| {
+            let stage = Stage::from_code(code)?;
+            Some((
+                code,
+                StageFigures {
+                    stage: stage.name().into(),
+                    calls,
+                    mean_instructions: if calls == 0 {
+                        0.0
+                    } else {
+                        (total * INSTRUCTIONS_PER_TICK) as f64 / calls as f64
+                    },
+                    max_instructions: max * INSTRUCTIONS_PER_TICK,
+                    total_instructions: total * INSTRUCTIONS_PER_TICK,
+                },
+            ))
+        })
+        .collect();
+    Ok((figures, footprint))
+}
+
+fn reset(target: &mut dyn Target, encoder: &mut Encoder) -> Result<()> {
+    target.send(
+        &encoder.encode(
+            &CostRequest {
+                action: CostAction::Reset,
+            }
+            .into(),
+        ),
+    )?;
+    Ok(())
+}
+
+/// Runs one scenario file (or the built-in simulation with `None`) on a
+/// fresh firmware and reads its costs.
+fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<ScenarioCosts> {
+    let is_plan =
+        file.is_some_and(|p| p.parent().and_then(Path::file_name) == Some("plans".as_ref()));
+    let mut encoder = Encoder::new();
+    let (name, passed, mut target) = match file {
+        None => {
+            let scenario = Scenario::builtin()?;
+            let mut target = launch(elf, program, true)?;
+            let report = crate::runs::sim::run(&scenario, &mut target, None, &mut |_, _| true)?;
+            (
+                "sim (built-in exoskeleton scenario)".to_string(),
+                report.passed,
+                target,
+            )
+        }
+        Some(path) if !is_plan => {
+            let scenario = GraspScenario::load(path)?;
+            let mut target = launch(elf, program, false)?;
+            let report = crate::runs::grasp::run::run_scenario(&scenario, &mut target, None)?;
+            // A grasp run passes its own tracking checks separately (the
+            // orientation target is a known miss); for the bench it must
+            // have tracked every step.
+            let tracked = report.held_steps == 0 && report.faults.is_empty();
+            (format!("grasp {}", path.display()), tracked, target)
+        }
+        Some(path) => {
+            let plan = PlanFile::load(path)?;
+            let mut target = launch(elf, program, true)?;
+            let report = crate::runs::plan::run(&plan, &mut target, None)?;
+            (format!("plan {}", path.display()), report.passed, target)
+        }
+    };
+    let (stages, footprint) = collect(&mut target, &mut encoder, CostAction::Report)?;
+    Ok(ScenarioCosts {
+        scenario: name,
+        passed,
+        stages: stages.into_values().collect(),
+        footprint,
+    })
+}
+
+fn run_profile(elf: &Path, program: &str) -> Result<ScenarioCosts> {
+    let mut encoder = Encoder::new();
+    let scenario = ProfileScenario::builtin()?;
+    let mut target = launch(elf, program, true)?;
+    let report = crate::runs::profile::run(&scenario, &mut target)?;
+    let (stages, footprint) = collect(&mut target, &mut encoder, CostAction::Report)?;
+    Ok(ScenarioCosts {
+        scenario: "profile (built-in)".into(),
+        passed: report.passed,
+        stages: stages.into_values().collect(),
+        footprint,
+    })
+}
+
+/// The probed stages, in report order.
+pub const PROBES: [Stage; 6] = [
+    Stage::Decode,
+    Stage::Encode,
+    Stage::Calibration,
+    Stage::Kinematics,
+    Stage::JointModel,
+    Stage::Surrogate,
+];
+
+/// Idle mode for one second of exoskeleton samples (decoded, calibrated,
+/// supervised, nothing commanded), then the probes on the same firmware.
+fn run_probes(
+    elf: &Path,
+    program: &str,
+) -> Result<(ScenarioCosts, Vec<StageFigures>, Option<FootprintFigures>)> {
+    use crate::exoskeleton::Exoskeleton;
+    use handctl_core::wire::{Mode, ModeCommand};
+    let mut encoder = Encoder::new();
+    let mut target = launch(elf, program, true)?;
+    target.send(&encoder.encode(&ModeCommand { mode: Mode::Idle }.into()))?;
+    let samples = 50u32;
+    let mut exoskeleton = Exoskeleton::new();
+    for k in 0..samples {
+        for frame in exoskeleton.frames(&[2048 + (k % 7) as u16; 16]) {
+            target.send(&frame)?;
+        }
+        target.advance(Duration::from_millis(20 * u64::from(k + 1)))?;
+        while target.receive(Duration::ZERO)?.is_some() {}
+    }
+    let (stages, footprint) = collect(&mut target, &mut encoder, CostAction::Report)?;
+    let idle = ScenarioCosts {
+        scenario: format!("idle ({samples} samples of the exoskeleton)"),
+        passed: stages.values().any(|f| f.stage == Stage::StepIdle.name()),
+        stages: stages.into_values().collect(),
+        footprint,
+    };
+    let mut probes = Vec::new();
+    let mut footprint = None;
+    for stage in PROBES {
+        reset(&mut target, &mut encoder)?;
+        let (figures, fp) = collect(
+            &mut target,
+            &mut encoder,
+            CostAction::Probe {
+                stage,
+                repetitions: PROBE_CALLS,
+            },
+        )?;
+        footprint = fp;
+        let Some(f) = figures.get(&stage.code()) else {
+            bail!("the firmware recorded no {} probe", stage.name());
+        };
+        probes.push(f.clone());
+    }
+    Ok((idle, probes, footprint))
+}
+
+/// The sizes of `elf`'s allocated sections (ELF32, little endian).
+pub fn elf_sizes(elf: &Path) -> Result<SizeReport> {
+    let bytes = std::fs::read(elf).with_context(|| format!("reading {}", elf.display()))?;
+    let u16_at = |o: usize| -> Result<u64> {
+        Ok(u64::from(u16::from_le_bytes(
+            bytes.get(o..o + 2).context("truncated ELF")?.try_into()?,
+        )))
+    };
+    let u32_at = |o: usize| -> Result<u64> {
+        Ok(u64::from(u32::from_le_bytes(
+            bytes.get(o..o + 4).context("truncated ELF")?.try_into()?,
+        )))
+    };
+    if bytes.get(..6) != Some(&[0x7F, b'E', b'L', b'F', 1, 1]) {
+        bail!("{} is not a 32-bit little-endian ELF", elf.display());
+    }
+    let shoff = u32_at(0x20)? as usize;
+    let shentsize = u16_at(0x2E)? as usize;
+    let shnum = u16_at(0x30)? as usize;
+    let shstrndx = u16_at(0x32)? as usize;
+    let header = |i: usize| shoff + i * shentsize;
+    let strtab = u32_at(header(shstrndx) + 0x10)? as usize;
+    let mut size = SizeReport::default();
+    for i in 0..shnum {
+        let h = header(i);
+        let name_offset = strtab + u32_at(h)? as usize;
+        let name: String = bytes
+            .get(name_offset..)
+            .context("truncated ELF")?
+            .iter()
+            .take_while(|&&b| b != 0)
+            .map(|&b| b as char)
+            .collect();
+        let kind = u32_at(h + 0x04)?;
+        let flags = u32_at(h + 0x08)?;
+        let addr = u32_at(h + 0x0C)?;
+        let len = u32_at(h + 0x14)?;
+        const ALLOC: u64 = 2;
+        const NOBITS: u64 = 8;
+        if flags & ALLOC == 0 || len == 0 {
+            continue;
+        }
+        match name.as_str() {
+            ".vector_table" => size.vector_table += len,
+            ".text" => size.text += len,
+            ".rodata" => size.rodata += len,
+            ".data" => size.data += len,
+            ".bss" => size.bss += len,
+            ".uninit" => size.uninit += len,
+            _ => {}
+        }
+        let in_ram = addr >= 0x2000_0000;
+        if kind != NOBITS && (!in_ram || name == ".data") {
+            size.flash += len;
+        }
+        if in_ram {
+            size.static_ram += len;
+        }
+    }
+    Ok(size)
+}
+
+fn check(what: &str, worst: u64, at: &str, budget: u64) -> BudgetCheck {
+    BudgetCheck {
+        what: what.into(),
+        worst,
+        at: at.into(),
+        budget,
+        holds: worst <= budget,
+    }
+}
+
+/// Runs everything (or, with `only`, the scenarios whose name contains it,
+/// and the probes) and checks the budgets.
+pub fn run(
+    root: &Path,
+    elf: &Path,
+    program: &str,
+    only: Option<&str>,
+    progress: &mut dyn FnMut(&str),
+) -> Result<BenchReport> {
+    let wanted = |name: &str| only.is_none_or(|o| name.contains(o));
+    let mut scenarios = Vec::new();
+    if wanted("sim (built-in)") {
+        progress("sim (built-in)");
+        scenarios.push(run_scenario(elf, program, None)?);
+    }
+    if wanted("profile (built-in)") {
+        progress("profile (built-in)");
+        scenarios.push(run_profile(elf, program)?);
+    }
+    for file in scenario_files(root)? {
+        let relative = file.strip_prefix(root).unwrap_or(&file).to_path_buf();
+        if !wanted(&relative.display().to_string()) {
+            continue;
+        }
+        progress(&relative.display().to_string());
+        let mut costs = run_scenario(elf, program, Some(&file))?;
+        costs.scenario = costs
+            .scenario
+            .replace(&file.display().to_string(), &relative.display().to_string());
+        scenarios.push(costs);
+    }
+    progress("idle and probes");
+    let (idle, probes, probe_footprint) = run_probes(elf, program)?;
+    scenarios.push(idle);
+    let size = elf_sizes(elf)?;
+    let tick = INSTRUCTIONS_PER_TICK;
+    let mut budgets = Vec::new();
+    // Worst over every scenario, one tick added for the resolution.
+    for (stage, limit) in [
+        (Stage::StepIdle, budget::STEP),
+        (Stage::StepExoskeleton, budget::STEP),
+        (Stage::StepProfile, budget::STEP),
+        (Stage::Planning, budget::PLANNING),
+    ] {
+        let worst = scenarios
+            .iter()
+            .flat_map(|s| s.stages.iter().map(move |f| (s, f)))
+            .filter(|(_, f)| f.stage == stage.name())
+            .max_by_key(|(_, f)| f.max_instructions);
+        if let Some((s, f)) = worst {
+            budgets.push(check(
+                stage.name(),
+                f.max_instructions + tick,
+                &s.scenario,
+                limit,
+            ));
+        }
+    }
+    for (stage, limit) in [
+        (Stage::JointModel, budget::JOINT_MODEL),
+        (Stage::Surrogate, budget::SURROGATE),
+    ] {
+        if let Some(f) = probes.iter().find(|f| f.stage == stage.name()) {
+            budgets.push(check(
+                stage.name(),
+                f.max_instructions + tick,
+                "probe",
+                limit,
+            ));
+        }
+    }
+    budgets.push(check("flash (bytes)", size.flash, "ELF", budget::FLASH));
+    budgets.push(check(
+        "static RAM (bytes)",
+        size.static_ram,
+        "ELF",
+        budget::STATIC_RAM,
+    ));
+    let stack = scenarios
+        .iter()
+        .filter_map(|s| s.footprint.map(|f| (s.scenario.clone(), f)))
+        .chain(probe_footprint.map(|f| ("probes".to_string(), f)))
+        .max_by_key(|(_, f)| f.stack_peak_bytes);
+    if let Some((at, f)) = stack {
+        budgets.push(check(
+            "stack high-water mark (bytes)",
+            f.stack_peak_bytes,
+            &at,
+            budget::STACK,
+        ));
+    }
+    let passed = budgets.iter().all(|b| b.holds) && scenarios.iter().all(|s| s.passed);
+    Ok(BenchReport {
+        elf: elf.display().to_string(),
+        instructions_per_tick: tick,
+        scenarios,
+        probes,
+        size,
+        budgets,
+        passed,
+    })
+}
+
+impl BenchReport {
+    /// The report as Markdown tables (docs/performance.md's target section).
+    pub fn markdown(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "Instructions of the release firmware under QEMU `mps2-an386` with `-icount shift=0` \
+             (one counter tick = {} instructions; worst cases to one tick).\n",
+            self.instructions_per_tick
+        );
+        for s in &self.scenarios {
+            let _ = writeln!(
+                out,
+                "**{}**{}\n",
+                s.scenario,
+                if s.passed { "" } else { " (its checks failed)" }
+            );
+            let _ = writeln!(
+                out,
+                "| stage | calls | mean | worst |\n|---|---:|---:|---:|"
+            );
+            for f in &s.stages {
+                let _ = writeln!(
+                    out,
+                    "| {} | {} | {:.0} | {} |",
+                    f.stage, f.calls, f.mean_instructions, f.max_instructions
+                );
+            }
+            if let Some(fp) = s.footprint {
+                let _ = writeln!(
+                    out,
+                    "\nStack high-water mark after the run: {} of {} bytes.",
+                    fp.stack_peak_bytes, fp.stack_size_bytes
+                );
+            }
+            let _ = writeln!(out);
+        }
+        let _ = writeln!(
+            out,
+            "**Probes** ({PROBE_CALLS} calls each, fixed varied input)\n"
+        );
+        let _ = writeln!(out, "| stage | mean | worst |\n|---|---:|---:|");
+        for f in &self.probes {
+            let _ = writeln!(
+                out,
+                "| {} | {:.0} | {} |",
+                f.stage, f.mean_instructions, f.max_instructions
+            );
+        }
+        let s = &self.size;
+        let _ = writeln!(
+            out,
+            "\n**Size**: flash {} bytes (vector table {}, text {}, rodata {}, data {}); static RAM {} bytes (data {}, bss {}, uninit {}).\n",
+            s.flash,
+            s.vector_table,
+            s.text,
+            s.rodata,
+            s.data,
+            s.static_ram,
+            s.data,
+            s.bss,
+            s.uninit
+        );
+        let _ = writeln!(
+            out,
+            "**Budgets**\n\n| what | worst | where | budget | holds |\n|---|---:|---|---:|---|"
+        );
+        for b in &self.budgets {
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} |",
+                b.what,
+                b.worst,
+                b.at,
+                b.budget,
+                if b.holds { "yes" } else { "**no**" }
+            );
+        }
+        out
+    }
+
+    /// A short text summary.
+    pub fn summary(&self) -> String {
+        let mut out = self.markdown();
+        out.push_str(&format!(
+            "\nbench: {} of {} budgets hold\n",
+            self.budgets.iter().filter(|b| b.holds).count(),
+            self.budgets.len()
+        ));
+        out
+    }
+}

@@ -1,0 +1,12 @@
+//! Grasp tracking in the simulator (seed 003, section 4): the ground truth
+//! of a prescribed object motion, and the run that feeds its potentiometer
+//! counts to a controller and compares the pose it reports with the truth.
+//! The scenario files are [`crate::files::grasp`]; the plots and the
+//! validation section are in [`crate::report`].
+//!
+//! * [`truth`]: the fingers put on the object, then the Kerr-Roth step
+//!   along the motion.
+//! * [`run`]: the lockstep run and its report.
+
+pub mod run;
+pub mod truth;

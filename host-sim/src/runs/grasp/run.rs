@@ -1,0 +1,687 @@
+//! A grasp scenario run against a controller: the exoskeleton's
+//! potentiometers (their own offsets and gains, 12-bit quantisation,
+//! Gaussian noise) are calibrated by the two-pose procedure, the hand holds
+//! the object while the controller solves the initial grasp, then the
+//! object moves and every pose frame is compared with the truth.
+//!
+//! The run is in lockstep: after each sample the simulator waits for the
+//! controller's answer to it (the joint commands, and the pose frames once
+//! tracking), so a slow emulated target is measured, not raced.
+
+use super::truth::{Truth, TruthError, ground_truth};
+use crate::exoskeleton::Exoskeleton;
+use crate::exoskeleton::operator::SplitMix64;
+use crate::files::candump::FrameLog;
+use crate::files::grasp::GraspScenario;
+use crate::target::Target;
+use crate::transport::TransportError;
+use handctl_core::CanFrame;
+use handctl_core::grasp::pitch_yaw_roll;
+use handctl_core::wire::{
+    CHANNELS, COUNTS_MAX, CalibrationAction, CalibrationCommand, Decoder, Encoder, FaultCode,
+    GraspAction, GraspBox, GraspCommand, GraspHeights, GraspOutcome, GraspShape, Message, Mode,
+    ModeCommand, UnknownSet,
+};
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+use std::time::Duration;
+
+/// Samples averaged for each calibration pose.
+pub const CALIBRATION_SAMPLES: u8 = 50;
+
+/// Why a run could not be carried out (as opposed to a run whose errors
+/// miss the targets, which is a [`GraspReport`] with `passed == false`).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The truth could not be built.
+    #[error(transparent)]
+    Truth(#[from] TruthError),
+    /// The link failed.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The controller did not answer as the protocol says.
+    #[error("{0}")]
+    Protocol(String),
+}
+
+/// The errors of one tracked step.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct StepError {
+    /// Seconds from the start of the grasp.
+    pub t_s: f64,
+    /// |position - truth|, mm.
+    pub position_mm: f64,
+    /// Angle of the rotation from the truth to the estimate, degrees.
+    pub orientation_deg: f64,
+    /// Largest |re-solved joint - truth|, degrees.
+    pub joints_deg: f64,
+    /// The controller held the pose (step not converged).
+    pub held: bool,
+}
+
+/// One sample of the reported and true trajectories, for plots.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct TrajectorySample {
+    /// Seconds.
+    pub t_s: f64,
+    /// Estimated position, mm.
+    pub position: [f64; 3],
+    /// True position, mm.
+    pub true_position: [f64; 3],
+    /// Estimated pitch, yaw, roll, degrees.
+    pub angles_deg: [f64; 3],
+    /// True pitch, yaw, roll, degrees.
+    pub true_angles_deg: [f64; 3],
+    /// Re-solved joints (degrees).
+    pub solved_deg: [f64; 6],
+    /// Their true values.
+    pub true_solved_deg: [f64; 6],
+    /// Measured joints of thumb, index and middle (degrees, truth).
+    pub joints_deg: [[f64; 4]; 3],
+    /// True contact coordinates `(eta, zeta)` on the object.
+    pub true_contacts: [[f64; 2]; 3],
+}
+
+/// The outcome of a run.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct GraspReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// `inproc` or `qemu`.
+    pub target: String,
+    /// `case-1` or `case-2`.
+    pub unknown: String,
+    /// Noise, counts rms.
+    pub noise_counts_rms: f64,
+    /// Samples sent (calibration, hold, motion).
+    pub samples: usize,
+    /// Frames received.
+    pub frames_received: usize,
+    /// The true dimension (R or l), mm.
+    pub true_dimension_mm: f64,
+    /// The initial grasp's estimate, mm.
+    pub dimension_mm: f64,
+    /// |estimate - truth|, mm.
+    pub dimension_error_mm: f64,
+    /// Initial-grasp iterations.
+    pub grasp_iterations: u8,
+    /// Tracked steps compared with the truth.
+    pub steps: usize,
+    /// Steps the controller held.
+    pub held_steps: usize,
+    /// Frame loss applied once tracking ran (`frame_loss`).
+    pub frame_loss: f64,
+    /// Potentiometer frames lost.
+    pub frames_lost: usize,
+    /// Samples without a tracking step (a frame of theirs lost).
+    pub untracked_samples: usize,
+    /// Worst position error, mm.
+    pub worst_position_mm: f64,
+    /// Worst orientation error, degrees.
+    pub worst_orientation_deg: f64,
+    /// Worst re-solved joint error, degrees.
+    pub worst_joints_deg: f64,
+    /// Rms position error, mm.
+    pub rms_position_mm: f64,
+    /// Rms orientation error, degrees.
+    pub rms_orientation_deg: f64,
+    /// How far the object turned, degrees, and moved, mm (truth).
+    pub rotation_deg: f64,
+    /// See `rotation_deg`.
+    pub translation_mm: f64,
+    /// Faults the controller reported, by name.
+    pub faults: Vec<String>,
+    /// How often the controller recognised each grasp class (seed 004)
+    /// from the tracked fingertips, by class code name.
+    pub recognised: std::collections::BTreeMap<String, usize>,
+    /// Every target met.
+    pub passed: bool,
+    /// What missed, in words.
+    pub misses: Vec<String>,
+    /// Per step.
+    pub per_step: Vec<StepError>,
+    /// The trajectories (for plots; not in the JSON summary).
+    #[serde(skip)]
+    pub trajectory: Vec<TrajectorySample>,
+    /// Wall-clock seconds of the run.
+    pub wall_s: f64,
+}
+
+impl GraspReport {
+    /// A few lines for a terminal.
+    pub fn summary(&self) -> String {
+        let mut out = format!(
+            "grasp scenario {} on {} ({}, noise {} counts rms)\n",
+            self.scenario, self.target, self.unknown, self.noise_counts_rms
+        );
+        out += &format!(
+            "samples        {} sent, {} frames received\n",
+            self.samples, self.frames_received
+        );
+        out += &format!(
+            "dimension      {:.2} mm estimated, {:.2} mm true (error {:.3} mm, {} iterations)\n",
+            self.dimension_mm,
+            self.true_dimension_mm,
+            self.dimension_error_mm,
+            self.grasp_iterations
+        );
+        out += &format!(
+            "motion         {:.1} deg, {:.1} mm over {} tracked steps ({} held)\n",
+            self.rotation_deg, self.translation_mm, self.steps, self.held_steps
+        );
+        if self.frame_loss > 0.0 {
+            out += &format!(
+                "frame loss     {:.0} %: {} frames lost, {} samples without a step\n",
+                self.frame_loss * 100.0,
+                self.frames_lost,
+                self.untracked_samples
+            );
+        }
+        out += &format!(
+            "position       worst {:.3} mm, rms {:.3} mm\n",
+            self.worst_position_mm, self.rms_position_mm
+        );
+        out += &format!(
+            "orientation    worst {:.3} deg, rms {:.3} deg\n",
+            self.worst_orientation_deg, self.rms_orientation_deg
+        );
+        out += &format!("re-solved      worst {:.3} deg\n", self.worst_joints_deg);
+        if !self.faults.is_empty() {
+            out += &format!("faults         {}\n", self.faults.join(", "));
+        }
+        if !self.recognised.is_empty() {
+            let classes: Vec<String> = self
+                .recognised
+                .iter()
+                .map(|(k, v)| format!("{k} x{v}"))
+                .collect();
+            out += &format!("recognised     {}\n", classes.join(", "));
+        }
+        out += &format!("wall time      {:.2} s\n", self.wall_s);
+        out += &format!(
+            "result         {}\n",
+            if self.passed { "PASS" } else { "FAIL" }
+        );
+        for miss in &self.misses {
+            out += &format!("  - {miss}\n");
+        }
+        out
+    }
+}
+
+/// The exoskeleton's potentiometers: each channel's own offset (counts),
+/// slope (degrees per count) and sign.
+#[derive(Clone, Copy, Debug)]
+pub struct Sensors {
+    offsets: [f64; CHANNELS],
+    degrees_per_count: [f64; CHANNELS],
+    inverted: [bool; CHANNELS],
+}
+
+impl Sensors {
+    /// Drawn from the scenario's seed within its spread.
+    pub fn of(scenario: &GraspScenario) -> Self {
+        let mut rng = SplitMix64::new(scenario.seed ^ 0x5EED_5E25);
+        let nominal = 300.0 / 4096.0;
+        let mut sensors = Sensors {
+            offsets: [2048.0; CHANNELS],
+            degrees_per_count: [nominal; CHANNELS],
+            inverted: [false; CHANNELS],
+        };
+        for c in 0..CHANNELS {
+            sensors.offsets[c] =
+                2048.0 + scenario.sensor_offset_spread * (2.0 * rng.next_unit() - 1.0);
+            sensors.degrees_per_count[c] =
+                nominal * (1.0 + scenario.sensor_gain_spread * (2.0 * rng.next_unit() - 1.0));
+            sensors.inverted[c] = scenario.inverted_channels.contains(&c);
+        }
+        sensors
+    }
+
+    /// The counts of `angles_deg` with noise, rounded and clamped.
+    pub fn read(
+        &self,
+        angles_deg: &[f64; CHANNELS],
+        noise: f64,
+        rng: &mut SplitMix64,
+    ) -> [u16; CHANNELS] {
+        core::array::from_fn(|c| {
+            let sign = if self.inverted[c] { -1.0 } else { 1.0 };
+            let ideal = self.offsets[c] + sign * angles_deg[c] / self.degrees_per_count[c];
+            (ideal + noise * rng.next_gaussian())
+                .round()
+                .clamp(0.0, f64::from(COUNTS_MAX)) as u16
+        })
+    }
+}
+
+/// Joint angles of all 16 channels (degrees) with thumb, index and middle
+/// from the truth and the ring finger resting.
+fn channel_angles(q: &[[f64; 4]; 3]) -> [f64; CHANNELS] {
+    let ring = [30.0, 0.0, 30.0, 20.0];
+    core::array::from_fn(|c| {
+        let (f, j) = (c / 4, c % 4);
+        if f < 3 { q[f][j].to_degrees() } else { ring[j] }
+    })
+}
+
+/// The rotation angle between two orientations, degrees.
+pub fn rotation_error_deg(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    let r = a.transpose() * b;
+    ((r.trace() - 1.0) / 2.0)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+struct Session<'a> {
+    target: &'a mut dyn Target,
+    log: Option<&'a mut FrameLog>,
+    host: Encoder,
+    exoskeleton: Exoskeleton,
+    decoder: Decoder,
+    at: Duration,
+    period: Duration,
+    frames_received: usize,
+    samples: usize,
+    faults: Vec<String>,
+    /// Frame loss once tracking runs: probability and the draws.
+    loss: Option<(f64, SplitMix64)>,
+    frames_lost: usize,
+}
+
+/// What arrived in answer to one sample.
+#[derive(Default)]
+struct Answer {
+    grasp: Option<handctl_core::wire::GraspResult>,
+    position: Option<handctl_core::wire::ObjectPosition>,
+    orientation: Option<handctl_core::wire::ObjectOrientation>,
+    solved: [Option<handctl_core::wire::SolvedJoints>; 2],
+    class: Option<handctl_core::wire::GraspClassReport>,
+    calibrated: usize,
+    joint_commands: usize,
+}
+
+impl Session<'_> {
+    fn send(&mut self, message: &Message) -> Result<(), RunError> {
+        let frame = self.host.encode(message);
+        self.put(&frame)
+    }
+
+    fn put(&mut self, frame: &CanFrame) -> Result<(), RunError> {
+        if let Some(log) = self.log.as_deref_mut() {
+            log.record_at(self.at, frame);
+        }
+        self.target.send(frame)?;
+        Ok(())
+    }
+
+    /// Sends one sample and collects the answer: every frame up to the
+    /// last one the sample must produce (`want_pose`: the pose frames too).
+    fn sample(&mut self, counts: &[u16; CHANNELS], want_pose: bool) -> Result<Answer, RunError> {
+        for frame in self.exoskeleton.frames(counts) {
+            if let Some((p, draws)) = self.loss.as_mut()
+                && draws.next_unit() < *p
+            {
+                self.frames_lost += 1;
+                continue;
+            }
+            self.put(&frame)?;
+        }
+        self.target.advance(self.at)?;
+        self.samples += 1;
+        let mut answer = Answer::default();
+        let wait = self.target.response_timeout().max(Duration::from_millis(1));
+        let deadline = std::time::Instant::now() + wait * 5;
+        loop {
+            // A fresh pose ends with its GraspClass frame, a held one with
+            // its second SolvedJoints frame.
+            let pose_done = answer.solved[1].is_some_and(|j| j.held || answer.class.is_some());
+            let done =
+                answer.joint_commands >= 4 && (!want_pose || pose_done || answer.grasp.is_some());
+            if done {
+                break;
+            }
+            let remaining = deadline.saturating_duration_since(std::time::Instant::now());
+            let Some(frame) = self.target.receive(remaining)? else {
+                if self.target.response_timeout().is_zero() {
+                    break;
+                }
+                return Err(RunError::Protocol(format!(
+                    "no complete answer to sample {} within {:?}",
+                    self.samples,
+                    wait * 5
+                )));
+            };
+            self.frames_received += 1;
+            if let Some(log) = self.log.as_deref_mut() {
+                log.record_at(self.at, &frame);
+            }
+            let decoded = self
+                .decoder
+                .decode(&frame)
+                .map_err(|e| RunError::Protocol(format!("controller frame rejected: {e}")))?;
+            match decoded.message {
+                Message::JointCommand(_) => answer.joint_commands += 1,
+                Message::GraspResult(r) => answer.grasp = Some(r),
+                Message::ObjectPosition(p) => answer.position = Some(p),
+                Message::ObjectOrientation(o) => answer.orientation = Some(o),
+                Message::SolvedJoints(j) => {
+                    if let Some(slot) = answer.solved.get_mut(usize::from(j.half)) {
+                        *slot = Some(j);
+                    }
+                }
+                Message::CalibrationResult(_) => answer.calibrated += 1,
+                Message::GraspClass(c) => answer.class = Some(c),
+                Message::Fault(f) => {
+                    let name = f.code.name().to_string();
+                    if !self.faults.contains(&name) {
+                        self.faults.push(name);
+                    }
+                }
+                _ => {}
+            }
+        }
+        self.at += self.period;
+        Ok(answer)
+    }
+}
+
+/// Runs `scenario` on `target` (its noise and unknown set overridden when
+/// given) and compares what the controller reports with the truth.
+pub fn run(
+    scenario: &GraspScenario,
+    truth: &Truth,
+    target: &mut dyn Target,
+    log: Option<&mut FrameLog>,
+) -> Result<GraspReport, RunError> {
+    let wall = std::time::Instant::now();
+    let sensors = Sensors::of(scenario);
+    let mut rng = SplitMix64::new(scenario.seed);
+    let noise = scenario.noise_counts_rms;
+    let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
+    let mut s = Session {
+        target,
+        log,
+        host: Encoder::new(),
+        exoskeleton: Exoskeleton::new(),
+        decoder: Decoder::new(3),
+        at: Duration::ZERO,
+        period,
+        frames_received: 0,
+        samples: 0,
+        faults: Vec::new(),
+        loss: None,
+        frames_lost: 0,
+    };
+    s.send(
+        &ModeCommand {
+            mode: Mode::Exoskeleton,
+        }
+        .into(),
+    )?;
+    // Two-pose calibration: all joints at zero, then the jig's 30 degrees.
+    for (action, angle) in [
+        (CalibrationAction::CaptureZero, 0.0),
+        (CalibrationAction::CaptureJig, 30.0),
+    ] {
+        s.send(
+            &CalibrationCommand {
+                action,
+                samples: CALIBRATION_SAMPLES,
+            }
+            .into(),
+        )?;
+        let mut reported = 0;
+        for _ in 0..CALIBRATION_SAMPLES {
+            let counts = sensors.read(&[angle; CHANNELS], noise, &mut rng);
+            reported += s.sample(&counts, false)?.calibrated;
+        }
+        if action == CalibrationAction::CaptureJig && reported != CHANNELS {
+            return Err(RunError::Protocol(format!(
+                "{reported} calibration results, {CHANNELS} expected"
+            )));
+        }
+    }
+    // The grasp: partial knowledge, then the command, while the hand holds.
+    let centimm = |v: f64| (v * 100.0).round() as i16;
+    let (shape, heights) = match truth.shape {
+        handctl_core::grasp::ObjectShape::Cylinder { a, b, c } => (GraspShape::Cylinder, [a, b, c]),
+        handctl_core::grasp::ObjectShape::Sphere { a, b, c } => (GraspShape::Sphere, [a, b, c]),
+        handctl_core::grasp::ObjectShape::Parallelepiped {
+            length,
+            height,
+            e,
+            a,
+            b,
+            c,
+        } => {
+            s.send(
+                &GraspBox {
+                    length_centimm: centimm(length),
+                    height_centimm: centimm(height),
+                    thumb_offset_centimm: centimm(e),
+                }
+                .into(),
+            )?;
+            (GraspShape::Parallelepiped, [a, b, c])
+        }
+    };
+    s.send(
+        &GraspHeights {
+            heights_centimm: heights.map(centimm),
+        }
+        .into(),
+    )?;
+    let unknown = if scenario.unknown_name == "case-2" {
+        UnknownSet::Case2
+    } else {
+        UnknownSet::Case1
+    };
+    s.send(
+        &GraspCommand {
+            action: GraspAction::Grasp,
+            shape,
+            unknown,
+            nominal_centimm: (scenario.nominal_dimension * 100.0).round() as u16,
+            samples: scenario.grasp_samples,
+        }
+        .into(),
+    )?;
+    let mut report = GraspReport {
+        scenario: scenario.name.clone(),
+        target: s.target.name().to_string(),
+        unknown: scenario.unknown_name.clone(),
+        noise_counts_rms: noise,
+        true_dimension_mm: scenario.object.dimension(),
+        ..GraspReport::default()
+    };
+    let start = truth.steps.first().map(|t| t.state);
+    let mut grasped = false;
+    let mut waiting = true;
+    let (mut sum_p, mut sum_o) = (0.0, 0.0);
+    for (k, step) in truth.steps.iter().enumerate() {
+        let counts = sensors.read(&channel_angles(&step.state.q), noise, &mut rng);
+        // The answer to the grasp comes with the last averaged sample.
+        let result_due = waiting && k + 1 >= usize::from(scenario.grasp_samples);
+        let answer = s.sample(&counts, grasped || result_due)?;
+        if let Some(result) = answer.grasp {
+            if result.outcome == GraspOutcome::Solving {
+                // One iteration per sample: the outcome comes later.
+                continue;
+            }
+            waiting = false;
+            match result.outcome {
+                GraspOutcome::Grasped => {
+                    grasped = true;
+                    if scenario.frame_loss > 0.0 {
+                        s.loss =
+                            Some((scenario.frame_loss, SplitMix64::new(scenario.seed ^ 0x1055)));
+                    }
+                    report.dimension_mm = f64::from(result.dimension_centimm) / 100.0;
+                    report.grasp_iterations = result.iterations;
+                    report.dimension_error_mm =
+                        (report.dimension_mm - report.true_dimension_mm).abs();
+                }
+                other => {
+                    return Err(RunError::Protocol(format!(
+                        "the initial grasp failed: {other:?} after {} iterations, residual {} um",
+                        result.iterations, result.residual_um
+                    )));
+                }
+            }
+            continue;
+        }
+        if !grasped {
+            continue;
+        }
+        let (Some(p), Some(o), [Some(j0), Some(j1)]) =
+            (answer.position, answer.orientation, answer.solved)
+        else {
+            if s.loss.is_some() {
+                // A frame of this sample was lost: no step, by design.
+                report.untracked_samples += 1;
+                continue;
+            }
+            return Err(RunError::Protocol(format!(
+                "sample {}: pose frames missing",
+                s.samples
+            )));
+        };
+        let position = Vector3::from(p.position_centimm.map(|v| f64::from(v) / 100.0));
+        let angles = o
+            .angles_centideg
+            .map(|v| (f64::from(v) / 100.0).to_radians());
+        let orientation = pitch_yaw_roll(angles);
+        let solved: Vec<f64> = j0
+            .angles_centideg
+            .iter()
+            .chain(&j1.angles_centideg)
+            .map(|v| f64::from(*v) / 100.0)
+            .collect();
+        let truth_solved: Vec<f64> = scenario
+            .unknown
+            .iter()
+            .map(|&(f, j)| step.state.q[f][j].to_degrees())
+            .collect();
+        let error = StepError {
+            t_s: step.t_s,
+            position_mm: (position - step.state.position).norm(),
+            orientation_deg: rotation_error_deg(&orientation, &step.state.orientation),
+            joints_deg: solved
+                .iter()
+                .zip(&truth_solved)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max),
+            held: p.held,
+        };
+        report.held_steps += usize::from(p.held);
+        if let Some(c) = answer.class {
+            *report
+                .recognised
+                .entry(class_name(c.class).to_string())
+                .or_default() += 1;
+        }
+        report.worst_position_mm = report.worst_position_mm.max(error.position_mm);
+        report.worst_orientation_deg = report.worst_orientation_deg.max(error.orientation_deg);
+        report.worst_joints_deg = report.worst_joints_deg.max(error.joints_deg);
+        sum_p += error.position_mm.powi(2);
+        sum_o += error.orientation_deg.powi(2);
+        report.per_step.push(error);
+        let true_angles = handctl_core::grasp::tracking::pitch_yaw_roll_of(&step.state.orientation);
+        report.trajectory.push(TrajectorySample {
+            t_s: step.t_s,
+            position: [position.x, position.y, position.z],
+            true_position: [
+                step.state.position.x,
+                step.state.position.y,
+                step.state.position.z,
+            ],
+            angles_deg: angles.map(f64::to_degrees),
+            true_angles_deg: true_angles.map(f64::to_degrees),
+            solved_deg: core::array::from_fn(|k| solved[k]),
+            true_solved_deg: core::array::from_fn(|k| truth_solved[k]),
+            joints_deg: step.state.q.map(|f| f.map(f64::to_degrees)),
+            true_contacts: step.state.contacts.map(|c| [c.eta, c.zeta]),
+        });
+    }
+    if !grasped {
+        return Err(RunError::Protocol(
+            "no answer to the grasp command".to_string(),
+        ));
+    }
+    report.steps = report.per_step.len();
+    let n = report.steps.max(1) as f64;
+    report.rms_position_mm = (sum_p / n).sqrt();
+    report.rms_orientation_deg = (sum_o / n).sqrt();
+    if let (Some(first), Some(last)) = (start, truth.steps.last()) {
+        report.rotation_deg = rotation_error_deg(&first.orientation, &last.state.orientation);
+        report.translation_mm = (last.state.position - first.position).norm();
+    }
+    report.samples = s.samples;
+    report.frames_received = s.frames_received;
+    report.frame_loss = scenario.frame_loss;
+    report.frames_lost = s.frames_lost;
+    report.faults = s.faults;
+    let t = &scenario.targets;
+    let mut misses = Vec::new();
+    for (name, value, limit, unit) in [
+        ("dimension", report.dimension_error_mm, t.dimension_mm, "mm"),
+        ("position", report.worst_position_mm, t.position_mm, "mm"),
+        (
+            "orientation",
+            report.worst_orientation_deg,
+            t.orientation_deg,
+            "deg",
+        ),
+        (
+            "re-solved joints",
+            report.worst_joints_deg,
+            t.joints_deg,
+            "deg",
+        ),
+    ] {
+        if value.is_nan() || value > limit {
+            misses.push(format!("{name} {value:.3} {unit} > {limit} {unit}"));
+        }
+    }
+    if report.held_steps > 0 {
+        misses.push(format!("{} steps held", report.held_steps));
+    }
+    if report
+        .faults
+        .iter()
+        .any(|f| f != FaultCode::ErrorReset.name())
+    {
+        misses.push(format!("faults: {}", report.faults.join(", ")));
+    }
+    report.passed = misses.is_empty();
+    report.misses = misses;
+    report.wall_s = wall.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// The name of a `GraspClass` frame's class code.
+pub fn class_name(code: u8) -> &'static str {
+    match code {
+        1 => "cylindrical-power",
+        2 => "coal-hammer-type-1",
+        3 => "coal-hammer-type-2",
+        4 => "spherical-power",
+        5 => "fingertip-circular",
+        6 => "fingertip-prismatic",
+        7 => "lateral-pinch",
+        8 => "pinch",
+        _ => "none",
+    }
+}
+
+/// Builds the truth and runs.
+pub fn run_scenario(
+    scenario: &GraspScenario,
+    target: &mut dyn Target,
+    log: Option<&mut FrameLog>,
+) -> Result<GraspReport, RunError> {
+    let truth = ground_truth(scenario)?;
+    run(scenario, &truth, target, log)
+}

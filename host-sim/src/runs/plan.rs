@@ -1,0 +1,224 @@
+//! `handctl plan PLAN.toml --target inproc|qemu`: the plan file as a
+//! `PlanRequest` to a controller in profile mode; its `PlanResult` and the
+//! joint commands it streams, checked against the host's own plan.
+
+use crate::files::plan::PlanFile;
+use crate::target::Target;
+use crate::transport::TransportError;
+use handctl_core::wire::{Decoder, Encoder, Message, Mode, ModeCommand, PlanOutcome, PlanRequest};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// What the controller answered.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct PlanRunReport {
+    /// Plan name.
+    pub name: String,
+    /// `inproc` or `qemu`.
+    pub target: String,
+    /// The outcome's name.
+    pub outcome: String,
+    /// The controller's CMC x, mm.
+    pub x_mm: f64,
+    /// The controller's alpha, degrees.
+    pub alpha_deg: f64,
+    /// Its evaluations.
+    pub evaluations: u16,
+    /// The host's plan (f64): x, alpha, evaluations.
+    pub host_x_mm: f64,
+    /// See `host_x_mm`.
+    pub host_alpha_deg: f64,
+    /// Wall-clock seconds from the request to the result.
+    pub planning_s: f64,
+    /// Joint commands received while streaming.
+    pub joint_frames: usize,
+    /// The posture after the closing motion (fingers 1-3, 0.1 degree).
+    pub final_posture_decidegrees: Vec<[i16; 4]>,
+    /// Largest difference of the final posture from the host's plan, degrees.
+    pub final_error_deg: f64,
+    /// All checks passed.
+    pub passed: bool,
+    /// What failed.
+    pub failures: Vec<String>,
+}
+
+impl PlanRunReport {
+    /// A few lines for a terminal.
+    pub fn summary(&self) -> String {
+        let mut out = format!(
+            "plan {} on {}: {} in {:.2} s\nposture        x = {:.2} mm, alpha = {:.2} deg, {} evaluations (host: {:.2} mm, {:.2} deg)\n\
+             streamed       {} joint frames; final posture within {:.3} deg of the host's plan\nresult         {}\n",
+            self.name,
+            self.target,
+            self.outcome,
+            self.planning_s,
+            self.x_mm,
+            self.alpha_deg,
+            self.evaluations,
+            self.host_x_mm,
+            self.host_alpha_deg,
+            self.joint_frames,
+            self.final_error_deg,
+            if self.passed { "PASS" } else { "FAIL" }
+        );
+        for f in &self.failures {
+            out += &format!("  - {f}\n");
+        }
+        out
+    }
+}
+
+/// The request for `file` (its object and duration).
+pub fn request_of(file: &PlanFile) -> Option<PlanRequest> {
+    let o = &file.object;
+    let quarter = (file.duration_s * 4.0).round();
+    let deci = |v: f64| (v * 10.0).round();
+    let fits = |v: f64| (-2048.0..=2047.0).contains(&v);
+    let (x, z) = (deci(o.x), deci(o.z));
+    let inclination = (o.inclination.to_degrees() * 20.0).round();
+    let ok = (1.0..=15.0).contains(&quarter)
+        && (1.0..=4095.0).contains(&deci(o.radius))
+        && fits(x)
+        && fits(z)
+        && inclination.abs() <= 1600.0;
+    ok.then(|| PlanRequest {
+        duration_quarter_s: quarter as u8,
+        radius_decimm: deci(o.radius) as u16,
+        x_decimm: x as i16,
+        z_decimm: z as i16,
+        inclination_twentieth_deg: inclination as i16,
+    })
+}
+
+/// Sends the plan request and follows the stream until the motion is over.
+pub fn run(
+    file: &PlanFile,
+    target: &mut dyn Target,
+    mut log: Option<&mut crate::files::candump::FrameLog>,
+) -> Result<PlanRunReport, TransportError> {
+    let mut report = PlanRunReport {
+        name: file.name.clone(),
+        target: target.name().to_string(),
+        ..PlanRunReport::default()
+    };
+    let Some(request) = request_of(file) else {
+        report
+            .failures
+            .push("the plan file does not fit a PlanRequest".into());
+        return Ok(report);
+    };
+    let host = file.plan().ok();
+    if let Some(plan) = &host {
+        report.host_x_mm = plan.posture.x;
+        report.host_alpha_deg = plan.posture.alpha.to_degrees();
+    }
+    let mut encoder = Encoder::new();
+    let mut decoder = Decoder::new(3);
+    let mut at = Duration::ZERO;
+    let period = Duration::from_millis(20);
+    let mode = encoder.encode(
+        &ModeCommand {
+            mode: Mode::Profile,
+        }
+        .into(),
+    );
+    if let Some(log) = log.as_deref_mut() {
+        log.record_at(at, &mode);
+    }
+    target.send(&mode)?;
+    target.advance(at)?;
+    let request_frame = encoder.encode(&request.into());
+    if let Some(log) = log.as_deref_mut() {
+        log.record_at(at, &request_frame);
+    }
+    target.send(&request_frame)?;
+    let asked = Instant::now();
+    let duration = f64::from(request.duration_quarter_s) * 0.25;
+    let mut result = None;
+    let mut streamed_from: Option<Duration> = None;
+    let mut last = [[0i16; 4]; 3];
+    // Until the result, then the motion and a second of holding.
+    let overall = Instant::now();
+    let wait = if target.response_timeout().is_zero() {
+        Duration::ZERO
+    } else {
+        Duration::from_millis(5)
+    };
+    loop {
+        at += period;
+        target.advance(at)?;
+        while let Some(frame) = target.receive(wait)? {
+            if let Some(log) = log.as_deref_mut() {
+                log.record_at(at, &frame);
+            }
+            let Ok(decoded) = decoder.decode(&frame) else {
+                report
+                    .failures
+                    .push("a frame the controller sent does not decode".into());
+                continue;
+            };
+            match decoded.message {
+                Message::PlanResult(r) => {
+                    report.planning_s = asked.elapsed().as_secs_f64();
+                    report.outcome = format!("{:?}", r.outcome).to_lowercase();
+                    report.x_mm = f64::from(r.x_centimm) / 100.0;
+                    report.alpha_deg = f64::from(r.alpha_centideg) / 100.0;
+                    report.evaluations = r.evaluations;
+                    result = Some(r);
+                    streamed_from = Some(at);
+                }
+                Message::JointCommand(j) if result.is_some() => {
+                    report.joint_frames += 1;
+                    if let Some(slot) = last.get_mut(usize::from(j.finger()).wrapping_sub(1)) {
+                        *slot = j.decidegrees();
+                    }
+                }
+                _ => {}
+            }
+        }
+        if let Some(from) = streamed_from
+            && (at - from).as_secs_f64() > duration + 1.0
+        {
+            break;
+        }
+        if result.is_none() && overall.elapsed() > Duration::from_secs(600) {
+            report.failures.push("no PlanResult within 600 s".into());
+            break;
+        }
+    }
+    report.final_posture_decidegrees = last.to_vec();
+    match (&result, &host) {
+        (Some(r), Some(plan)) if r.outcome == PlanOutcome::Planned => {
+            let worst = plan
+                .posture
+                .fingers
+                .iter()
+                .take(3)
+                .zip(&last)
+                .flat_map(|(f, wire)| {
+                    let want = [f.angles[0], 0.0, f.angles[1], f.angles[2]];
+                    want.into_iter()
+                        .zip(wire)
+                        .map(|(a, w)| (a.to_degrees() - f64::from(*w) / 10.0).abs())
+                })
+                .fold(0.0, f64::max);
+            report.final_error_deg = worst;
+            // The wire's 0.1 degree plus what f32 against f64 moves the optimum.
+            if worst > 0.3 {
+                report
+                    .failures
+                    .push(format!("final posture {worst:.3} deg from the host's plan"));
+            }
+            if report.joint_frames < 3 * (duration / 0.02) as usize {
+                report.failures.push(format!(
+                    "only {} joint frames streamed",
+                    report.joint_frames
+                ));
+            }
+        }
+        (Some(r), _) => report.failures.push(format!("outcome {:?}", r.outcome)),
+        (None, _) => {}
+    }
+    report.passed = report.failures.is_empty();
+    Ok(report)
+}

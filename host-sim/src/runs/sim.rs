@@ -1,0 +1,572 @@
+//! The simulation: the virtual exoskeleton streams potentiometer frames to a
+//! [`Target`], and every frame the controller answers is checked.
+//!
+//! Checks, per sample the exoskeleton sent:
+//! * exactly four joint commands arrive, one per finger, not `held`;
+//! * each angle is within the scenario's tolerance of the true angle.
+//!
+//! While the input is silent, `held` commands must repeat the last commanded
+//! posture bit for bit (the controller never extrapolates); after it, the
+//! `limited` commands of the way back must close on the true angle, by at
+//! most the return's velocity a sample. Every fault frame
+//! must be one the scenario expects.
+
+use crate::check::CommandJudge;
+use crate::exoskeleton::Exoskeleton;
+use crate::exoskeleton::operator::{SplitMix64, read_counts, true_angles};
+use crate::files::candump::FrameLog;
+use crate::files::scenario::Scenario;
+use crate::target::Target;
+use crate::transport::TransportError;
+use handctl_core::CanFrame;
+use handctl_core::wire::{Encoder, FINGERS, FaultCode, JointCommand, Message, Mode, ModeCommand};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+/// The outcome of a run, printed as a summary or as JSON.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Report {
+    /// The scenario's name.
+    pub scenario: String,
+    /// `inproc` or `qemu`.
+    pub target: String,
+    /// The noise seed.
+    pub seed: u64,
+    /// Sample instants in the scenario.
+    pub samples: usize,
+    /// Samples the exoskeleton sent (not paused).
+    pub samples_sent: usize,
+    /// Frames sent to the controller.
+    pub frames_sent: usize,
+    /// Frames received from the controller.
+    pub frames_received: usize,
+    /// Joint command frames received.
+    pub joint_frames: usize,
+    /// Joint command frames that passed their check.
+    pub joint_frames_checked: usize,
+    /// Joint command frames that failed.
+    pub joint_frames_failed: usize,
+    /// Of the joint frames, those flagged `held`.
+    pub held_frames: usize,
+    /// Samples whose four joint commands did not all arrive.
+    pub missing_responses: usize,
+    /// Largest |commanded - true| over all checked joint angles, degrees.
+    pub max_error_deg: f64,
+    /// Root mean square of the same, degrees.
+    pub rms_error_deg: f64,
+    /// Status (heartbeat) frames received.
+    pub heartbeats: usize,
+    /// Fault frames by code name.
+    pub faults: BTreeMap<String, usize>,
+    /// Fault codes that the scenario did not expect.
+    pub unexpected_faults: Vec<String>,
+    /// Frames from the controller that did not decode.
+    pub undecodable_frames: usize,
+    /// FNV-1a 64 of every fresh (not held) joint command, finger and four
+    /// angles, in order: equal digests mean equal answers to the same
+    /// samples. Held frames depend on timing (and advance the alive counter,
+    /// so the bytes of later frames too); they are checked against the last
+    /// command instead.
+    pub joint_frames_digest: String,
+    /// Input-timeout and error-reset faults that a measured stall of the
+    /// link explains: on a real-time target (QEMU on a shared machine) the
+    /// answers to some sample came later than the input timeout allows, so
+    /// the controller rightly saw its input go stale. Never in process.
+    pub stall_faults: usize,
+    /// Longest wait for a sample's four joint commands, milliseconds (0 in
+    /// process, where answers are synchronous).
+    pub max_response_ms: f64,
+    /// Wall time of the run, seconds.
+    pub wall_time_s: f64,
+    /// Every check passed.
+    pub passed: bool,
+    /// The first few failures, described.
+    pub failures: Vec<String>,
+}
+
+impl Report {
+    /// A human-readable summary.
+    pub fn summary(&self) -> String {
+        let faults = if self.faults.is_empty() {
+            "none".to_string()
+        } else {
+            self.faults
+                .iter()
+                .map(|(k, v)| format!("{k} x{v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut text = format!(
+            "scenario {} on {} (seed {})\n\
+             samples        {} ({} sent)\n\
+             frames         {} sent, {} received ({} heartbeats)\n\
+             joint frames   {} received, {} checked, {} failed, {} held, {} samples unanswered\n\
+             angle error    max {:.3} deg, rms {:.3} deg\n\
+             faults         {}\n\
+             digest         {}\n\
+             response       {:.1} ms at most ({} faults from link stalls)\n\
+             wall time      {:.2} s\n\
+             result         {}\n",
+            self.scenario,
+            self.target,
+            self.seed,
+            self.samples,
+            self.samples_sent,
+            self.frames_sent,
+            self.frames_received,
+            self.heartbeats,
+            self.joint_frames,
+            self.joint_frames_checked,
+            self.joint_frames_failed,
+            self.held_frames,
+            self.missing_responses,
+            self.max_error_deg,
+            self.rms_error_deg,
+            faults,
+            self.joint_frames_digest,
+            self.max_response_ms,
+            self.stall_faults,
+            self.wall_time_s,
+            if self.passed { "PASS" } else { "FAIL" },
+        );
+        for failure in &self.failures {
+            text.push_str(&format!("  - {failure}\n"));
+        }
+        text
+    }
+}
+
+/// FNV-1a, 64 bits.
+#[derive(Clone, Copy, Debug)]
+struct Fnv1a(u64);
+
+impl Fnv1a {
+    fn new() -> Self {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+    fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3);
+        }
+    }
+}
+
+/// Progress hook: called with (samples done, samples total) after every
+/// sample; returning `false` interrupts the run.
+pub type Progress<'a> = &'a mut dyn FnMut(usize, usize) -> bool;
+
+const MAX_LISTED_FAILURES: usize = 10;
+
+/// A sample the controller must answer, waiting for its joint commands.
+struct Outstanding {
+    sample: usize,
+    truth: [f64; 16],
+    answered: [bool; FINGERS],
+}
+
+struct Checker<'s> {
+    scenario: &'s Scenario,
+    report: Report,
+    squared_error_sum: f64,
+    errors_counted: usize,
+    judge: CommandJudge,
+    digest: Fnv1a,
+    /// Unexpected input-timeout and error-reset faults, when they arrived.
+    timing_faults: Vec<(Instant, FaultCode)>,
+    /// When answers arrived later than a stall threshold.
+    stalls: Vec<Instant>,
+    /// Samples sent and not yet fully answered, oldest first. Answers come
+    /// in order, so the oldest is the one the next fresh commands are for.
+    outstanding: std::collections::VecDeque<Outstanding>,
+}
+
+impl Checker<'_> {
+    fn fail(&mut self, what: String) {
+        if self.report.failures.len() < MAX_LISTED_FAILURES {
+            self.report.failures.push(what);
+        }
+    }
+
+    /// A sample that went out and must be answered.
+    fn expect(&mut self, sample: usize, truth: [f64; 16]) {
+        self.outstanding.push_back(Outstanding {
+            sample,
+            truth,
+            answered: [false; FINGERS],
+        });
+    }
+
+    /// Checks one frame from the controller, whenever it arrives.
+    fn check_frame(&mut self, frame: &CanFrame) {
+        let message = match Message::parse(frame) {
+            Ok((message, _)) => message,
+            Err(error) => {
+                self.report.undecodable_frames += 1;
+                self.fail(format!("undecodable frame: {error}"));
+                return;
+            }
+        };
+        match message {
+            Message::JointCommand(command) => {
+                if !command.held() && !command.limited() {
+                    // The content, not the bytes: held and limited frames,
+                    // which depend on timing, also advance the alive
+                    // counter.
+                    self.digest.update(&[command.finger()]);
+                    for angle in command.decidegrees() {
+                        self.digest.update(&angle.to_le_bytes());
+                    }
+                }
+                self.check_joint(&command);
+            }
+            Message::Status(_) => self.report.heartbeats += 1,
+            Message::Fault(fault) => {
+                *self
+                    .report
+                    .faults
+                    .entry(fault.code.name().to_string())
+                    .or_default() += 1;
+                let timing = matches!(fault.code, FaultCode::InputTimeout | FaultCode::ErrorReset);
+                if timing && !self.scenario.expect_faults.contains(&fault.code) {
+                    // Judged at the end, against the measured stalls.
+                    self.timing_faults.push((Instant::now(), fault.code));
+                } else if !self.scenario.expect_faults.contains(&fault.code) {
+                    let name = fault.code.name().to_string();
+                    if !self.report.unexpected_faults.contains(&name) {
+                        self.report.unexpected_faults.push(name);
+                    }
+                    let at = self.outstanding.front().map_or(usize::MAX, |o| o.sample);
+                    self.fail(format!(
+                        "near sample {at}: unexpected fault {} (source {:#05x}, detail {})",
+                        fault.code.name(),
+                        fault.source_id,
+                        fault.detail
+                    ));
+                }
+            }
+            // Answers to calibration and grasp steps, which this simulation
+            // does not send.
+            Message::CalibrationResult(_)
+            | Message::GraspResult(_)
+            | Message::ObjectPosition(_)
+            | Message::ObjectOrientation(_)
+            | Message::SolvedJoints(_)
+            | Message::PlanResult(_)
+            | Message::GraspClass(_)
+            | Message::StageCostReport(_)
+            | Message::StageTotalReport(_)
+            | Message::Footprint(_) => {}
+            Message::PotSamples(_)
+            | Message::ModeCommand(_)
+            | Message::ProfileCommand(_)
+            | Message::CalibrationCommand(_)
+            | Message::GraspHeights(_)
+            | Message::GraspBox(_)
+            | Message::CostRequest(_)
+            | Message::GraspCommand(_)
+            | Message::PlanRequest(_) => self.fail("the controller sent an input message".into()),
+        }
+    }
+
+    fn check_joint(&mut self, command: &JointCommand) {
+        self.report.joint_frames += 1;
+        let finger = usize::from(command.finger());
+        let mut ok = true;
+        if command.held() && !command.limited() {
+            self.report.held_frames += 1;
+            if !self
+                .judge
+                .held(finger, command.decidegrees(), None)
+                .is_empty()
+            {
+                ok = false;
+                self.fail(format!(
+                    "finger {finger} held {:?}, last commanded {:?}",
+                    command.decidegrees(),
+                    self.judge.last_commanded(finger)
+                ));
+            }
+        } else {
+            // A finger answered twice: the oldest sample lost the rest of its
+            // answer.
+            if self
+                .outstanding
+                .front()
+                .is_some_and(|o| o.answered.get(finger).copied().unwrap_or(false))
+            {
+                self.close_oldest();
+            }
+            match self.outstanding.front_mut() {
+                None => {
+                    ok = false;
+                    self.fail(format!(
+                        "finger {finger} commanded without an input sample and not held"
+                    ));
+                }
+                Some(head) => {
+                    if let Some(slot) = head.answered.get_mut(finger) {
+                        *slot = true;
+                    }
+                    let (sample, truth) = (head.sample, head.truth);
+                    for (joint, &decidegrees) in command.decidegrees().iter().enumerate() {
+                        let expected = truth.get(finger * 4 + joint).copied().unwrap_or(f64::NAN);
+                        let commanded = f64::from(decidegrees) / 10.0;
+                        if command.limited() {
+                            if let Err(miss) =
+                                self.judge.limited(finger, joint, commanded, expected)
+                            {
+                                ok = false;
+                                self.fail(format!(
+                                    "sample {sample}: finger {finger} joint {joint}: limited {commanded:.1} deg, {:.2} from the truth after {:.2}",
+                                    miss.offset_deg, miss.before_deg
+                                ));
+                            }
+                            continue;
+                        }
+                        let error = self.judge.fresh(finger, joint, commanded, expected);
+                        self.squared_error_sum += error * error;
+                        self.errors_counted += 1;
+                        self.report.max_error_deg = self.report.max_error_deg.max(error);
+                        if !self.judge.within_tolerance(error) {
+                            ok = false;
+                            self.fail(format!(
+                                "sample {sample}: finger {finger} joint {joint}: {commanded:.1} deg commanded, {expected:.3} true"
+                            ));
+                        }
+                    }
+                    self.judge.commanded(finger, command.decidegrees());
+                    if self
+                        .outstanding
+                        .front()
+                        .is_some_and(|o| o.answered.iter().all(|&a| a))
+                    {
+                        self.outstanding.pop_front();
+                    }
+                }
+            }
+        }
+        if ok {
+            self.report.joint_frames_checked += 1;
+        } else {
+            self.report.joint_frames_failed += 1;
+        }
+    }
+
+    /// Gives up on the oldest outstanding sample.
+    fn close_oldest(&mut self) {
+        if let Some(head) = self.outstanding.pop_front() {
+            self.report.missing_responses += 1;
+            self.fail(format!(
+                "sample {}: joint commands missing for fingers {:?}",
+                head.sample, head.answered
+            ));
+        }
+    }
+}
+
+/// Runs `scenario` against `target`. Frames in both directions go to `log`
+/// (timestamped with simulated time) when given.
+///
+/// The exoskeleton sends on its own schedule, as a real one does: a sample
+/// every period whatever the controller answers, and every frame the
+/// controller sends is checked as it arrives. Answers are matched to samples
+/// in order; a sample the controller must refuse (its alive counters jumped
+/// past the tolerated loss after a pause) expects no answer.
+pub fn run(
+    scenario: &Scenario,
+    target: &mut dyn Target,
+    mut log: Option<&mut FrameLog>,
+    progress: Progress<'_>,
+) -> Result<Report, TransportError> {
+    let wall = Instant::now();
+    let mut checker = Checker {
+        scenario,
+        report: Report {
+            scenario: scenario.name.clone(),
+            target: target.name().to_string(),
+            seed: scenario.seed,
+            samples: scenario.samples(),
+            ..Report::default()
+        },
+        squared_error_sum: 0.0,
+        errors_counted: 0,
+        judge: CommandJudge::new(scenario.tolerance_deg),
+        digest: Fnv1a::new(),
+        timing_faults: Vec::new(),
+        stalls: Vec::new(),
+        outstanding: std::collections::VecDeque::new(),
+    };
+    let mut rng = SplitMix64::new(scenario.seed);
+    let mut exoskeleton = Exoskeleton::new();
+    let mut host = Encoder::new();
+    let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
+    let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
+    let mut lost = 0usize;
+    // Answers later than this leave the controller without input for longer
+    // than its timeout (the next sample is due a period after this one).
+    let input_timeout = std::time::Duration::from_micros(
+        handctl_core::controller::ControllerConfig::default()
+            .input_timeout
+            .total_micros(),
+    );
+    let stall_threshold = input_timeout.saturating_sub(period);
+    let mut sent_at: std::collections::VecDeque<Instant> = std::collections::VecDeque::new();
+    let drain = |target: &mut dyn Target,
+                 checker: &mut Checker<'_>,
+                 log: &mut Option<&mut FrameLog>,
+                 sent_at: &mut std::collections::VecDeque<Instant>,
+                 at: Duration,
+                 wait: Duration|
+     -> Result<(), TransportError> {
+        let deadline = Instant::now() + wait;
+        loop {
+            let remaining = deadline.saturating_duration_since(Instant::now());
+            let Some(frame) = target.receive(remaining)? else {
+                return Ok(());
+            };
+            if let Some(log) = log.as_deref_mut() {
+                log.record_at(at, &frame);
+            }
+            checker.report.frames_received += 1;
+            let before = checker.outstanding.len();
+            checker.check_frame(&frame);
+            // A sample fully answered: how long it took.
+            for _ in checker.outstanding.len()..before {
+                if let Some(sent) = sent_at.pop_front() {
+                    let latency = sent.elapsed();
+                    let ms = latency.as_secs_f64() * 1e3;
+                    checker.report.max_response_ms = checker.report.max_response_ms.max(ms);
+                    if latency >= stall_threshold {
+                        checker.stalls.push(Instant::now());
+                    }
+                }
+            }
+        }
+    };
+    let select = host.encode(
+        &ModeCommand {
+            mode: Mode::Exoskeleton,
+        }
+        .into(),
+    );
+    if let Some(log) = log.as_deref_mut() {
+        log.record_at(Duration::ZERO, &select);
+    }
+    target.send(&select)?;
+    checker.report.frames_sent += 1;
+
+    let samples = scenario.samples();
+    for sample in 0..samples {
+        let at = period * sample as u32;
+        let t_s = at.as_secs_f64();
+        let truth = true_angles(scenario, t_s);
+        let counts = read_counts(&scenario.hand, &truth, scenario.noise_counts_rms, &mut rng);
+        // The exoskeleton always encodes (its alive counters advance); in a
+        // pause the frames are lost on the way.
+        let frames = exoskeleton.frames(&counts);
+        let paused = scenario.paused(t_s);
+        // The first sample after `lost` lost ones arrives with its counters
+        // `lost + 1` ahead: beyond the tolerated delta the controller drops it.
+        let refused = !paused && lost > 0 && lost + 1 > usize::from(max_counter_delta);
+        lost = if paused { lost + 1 } else { 0 };
+        target.advance(at)?;
+        if !paused {
+            for frame in &frames {
+                if let Some(log) = log.as_deref_mut() {
+                    log.record_at(at, frame);
+                }
+                target.send(frame)?;
+                checker.report.frames_sent += 1;
+            }
+            checker.report.samples_sent += 1;
+            if !refused {
+                checker.expect(sample, truth);
+                sent_at.push_back(Instant::now());
+            }
+        }
+        target.advance(at)?;
+        drain(
+            target,
+            &mut checker,
+            &mut log,
+            &mut sent_at,
+            at,
+            Duration::ZERO,
+        )?;
+        if !progress(sample + 1, samples) {
+            return Err(TransportError::Interrupted);
+        }
+    }
+    // The last answers, then the last heartbeat. Not longer than the input
+    // timeout after the last sample: the controller would rightly report
+    // the end of the stream as a fault.
+    let end = period * samples as u32;
+    target.advance(end)?;
+    let timeout = target.response_timeout();
+    let started = Instant::now();
+    while !checker.outstanding.is_empty() && started.elapsed() < timeout {
+        drain(
+            target,
+            &mut checker,
+            &mut log,
+            &mut sent_at,
+            end,
+            Duration::from_millis(5),
+        )?;
+    }
+    drain(
+        target,
+        &mut checker,
+        &mut log,
+        &mut sent_at,
+        end,
+        timeout.min(Duration::from_millis(30)),
+    )?;
+    while !checker.outstanding.is_empty() {
+        checker.close_oldest();
+    }
+
+    // An unexpected input timeout (and the error reset that ends it) is the
+    // controller's correct reaction to a stall of the link, if one was
+    // measured near it; otherwise it is a failure.
+    let window = Duration::from_millis(300);
+    for (at, code) in std::mem::take(&mut checker.timing_faults) {
+        let explained = checker.stalls.iter().any(|s| {
+            let gap = if *s > at { *s - at } else { at - *s };
+            gap <= window
+        });
+        if explained {
+            checker.report.stall_faults += 1;
+        } else {
+            let name = code.name().to_string();
+            if !checker.report.unexpected_faults.contains(&name) {
+                checker.report.unexpected_faults.push(name);
+            }
+            checker.fail(format!(
+                "unexpected fault {} with no stall of the link near it",
+                code.name()
+            ));
+        }
+    }
+    let mut report = checker.report;
+    if checker.errors_counted > 0 {
+        report.rms_error_deg = (checker.squared_error_sum / checker.errors_counted as f64).sqrt();
+    }
+    for expected in &scenario.expect_faults {
+        if !report.faults.contains_key(expected.name()) {
+            report
+                .failures
+                .push(format!("expected fault {} did not occur", expected.name()));
+        }
+    }
+    report.joint_frames_digest = format!("{:016x}", checker.digest.0);
+    report.wall_time_s = wall.elapsed().as_secs_f64();
+    report.passed = report.failures.is_empty()
+        && report.joint_frames_failed == 0
+        && report.missing_responses == 0
+        && report.unexpected_faults.is_empty()
+        && report.undecodable_frames == 0
+        && report.joint_frames_checked > 0;
+    Ok(report)
+}

@@ -1,0 +1,110 @@
+//! The numbers the documents quote from the code: the acceptance filters a
+//! board must set, the board trait, the outbox, the budgets. Each is read
+//! from the document and compared with the code, so a change to one that
+//! forgets the other fails here.
+
+use handctl_core::controller::RECOMMENDED_OUTBOX;
+use handctl_core::wire::{Direction, MessageKind};
+use handctl_host_sim::runs::bench::budget;
+use std::collections::BTreeSet;
+use std::path::Path;
+
+fn read(path: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    std::fs::read_to_string(root.join(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+fn received_ids() -> BTreeSet<u16> {
+    MessageKind::TO_CONTROLLER
+        .iter()
+        .map(|kind| kind.can_id())
+        .collect()
+}
+
+/// The identifiers of the filter table in docs/architecture.md: its rows
+/// are `` | `0x0A0` | `` or `` | `0x110`-`0x113` | ``.
+fn documented_filter_ids(doc: &str) -> BTreeSet<u16> {
+    let table = doc
+        .split("| identifiers | messages |")
+        .nth(1)
+        .expect("the filter table");
+    let mut ids = BTreeSet::new();
+    for row in table.lines().skip(2).take_while(|l| l.starts_with('|')) {
+        let cell = row.split('|').nth(1).unwrap().trim();
+        let bounds: Vec<u16> = cell
+            .split('-')
+            .map(|part| {
+                u16::from_str_radix(part.trim_matches('`').trim_start_matches("0x"), 16).unwrap()
+            })
+            .collect();
+        let (first, last) = (bounds[0], *bounds.last().unwrap());
+        ids.extend(first..=last);
+    }
+    ids
+}
+
+#[test]
+fn the_documented_acceptance_filters_are_the_catalogues() {
+    let doc = read("docs/architecture.md");
+    assert_eq!(documented_filter_ids(&doc), received_ids());
+    // The two mask filters the document proposes pass exactly these.
+    assert!(doc.contains("`0x0A0` with mask `0x7F8`") && doc.contains("`0x110` with mask `0x7FC`"));
+    let passed: BTreeSet<u16> = (0..0x800u16)
+        .filter(|id| id & 0x7F8 == 0x0A0 || id & 0x7FC == 0x110)
+        .collect();
+    assert_eq!(passed, received_ids());
+    // And the list is every message the controller receives.
+    let to_controller = MessageKind::ALL
+        .iter()
+        .filter(|k| k.direction() == Direction::ToController)
+        .count();
+    assert_eq!(MessageKind::TO_CONTROLLER.len(), to_controller);
+}
+
+/// `fn name(` of every trait item between `pub trait Board {` and the
+/// closing brace at the start of a line.
+fn board_items(text: &str) -> BTreeSet<String> {
+    let body = text
+        .split("pub trait Board {")
+        .nth(1)
+        .expect("the Board trait");
+    let body = body.split("\n}").next().unwrap();
+    body.lines()
+        .filter_map(|line| {
+            let line = line.trim();
+            let rest = line
+                .strip_prefix("fn ")
+                .or_else(|| line.strip_prefix("type "))?;
+            Some(rest.split(['(', ':', ' ', ';']).next()?.to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn the_documented_board_trait_is_the_firmwares() {
+    let doc = board_items(&read("docs/architecture.md"));
+    let code = board_items(&read("firmware/src/board/mod.rs"));
+    assert_eq!(doc, code);
+    assert!(code.len() >= 7, "{code:?}");
+}
+
+#[test]
+fn the_documented_outbox_and_budgets_are_the_codes() {
+    assert!(read("docs/architecture.md").contains(&format!(
+        "`Outbox<RECOMMENDED_OUTBOX>` ({RECOMMENDED_OUTBOX} frames)"
+    )));
+    assert!(read("core/src/controller/outbox.rs").contains(&format!(
+        "[`crate::controller::RECOMMENDED_OUTBOX`] ({RECOMMENDED_OUTBOX}) frames"
+    )));
+    let memory = read("firmware/memory.x");
+    let kib = |bytes: u64| bytes / 1024;
+    assert!(
+        memory.contains(&format!(
+            "flash {} KiB, static RAM {} KiB,\n   stack {} KiB",
+            kib(budget::FLASH),
+            kib(budget::STATIC_RAM),
+            kib(budget::STACK)
+        )),
+        "firmware/memory.x names other budgets than handctl bench target checks"
+    );
+}
