@@ -108,3 +108,83 @@ fn the_documented_outbox_and_budgets_are_the_codes() {
         "firmware/memory.x names other budgets than handctl bench target checks"
     );
 }
+
+/// The figures of a `docs/validation.md` table row: the numbers of its cells
+/// after the first, in order (a cell `1.211 (0.517)` gives both).
+fn row_figures(doc: &str, first_cell: &str) -> Vec<f64> {
+    let row = doc
+        .lines()
+        .find(|line| line.starts_with(&format!("| {first_cell} |")))
+        .unwrap_or_else(|| panic!("docs/validation.md has no row {first_cell:?}"));
+    row.split(['|', '(', ')', ' '])
+        .skip(1)
+        .filter_map(|cell| cell.parse::<f64>().ok())
+        .collect()
+}
+
+/// One line of prose: the document's words with its line breaks folded.
+fn folded(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn the_accuracy_figures_of_the_kinematics_are_the_validations() {
+    let validation = read("docs/validation.md");
+    let kinematics = folded(&read("docs/kinematics.md"));
+    let scenarios = [
+        "cylinder rotating about z",
+        "free cylinder rotating about its axis",
+        "parallelepiped translating and turning",
+    ];
+    // dimension, position, orientation worst, its rms, joints, steps held.
+    let case_1: Vec<Vec<f64>> = scenarios
+        .iter()
+        .map(|s| row_figures(&validation, &format!("{s}, case-1")))
+        .collect();
+    let [w, r] = [2, 3].map(|i| {
+        case_1
+            .iter()
+            .map(|f| format!("{:.2}", f[i]))
+            .collect::<Vec<_>>()
+    });
+    let claim = format!(
+        "worst {} degrees (cylinder about z), {} (free cylinder), {} (box); rms {}, {}, {}",
+        w[0], w[1], w[2], r[0], r[1], r[2]
+    );
+    assert!(
+        kinematics.contains(&claim),
+        "docs/kinematics.md should say: {claim}"
+    );
+    let most = |i: usize| case_1.iter().map(|f| f[i]).fold(0.0, f64::max);
+    assert!(kinematics.contains(&format!("**position** within {:.2} mm", most(1))));
+    assert!(kinematics.contains(&format!(
+        "**re-solved joints** within {:.2} degree",
+        most(4)
+    )));
+    // The error budget: exact readings, quantised, one LSB.
+    let budget: Vec<Vec<f64>> = scenarios
+        .iter()
+        .map(|s| row_figures(&validation, s))
+        .collect();
+    let column = |i: usize| {
+        budget
+            .iter()
+            .map(|f| format!("{:.2}", f[i]))
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    let claim = format!(
+        "the 12-bit quantisation alone (no noise) costs {} degree; one LSB of noise brings it to {}",
+        column(1),
+        column(2)
+    );
+    assert!(
+        kinematics.contains(&claim),
+        "docs/kinematics.md should say: {claim}"
+    );
+    let exact = budget.iter().map(|f| f[0]).fold(0.0, f64::max);
+    assert!(kinematics.contains(&format!(
+        "stays within {:.2} degree",
+        (exact * 100.0).ceil() / 100.0
+    )));
+}

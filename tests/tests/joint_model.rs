@@ -128,22 +128,31 @@ proptest! {
         let (a, b, d) = (r1 + r3, r2 + r3, r1 + r2);
         let x3 = (a * a - b * b + d * d) / (2.0 * d);
         let c3 = Point::new(x3, (a * a - x3 * x3).sqrt());
+        // The inner circle found by geometry alone, not by Descartes'
+        // formula: externally tangent to the first two (the intersection of
+        // their offset circles, on the third's side), its radius bisected
+        // until it touches the third.
+        let centre_for = |r4: f64| {
+            let (ra, rb) = (r1 + r4, r2 + r4);
+            let x = (ra * ra - rb * rb + d * d) / (2.0 * d);
+            Point::new(x, (ra * ra - x * x).max(0.0).sqrt())
+        };
+        let gap = |r4: f64| centre_for(r4).distance(c3) - r3 - r4;
+        let (mut lo, mut hi) = (0.0f64, r1.min(r2).min(r3));
+        prop_assert!(gap(lo) > 0.0 && gap(hi) < 0.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if gap(mid) > 0.0 { lo = mid } else { hi = mid }
+        }
+        let r4 = 0.5 * (lo + hi);
+        let c4 = centre_for(r4);
+        prop_assert!((c4.distance(c3) - r3 - r4).abs() < 1e-9 * r3);
+        // Descartes' theorem on the four curvatures.
         let k = [1.0 / r1, 1.0 / r2, 1.0 / r3];
-        let k4 = k[0] + k[1] + k[2] + 2.0 * (k[0] * k[1] + k[1] * k[2] + k[2] * k[0]).sqrt();
-        let r4 = 1.0 / k4;
-        // Centre of the inner circle tangent to all three: intersect two
-        // offset circles, pick the candidate tangent to the third.
-        let (ra, rb) = (r1 + r4, r2 + r4);
-        let x = (ra * ra - rb * rb + d * d) / (2.0 * d);
-        let h = (ra * ra - x * x).max(0.0).sqrt();
-        let c4 = [Point::new(x, h), Point::new(x, -h)]
-            .into_iter()
-            .min_by(|p, q| ((p.distance(c3) - r3 - r4).abs()).total_cmp(&(q.distance(c3) - r3 - r4).abs()))
-            .unwrap();
-        prop_assert!((c4.distance(c3) - r3 - r4).abs() < 1e-6 * r3);
+        let k4 = 1.0 / r4;
         let sum: f64 = k.iter().sum::<f64>() + k4;
         let squares: f64 = k.iter().map(|v| v * v).sum::<f64>() + k4 * k4;
-        prop_assert!((sum * sum - 2.0 * squares).abs() <= 1e-9 * sum * sum);
+        prop_assert!((sum * sum - 2.0 * squares).abs() <= 1e-9 * sum * sum, "{} vs {}", sum * sum, 2.0 * squares);
         let circles = [
             Circle { centre: c1, radius: r1 },
             Circle { centre: c2, radius: r2 },

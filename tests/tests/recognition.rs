@@ -68,9 +68,15 @@ fn the_mixing_rule_example() {
     };
     let m = finger_membership(&thumb, &index);
     let m1 = membership(&thumb.forces[0], &index.forces[0]);
+    let m2 = membership(&thumb.forces[0], &index.forces[1]);
+    // Each contact alone: the seed's 0.067 (which its text rounds to 0.07).
+    assert_eq!(round3(m1), 0.067);
+    assert_eq!(round3(m2), 0.067);
+    // The rule of section 2.5.2 for two contacts of equal membership, and
+    // the figure it gives: 0.0357, the text's 0.0375 with 0.07 for 0.067.
     assert!((m - 0.5 * (m1 * m1 + m1)).abs() < 1e-12);
-    assert_eq!(round3(0.5 * (0.07f64 * 0.07 + 0.07)), 0.037);
-    assert!((0.5 * (0.07f64 * 0.07 + 0.07) - 0.0375).abs() < 1e-4);
+    assert_eq!(round3(m), 0.036);
+    assert!((m - 0.0375).abs() < 0.002, "{m}");
 }
 
 #[test]

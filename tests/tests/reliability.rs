@@ -283,9 +283,12 @@ fn the_safe_state_comes_within_three_frame_periods() {
 /// The grasp tracker under random loss of potentiometer frames once it
 /// tracks: a sample with a lost frame gets no step (the controller never
 /// steps on an incomplete sample), the next complete one bridges the gap.
-/// The errors against the truth are printed for docs/reliability.md.
+/// The errors against the truth are printed, and each row must be the one
+/// docs/reliability.md shows (the loss is seeded: the run is repeatable).
 #[test]
 fn tracking_errors_under_random_frame_loss() {
+    let doc = std::fs::read_to_string(handctl_tests::repository_root().join("docs/reliability.md"))
+        .unwrap();
     use handctl_host_sim::files::grasp::GraspScenario;
     use handctl_host_sim::runs::grasp::run::run_scenario;
     use handctl_host_sim::target::inproc::InProcess;
@@ -312,6 +315,21 @@ fn tracking_errors_under_random_frame_loss() {
                 report.worst_joints_deg
             );
             assert!(report.steps > 0 && report.rms_orientation_deg.is_finite());
+            let row = format!(
+                "| {:.0} % | {} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} |",
+                loss * 100.0,
+                report.steps,
+                report.untracked_samples,
+                report.worst_position_mm,
+                report.rms_position_mm,
+                report.worst_orientation_deg,
+                report.rms_orientation_deg,
+                report.worst_joints_deg
+            );
+            assert!(
+                doc.contains(&row),
+                "{name}: docs/reliability.md lacks the row {row}"
+            );
             // Every sample of the motion either made a step or, a frame of
             // it lost, none.
             let total = *samples.get_or_insert(report.steps);

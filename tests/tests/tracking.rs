@@ -148,8 +148,11 @@ fn case_2_tracks_too_on_exact_readings() {
     assert!(position < 1e-5 && angle < 1e-5, "{position} {angle}");
 }
 
-/// One LSB of noise on every reading (the accuracy condition): the
-/// errors over 20 degrees of rotation, printed for docs/kinematics.md.
+/// One LSB of noise on every reading: the errors over 20 degrees of
+/// rotation, printed, and held to the seeded run's figures with a fifth of
+/// headroom (case 1: 0.121 mm, 1.799 degrees, 0.168 degree; case 2: 0.114
+/// mm, 1.736 degrees, 0.222 degree), so that a tracker that gets worse
+/// fails here.
 #[test]
 fn one_lsb_of_noise_on_the_readings() {
     let lsb = (300.0f64 / 4096.0).to_radians();
@@ -163,7 +166,9 @@ fn one_lsb_of_noise_on_the_readings() {
             iterations[iterations.len() / 2],
             iterations[iterations.len() - 1]
         );
-        assert!(position.is_finite() && angle.is_finite());
+        assert!(position <= 0.15, "{name}: position {position} mm");
+        assert!(angle <= 2.2, "{name}: orientation {angle} deg");
+        assert!(joint <= 0.27, "{name}: re-solved joints {joint} deg");
     }
 }
 

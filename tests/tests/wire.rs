@@ -5,14 +5,14 @@ use handctl_core::CanFrame;
 use handctl_core::cost::{STAGES, Stage};
 use handctl_core::e2e::AliveCounter;
 use handctl_core::joint_model::ProfileShape;
-use handctl_core::wire::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
 use handctl_core::wire::{
-    Decoder, Encoder, Error, Fault, FaultCode, FaultFlags, Field, GraspAction, GraspBox,
-    GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult, GraspShape,
-    JointCommand, Message, MessageKind, Mode, ModeCommand, ObjectOrientation, ObjectPosition,
-    PlanOutcome, PlanRequest, PlanResult, PotSamples, ProfileCommand, SolvedJoints, Status,
-    UnknownSet,
+    CalibrationAction, CalibrationCommand, CalibrationResult, Decoder, Encoder, Error, Fault,
+    FaultCode, FaultFlags, Field, GraspAction, GraspBox, GraspClassReport, GraspCommand,
+    GraspHeights, GraspOutcome, GraspResult, GraspShape, JointCommand, Message, MessageKind, Mode,
+    ModeCommand, ObjectOrientation, ObjectPosition, PlanOutcome, PlanRequest, PlanResult,
+    PotSamples, ProfileCommand, SolvedJoints, Status, UnknownSet,
 };
+use handctl_core::wire::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
 use handctl_tests::sealed;
 use proptest::prelude::*;
 
@@ -23,9 +23,43 @@ fn any_message() -> impl Strategy<Value = Message> {
         (
             0u8..4,
             any::<bool>(),
+            any::<bool>(),
             proptest::array::uniform4(-1800i16..=1800)
         )
-            .prop_map(|(f, h, a)| Message::JointCommand(JointCommand::new(f, h, a).unwrap())),
+            .prop_map(|(f, h, l, a)| Message::JointCommand(
+                JointCommand::new(f, h, a).unwrap().with_limited(l)
+            )),
+        (0u8..4, 1u8..=255).prop_map(|(action, samples)| {
+            Message::CalibrationCommand(CalibrationCommand {
+                action: [
+                    CalibrationAction::CaptureZero,
+                    CalibrationAction::CaptureJig,
+                    CalibrationAction::Save,
+                    CalibrationAction::RestoreNominal,
+                ][usize::from(action)],
+                samples,
+            })
+        }),
+        (
+            0u8..16,
+            any::<bool>(),
+            any::<bool>(),
+            any::<bool>(),
+            any::<u16>(),
+            0u32..0x0100_0000
+        )
+            .prop_map(
+                |(channel, applied, inverted, saturated, offset_counts, gain_q16)| {
+                    Message::CalibrationResult(CalibrationResult {
+                        channel,
+                        applied,
+                        inverted,
+                        saturated,
+                        offset_counts,
+                        gain_q16,
+                    })
+                }
+            ),
         prop_oneof![
             Just(Mode::Idle),
             Just(Mode::Exoskeleton),
@@ -44,8 +78,12 @@ fn any_message() -> impl Strategy<Value = Message> {
             }
         ),
         (
-            prop_oneof![Just(Mode::Idle), Just(Mode::Exoskeleton)],
-            0u16..32,
+            prop_oneof![
+                Just(Mode::Idle),
+                Just(Mode::Exoskeleton),
+                Just(Mode::Profile)
+            ],
+            0u16..=FaultFlags::ALL.bits(),
             any::<u16>(),
             any::<u16>()
         )
@@ -205,6 +243,47 @@ fn any_message() -> impl Strategy<Value = Message> {
             })
         }),
     ]
+}
+
+/// The strategy reaches every message kind (each group member too), every
+/// fault flag, every mode in a heartbeat and both joint-command flags, so
+/// that the round trip below covers the whole catalogue.
+#[test]
+fn the_message_strategy_covers_the_catalogue() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    use std::collections::BTreeSet;
+    let mut runner = TestRunner::deterministic();
+    let strategy = any_message();
+    let (mut kinds, mut flags, mut modes) = (BTreeSet::new(), 0u16, BTreeSet::new());
+    let (mut held, mut limited) = (false, false);
+    for _ in 0..20_000 {
+        let message = strategy.new_tree(&mut runner).unwrap().current();
+        kinds.insert(message.kind().index());
+        match message {
+            Message::Status(status) => {
+                flags |= status.faults.bits();
+                modes.insert(status.mode as u8);
+            }
+            Message::JointCommand(command) => {
+                held |= command.held();
+                limited |= command.limited();
+            }
+            _ => {}
+        }
+    }
+    let missing: Vec<MessageKind> = MessageKind::ALL
+        .into_iter()
+        .filter(|kind| !kinds.contains(&kind.index()))
+        .collect();
+    assert!(missing.is_empty(), "never generated: {missing:?}");
+    assert_eq!(
+        flags,
+        FaultFlags::ALL.bits(),
+        "fault flags generated: {flags:#x}"
+    );
+    assert_eq!(modes.len(), 3, "modes in a heartbeat: {modes:?}");
+    assert!(held && limited);
 }
 
 fn any_frame() -> impl Strategy<Value = CanFrame> {
