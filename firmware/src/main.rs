@@ -7,8 +7,10 @@
 //! memory, handed to `main` once), so the stack keeps its budget for the
 //! solvers.
 //!
-//! The board sits behind [`board::Board`]; `board::mps2_an386` carries CAN
-//! frames as SLCAN over the UART that QEMU wires to a TCP socket.
+//! The loop sees the board only through its capabilities ([`board`]: a
+//! monotonic clock, a sleep, a CAN port, a calibration store, a cycle
+//! counter); `board::mps2_an386` carries CAN frames as SLCAN over the UART
+//! that QEMU wires to a TCP socket.
 #![no_std]
 #![no_main]
 
@@ -16,8 +18,9 @@ mod board;
 mod panic;
 mod stack;
 
-use board::Board;
+use board::{CycleCount, Monotonic, Sleep};
 use embedded_can::nb::Can;
+use handctl_core::CanFrame;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
 use handctl_core::calibration::Calibration;
 use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
@@ -29,7 +32,13 @@ fn main() -> ! {
     let Some((board, controller, outbox)) = start() else {
         halt()
     };
-    run(board, controller, outbox)
+    let Mps2 {
+        clock,
+        sleep,
+        can,
+        store,
+    } = board;
+    run(clock, sleep, can, store, controller, outbox)
 }
 
 type Mps2 = board::mps2_an386::Mps2An386;
@@ -49,37 +58,44 @@ fn start() -> Option<(
     // which the singleton's critical section then restores, not clears.
     let board = Mps2::new(peripherals.SYST, peripherals.NVIC);
     let board = cortex_m::singleton!(: Mps2 = board)?;
-    let calibration = stored_calibration(board.store());
+    let calibration = stored_calibration(&mut board.store);
     let controller = cortex_m::singleton!(: Controller = Controller::new(ControllerConfig {
         calibration,
         ..ControllerConfig::default()
     }))?;
-    if let Some(counter) = board.cycle_counter() {
-        controller.set_cycle_counter(counter);
-    }
+    controller.set_cycle_counter(board.clock.cycle_counter());
     let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
     Some((board, controller, outbox))
 }
 
-/// The control loop, for any board.
-fn run<B: Board, const N: usize>(
-    board: &mut B,
+/// The control loop, for any board's parts.
+fn run<C, W, P, S, const N: usize>(
+    clock: &mut C,
+    sleep: &mut W,
+    can: &mut P,
+    store: &mut S,
     controller: &mut Controller,
     outbox: &mut Outbox<N>,
-) -> ! {
+) -> !
+where
+    C: Monotonic,
+    W: Sleep,
+    P: Can<Frame = CanFrame>,
+    S: CalibrationStore,
+{
     loop {
-        let now = board.now();
+        let now = clock.now();
         let mut busy = false;
-        while let Ok(frame) = board.can().receive() {
+        while let Ok(frame) = can.receive() {
             controller.receive(now, &frame, outbox);
-            flush(board, outbox);
+            flush(can, outbox);
             busy = true;
         }
         controller.poll(now, outbox);
-        flush(board, outbox);
+        flush(can, outbox);
         if let Some(record) = controller.take_pending_save() {
             // A failed write leaves the old record; the next save retries.
-            let _ = board.store().save(&record.emit());
+            let _ = store.save(&record.emit());
         }
         if controller.take_footprint_request() {
             let footprint = Footprint {
@@ -88,12 +104,12 @@ fn run<B: Board, const N: usize>(
                 static_ram: saturate(stack::static_ram()),
             };
             controller.report_footprint(footprint, outbox);
-            flush(board, outbox);
+            flush(can, outbox);
         }
         if !busy {
             // Asleep until the controller's next deadline or a frame.
-            let now = board.now();
-            board.idle(now, controller.poll_at(now));
+            let now = clock.now();
+            sleep.sleep_until(now, controller.poll_at(now));
         }
     }
 }
@@ -110,11 +126,11 @@ fn stored_calibration<S: CalibrationStore>(store: &mut S) -> Calibration {
     }
 }
 
-fn flush<B: Board, const N: usize>(board: &mut B, outbox: &mut Outbox<N>) {
+fn flush<P: Can<Frame = CanFrame>, const N: usize>(can: &mut P, outbox: &mut Outbox<N>) {
     for frame in outbox.as_slice() {
-        // A board whose transmit fails has lost its bus; the controller's
+        // A port whose transmit fails has lost its bus; the controller's
         // next heartbeat will report what it can. Nothing to retry here.
-        let _ = nb::block!(board.can().transmit(frame));
+        let _ = nb::block!(can.transmit(frame));
     }
     outbox.clear();
 }

@@ -61,31 +61,39 @@ fn the_documented_acceptance_filters_are_the_catalogues() {
     assert_eq!(MessageKind::TO_CONTROLLER.len(), to_controller);
 }
 
-/// `fn name(` of every trait item between `pub trait Board {` and the
-/// closing brace at the start of a line.
-fn board_items(text: &str) -> BTreeSet<String> {
-    let body = text
-        .split("pub trait Board {")
-        .nth(1)
-        .expect("the Board trait");
-    let body = body.split("\n}").next().unwrap();
-    body.lines()
-        .filter_map(|line| {
-            let line = line.trim();
-            let rest = line
-                .strip_prefix("fn ")
-                .or_else(|| line.strip_prefix("type "))?;
-            Some(rest.split(['(', ':', ' ', ';']).next()?.to_string())
-        })
-        .collect()
+/// `Trait::item` for every `fn` of every `pub trait` in `text`.
+fn trait_items(text: &str) -> BTreeSet<String> {
+    let mut items = BTreeSet::new();
+    for block in text.split("pub trait ").skip(1) {
+        let name = block.split([' ', '{']).next().unwrap().to_string();
+        let body = block.split("\n}").next().unwrap();
+        for line in body.lines().skip(1) {
+            if let Some(rest) = line.trim().strip_prefix("fn ") {
+                items.insert(format!("{name}::{}", rest.split('(').next().unwrap()));
+            }
+        }
+    }
+    items
 }
 
 #[test]
-fn the_documented_board_trait_is_the_firmwares() {
-    let doc = board_items(&read("docs/architecture.md"));
-    let code = board_items(&read("firmware/src/board/mod.rs"));
-    assert_eq!(doc, code);
-    assert!(code.len() >= 7, "{code:?}");
+fn the_documented_board_capabilities_are_the_firmwares() {
+    let doc = read("docs/architecture.md");
+    let section = doc.split("**A board.**").nth(1).expect("the board section");
+    let code = trait_items(&read("firmware/src/board/mod.rs"));
+    assert_eq!(
+        trait_items(
+            section
+                .split("```rust")
+                .nth(1)
+                .unwrap()
+                .split("```")
+                .next()
+                .unwrap()
+        ),
+        code
+    );
+    assert!(code.len() >= 3, "{code:?}");
 }
 
 #[test]

@@ -1,44 +1,44 @@
-//! What the control loop needs from a board: a clock and a CAN port.
+//! What the control loop needs from a board, one capability per trait in
+//! the embedded-hal manner, and the boards.
 //!
-//! A board with a real CAN peripheral (bxCAN on an STM32F4, FDCAN on an
-//! STM32G4/H7) is a new module here that implements [`Board`] with the
-//! peripheral's `embedded_can::nb::Can` driver (e.g. the `bxcan` or `fdcan`
-//! crates) and a timer for [`Board::now`]; `main` picks the module. The
-//! controller and the loop do not change.
+//! * [`Monotonic`]: time since boot.
+//! * The CAN port: `embedded_can::nb::Can` with the core's `CanFrame`.
+//! * The calibration store: the core's `CalibrationStore`.
+//! * [`CycleCount`]: a free-running cycle counter, for the cost table.
+//! * [`Sleep`]: waiting for the controller's next deadline or a frame.
+//!
+//! A board is a struct of parts, each implementing what it is, and its own
+//! rules stay in its module (when a byte already waits, the emulated board
+//! does not sleep). `main` takes the parts apart and hands each to the loop
+//! by its capability. A board with a real CAN peripheral (bxCAN on an
+//! STM32F4, FDCAN on an STM32G4/H7) is a new module here with the HAL's CAN
+//! driver as its port, a timer for its clock and sleep, and a flash page for
+//! its store (docs/architecture.md); the controller and the loop do not
+//! change.
 
 pub mod mps2_an386;
 
-use handctl_core::acquisition::CalibrationStore;
+use handctl_core::Instant;
 use handctl_core::cost::CycleCounter;
-use handctl_core::{CanFrame, Instant};
 
-/// A hand-controller board.
-pub trait Board {
-    /// The CAN port.
-    type Can: embedded_can::nb::Can<Frame = CanFrame>;
-
-    /// Time since boot. Must be called at least every 0.6 s (the loop does).
+/// A clock that never goes back: time since boot.
+pub trait Monotonic {
+    /// Time since boot. Must be called at least every 0.6 s (the loop does:
+    /// [`Sleep::sleep_until`] returns within 0.5 s).
     fn now(&mut self) -> Instant;
+}
 
-    /// The CAN port.
-    fn can(&mut self) -> &mut Self::Can;
+/// A free-running up-counter of the processor clock.
+pub trait CycleCount {
+    /// The counter, as the controller's cost meter reads it.
+    fn cycle_counter(&self) -> CycleCounter;
+}
 
-    /// Where the calibration record lives across restarts.
-    type Store: CalibrationStore;
-
-    /// The calibration store.
-    fn store(&mut self) -> &mut Self::Store;
-
-    /// A free-running counter of the processor clock for the controller's
-    /// cost table, if the board has one.
-    fn cycle_counter(&self) -> Option<CycleCounter> {
-        None
-    }
-
-    /// Waits until `until` (the controller's `poll_at`) or until a frame
-    /// may have arrived, whichever is first; `now` is the last reading of
-    /// [`Board::now`]. A board may simply return.
-    fn idle(&mut self, now: Instant, until: Instant) {
-        let _ = (now, until);
-    }
+/// Waiting for something to do.
+pub trait Sleep {
+    /// Waits until `until` (the controller's `poll_at`) or until a frame may
+    /// have arrived, whichever is first, and at most about half a second;
+    /// `now` is the clock's last reading. A board without a low-power wait
+    /// may simply return.
+    fn sleep_until(&mut self, now: Instant, until: Instant);
 }

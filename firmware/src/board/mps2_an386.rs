@@ -5,7 +5,7 @@
 //! [`handctl_core::slcan::DeviceLink`]. The clock is SysTick on the core
 //! clock, free-running and polled.
 
-use super::Board;
+use super::{CycleCount, Monotonic, Sleep};
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::{NVIC, SYST};
 use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
@@ -18,11 +18,18 @@ const CORE_CLOCK_HZ: u64 = 25_000_000;
 const SYSTICK_RELOAD: u32 = 0x00FF_FFFF;
 const TICKS_PER_MICROSECOND: u64 = CORE_CLOCK_HZ / 1_000_000;
 
-/// The board: clock, SLCAN-over-UART CAN port, retained-RAM store.
+/// The board's parts: the clock and cycle counter (SysTick), the sleep
+/// (TIMER0, woken by UART0 too), the SLCAN-over-UART CAN port and the
+/// retained-RAM store.
 pub struct Mps2An386 {
-    clock: SysTickClock,
-    can: SlcanUart,
-    store: RetainedRam,
+    /// SysTick: [`Monotonic`] and [`CycleCount`].
+    pub clock: SysTickClock,
+    /// TIMER0 and UART0's receive interrupt: [`Sleep`].
+    pub sleep: TimerSleep,
+    /// UART0 as an SLCAN adapter: `embedded_can::nb::Can`.
+    pub can: SlcanUart,
+    /// The calibration record across warm restarts.
+    pub store: RetainedRam,
 }
 
 impl Mps2An386 {
@@ -39,59 +46,62 @@ impl Mps2An386 {
         }
         Mps2An386 {
             clock: SysTickClock::new(syst),
+            sleep: TimerSleep {
+                timer: CmsdkTimer::TIMER0,
+                uart: CmsdkUart::UART0,
+            },
             can: SlcanUart::new(CmsdkUart::UART0),
             store: RetainedRam,
         }
     }
 }
 
-impl Board for Mps2An386 {
-    type Can = SlcanUart;
-
+impl Monotonic for SysTickClock {
     fn now(&mut self) -> Instant {
-        self.clock.now()
+        SysTickClock::now(self)
     }
+}
 
-    fn can(&mut self) -> &mut SlcanUart {
-        &mut self.can
-    }
-
+impl CycleCount for SysTickClock {
     /// SysTick, read as an up-counter of 24 bits at the core clock. (The
     /// DWT cycle counter would be the choice on hardware; QEMU does not
     /// model it.) Under QEMU with `-icount shift=0`, one tick is 40
     /// instructions.
-    fn cycle_counter(&self) -> Option<CycleCounter> {
-        Some(CycleCounter {
+    fn cycle_counter(&self) -> CycleCounter {
+        CycleCounter {
             read: || SYSTICK_RELOAD - SYST::get_current(),
             mask: SYSTICK_RELOAD,
-        })
+        }
     }
+}
 
-    type Store = RetainedRam;
+/// The board's sleep: TIMER0 one-shot for the deadline, and UART0's
+/// receive interrupt, either of which wakes `wfi`.
+pub struct TimerSleep {
+    timer: CmsdkTimer,
+    uart: CmsdkUart,
+}
 
-    fn store(&mut self) -> &mut RetainedRam {
-        &mut self.store
-    }
-
+impl Sleep for TimerSleep {
     /// Arms TIMER0 for `until` (at most [`LONGEST_SLEEP_US`] away, so that
     /// the clock is read before SysTick wraps), clears the wake-up sources,
     /// then sleeps unless a byte is already waiting or `until` has passed.
     /// Sleeping keeps the emulator's I/O thread unstarved (a busy loop
     /// delays UART bytes by tens of milliseconds under QEMU) and saves power
     /// on hardware.
-    fn idle(&mut self, now: Instant, until: Instant) {
+    fn sleep_until(&mut self, now: Instant, until: Instant) {
         if until <= now {
             return;
         }
         let micros = (until - now).total_micros().min(LONGEST_SLEEP_US);
-        CmsdkTimer::TIMER0.start_one_shot(micros * TICKS_PER_MICROSECOND);
-        self.can.uart.clear_rx_interrupt();
-        CmsdkTimer::TIMER0.clear_interrupt();
+        self.timer.start_one_shot(micros * TICKS_PER_MICROSECOND);
+        self.uart.clear_rx_interrupt();
+        self.timer.clear_interrupt();
         // SAFETY: write-one-to-clear of the two pending bits this board owns.
         unsafe {
             (*NVIC::PTR).icpr[0].write((1 << UART0_RX_IRQ) | (1 << TIMER0_IRQ));
         }
-        if !self.can.uart.rx_full() {
+        if !self.uart.rx_full() {
             cortex_m::asm::wfi();
         }
     }
@@ -177,7 +187,7 @@ impl CalibrationStore for RetainedRam {
 
 /// SysTick counting down from 2^24 - 1 at the core clock, extended to 64 bits
 /// by accumulating the distance between reads.
-struct SysTickClock {
+pub struct SysTickClock {
     /// Owned so that nothing else reconfigures the timer.
     _syst: SYST,
     last: u32,
