@@ -8,42 +8,30 @@
 //! the degree-8 generator cannot divide a nonzero polynomial of degree below 8
 //! multiplied by a power of x.
 //!
-//! Cost: one 256-byte table in flash, one lookup and one XOR per byte.
+//! Cost: one 256-byte table in flash, one lookup and one XOR per byte. The
+//! table and the loop are the `crc` crate's (`CRC_8_AUTOSAR`); this module
+//! checks them against the bitwise definition and AUTOSAR's examples.
 
 /// The generator polynomial without its x^8 term.
 pub const POLYNOMIAL: u8 = 0x2F;
+#[cfg(test)]
 const INITIAL: u8 = 0xFF;
+#[cfg(test)]
 const FINAL_XOR: u8 = 0xFF;
 
-const TABLE: [u8; 256] = build_table();
-
-// Indexing in a const fn is checked at compile time: an out-of-bounds index
-// would fail the build, it cannot panic at run time.
-#[allow(clippy::indexing_slicing)]
-const fn build_table() -> [u8; 256] {
-    let mut table = [0u8; 256];
-    let mut byte = 0;
-    while byte < 256 {
-        let mut crc = byte as u8;
-        let mut bit = 0;
-        while bit < 8 {
-            crc = if crc & 0x80 != 0 {
-                (crc << 1) ^ POLYNOMIAL
-            } else {
-                crc << 1
-            };
-            bit += 1;
-        }
-        table[byte] = crc;
-        byte += 1;
-    }
-    table
-}
+/// The algorithm, with its table built at compile time.
+const CRC_8H2F: crc::Crc<u8> = crc::Crc::<u8>::new(&crc::CRC_8_AUTOSAR);
 
 /// A running CRC-8H2F computation.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone)]
 pub struct Crc8H2f {
-    state: u8,
+    digest: crc::Digest<'static, u8>,
+}
+
+impl core::fmt::Debug for Crc8H2f {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Crc8H2f").finish_non_exhaustive()
+    }
 }
 
 impl Default for Crc8H2f {
@@ -55,31 +43,24 @@ impl Default for Crc8H2f {
 impl Crc8H2f {
     /// A computation over no bytes yet.
     pub const fn new() -> Self {
-        Crc8H2f { state: INITIAL }
+        Crc8H2f {
+            digest: CRC_8H2F.digest(),
+        }
     }
 
     /// Feeds `bytes`.
     pub fn update(&mut self, bytes: &[u8]) {
-        for &byte in bytes {
-            // A u8 always indexes a 256-entry table: the fallback is dead code
-            // that the optimiser removes.
-            self.state = TABLE
-                .get(usize::from(self.state ^ byte))
-                .copied()
-                .unwrap_or(0);
-        }
+        self.digest.update(bytes);
     }
 
     /// The CRC of everything fed so far.
-    pub const fn finish(self) -> u8 {
-        self.state ^ FINAL_XOR
+    pub fn finish(self) -> u8 {
+        self.digest.finalize()
     }
 
     /// The CRC of `bytes` in one call.
     pub fn checksum(bytes: &[u8]) -> u8 {
-        let mut crc = Self::new();
-        crc.update(bytes);
-        crc.finish()
+        CRC_8H2F.checksum(bytes)
     }
 }
 
@@ -122,6 +103,12 @@ mod tests {
         #[test]
         fn table_agrees_with_the_bitwise_definition(bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..32)) {
             proptest::prop_assert_eq!(Crc8H2f::checksum(&bytes), bitwise(&bytes));
+            // Fed in two parts, the same.
+            let mut crc = Crc8H2f::new();
+            let (a, b) = bytes.split_at(bytes.len() / 2);
+            crc.update(a);
+            crc.update(b);
+            proptest::prop_assert_eq!(crc.finish(), bitwise(&bytes));
         }
     }
 }
