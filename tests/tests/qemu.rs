@@ -68,6 +68,43 @@ fn the_bench_reads_the_firmware_sections() {
     );
     assert_eq!(size.static_ram, size.data + size.bss + size.uninit);
     assert!(size.uninit >= handctl_core::acquisition::RECORD_LEN as u64);
+    // Where binutils' `size` is installed, it reads the same sections.
+    if let Ok(out) = std::process::Command::new("size")
+        .arg("-A")
+        .arg(&elf)
+        .output()
+        && out.status.success()
+    {
+        let text = String::from_utf8_lossy(&out.stdout);
+        let of = |name: &str| -> u64 {
+            text.lines()
+                .find_map(|l| {
+                    l.strip_prefix(name)?
+                        .split_whitespace()
+                        .next()?
+                        .parse()
+                        .ok()
+                })
+                .unwrap_or(0)
+        };
+        assert_eq!(
+            [
+                size.vector_table,
+                size.text,
+                size.rodata,
+                size.bss,
+                size.uninit
+            ],
+            [
+                of(".vector_table "),
+                of(".text "),
+                of(".rodata "),
+                of(".bss "),
+                of(".uninit ")
+            ],
+            "{text}"
+        );
+    }
     let not_an_elf = std::env::temp_dir().join(format!("handctl-not-elf-{}", std::process::id()));
     std::fs::write(&not_an_elf, b"not an ELF").unwrap();
     assert!(handctl_host_sim::runs::bench::elf_sizes(&not_an_elf).is_err());

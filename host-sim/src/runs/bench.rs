@@ -381,49 +381,33 @@ fn run_probes(
     Ok((idle, probes, footprint))
 }
 
-/// The sizes of `elf`'s allocated sections (ELF32, little endian).
+/// The sizes of `elf`'s allocated sections, read with `object`: what is in
+/// flash (every allocated section with contents outside RAM, and `.data`'s
+/// load image) and what is statically in RAM (every allocated section at a
+/// RAM address).
 pub fn elf_sizes(elf: &Path) -> Result<SizeReport> {
+    use object::{Object, ObjectSection, SectionFlags, SectionKind};
     let bytes = std::fs::read(elf).with_context(|| format!("reading {}", elf.display()))?;
-    let u16_at = |o: usize| -> Result<u64> {
-        Ok(u64::from(u16::from_le_bytes(
-            bytes.get(o..o + 2).context("truncated ELF")?.try_into()?,
-        )))
-    };
-    let u32_at = |o: usize| -> Result<u64> {
-        Ok(u64::from(u32::from_le_bytes(
-            bytes.get(o..o + 4).context("truncated ELF")?.try_into()?,
-        )))
-    };
-    if bytes.get(..6) != Some(&[0x7F, b'E', b'L', b'F', 1, 1]) {
+    let file = object::File::parse(&*bytes)
+        .with_context(|| format!("{} is not an ELF object", elf.display()))?;
+    if file.format() != object::BinaryFormat::Elf || file.is_64() || !file.is_little_endian() {
         bail!("{} is not a 32-bit little-endian ELF", elf.display());
     }
-    let shoff = u32_at(0x20)? as usize;
-    let shentsize = u16_at(0x2E)? as usize;
-    let shnum = u16_at(0x30)? as usize;
-    let shstrndx = u16_at(0x32)? as usize;
-    let header = |i: usize| shoff + i * shentsize;
-    let strtab = u32_at(header(shstrndx) + 0x10)? as usize;
     let mut size = SizeReport::default();
-    for i in 0..shnum {
-        let h = header(i);
-        let name_offset = strtab + u32_at(h)? as usize;
-        let name: String = bytes
-            .get(name_offset..)
-            .context("truncated ELF")?
-            .iter()
-            .take_while(|&&b| b != 0)
-            .map(|&b| b as char)
-            .collect();
-        let kind = u32_at(h + 0x04)?;
-        let flags = u32_at(h + 0x08)?;
-        let addr = u32_at(h + 0x0C)?;
-        let len = u32_at(h + 0x14)?;
-        const ALLOC: u64 = 2;
-        const NOBITS: u64 = 8;
-        if flags & ALLOC == 0 || len == 0 {
+    for section in file.sections() {
+        let allocated = match section.flags() {
+            // SHF_ALLOC: the section takes memory at run time.
+            SectionFlags::Elf { sh_flags, .. } => sh_flags.0 & object::elf::SHF_ALLOC.0 != 0,
+            _ => false,
+        };
+        let len = section.size();
+        if !allocated || len == 0 {
             continue;
         }
-        match name.as_str() {
+        let name = section
+            .name()
+            .with_context(|| format!("{}: a section name", elf.display()))?;
+        match name {
             ".vector_table" => size.vector_table += len,
             ".text" => size.text += len,
             ".rodata" => size.rodata += len,
@@ -432,8 +416,9 @@ pub fn elf_sizes(elf: &Path) -> Result<SizeReport> {
             ".uninit" => size.uninit += len,
             _ => {}
         }
-        let in_ram = addr >= 0x2000_0000;
-        if kind != NOBITS && (!in_ram || name == ".data") {
+        let in_ram = section.address() >= 0x2000_0000;
+        let has_contents = section.kind() != SectionKind::UninitializedData;
+        if has_contents && (!in_ram || name == ".data") {
             size.flash += len;
         }
         if in_ram {
