@@ -8,6 +8,7 @@ same start, xtol = ftol = 1e-4. Prints one JSON line per plan file.
 import argparse
 import json
 import subprocess
+import sys
 import tomllib
 
 from scipy.optimize import fmin
@@ -17,7 +18,10 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--handctl", default="target/debug/handctl")
     parser.add_argument("plans", nargs="+")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 unless handctl needs no more evaluations than scipy at equal accuracy")
     args = parser.parse_args()
+    failures = []
     for plan in args.plans:
         evaluations = 0
 
@@ -43,6 +47,17 @@ def main():
             "handctl": {"x_mm": ours["x_mm"], "alpha_deg": ours["alpha_deg"],
                         "objective_mm": ours["objective_mm"], "evaluations": ours["evaluations"]},
         }))
+        if ours["evaluations"] > evaluations:
+            failures.append(f"{plan}: {ours['evaluations']} evaluations, scipy {evaluations}")
+        if abs(ours["x_mm"] - x[0]) >= 1e-3 or abs(ours["alpha_deg"] - x[1]) >= 1e-3:
+            failures.append(f"{plan}: optimum ({ours['x_mm']}, {ours['alpha_deg']}), scipy ({x[0]}, {x[1]})")
+    if args.check:
+        for failure in failures:
+            print(f"fmin: {failure}", file=sys.stderr)
+        if failures:
+            sys.exit(1)
+        print("fmin: handctl's Nelder-Mead needs no more evaluations than scipy's at equal accuracy",
+              file=sys.stderr)
 
 
 if __name__ == "__main__":

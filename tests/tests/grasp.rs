@@ -1,6 +1,7 @@
 //! Grasp tracking through the controller (seed 003, sections 3 and 4): the
-//! three section-4 scenarios against their ground truth, the firmware in
-//! QEMU against the in-process core, and the grasp command's refusals, a
+//! three section-4 scenarios against their ground truth (the firmware in
+//! QEMU against the in-process core is acceptance.rs'), and the grasp
+//! command's refusals, a
 //! non-converging step's hold and recovery, and faulty channels.
 //!
 //! The orientation target (0.5 degree at 1 LSB of noise) is missed:
@@ -17,10 +18,9 @@ use handctl_core::wire::{
 use handctl_host_sim::files::grasp::GraspScenario;
 use handctl_host_sim::files::lms_hand::LmsHandFile;
 use handctl_host_sim::report::grasp_validation::run_inproc;
-use handctl_host_sim::runs::grasp::run::{GraspReport, run_scenario};
+use handctl_host_sim::runs::grasp::run::GraspReport;
 use handctl_host_sim::runs::grasp::truth::ground_truth;
-use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
-use handctl_tests::{qemu_available, repository_root};
+use handctl_tests::repository_root;
 
 fn scenario(name: &str) -> GraspScenario {
     GraspScenario::load(&repository_root().join("scenarios/grasp").join(name)).unwrap()
@@ -125,48 +125,6 @@ fn the_built_in_hand_is_the_shipped_hand_file() {
         assert_eq!(a.lengths, b.lengths);
         assert_eq!(a.fingertip_radius, b.fingertip_radius);
     }
-}
-
-/// The firmware computes what the host core computes. A test build links
-/// `std` into `num-traits` (criterion, a dev-dependency, asks for it), so
-/// the host core's `sinf` is the C library's, not the `libm` crate's the
-/// firmware uses: the pose frames then agree within a unit of their last
-/// digit. `.ci/run` compares the `handctl` binary (no dev-dependencies,
-/// `libm` on both sides) with the firmware byte for byte.
-#[test]
-fn firmware_in_qemu_tracks_as_the_in_process_core() {
-    if !qemu_available() {
-        return;
-    }
-    let s = scenario("cylinder-rotation.toml");
-    let elf = build_firmware().unwrap();
-    let options = QemuOptions {
-        log: std::env::temp_dir().join(format!("handctl-qemu-grasp-{}.log", std::process::id())),
-        realtime: false,
-        icount_shift: Some(0),
-        ..QemuOptions::default()
-    };
-    let mut qemu = Qemu::launch(&elf, &options).unwrap();
-    let on_target = run_scenario(&s, &mut qemu, None).unwrap();
-    drop(qemu);
-    let in_process = run_inproc(&s).unwrap();
-    assert_eq!(on_target.steps, in_process.steps);
-    assert_eq!(on_target.dimension_mm, in_process.dimension_mm);
-    assert!(on_target.faults.is_empty(), "{}", on_target.summary());
-    for (a, b) in on_target.per_step.iter().zip(&in_process.per_step) {
-        assert!(
-            (a.position_mm - b.position_mm).abs() < 0.02,
-            "t = {}",
-            a.t_s
-        );
-        assert!(
-            (a.orientation_deg - b.orientation_deg).abs() < 0.05,
-            "t = {}",
-            a.t_s
-        );
-        assert!((a.joints_deg - b.joints_deg).abs() < 0.05, "t = {}", a.t_s);
-    }
-    let _ = std::fs::remove_file(&options.log);
 }
 
 use handctl_tests::Rig;

@@ -157,6 +157,17 @@ impl FrameLog {
         })
     }
 
+    /// Creates (truncates) `path`, simulated times counted from
+    /// `epoch_micros` after the Unix epoch: with a fixed epoch, the same run
+    /// writes the same bytes (the golden logs of `tests/golden/`).
+    pub fn create_at(path: &Path, interface: &str, epoch_micros: u64) -> std::io::Result<Self> {
+        Ok(FrameLog {
+            out: BufWriter::new(std::fs::File::create(path)?),
+            interface: interface.to_string(),
+            epoch_micros,
+        })
+    }
+
     /// Logs `frame` at the current wall-clock time.
     pub fn record(&mut self, frame: &CanFrame) {
         let now = SystemTime::now()

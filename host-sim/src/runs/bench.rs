@@ -529,6 +529,30 @@ pub fn run(
             budget::STACK,
         ));
     }
+    // A full run measures every budgeted figure: one that no scenario
+    // produced is a failure, not a silent gap.
+    if only.is_none() {
+        let budgeted = [
+            (Stage::StepIdle.name(), budget::STEP),
+            (Stage::StepExoskeleton.name(), budget::STEP),
+            (Stage::StepProfile.name(), budget::STEP),
+            (Stage::Planning.name(), budget::PLANNING),
+            (Stage::JointModel.name(), budget::JOINT_MODEL),
+            (Stage::Surrogate.name(), budget::SURROGATE),
+            ("stack high-water mark (bytes)", budget::STACK),
+        ];
+        for (what, limit) in budgeted {
+            if !budgets.iter().any(|b| b.what == what) {
+                budgets.push(BudgetCheck {
+                    what: what.into(),
+                    worst: 0,
+                    at: "not measured".into(),
+                    budget: limit,
+                    holds: false,
+                });
+            }
+        }
+    }
     let passed = budgets.iter().all(|b| b.holds) && scenarios.iter().all(|s| s.passed);
     Ok(BenchReport {
         elf: elf.display().to_string(),

@@ -4,8 +4,11 @@
 //!   in this process, behind the in-process bus, on simulated time.
 //! * [`qemu::Qemu`]: the firmware ELF in an emulated Cortex-M4F (QEMU
 //!   `mps2-an386`), reached over SLCAN on its UART, on the wall clock.
+//! * [`logged::Logged`]: any target, with every frame it passes written to
+//!   a candump log.
 
 pub mod inproc;
+pub mod logged;
 pub mod qemu;
 
 use crate::transport::TransportError;

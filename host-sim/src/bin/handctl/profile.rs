@@ -7,6 +7,7 @@ use clap::Args;
 use handctl_core::calibration::Calibration;
 use handctl_host_sim::files::profile::ProfileScenario;
 use handctl_host_sim::runs::profile;
+use handctl_host_sim::target::logged::Logged;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -20,6 +21,9 @@ pub struct ProfileArgs {
     target: TargetArgs,
     #[command(flatten)]
     output: OutputArgs,
+    /// Write every frame, both directions, to this candump log.
+    #[arg(long)]
+    log: Option<PathBuf>,
 }
 
 pub fn run(args: ProfileArgs) -> Result<ExitCode> {
@@ -30,7 +34,11 @@ pub fn run(args: ProfileArgs) -> Result<ExitCode> {
     let mut target = args
         .target
         .open(args.output.json, Calibration::NOMINAL, Clock::RealTime)?;
-    let report = profile::run(&scenario, target.as_mut());
+    let mut log = args::open_log(args.log.as_ref())?;
+    let report = match log.as_mut() {
+        Some(log) => profile::run(&scenario, &mut Logged::new(target.as_mut(), log)),
+        None => profile::run(&scenario, target.as_mut()),
+    };
     drop(target);
     args::finish(&report?, args.output)
 }
