@@ -4,6 +4,7 @@
 //! [`RunReport`] trait every run's report implements, through which the
 //! command line prints it.
 
+pub mod bench;
 pub mod grasp_plots;
 pub mod grasp_validation;
 pub mod plan;

@@ -6,7 +6,8 @@
 //!
 //! * [`truth`]: the fingers put on the object, then the Kerr-Roth step
 //!   along the motion.
-//! * [`run`]: the lockstep run and its report.
+//! * [`run`]: the lockstep run; [`report`]: its report.
 
+pub mod report;
 pub mod run;
 pub mod truth;

@@ -8,6 +8,7 @@
 //! controller's answer to it (the joint commands, and the pose frames once
 //! tracking), so a slow emulated target is measured, not raced.
 
+pub use super::report::{GraspReport, StepError, TrajectorySample};
 use super::truth::{Truth, TruthError, ground_truth};
 use crate::exoskeleton::Exoskeleton;
 use crate::exoskeleton::operator::SplitMix64;
@@ -23,7 +24,6 @@ use handctl_core::wire::{
     ModeCommand, UnknownSet,
 };
 use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
 use std::time::Duration;
 
 /// Samples averaged for each calibration pose.
@@ -42,171 +42,6 @@ pub enum RunError {
     /// The controller did not answer as the protocol says.
     #[error("{0}")]
     Protocol(String),
-}
-
-/// The errors of one tracked step.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct StepError {
-    /// Seconds from the start of the grasp.
-    pub t_s: f64,
-    /// |position - truth|, mm.
-    pub position_mm: f64,
-    /// Angle of the rotation from the truth to the estimate, degrees.
-    pub orientation_deg: f64,
-    /// Largest |re-solved joint - truth|, degrees.
-    pub joints_deg: f64,
-    /// The controller held the pose (step not converged).
-    pub held: bool,
-}
-
-/// One sample of the reported and true trajectories, for plots.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct TrajectorySample {
-    /// Seconds.
-    pub t_s: f64,
-    /// Estimated position, mm.
-    pub position: [f64; 3],
-    /// True position, mm.
-    pub true_position: [f64; 3],
-    /// Estimated pitch, yaw, roll, degrees.
-    pub angles_deg: [f64; 3],
-    /// True pitch, yaw, roll, degrees.
-    pub true_angles_deg: [f64; 3],
-    /// Re-solved joints (degrees).
-    pub solved_deg: [f64; 6],
-    /// Their true values.
-    pub true_solved_deg: [f64; 6],
-    /// Measured joints of thumb, index and middle (degrees, truth).
-    pub joints_deg: [[f64; 4]; 3],
-    /// True contact coordinates `(eta, zeta)` on the object.
-    pub true_contacts: [[f64; 2]; 3],
-}
-
-/// The outcome of a run.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct GraspReport {
-    /// Scenario name.
-    pub scenario: String,
-    /// `inproc` or `qemu`.
-    pub target: String,
-    /// `case-1` or `case-2`.
-    pub unknown: String,
-    /// Noise, counts rms.
-    pub noise_counts_rms: f64,
-    /// Samples sent (calibration, hold, motion).
-    pub samples: usize,
-    /// Frames received.
-    pub frames_received: usize,
-    /// The true dimension (R or l), mm.
-    pub true_dimension_mm: f64,
-    /// The initial grasp's estimate, mm.
-    pub dimension_mm: f64,
-    /// |estimate - truth|, mm.
-    pub dimension_error_mm: f64,
-    /// Initial-grasp iterations.
-    pub grasp_iterations: u8,
-    /// Tracked steps compared with the truth.
-    pub steps: usize,
-    /// Steps the controller held.
-    pub held_steps: usize,
-    /// Frame loss applied once tracking ran (`frame_loss`).
-    pub frame_loss: f64,
-    /// Potentiometer frames lost.
-    pub frames_lost: usize,
-    /// Samples without a tracking step (a frame of theirs lost).
-    pub untracked_samples: usize,
-    /// Worst position error, mm.
-    pub worst_position_mm: f64,
-    /// Worst orientation error, degrees.
-    pub worst_orientation_deg: f64,
-    /// Worst re-solved joint error, degrees.
-    pub worst_joints_deg: f64,
-    /// Rms position error, mm.
-    pub rms_position_mm: f64,
-    /// Rms orientation error, degrees.
-    pub rms_orientation_deg: f64,
-    /// How far the object turned, degrees, and moved, mm (truth).
-    pub rotation_deg: f64,
-    /// See `rotation_deg`.
-    pub translation_mm: f64,
-    /// Faults the controller reported, by name.
-    pub faults: Vec<String>,
-    /// How often the controller recognised each grasp class (seed 004)
-    /// from the tracked fingertips, by class code name.
-    pub recognised: std::collections::BTreeMap<String, usize>,
-    /// Every target met.
-    pub passed: bool,
-    /// What missed, in words.
-    pub misses: Vec<String>,
-    /// Per step.
-    pub per_step: Vec<StepError>,
-    /// The trajectories (for plots; not in the JSON summary).
-    #[serde(skip)]
-    pub trajectory: Vec<TrajectorySample>,
-    /// Wall-clock seconds of the run.
-    pub wall_s: f64,
-}
-
-impl GraspReport {
-    /// A few lines for a terminal.
-    pub fn summary(&self) -> String {
-        let mut out = format!(
-            "grasp scenario {} on {} ({}, noise {} counts rms)\n",
-            self.scenario, self.target, self.unknown, self.noise_counts_rms
-        );
-        out += &format!(
-            "samples        {} sent, {} frames received\n",
-            self.samples, self.frames_received
-        );
-        out += &format!(
-            "dimension      {:.2} mm estimated, {:.2} mm true (error {:.3} mm, {} iterations)\n",
-            self.dimension_mm,
-            self.true_dimension_mm,
-            self.dimension_error_mm,
-            self.grasp_iterations
-        );
-        out += &format!(
-            "motion         {:.1} deg, {:.1} mm over {} tracked steps ({} held)\n",
-            self.rotation_deg, self.translation_mm, self.steps, self.held_steps
-        );
-        if self.frame_loss > 0.0 {
-            out += &format!(
-                "frame loss     {:.0} %: {} frames lost, {} samples without a step\n",
-                self.frame_loss * 100.0,
-                self.frames_lost,
-                self.untracked_samples
-            );
-        }
-        out += &format!(
-            "position       worst {:.3} mm, rms {:.3} mm\n",
-            self.worst_position_mm, self.rms_position_mm
-        );
-        out += &format!(
-            "orientation    worst {:.3} deg, rms {:.3} deg\n",
-            self.worst_orientation_deg, self.rms_orientation_deg
-        );
-        out += &format!("re-solved      worst {:.3} deg\n", self.worst_joints_deg);
-        if !self.faults.is_empty() {
-            out += &format!("faults         {}\n", self.faults.join(", "));
-        }
-        if !self.recognised.is_empty() {
-            let classes: Vec<String> = self
-                .recognised
-                .iter()
-                .map(|(k, v)| format!("{k} x{v}"))
-                .collect();
-            out += &format!("recognised     {}\n", classes.join(", "));
-        }
-        out += &format!("wall time      {:.2} s\n", self.wall_s);
-        out += &format!(
-            "result         {}\n",
-            if self.passed { "PASS" } else { "FAIL" }
-        );
-        for miss in &self.misses {
-            out += &format!("  - {miss}\n");
-        }
-        out
-    }
 }
 
 /// The exoskeleton's potentiometers: each channel's own offset (counts),
