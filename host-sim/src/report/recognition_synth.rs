@@ -213,7 +213,7 @@ pub fn markdown(hand: &WrapHand) -> String {
         "fingertip prismatic",
     ];
     let mut out = String::from("\n# Validation against seed 004: synthetic grasps\n\n");
-    out += "`host-sim/src/recognition_synth.rs`: a hand whose four fingers are the case-study index\n\
+    out += "`host-sim/src/report/recognition_synth.rs`: a hand whose four fingers are the case-study index\n\
             finger of the wrap model (seed 000) wraps cylinders (R 22-45 mm; fingers 18 mm apart along\n\
             the axis, the palm under the object, the thumb from the far side, adducted 0-35 degrees or\n\
             abducted 55-85), cylinders without the thumb, and spheres (the fingers' planes 40-50 degrees\n\
