@@ -20,8 +20,10 @@ impl Controller {
     /// if no frame arrives before it: the heartbeat, the profile tick in
     /// profile mode, the input timeout or the next hold in exoskeleton
     /// mode. An instant at or before `now` means "poll now". A loop that
-    /// polls at this instant (and on every frame) sends exactly what one
-    /// that polls every millisecond sends, but with its timers on time.
+    /// polls at this instant (and on every frame) sends the frames a loop
+    /// polling every millisecond sends, in the same order, with each timer
+    /// on its instant instead of up to a millisecond late (a property test
+    /// checks it with frames on a 10 ms grid).
     pub fn poll_at(&self, now: Instant) -> Instant {
         let heartbeat = self.next_heartbeat_at.unwrap_or(now);
         [self.profile_deadline(), self.exoskeleton_deadline()]
