@@ -114,6 +114,38 @@ fn a_fault_whose_reaction_cannot_come_fails() {
     assert!(!report.reactions[0].ok, "{}", report.summary());
 }
 
+/// A corrupted frame that is also held back (overtaken or delayed) is still
+/// corrupted when it arrives: its sample is not an intact one the
+/// controller must answer.
+#[test]
+fn a_corrupted_frame_held_back_is_still_corrupted() {
+    let plan = FaultPlan::parse(
+        Path::new("corrupt-reorder.toml"),
+        "seed = 3\n\
+         [[fault]]\nkind = \"corrupt\"\nprobability = 1.0\nbits = 2\nfrom_s = 1.0\nto_s = 2.0\n\
+         [[fault]]\nkind = \"reorder\"\nprobability = 0.5\nfrom_s = 1.0\nto_s = 2.0\n\
+         [[fault]]\nkind = \"delay\"\nperiods = 1\nfrom_s = 1.5\nto_s = 2.0\n",
+    )
+    .unwrap();
+    let report = run(&mut inproc(&scenario()), &plan);
+    // Every frame of the second second is corrupted: none of its 50 samples
+    // is intact, whichever frames were held back (the reordering's own
+    // reaction, a sequence error, cannot come through the CRC errors).
+    for reaction in &report.reactions[1..] {
+        assert!(
+            reaction.observed.contains("0 of 0 intact samples answered"),
+            "{}",
+            report.summary()
+        );
+    }
+    let samples = scenario().samples();
+    assert!(
+        report.verified_samples <= samples - 50,
+        "{} of {samples}",
+        report.verified_samples
+    );
+}
+
 #[test]
 fn bad_fault_files_name_the_field() {
     let cases = [

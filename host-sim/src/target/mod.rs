@@ -5,8 +5,10 @@
 //! * [`qemu::Qemu`]: the firmware ELF in an emulated Cortex-M4F (QEMU
 //!   `mps2-an386`), reached over SLCAN on its UART, on the wall clock.
 //! * [`logged::Logged`]: any target, with every frame it passes written to
-//!   a candump log.
+//!   a candump log; [`faulty::Faulty`]: any target behind the frame faults
+//!   of a fault plan.
 
+pub mod faulty;
 pub mod inproc;
 pub mod logged;
 pub mod qemu;

@@ -36,12 +36,9 @@ use crate::files::candump::FrameLog;
 use crate::files::faults::{FaultKind, FaultPlan};
 use crate::files::scenario::Scenario;
 use crate::target::Target;
+use crate::target::faulty::Faulty;
 use crate::transport::TransportError;
-use handctl_core::CanFrame;
-use handctl_core::controller::TransportEvent;
-use handctl_core::wire::{
-    Encoder, FINGERS, FaultCode, Message, MessageKind, Mode, ModeCommand, POT_FRAMES,
-};
+use handctl_core::wire::{Encoder, FINGERS, FaultCode, Message, Mode, ModeCommand, POT_FRAMES};
 use judges::{allowed_codes, check_command, judge};
 use serde::Serialize;
 use std::time::Duration;
@@ -157,7 +154,41 @@ pub(super) struct InFlight {
     answered: [bool; FINGERS],
 }
 
-/// Runs `scenario` with `plan`'s faults against `target` (in process).
+/// The sensor faults active at `t_s` on the counts: a stuck channel frozen
+/// at its count when the fault began, an open one at 0, a shorted one at
+/// 4095.
+fn apply_sensor_faults(
+    plan: &FaultPlan,
+    t_s: f64,
+    counts: &mut [u16; 16],
+    frozen: &mut [Option<u16>],
+    tallies: &mut [Tally],
+) {
+    for (f, fault) in plan.faults.iter().enumerate() {
+        let channel = match fault.kind {
+            FaultKind::Stuck { channel }
+            | FaultKind::Open { channel }
+            | FaultKind::Short { channel } => usize::from(channel),
+            _ => continue,
+        };
+        let Some(count) = counts.get_mut(channel) else {
+            continue;
+        };
+        if !fault.active(t_s) {
+            continue;
+        }
+        tallies[f].injected += 1;
+        *count = match fault.kind {
+            FaultKind::Stuck { .. } => *frozen[f].get_or_insert(*count),
+            FaultKind::Open { .. } => 0,
+            _ => 4095,
+        };
+    }
+}
+
+/// Runs `scenario` with `plan`'s faults against `target` (in process): the
+/// exoskeleton's samples, the sensor faults on their counts, the frames
+/// through the faulty bus ([`Faulty`]), every answer judged.
 pub fn run(
     scenario: &Scenario,
     plan: &FaultPlan,
@@ -178,22 +209,14 @@ pub fn run(
         }
     };
     let mut noise = SplitMix64::new(scenario.seed);
-    let mut draws = SplitMix64::new(plan.seed);
     let mut exoskeleton = Exoskeleton::new();
-    let mut babbler = SplitMix64::new(plan.seed ^ 0xBABB1E);
     let mut tallies: Vec<Tally> = plan.faults.iter().map(|_| Tally::default()).collect();
     let mut frozen: Vec<Option<u16>> = plan.faults.iter().map(|_| None).collect();
-    let mut bus_off: Vec<bool> = plan.faults.iter().map(|_| false).collect();
-    // Frames held back: (step to deliver at, sample, group, frame,
-    // overtaken by its stream's next frame rather than delayed with its
-    // sample).
-    let mut late: Vec<(usize, usize, usize, CanFrame, bool)> = Vec::new();
     let mut flights: Vec<InFlight> = Vec::new();
     // The newest sample delivered per group stream, to see reordering.
     let mut newest: [Option<usize>; POT_FRAMES] = [None; POT_FRAMES];
     let mut commands = CommandJudge::new(scenario.tolerance_deg);
-    // Recent potentiometer frames: corrupted or not (for the density).
-    let mut recent: Vec<Vec<bool>> = plan.faults.iter().map(|_| Vec::new()).collect();
+    let mut bus = Faulty::new(target, plan, period);
 
     let select = Encoder::new().encode(
         &ModeCommand {
@@ -201,7 +224,7 @@ pub fn run(
         }
         .into(),
     );
-    target.send(&select)?;
+    bus.send(&select)?;
     let samples = scenario.samples();
     for step in 0..samples {
         let at = period * step as u32;
@@ -213,42 +236,8 @@ pub fn run(
             scenario.noise_counts_rms,
             &mut noise,
         );
-        for (f, fault) in plan.faults.iter().enumerate() {
-            let channel = match fault.kind {
-                FaultKind::Stuck { channel }
-                | FaultKind::Open { channel }
-                | FaultKind::Short { channel } => usize::from(channel),
-                _ => continue,
-            };
-            let Some(count) = counts.get_mut(channel) else {
-                continue;
-            };
-            if !fault.active(t_s) {
-                continue;
-            }
-            tallies[f].injected += 1;
-            *count = match fault.kind {
-                FaultKind::Stuck { .. } => *frozen[f].get_or_insert(*count),
-                FaultKind::Open { .. } => 0,
-                _ => 4095,
-            };
-        }
+        apply_sensor_faults(plan, t_s, &mut counts, &mut frozen, &mut tallies);
         let frames = exoskeleton.frames(&counts);
-        for (f, fault) in plan.faults.iter().enumerate() {
-            if fault.kind != FaultKind::BusOff {
-                continue;
-            }
-            if fault.active(t_s) != bus_off[f] {
-                bus_off[f] = fault.active(t_s);
-                let event = if bus_off[f] {
-                    TransportEvent::BusOff
-                } else {
-                    TransportEvent::Recovered
-                };
-                target.transport(at, event)?;
-            }
-        }
-        let off = bus_off.iter().any(|&b| b);
         flights.push(InFlight {
             sample: step,
             truth,
@@ -256,161 +245,38 @@ pub fn run(
             spoiled: false,
             answered: [false; FINGERS],
         });
-        // This step's deliveries: the late frames due now, then this
-        // sample's, each through the frame faults.
-        let mut deliveries: Vec<(usize, usize, CanFrame, bool)> = Vec::new();
-        let (mut due, kept): (Vec<_>, Vec<_>) = late.drain(..).partition(|(s, ..)| *s <= step);
-        late = kept;
-        due.sort_by_key(|&(_, sample, group, _, _)| (sample, group));
-        let mut overtaken_now = Vec::new();
-        for (_, sample, group, frame, overtaken) in due {
-            if overtaken {
-                overtaken_now.push((sample, group, frame, false));
-            } else {
-                deliveries.push((sample, group, frame, false));
-            }
+        bus.advance(at)?;
+        for frame in &frames {
+            bus.send(frame)?;
         }
-        let delay = plan
-            .faults
-            .iter()
-            .enumerate()
-            .find_map(|(f, fault)| match fault.kind {
-                FaultKind::Delay { periods } if fault.active(t_s) => {
-                    Some((f, usize::from(periods)))
-                }
-                _ => None,
-            });
-        for (group, frame) in frames.iter().enumerate() {
-            let mut frame = *frame;
-            let mut corrupted = false;
-            let mut lost = false;
-            let mut copies = 1;
-            let mut overtaken = false;
-            for (f, fault) in plan.faults.iter().enumerate() {
-                if !fault.active(t_s) {
-                    continue;
-                }
-                match fault.kind {
-                    FaultKind::Loss { probability } if draws.next_unit() < probability => {
-                        lost = true;
-                        tallies[f].injected += 1;
-                    }
-                    FaultKind::BurstLoss => {
-                        lost = true;
-                        tallies[f].injected += 1;
-                    }
-                    FaultKind::Duplicate { probability } if draws.next_unit() < probability => {
-                        copies = 2;
-                        tallies[f].injected += 1;
-                    }
-                    FaultKind::Reorder { probability } if draws.next_unit() < probability => {
-                        overtaken = true;
-                        tallies[f].injected += 1;
-                    }
-                    FaultKind::Corrupt { probability, bits } => {
-                        let hit = draws.next_unit() < probability;
-                        if hit {
-                            let mut bytes = [0u8; 8];
-                            bytes.copy_from_slice(frame.data());
-                            let mut flipped = 0u64;
-                            while flipped.count_ones() < u32::from(bits) {
-                                flipped |= 1 << (draws.next_u64() % 64);
-                            }
-                            let word = u64::from_le_bytes(bytes) ^ flipped;
-                            if let Some(f2) = CanFrame::standard(
-                                MessageKind::PotSamples(group as u8).can_id(),
-                                &word.to_le_bytes(),
-                            ) {
-                                frame = f2;
-                            }
-                            corrupted = true;
-                            tallies[f].injected += 1;
-                        }
-                        recent[f].push(hit);
-                        let window = recent[f].len().saturating_sub(16);
-                        let dense = recent[f][window..].iter().filter(|&&h| h).count();
-                        tallies[f].densest = tallies[f].densest.max(dense);
-                    }
-                    _ => {}
-                }
-            }
-            if lost || off {
-                if off {
-                    for (f, spec) in plan.faults.iter().enumerate() {
-                        if spec.kind == FaultKind::BusOff && bus_off[f] {
-                            tallies[f].injected += 1;
-                        }
-                    }
-                }
-                continue;
-            }
-            if let Some((f, periods)) = delay {
-                tallies[f].injected += 1;
-                late.push((step + periods, step, group, frame, false));
-                continue;
-            }
-            if overtaken {
-                // After the next sample's frame of its stream.
-                late.push((step + 1, step, group, frame, true));
-                continue;
-            }
-            for _ in 0..copies {
-                deliveries.push((step, group, frame, corrupted));
-            }
-        }
-        // Overtaken frames go after this sample's: its stream's next frame
-        // passed them.
-        deliveries.extend(overtaken_now);
-        let mut babble = Vec::new();
-        for (f, fault) in plan.faults.iter().enumerate().filter(|_| !off) {
-            if let FaultKind::Babble { id, per_period } = fault.kind
-                && fault.active(t_s)
-            {
-                for _ in 0..per_period {
-                    let payload = babbler.next_u64().to_le_bytes();
-                    if let Some(frame) = CanFrame::standard(id, &payload) {
-                        babble.push(frame);
-                        tallies[f].injected += 1;
-                    }
-                }
-            }
-        }
+        bus.advance(at)?;
         // Which samples this step completes, intact and in order.
         let mut completed: Vec<usize> = Vec::new();
-        target.advance(at)?;
-        let mut babble = babble.into_iter();
-        for (sample, group, frame, corrupted) in &deliveries {
-            for frame in babble.by_ref().take(4) {
-                target.send(&frame)?;
-            }
+        for delivery in bus.deliveries() {
+            let (sample, group) = (delivery.sample, delivery.group);
             if let Some(log) = log.as_deref_mut() {
-                log.record_at(at, frame);
+                log.record_at(at, &delivery.frame);
             }
-            target.send(frame)?;
-            let Some(flight) = flights.iter_mut().find(|f| f.sample == *sample) else {
+            let Some(flight) = flights.iter_mut().find(|f| f.sample == sample) else {
                 continue;
             };
-            let in_order = newest[*group].is_none_or(|n| n < *sample);
-            if *corrupted {
+            let in_order = newest[group].is_none_or(|n| n < sample);
+            if delivery.corrupted {
                 flight.spoiled = true;
-            } else if flight.arrived[*group] {
+            } else if flight.arrived[group] {
                 // A duplicate: the stream sees the same counter again.
             } else if !in_order {
                 flight.spoiled = true;
             } else {
-                flight.arrived[*group] = true;
+                flight.arrived[group] = true;
                 if !flight.spoiled && flight.arrived.iter().all(|&a| a) {
-                    completed.push(*sample);
+                    completed.push(sample);
                 }
             }
-            if !*corrupted {
-                newest[*group] = Some(newest[*group].map_or(*sample, |n| n.max(*sample)));
+            if !delivery.corrupted {
+                newest[group] = Some(newest[group].map_or(sample, |n| n.max(sample)));
             }
         }
-        for frame in babble {
-            target.send(&frame)?;
-        }
-        target.advance(at)?;
         report.verified_samples += completed.len();
         for (f, fault) in plan.faults.iter().enumerate() {
             if fault.active(t_s) {
@@ -419,9 +285,9 @@ pub fn run(
         }
         // The answers of this step.
         let mut answered_now: Vec<usize> = Vec::new();
-        while let Some(frame) = target.receive(Duration::ZERO)? {
+        while let Some(frame) = bus.receive(Duration::ZERO)? {
             for (f, spec) in plan.faults.iter().enumerate() {
-                if spec.kind == FaultKind::BusOff && bus_off[f] {
+                if spec.kind == FaultKind::BusOff && bus.bus_off(f) {
                     tallies[f].sent_while_off += 1;
                 }
             }
@@ -485,7 +351,10 @@ pub fn run(
         }
         flights.retain(|f| f.sample + 4 > step);
     }
-    for (fault, tally) in plan.faults.iter().zip(&tallies) {
+    for (f, (fault, tally)) in plan.faults.iter().zip(&mut tallies).enumerate() {
+        // The frame faults' share, counted on the bus.
+        tally.injected += bus.injected(f);
+        tally.densest = tally.densest.max(bus.densest(f));
         report
             .reactions
             .push(judge(fault, tally, period_s, scenario.rate_hz));
