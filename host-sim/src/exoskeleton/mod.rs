@@ -9,6 +9,49 @@ use handctl_core::wire::{CHANNELS, CHANNELS_PER_POT_FRAME, Encoder, POT_FRAMES, 
 
 pub use operator::{SplitMix64, read_counts, true_angles};
 
+use crate::files::scenario::Scenario;
+use std::time::Duration;
+
+/// One sample of a scenario's motion as the exoskeleton reads it.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    /// Its index, from 0.
+    pub index: usize,
+    /// Its instant after the start.
+    pub at: Duration,
+    /// The same in seconds.
+    pub t_s: f64,
+    /// The operator's true joint angles, degrees.
+    pub truth: [f64; CHANNELS],
+    /// What the potentiometers read, with the scenario's noise.
+    pub counts: [u16; CHANNELS],
+}
+
+/// The samples of `scenario`, one a period, its noise drawn from its seed:
+/// the input every joint run streams.
+pub fn read_samples(scenario: &Scenario) -> impl Iterator<Item = Sample> + '_ {
+    let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
+    let mut noise = SplitMix64::new(scenario.seed);
+    (0..scenario.samples()).map(move |index| {
+        let at = period * index as u32;
+        let t_s = at.as_secs_f64();
+        let truth = true_angles(scenario, t_s);
+        let counts = read_counts(
+            &scenario.hand,
+            &truth,
+            scenario.noise_counts_rms,
+            &mut noise,
+        );
+        Sample {
+            index,
+            at,
+            t_s,
+            truth,
+            counts,
+        }
+    })
+}
+
 /// The exoskeleton's sending side: one alive counter per potentiometer
 /// stream, advanced by every sample it encodes (a sample lost on the way
 /// still advances them, as on a bus).

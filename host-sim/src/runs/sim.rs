@@ -12,8 +12,7 @@
 //! must be one the scenario expects.
 
 use crate::check::CommandJudge;
-use crate::exoskeleton::Exoskeleton;
-use crate::exoskeleton::operator::{SplitMix64, read_counts, true_angles};
+use crate::exoskeleton::{Exoskeleton, Sample, read_samples};
 use crate::files::candump::FrameLog;
 use crate::files::scenario::Scenario;
 use crate::target::Target;
@@ -397,7 +396,6 @@ pub fn run(
         stalls: Vec::new(),
         outstanding: std::collections::VecDeque::new(),
     };
-    let mut rng = SplitMix64::new(scenario.seed);
     let mut exoskeleton = Exoskeleton::new();
     let mut host = Encoder::new();
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
@@ -457,11 +455,14 @@ pub fn run(
     checker.report.frames_sent += 1;
 
     let samples = scenario.samples();
-    for sample in 0..samples {
-        let at = period * sample as u32;
-        let t_s = at.as_secs_f64();
-        let truth = true_angles(scenario, t_s);
-        let counts = read_counts(&scenario.hand, &truth, scenario.noise_counts_rms, &mut rng);
+    for Sample {
+        index: sample,
+        at,
+        t_s,
+        truth,
+        counts,
+    } in read_samples(scenario)
+    {
         // The exoskeleton always encodes (its alive counters advance); in a
         // pause the frames are lost on the way.
         let frames = exoskeleton.frames(&counts);

@@ -30,8 +30,7 @@
 mod judges;
 
 use crate::check::CommandJudge;
-use crate::exoskeleton::Exoskeleton;
-use crate::exoskeleton::operator::{SplitMix64, read_counts, true_angles};
+use crate::exoskeleton::{Exoskeleton, Sample, read_samples};
 use crate::files::candump::FrameLog;
 use crate::files::faults::{FaultKind, FaultPlan};
 use crate::files::scenario::Scenario;
@@ -208,7 +207,6 @@ pub fn run(
             report.failures.push(what);
         }
     };
-    let mut noise = SplitMix64::new(scenario.seed);
     let mut exoskeleton = Exoskeleton::new();
     let mut tallies: Vec<Tally> = plan.faults.iter().map(|_| Tally::default()).collect();
     let mut frozen: Vec<Option<u16>> = plan.faults.iter().map(|_| None).collect();
@@ -225,17 +223,14 @@ pub fn run(
         .into(),
     );
     bus.send(&select)?;
-    let samples = scenario.samples();
-    for step in 0..samples {
-        let at = period * step as u32;
-        let t_s = at.as_secs_f64();
-        let truth = true_angles(scenario, t_s);
-        let mut counts = read_counts(
-            &scenario.hand,
-            &truth,
-            scenario.noise_counts_rms,
-            &mut noise,
-        );
+    for Sample {
+        index: step,
+        at,
+        t_s,
+        truth,
+        mut counts,
+    } in read_samples(scenario)
+    {
         apply_sensor_faults(plan, t_s, &mut counts, &mut frozen, &mut tallies);
         let frames = exoskeleton.frames(&counts);
         flights.push(InFlight {
