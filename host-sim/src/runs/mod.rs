@@ -7,7 +7,7 @@
 //! * [`grasp`]: a grasp scenario, the tracked pose against the ground truth.
 //! * [`profile`]: radius profiles in profile mode; [`plan`]: a grasp plan
 //!   requested and its stream checked.
-//! * [`replay`]: a candump log fed to a controller; [`bench`]: every run on
+//! * [`replay`]: a candump log fed to a controller; [`bench`](mod@bench): every run on
 //!   the firmware in QEMU, metered.
 //! * [`recognize`]: a contact web recognised (no controller).
 

@@ -3,7 +3,7 @@
 //! CMC x-coordinate and the inclination `alpha`), then logarithmic-spiral
 //! fingertip paths with DIP = 2/3 PIP.
 //!
-//! * [`posture`]: the hand, the object, the wrap, eq. (1) and its minimum.
+//! * [`posture`](mod@posture): the hand, the object, the wrap, eq. (1) and its minimum.
 //! * [`trajectory`]: the spirals (eq. 8-12), the time law and the inverse
 //!   kinematics.
 //!

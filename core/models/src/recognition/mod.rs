@@ -4,7 +4,7 @@
 //! * [`cohesion`]: force coupling, membership indices (with the mixing
 //!   rules of composite fingers), cohesive indices, and the exhaustive
 //!   search over real-to-virtual finger mappings.
-//! * [`classify`]: the discrimination functions of the power grasps and the
+//! * [`classify`](mod@classify): the discrimination functions of the power grasps and the
 //!   thumb-abduction rule.
 //! * [`taxonomy`]: volar or not, fingertip or composite, circle or line.
 //! * [`web`]: the contact web, the force model and the projection on the

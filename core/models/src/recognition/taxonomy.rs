@@ -1,5 +1,5 @@
 //! The contact-web taxonomy (seed 004, section 2.3.2, 3.2, Fig. 3, 11,
-//! 12): volar grasps are power grasps ([`super::classify`]); non-volar
+//! 12): volar grasps are power grasps ([`super::classify`](mod@super::classify)); non-volar
 //! grasps are fingertip grasps (only fingertips touch, the web roughly
 //! planar), split by the fit of their contact points to a circle (disc or
 //! sphere) or to a line (prismatic), or composite non-volar grasps (other
