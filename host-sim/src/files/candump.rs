@@ -69,10 +69,17 @@ pub fn parse_line(line: &str) -> Result<LogEntry, String> {
         .split_once('.')
         .ok_or("timestamp needs a fractional part")?;
     let seconds: u64 = seconds.parse().map_err(|_| "bad timestamp seconds")?;
+    if fraction.len() > 6 || !fraction.bytes().all(|b| b.is_ascii_digit()) {
+        return Err("bad timestamp fraction (at most six digits)".into());
+    }
     let micros: u64 = format!("{fraction:0<6}")
-        .get(..6)
-        .and_then(|f| f.parse().ok())
-        .ok_or("bad timestamp fraction")?;
+        .parse()
+        .map_err(|_| "bad timestamp fraction")?;
+    let timestamp_micros = seconds
+        .checked_mul(1_000_000)
+        .and_then(|m| m.checked_add(micros))
+        .filter(|&t| t <= MAX_TIMESTAMP_MICROS)
+        .ok_or_else(|| format!("timestamp {seconds}.{fraction} is beyond the year 9999"))?;
     let _interface = fields.next().ok_or("missing interface name")?;
     let frame = fields.next().ok_or("missing frame")?;
     let (id, data) = frame
@@ -113,26 +120,64 @@ pub fn parse_line(line: &str) -> Result<LogEntry, String> {
     }
     .ok_or_else(|| format!("identifier {id} out of range"))?;
     Ok(LogEntry {
-        timestamp_micros: seconds * 1_000_000 + micros,
+        timestamp_micros,
         frame,
     })
 }
 
-/// Reads a whole log file.
+/// The latest timestamp a log may carry: 9999-12-31, in microseconds since
+/// the Unix epoch.
+pub const MAX_TIMESTAMP_MICROS: u64 = 253_402_300_799_999_999;
+
+/// The longest line a log may have, bytes (a candump line is under 60).
+pub const MAX_LINE_BYTES: usize = 1024;
+
+/// The most entries a log may have: 50 Hz of four frames both ways for
+/// about 35 hours; a longer recording is split.
+pub const MAX_ENTRIES: usize = 50_000_000;
+
+/// Reads a whole log file, a line at a time: a line longer than
+/// [`MAX_LINE_BYTES`], more than [`MAX_ENTRIES`] entries, invalid UTF-8 or a
+/// malformed line is an error naming the line, so that no input (not even
+/// `/dev/zero`) can make it allocate without bound.
 pub fn read_log(path: &Path) -> Result<Vec<LogEntry>, CandumpError> {
+    use std::io::Read;
     let error = |line, what: String| CandumpError {
         path: path.to_path_buf(),
         line,
         what,
     };
     let file = std::fs::File::open(path).map_err(|e| error(0, e.to_string()))?;
+    let mut reader = std::io::BufReader::new(file);
     let mut entries = Vec::new();
-    for (index, line) in std::io::BufReader::new(file).lines().enumerate() {
-        let line = line.map_err(|e| error(index + 1, e.to_string()))?;
+    let mut bytes = Vec::with_capacity(MAX_LINE_BYTES + 1);
+    for number in 1.. {
+        bytes.clear();
+        let read = (&mut reader)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut bytes)
+            .map_err(|e| error(number, e.to_string()))?;
+        if read == 0 {
+            break;
+        }
+        if bytes.len() > MAX_LINE_BYTES {
+            return Err(error(
+                number,
+                format!("line longer than {MAX_LINE_BYTES} bytes"),
+            ));
+        }
+        let line =
+            std::str::from_utf8(&bytes).map_err(|_| error(number, "not UTF-8 text".into()))?;
         if line.trim().is_empty() {
             continue;
         }
-        entries.push(parse_line(&line).map_err(|what| error(index + 1, what))?);
+        if entries.len() == MAX_ENTRIES {
+            return Err(error(
+                number,
+                format!("more than {MAX_ENTRIES} entries: split the log"),
+            ));
+        }
+        entries.push(parse_line(line.trim_end()).map_err(|what| error(number, what))?);
     }
     Ok(entries)
 }
@@ -142,6 +187,9 @@ pub struct FrameLog {
     out: BufWriter<std::fs::File>,
     interface: String,
     epoch_micros: u64,
+    /// The first write that failed: a log never stops a run, but
+    /// [`FrameLog::finish`] reports it.
+    failed: Option<std::io::Error>,
 }
 
 impl FrameLog {
@@ -154,6 +202,7 @@ impl FrameLog {
             out: BufWriter::new(std::fs::File::create(path)?),
             interface: interface.to_string(),
             epoch_micros: epoch.as_micros() as u64,
+            failed: None,
         })
     }
 
@@ -165,6 +214,7 @@ impl FrameLog {
             out: BufWriter::new(std::fs::File::create(path)?),
             interface: interface.to_string(),
             epoch_micros,
+            failed: None,
         })
     }
 
@@ -182,17 +232,39 @@ impl FrameLog {
     }
 
     fn write(&mut self, timestamp_micros: u64, frame: &CanFrame) {
-        // A log is diagnostics: a full disk must not stop the simulation.
-        let _ = writeln!(
+        // A full disk must not stop the simulation; `finish` reports it.
+        if self.failed.is_some() {
+            return;
+        }
+        if let Err(error) = writeln!(
             self.out,
             "{}",
             format_line(timestamp_micros, &self.interface, frame)
-        );
+        ) {
+            self.failed = Some(error);
+        }
     }
 
     /// Flushes to disk.
     pub fn flush(&mut self) -> std::io::Result<()> {
         self.out.flush()
+    }
+
+    /// Flushes and closes the log: the first write that failed, or the
+    /// flush's error.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        if let Some(error) = self.failed.take() {
+            return Err(error);
+        }
+        self.out.flush()?;
+        self.out.get_ref().sync_all().or_else(|error| {
+            // Character devices and pipes cannot sync; their writes went
+            // out already.
+            match error.kind() {
+                std::io::ErrorKind::InvalidInput | std::io::ErrorKind::Unsupported => Ok(()),
+                _ => Err(error),
+            }
+        })
     }
 }
 

@@ -27,8 +27,14 @@ pub struct ReplayReport {
     pub heartbeats: usize,
     /// Fault frames produced, by code name.
     pub faults: BTreeMap<String, usize>,
-    /// Span of the log, seconds.
+    /// Span of the replay, seconds (the log's, with long silences
+    /// shortened).
     pub duration_s: f64,
+    /// Silences longer than [`LONGEST_GAP`], each replayed as that long.
+    pub gaps_shortened: usize,
+    /// Entries stamped earlier than the one before, replayed at its
+    /// instant.
+    pub backwards: usize,
 }
 
 impl ReplayReport {
@@ -37,7 +43,8 @@ impl ReplayReport {
         format!(
             "replayed {} entries ({} fed, {} skipped) over {:.2} s\n\
              samples accepted {}, frames rejected {}\n\
-             produced {} joint frames, {} heartbeats, faults {:?}\n",
+             produced {} joint frames, {} heartbeats, faults {:?}\n\
+             {} silences shortened to {} s, {} entries out of order\n",
             self.entries,
             self.frames_fed,
             self.frames_skipped,
@@ -46,7 +53,10 @@ impl ReplayReport {
             self.frames_rejected,
             self.joint_frames,
             self.heartbeats,
-            self.faults
+            self.faults,
+            self.gaps_shortened,
+            LONGEST_GAP.total_micros() / 1_000_000,
+            self.backwards
         )
     }
 }
@@ -54,9 +64,19 @@ impl ReplayReport {
 /// The controller's timers run at least this often between log entries.
 const POLL_INTERVAL: CoreDuration = CoreDuration::from_millis(5);
 
+/// The longest silence replayed: a longer gap between two entries (a log
+/// stitched from sessions, a clock that jumped) is replayed as this long,
+/// time enough for the input timeout and the held posture, and the rest of
+/// the log follows it. The cost of a replay is then bounded by its entries,
+/// whatever its timestamps say.
+pub const LONGEST_GAP: CoreDuration = CoreDuration::from_millis(10_000);
+
 /// Replays `entries`. Frames the controller sends itself (joint commands,
 /// status, faults) are skipped, so a log the simulator wrote, which holds
 /// both directions, replays as its input half. Output frames go to `out`.
+/// Time follows the log's, but for silences longer than [`LONGEST_GAP`]
+/// (shortened to it) and entries stamped before their predecessor
+/// (replayed at its instant); the report counts both.
 pub fn replay(
     entries: &[LogEntry],
     config: ControllerConfig,
@@ -69,7 +89,8 @@ pub fn replay(
     let Some(first) = entries.first() else {
         return report;
     };
-    let origin = first.timestamp_micros;
+    let mut previous_stamp = first.timestamp_micros;
+    let mut at = Instant::ZERO;
     let mut controller = Controller::new(config);
     let mut outbox: Outbox<RECOMMENDED_OUTBOX> = Outbox::new();
     let mut clock = Instant::ZERO;
@@ -91,7 +112,21 @@ pub fn replay(
             outbox.clear();
         };
     for entry in entries {
-        let at = Instant::from_micros(entry.timestamp_micros.saturating_sub(origin));
+        let gap = match entry.timestamp_micros.checked_sub(previous_stamp) {
+            Some(gap) => gap,
+            None => {
+                report.backwards += 1;
+                0
+            }
+        };
+        previous_stamp = previous_stamp.max(entry.timestamp_micros);
+        let gap = if gap > LONGEST_GAP.total_micros() {
+            report.gaps_shortened += 1;
+            LONGEST_GAP.total_micros()
+        } else {
+            gap
+        };
+        at = at + CoreDuration::from_micros(gap);
         while clock + POLL_INTERVAL < at {
             clock = clock + POLL_INTERVAL;
             controller.poll(clock, &mut outbox);

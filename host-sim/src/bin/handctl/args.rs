@@ -127,6 +127,30 @@ pub fn open_log(path: Option<&PathBuf>) -> Result<Option<FrameLog>> {
         .transpose()
 }
 
+/// Closes the log of `path`, if one was opened: a write that failed (a
+/// full disk) is an error naming the file.
+pub fn close_log(log: Option<FrameLog>, path: Option<&PathBuf>) -> Result<()> {
+    if let (Some(log), Some(path)) = (log, path) {
+        log.finish()
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Refuses a log that would write over one of the run's inputs.
+pub fn refuse_overwrite(log: Option<&PathBuf>, inputs: &[&std::path::Path]) -> Result<()> {
+    let Some(log) = log else { return Ok(()) };
+    let Ok(log) = log.canonicalize() else {
+        return Ok(());
+    };
+    for input in inputs {
+        if input.canonicalize().is_ok_and(|input| input == log) {
+            anyhow::bail!("--log {}: that is an input of this run", log.display());
+        }
+    }
+    Ok(())
+}
+
 /// The calibration of a hand file's sensors, or the nominal one.
 pub fn calibration_of(hand: Option<&PathBuf>) -> Result<Calibration> {
     Ok(match hand {

@@ -58,7 +58,9 @@ pub fn run(args: PlanArgs) -> Result<ExitCode> {
         let mut log = args::open_log(args.log.as_ref())?;
         let report = plan_run::run(&plan_file, target.as_mut(), log.as_mut());
         drop(target);
-        return args::finish(&report?, args.output);
+        let report = report?;
+        args::close_log(log, args.log.as_ref())?;
+        return args::finish(&report, args.output);
     }
     if let Some(point) = &args.eval {
         let (x, alpha) = point

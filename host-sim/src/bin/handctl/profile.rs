@@ -40,5 +40,7 @@ pub fn run(args: ProfileArgs) -> Result<ExitCode> {
         None => profile::run(&scenario, target.as_mut()),
     };
     drop(target);
-    args::finish(&report?, args.output)
+    let report = report?;
+    args::close_log(log, args.log.as_ref())?;
+    args::finish(&report, args.output)
 }

@@ -26,6 +26,7 @@ pub struct ReplayArgs {
 
 pub fn run(args: ReplayArgs) -> Result<ExitCode> {
     let calibration = args::calibration_of(args.hand.as_ref())?;
+    args::refuse_overwrite(args.log.as_ref(), &[&args.file])?;
     let entries = candump::read_log(&args.file)?;
     let mut log = args::open_log(args.log.as_ref())?;
     let report = replay::replay(
@@ -36,5 +37,6 @@ pub fn run(args: ReplayArgs) -> Result<ExitCode> {
         },
         log.as_mut(),
     );
+    args::close_log(log, args.log.as_ref())?;
     args::finish(&report, args.output)
 }

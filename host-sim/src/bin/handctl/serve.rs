@@ -45,6 +45,7 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
         once: args.once,
     };
     let counters = serve_controller(&listener, &options, &stop, log.as_mut())?;
+    args::close_log(log, args.log.as_ref())?;
     eprintln!(
         "handctl: served {} client(s), {} frames in, {} frames out",
         counters.sessions, counters.frames_in, counters.frames_out

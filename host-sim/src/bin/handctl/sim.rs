@@ -108,6 +108,7 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
     let report = grasp::run::run_scenario(&scenario, target.as_mut(), log.as_mut());
     drop(target);
     let report = report?;
+    args::close_log(log, args.log.as_ref())?;
     if let Some(dir) = &args.grasp.plot {
         for file in grasp_plots::write_all(&report, dir)? {
             eprintln!("handctl: wrote {}", file.display());
@@ -147,6 +148,7 @@ fn run_faults(plan: &Path, args: &SimArgs) -> Result<ExitCode> {
         Clock::Instructions,
     )?;
     let report = faults::run(&scenario, &plan, target.as_mut(), log.as_mut())?;
+    args::close_log(log, args.log.as_ref())?;
     args::finish(&report, args.output)
 }
 
@@ -183,5 +185,6 @@ fn run_joints(args: &SimArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
     drop(target);
     let report = report?;
+    args::close_log(log, args.log.as_ref())?;
     args::finish(&report, args.output)
 }

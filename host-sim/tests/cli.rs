@@ -1,0 +1,180 @@
+//! The `handctl` binary against inputs a hostile or careless user gives it:
+//! each ends with a clear error (exit status 2) naming what is wrong, never
+//! a panic, a hang, a silent success or an overwritten input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn handctl(args: &[&str]) -> Output {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    Command::new(env!("CARGO_BIN_EXE_handctl"))
+        .args(args)
+        .current_dir(root)
+        .output()
+        .expect("handctl runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("handctl-cli-{name}-{}", std::process::id()))
+}
+
+/// Exit status 2 and `want` in the error output.
+fn fails_with(output: &Output, want: &str) {
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(want), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn flags_that_do_not_apply_are_usage_errors() {
+    fails_with(
+        &handctl(&["sim", "--loss", "0.1"]),
+        "apply to grasp scenarios",
+    );
+    fails_with(
+        &handctl(&[
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--faults",
+            "faults/all.toml",
+        ]),
+        "--faults applies to the joint scenarios",
+    );
+    fails_with(
+        &handctl(&["sim", "--faults", "faults/all.toml", "--target", "qemu"]),
+        "--faults runs in process",
+    );
+    fails_with(
+        &handctl(&["plan", "plans/inclined.toml", "--log", "x.log"]),
+        "--target",
+    );
+    fails_with(
+        &handctl(&["sim", "scenarios/grasp/box-translation.toml", "--loss", "2"]),
+        "not a probability",
+    );
+}
+
+#[test]
+fn a_log_on_a_full_disk_is_an_error_naming_it() {
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    fails_with(
+        &handctl(&["sim", "--log", "/dev/full"]),
+        "writing /dev/full",
+    );
+}
+
+#[test]
+fn replay_never_writes_over_its_input() {
+    let log = scratch("input.log");
+    assert!(
+        handctl(&["sim", "--log", log.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let before = std::fs::read(&log).unwrap();
+    let path = log.to_str().unwrap();
+    fails_with(
+        &handctl(&["replay", path, "--log", path]),
+        "is an input of this run",
+    );
+    assert_eq!(std::fs::read(&log).unwrap(), before);
+    let _ = std::fs::remove_file(&log);
+}
+
+#[test]
+fn absurd_and_endless_logs_are_clear_errors() {
+    let far = scratch("far.log");
+    std::fs::write(&far, "(20000000000000.000000) can0 110#0011223344556677\n").unwrap();
+    fails_with(
+        &handctl(&["replay", far.to_str().unwrap()]),
+        "beyond the year 9999",
+    );
+    let endless = scratch("endless.log");
+    std::fs::write(&endless, vec![b'x'; 100_000]).unwrap();
+    fails_with(
+        &handctl(&["replay", endless.to_str().unwrap()]),
+        "line longer than 1024 bytes",
+    );
+    let binary = scratch("binary.log");
+    std::fs::write(&binary, [0xFF, 0xFE, b'\n']).unwrap();
+    fails_with(&handctl(&["replay", binary.to_str().unwrap()]), "not UTF-8");
+    for path in [far, endless, binary] {
+        let _ = std::fs::remove_file(path);
+    }
+}
+
+#[test]
+fn a_log_that_jumps_by_a_year_replays_in_bounded_time() {
+    let log = scratch("jump.log");
+    assert!(
+        handctl(&["sim", "--log", log.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let text = std::fs::read_to_string(&log).unwrap();
+    let year = 365 * 86_400;
+    let jumped: String = text
+        .lines()
+        .take(80)
+        .enumerate()
+        .map(|(i, line)| {
+            let (stamp, rest) = line.split_once(' ').unwrap();
+            let seconds: f64 = stamp.trim_matches(['(', ')']).parse().unwrap();
+            let seconds = if i >= 40 {
+                seconds + f64::from(year)
+            } else {
+                seconds
+            };
+            format!("({seconds:.6}) {rest}\n")
+        })
+        .collect();
+    std::fs::write(&log, jumped).unwrap();
+    let output = handctl(&["replay", log.to_str().unwrap(), "--json"]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["gaps_shortened"], 1, "{report}");
+    // Ten seconds of holding at 50 Hz, not a year's.
+    assert!(
+        report["joint_frames"].as_u64().unwrap() < 4 * 600,
+        "{report}"
+    );
+    assert!(report["duration_s"].as_f64().unwrap() < 20.0, "{report}");
+    let _ = std::fs::remove_file(&log);
+}
+
+#[test]
+fn entries_out_of_order_replay_at_their_predecessors_instant() {
+    let log = scratch("order.log");
+    assert!(
+        handctl(&["sim", "--log", log.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let mut lines: Vec<String> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    // An entry stamped a second before its predecessor.
+    let (stamp, rest) = lines[30].split_once(' ').unwrap();
+    let seconds: f64 = stamp.trim_matches(['(', ')']).parse().unwrap();
+    lines[30] = format!("({:.6}) {rest}", seconds - 1.0);
+    std::fs::write(&log, lines.join("\n") + "\n").unwrap();
+    let output = handctl(&["replay", log.to_str().unwrap(), "--json"]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["backwards"], 1, "{report}");
+    assert_eq!(report["gaps_shortened"], 0, "{report}");
+    let _ = std::fs::remove_file(&log);
+}
