@@ -18,6 +18,46 @@ fn scratch(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("handctl-cli-{name}-{}", std::process::id()))
 }
 
+/// The default scenario's candump log, written by `handctl sim --log`.
+fn sim_log(name: &str) -> PathBuf {
+    let log = scratch(name);
+    let written = handctl(&["sim", "--log", log.to_str().unwrap()]);
+    assert!(
+        written.status.success(),
+        "{}",
+        String::from_utf8_lossy(&written.stderr)
+    );
+    log
+}
+
+/// The first `lines` entries of `log`, each restamped by `retime(index,
+/// seconds)`, written back.
+fn retime(log: &Path, lines: usize, retime: impl Fn(usize, f64) -> f64) {
+    let text = std::fs::read_to_string(log).unwrap();
+    let retimed: String = text
+        .lines()
+        .take(lines)
+        .enumerate()
+        .map(|(i, line)| {
+            let (stamp, rest) = line.split_once(' ').unwrap();
+            let seconds: f64 = stamp.trim_matches(['(', ')']).parse().unwrap();
+            format!("({:.6}) {rest}\n", retime(i, seconds))
+        })
+        .collect();
+    std::fs::write(log, retimed).unwrap();
+}
+
+/// `handctl replay LOG --json`, which must succeed.
+fn replay_report(log: &Path) -> serde_json::Value {
+    let output = handctl(&["replay", log.to_str().unwrap(), "--json"]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
 /// Exit status 2 and `want` in the error output.
 fn fails_with(output: &Output, want: &str) {
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -68,12 +108,7 @@ fn a_log_on_a_full_disk_is_an_error_naming_it() {
 
 #[test]
 fn replay_never_writes_over_its_input() {
-    let log = scratch("input.log");
-    assert!(
-        handctl(&["sim", "--log", log.to_str().unwrap()])
-            .status
-            .success()
-    );
+    let log = sim_log("input.log");
     let before = std::fs::read(&log).unwrap();
     let path = log.to_str().unwrap();
     fails_with(
@@ -108,37 +143,14 @@ fn absurd_and_endless_logs_are_clear_errors() {
 
 #[test]
 fn a_log_that_jumps_by_a_year_replays_in_bounded_time() {
-    let log = scratch("jump.log");
-    assert!(
-        handctl(&["sim", "--log", log.to_str().unwrap()])
-            .status
-            .success()
+    let log = sim_log("jump.log");
+    let year = f64::from(365 * 86_400);
+    retime(
+        &log,
+        80,
+        |i, seconds| if i >= 40 { seconds + year } else { seconds },
     );
-    let text = std::fs::read_to_string(&log).unwrap();
-    let year = 365 * 86_400;
-    let jumped: String = text
-        .lines()
-        .take(80)
-        .enumerate()
-        .map(|(i, line)| {
-            let (stamp, rest) = line.split_once(' ').unwrap();
-            let seconds: f64 = stamp.trim_matches(['(', ')']).parse().unwrap();
-            let seconds = if i >= 40 {
-                seconds + f64::from(year)
-            } else {
-                seconds
-            };
-            format!("({seconds:.6}) {rest}\n")
-        })
-        .collect();
-    std::fs::write(&log, jumped).unwrap();
-    let output = handctl(&["replay", log.to_str().unwrap(), "--json"]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let report = replay_report(&log);
     assert_eq!(report["gaps_shortened"], 1, "{report}");
     // Ten seconds of holding at 50 Hz, not a year's.
     assert!(
@@ -151,29 +163,12 @@ fn a_log_that_jumps_by_a_year_replays_in_bounded_time() {
 
 #[test]
 fn entries_out_of_order_replay_at_their_predecessors_instant() {
-    let log = scratch("order.log");
-    assert!(
-        handctl(&["sim", "--log", log.to_str().unwrap()])
-            .status
-            .success()
-    );
-    let mut lines: Vec<String> = std::fs::read_to_string(&log)
-        .unwrap()
-        .lines()
-        .map(String::from)
-        .collect();
-    // An entry stamped a second before its predecessor.
-    let (stamp, rest) = lines[30].split_once(' ').unwrap();
-    let seconds: f64 = stamp.trim_matches(['(', ')']).parse().unwrap();
-    lines[30] = format!("({:.6}) {rest}", seconds - 1.0);
-    std::fs::write(&log, lines.join("\n") + "\n").unwrap();
-    let output = handctl(&["replay", log.to_str().unwrap(), "--json"]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let log = sim_log("order.log");
+    // One entry stamped a second before its predecessor.
+    retime(&log, usize::MAX, |i, seconds| {
+        if i == 30 { seconds - 1.0 } else { seconds }
+    });
+    let report = replay_report(&log);
     assert_eq!(report["backwards"], 1, "{report}");
     assert_eq!(report["gaps_shortened"], 0, "{report}");
     let _ = std::fs::remove_file(&log);
