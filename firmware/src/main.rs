@@ -18,7 +18,7 @@ mod board;
 mod panic;
 mod stack;
 
-use board::{CycleCount, Monotonic, Sleep};
+use board::{BusEvents, CycleCount, Monotonic, Sleep};
 use embedded_can::nb::Can;
 use handctl_core::CanFrame;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
@@ -78,19 +78,24 @@ fn run<C, W, P, S, const N: usize>(
     outbox: &mut Outbox<N>,
 ) -> !
 where
-    C: Monotonic,
+    C: Monotonic + CycleCount,
     W: Sleep,
-    P: Can<Frame = CanFrame>,
+    P: Can<Frame = CanFrame> + BusEvents,
     S: CalibrationStore,
 {
     loop {
-        let now = clock.now();
         let mut busy = false;
+        // Each frame at the instant it is taken: the port may move the clock
+        // (the emulated board's virtual time moves at a step's first line).
         while let Ok(frame) = can.receive() {
+            transport_events(clock, can, store, controller, outbox);
+            let now = now(clock, store, controller);
             controller.receive(now, &frame, outbox);
             flush(can, outbox);
             busy = true;
         }
+        transport_events(clock, can, store, controller, outbox);
+        let now = now(clock, store, controller);
         controller.poll(now, outbox);
         flush(can, outbox);
         if let Some(record) = controller.take_pending_save() {
@@ -112,6 +117,53 @@ where
             sleep.sleep_until(now, controller.poll_at(now));
         }
     }
+}
+
+/// Hands the port's bus events to the controller, in order.
+fn transport_events<C, P, S, const N: usize>(
+    clock: &mut C,
+    can: &mut P,
+    store: &mut S,
+    controller: &mut Controller,
+    outbox: &mut Outbox<N>,
+) where
+    C: Monotonic + CycleCount,
+    P: Can<Frame = CanFrame> + BusEvents,
+    S: CalibrationStore,
+{
+    while let Some(event) = can.transport_event() {
+        let now = now(clock, store, controller);
+        controller.transport(now, event, outbox);
+        flush(can, outbox);
+    }
+}
+
+/// The clock's reading. When the board has replaced its clock, the
+/// controller starts afresh on the new one first.
+fn now<C, S>(clock: &mut C, store: &mut S, controller: &mut Controller) -> handctl_core::Instant
+where
+    C: Monotonic + CycleCount,
+    S: CalibrationStore,
+{
+    if clock.replaced() {
+        restart(controller, store, clock.cycle_counter());
+    }
+    clock.now()
+}
+
+/// A fresh controller with the stored calibration, in place. Not inlined,
+/// as [`start`], so that its temporaries leave the stack at once.
+#[inline(never)]
+fn restart<S: CalibrationStore>(
+    controller: &mut Controller,
+    store: &mut S,
+    counter: handctl_core::cost::CycleCounter,
+) {
+    *controller = Controller::new(ControllerConfig {
+        calibration: stored_calibration(store),
+        ..ControllerConfig::default()
+    });
+    controller.set_cycle_counter(counter);
 }
 
 /// The calibration kept in the store, or the nominal one when the store is

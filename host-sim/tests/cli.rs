@@ -82,8 +82,8 @@ fn flags_that_do_not_apply_are_usage_errors() {
         "--faults applies to the joint scenarios",
     );
     fails_with(
-        &handctl(&["sim", "--faults", "faults/all.toml", "--target", "qemu"]),
-        "--faults runs in process",
+        &handctl(&["sim", "--clock", "realtime"]),
+        "--clock realtime applies to --target qemu",
     );
     fails_with(
         &handctl(&["plan", "plans/inclined.toml", "--log", "x.log"]),

@@ -18,15 +18,13 @@ use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
 use handctl_tests::{qemu_available, repository_root};
 
-fn qemu(lockstep: bool, name: &str) -> Qemu {
+fn qemu(name: &str) -> Qemu {
     let elf = build_firmware().unwrap();
     let options = QemuOptions {
         log: std::env::temp_dir().join(format!(
             "handctl-acceptance-{name}-{}.log",
             std::process::id()
         )),
-        realtime: !lockstep,
-        icount_shift: lockstep.then_some(0),
         ..QemuOptions::default()
     };
     Qemu::launch(&elf, &options).unwrap()
@@ -81,7 +79,7 @@ fn every_grasp_scenario_is_tracked_bit_for_bit_on_the_firmware() {
         if !qemu_available() {
             continue;
         }
-        let mut target = qemu(true, &name);
+        let mut target = qemu(&name);
         let on_target = run_scenario(&scenario, &mut target, None).unwrap();
         drop(target);
         check_grasp(&name, &on_target);
@@ -132,7 +130,7 @@ fn every_plan_file_is_planned_and_streamed_alike_on_the_firmware() {
         if !qemu_available() {
             continue;
         }
-        let mut target = qemu(false, name);
+        let mut target = qemu(name);
         let on_target = plan_run::run(&file, &mut target as &mut dyn Target, None).unwrap();
         drop(target);
         check_plan(name, &on_target);

@@ -223,7 +223,6 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
     let elf = build_firmware().unwrap();
     let options = QemuOptions {
         log: std::env::temp_dir().join(format!("handctl-qemu-reset-{}.log", std::process::id())),
-        realtime: false,
         ..QemuOptions::default()
     };
     let mut qemu = Qemu::launch(&elf, &options).unwrap();
@@ -231,27 +230,23 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
     let mut exoskeleton = Encoder::new();
     // Sensors 10 % steeper than nominal and offset by 100 counts.
     let counts = |millideg: f64| [(2148.0 + millideg / 73.242_187_5 * 1.1).round() as u16; 16];
+    // One step of virtual time, 20 ms after the last: what it answered.
+    let step = |qemu: &mut Qemu| -> Vec<Message> {
+        qemu.advance(qemu.last_step() + Duration::from_millis(20))
+            .unwrap();
+        let mut out = Vec::new();
+        while let Some(frame) = qemu.receive(Duration::ZERO).unwrap() {
+            out.push(Message::parse(&frame).unwrap().0);
+        }
+        out
+    };
     let sample = |qemu: &mut Qemu, values: [u16; 16], exo: &mut Encoder| -> Vec<Message> {
         for g in 0..4u8 {
             let v = core::array::from_fn(|i| values[4 * usize::from(g) + i]);
             qemu.send(&exo.encode(&PotSamples::new(g, v).unwrap().into()))
                 .unwrap();
         }
-        // Until the sample's four joint commands (heartbeats come too).
-        let mut out = Vec::new();
-        let deadline = std::time::Instant::now() + Duration::from_secs(5);
-        while out
-            .iter()
-            .filter(|m| matches!(m, Message::JointCommand(_)))
-            .count()
-            < 4
-            && std::time::Instant::now() < deadline
-        {
-            if let Some(frame) = qemu.receive(Duration::from_millis(300)).unwrap() {
-                out.push(Message::parse(&frame).unwrap().0);
-            }
-        }
-        out
+        step(qemu)
     };
     for (action, pose) in [
         (CalibrationAction::CaptureZero, 0.0),
@@ -273,26 +268,20 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
         ),
     )
     .unwrap();
-    // Everything the firmware had to say before the reset, discarded.
-    let drain = |qemu: &mut Qemu| {
-        let until = std::time::Instant::now() + Duration::from_millis(500);
-        while std::time::Instant::now() < until {
-            let _ = qemu.receive(Duration::from_millis(50)).unwrap();
-        }
-    };
-    drain(&mut qemu);
+    step(&mut qemu);
     qemu.reset().unwrap();
-    drain(&mut qemu);
     // A fresh firmware: new alive counters on both sides.
     let mut exoskeleton = Encoder::new();
     let after = sample(&mut qemu, counts(15_000.0), &mut exoskeleton);
-    // The firmware did restart: its counters begin again.
+    // The firmware did restart: its counters begin again (a heartbeat's
+    // status within its period of 1 s).
     let mut statuses = Vec::new();
-    let until = std::time::Instant::now() + Duration::from_millis(400);
-    while std::time::Instant::now() < until {
-        if let Some(frame) = qemu.receive(Duration::from_millis(50)).unwrap()
-            && let Message::Status(status) = Message::parse(&frame).unwrap().0
-        {
+    for message in after
+        .iter()
+        .cloned()
+        .chain((0..60).flat_map(|_| step(&mut qemu)))
+    {
+        if let Message::Status(status) = message {
             statuses.push(status.samples_accepted);
         }
     }

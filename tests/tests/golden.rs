@@ -134,8 +134,6 @@ fn the_firmware_sends_the_golden_grasp_frames() {
     let elf = build_firmware().unwrap();
     let options = QemuOptions {
         log: scratch("qemu-console"),
-        realtime: false,
-        icount_shift: Some(0),
         ..QemuOptions::default()
     };
     let mut qemu = Qemu::launch(&elf, &options).unwrap();

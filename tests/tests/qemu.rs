@@ -1,50 +1,175 @@
-//! The release firmware ELF in QEMU answers the default scenario with the
-//! same joint frames, byte for byte, as the in-process core.
+//! The release firmware ELF in QEMU, in virtual time, answers every run in
+//! the repository (the built-in and every scenario file, the grasp
+//! scenarios, the fault plan, the profile, every plan) with the same
+//! frames, byte for byte and at the same instants, as the in-process core:
+//! their candump logs are identical files and their reports equal but for
+//! the target's name. Nothing here depends on the host's load.
 //!
 //! Needs `qemu-system-arm`. Where it is missing the test says so and passes,
 //! unless `HANDCTL_REQUIRE_QEMU=1` (set by `.ci/run`), which makes it fail.
 
+use handctl_core::calibration::Calibration;
 use handctl_core::controller::ControllerConfig;
+use handctl_host_sim::files::candump::FrameLog;
+use handctl_host_sim::files::faults::FaultPlan;
+use handctl_host_sim::files::grasp::GraspScenario;
+use handctl_host_sim::files::plan::PlanFile;
+use handctl_host_sim::files::profile::ProfileScenario;
 use handctl_host_sim::files::scenario::Scenario;
-use handctl_host_sim::runs::sim;
+use handctl_host_sim::runs::{faults, grasp, plan, profile, sim};
+use handctl_host_sim::target::Target;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
-use handctl_tests::qemu_available;
+use handctl_tests::{qemu_available, repository_root};
+use std::path::{Path, PathBuf};
+
+fn scratch(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("handctl-hil-{name}-{}", std::process::id()))
+}
+
+fn toml_files(folder: &str) -> Vec<PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(repository_root().join(folder))
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// A run: on a target, with a log (when the run keeps one), its report.
+type Run<'a> = dyn FnMut(&mut dyn Target, Option<&mut FrameLog>) -> serde_json::Value + 'a;
+
+/// Runs `run` in process (with `calibration`) and on the firmware; returns
+/// the firmware's report after checking both agree.
+fn both(name: &str, elf: &Path, calibration: Calibration, run: &mut Run<'_>) -> serde_json::Value {
+    let logs = [
+        scratch(&format!("{name}-inproc.log")),
+        scratch(&format!("{name}-qemu.log")),
+    ];
+    let in_process = {
+        let mut target = InProcess::new(ControllerConfig {
+            calibration,
+            ..ControllerConfig::default()
+        });
+        let mut log = FrameLog::create_at(&logs[0], "can0", 0).unwrap();
+        let report = run(&mut target, Some(&mut log));
+        log.finish().unwrap();
+        report
+    };
+    let on_target = {
+        let options = QemuOptions {
+            log: scratch(&format!("{name}-console.log")),
+            ..QemuOptions::default()
+        };
+        let mut qemu = Qemu::launch(elf, &options).unwrap();
+        let mut log = FrameLog::create_at(&logs[1], "can0", 0).unwrap();
+        let report = run(&mut qemu, Some(&mut log));
+        log.finish().unwrap();
+        assert_eq!(qemu.link_counters().errors, 0, "{name}: refused lines");
+        drop(qemu);
+        let _ = std::fs::remove_file(&options.log);
+        report
+    };
+    let [a, b] = logs.map(|p| {
+        let text = std::fs::read_to_string(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        text
+    });
+    assert!(!a.is_empty() || name == "profile", "{name}: empty log");
+    if a != b {
+        let line = a
+            .lines()
+            .zip(b.lines())
+            .position(|(x, y)| x != y)
+            .unwrap_or(a.lines().count().min(b.lines().count()));
+        panic!(
+            "{name}: the firmware's log departs from the core's at line {}: {:?} against {:?}",
+            line + 1,
+            b.lines().nth(line),
+            a.lines().nth(line)
+        );
+    }
+    let strip = |mut v: serde_json::Value| {
+        v.as_object_mut().unwrap().remove("target");
+        v
+    };
+    let on_target_stripped = strip(on_target.clone());
+    assert_eq!(
+        on_target_stripped,
+        strip(in_process),
+        "{name}: reports differ"
+    );
+    record_digest(name, &on_target);
+    on_target
+}
+
+/// With `HANDCTL_DIGESTS=FILE`, appends `NAME DIGEST` of every run (CI
+/// compares the files of repeated runs under load).
+fn record_digest(name: &str, report: &serde_json::Value) {
+    use std::io::Write;
+    if let Ok(path) = std::env::var("HANDCTL_DIGESTS") {
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .unwrap();
+        writeln!(file, "{name} {}", report["frames_digest"].as_str().unwrap()).unwrap();
+    }
+}
 
 #[test]
-fn firmware_in_qemu_matches_the_in_process_core() {
+fn every_run_in_the_repository_is_answered_alike_by_the_firmware_in_virtual_time() {
     if !qemu_available() {
         return;
     }
-    let scenario = Scenario::builtin().unwrap();
     let elf = build_firmware().unwrap();
-    let options = QemuOptions {
-        log: std::env::temp_dir().join(format!("handctl-qemu-test-{}.log", std::process::id())),
-        ..QemuOptions::default()
-    };
-    let mut qemu = Qemu::launch(&elf, &options).unwrap();
-    let on_target = sim::run(&scenario, &mut qemu, None, &mut |_, _| true).unwrap();
-    assert_eq!(qemu.link_counters().errors, 0);
-    drop(qemu);
-    let mut inproc = InProcess::new(ControllerConfig::default());
-    let in_process = sim::run(&scenario, &mut inproc, None, &mut |_, _| true).unwrap();
-    assert!(on_target.passed, "{}", on_target.summary());
-    // 800 fresh commands, plus any held ones a stall caused (checked too).
-    assert_eq!(on_target.joint_frames_checked - on_target.held_frames, 800);
-    // Only faults that a measured stall of the link explains (the
-    // controller's right reaction to input that came too late).
-    assert_eq!(
-        on_target.faults.values().sum::<usize>(),
-        on_target.stall_faults,
-        "{:?}",
-        on_target.faults
-    );
-    assert!(on_target.heartbeats > 0);
-    assert_eq!(
-        on_target.joint_frames_digest,
-        in_process.joint_frames_digest
-    );
-    let _ = std::fs::remove_file(&options.log);
+    let mut scenarios = vec![("builtin".to_string(), Scenario::builtin().unwrap())];
+    for path in toml_files("scenarios") {
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        scenarios.push((name, Scenario::load(&path).unwrap()));
+    }
+    for (name, scenario) in &scenarios {
+        let report = both(name, &elf, scenario.hand.calibration(), &mut |t, log| {
+            serde_json::to_value(sim::run(scenario, t, log, &mut |_, _| true).unwrap()).unwrap()
+        });
+        assert_eq!(report["passed"], true, "{name}: {report}");
+        if name == "builtin" {
+            // The regression anchor since the first firmware.
+            assert_eq!(report["joint_frames_digest"], "c4673e042060dbba");
+            assert_eq!(report["joint_frames_checked"], 800);
+        }
+    }
+    let faulted = Scenario::load(&repository_root().join("scenarios/faults.toml")).unwrap();
+    for path in toml_files("faults") {
+        let plan = FaultPlan::load(&path).unwrap();
+        let name = format!("faults-{}", path.file_stem().unwrap().to_string_lossy());
+        let report = both(&name, &elf, faulted.hand.calibration(), &mut |t, log| {
+            serde_json::to_value(faults::run(&faulted, &plan, t, log).unwrap()).unwrap()
+        });
+        assert_eq!(report["passed"], true, "{name}: {report}");
+    }
+    for path in toml_files("scenarios/grasp") {
+        let scenario = GraspScenario::load(&path).unwrap();
+        let name = format!("grasp-{}", path.file_stem().unwrap().to_string_lossy());
+        let report = both(&name, &elf, Calibration::NOMINAL, &mut |t, log| {
+            serde_json::to_value(grasp::run::run_scenario(&scenario, t, log).unwrap()).unwrap()
+        });
+        assert_eq!(report["held_steps"], 0, "{name}");
+    }
+    for path in toml_files("plans") {
+        let file = PlanFile::load(&path).unwrap();
+        let name = format!("plan-{}", path.file_stem().unwrap().to_string_lossy());
+        let report = both(&name, &elf, Calibration::NOMINAL, &mut |t, log| {
+            serde_json::to_value(plan::run(&file, t, log).unwrap()).unwrap()
+        });
+        assert_eq!(report["passed"], true, "{name}: {report}");
+    }
+    let scenario = ProfileScenario::builtin().unwrap();
+    let report = both("profile", &elf, Calibration::NOMINAL, &mut |t, _| {
+        serde_json::to_value(profile::run(&scenario, t).unwrap()).unwrap()
+    });
+    assert_eq!(report["passed"], true, "profile: {report}");
 }
 
 /// The bench's reading of the ELF: the sections add up, the flash holds

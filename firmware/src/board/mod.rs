@@ -2,7 +2,8 @@
 //! the embedded-hal manner, and the boards.
 //!
 //! * [`Monotonic`]: time since boot.
-//! * The CAN port: `embedded_can::nb::Can` with the core's `CanFrame`.
+//! * The CAN port: `embedded_can::nb::Can` with the core's `CanFrame`, and
+//!   [`BusEvents`]: the bus-off and recovery its controller reports.
 //! * The calibration store: the core's `CalibrationStore`.
 //! * [`CycleCount`]: a free-running cycle counter, for the cost table.
 //! * [`Sleep`]: waiting for the controller's next deadline or a frame.
@@ -19,6 +20,7 @@
 pub mod mps2_an386;
 
 use handctl_core::Instant;
+use handctl_core::controller::TransportEvent;
 use handctl_core::cost::CycleCounter;
 
 /// A clock that never goes back: time since boot.
@@ -26,6 +28,14 @@ pub trait Monotonic {
     /// Time since boot. Must be called at least every 0.6 s (the loop does:
     /// [`Sleep::sleep_until`] returns within 0.5 s).
     fn now(&mut self) -> Instant;
+
+    /// True, once, when the clock has been replaced since the last call
+    /// (the emulated board's host taking it over, `board::mps2_an386`):
+    /// timers set on the old clock mean nothing on the new one, so the loop
+    /// starts the controller afresh. A board's own clock never is.
+    fn replaced(&mut self) -> bool {
+        false
+    }
 }
 
 /// A free-running up-counter of the processor clock.
@@ -41,4 +51,11 @@ pub trait Sleep {
     /// `now` is the clock's last reading. A board without a low-power wait
     /// may simply return.
     fn sleep_until(&mut self, now: Instant, until: Instant);
+}
+
+/// What the CAN port's controller reports about the bus (bxCAN's bus-off
+/// flag, an emulated bus's fault injection).
+pub trait BusEvents {
+    /// The oldest event not yet taken, if any.
+    fn transport_event(&mut self) -> Option<TransportEvent>;
 }

@@ -3,15 +3,47 @@
 //! CAN frames travel as SLCAN lines over UART0, which QEMU connects to a TCP
 //! socket (`-serial tcp:...`); the SLCAN adapter logic is the core's
 //! [`handctl_core::slcan::DeviceLink`]. The clock is SysTick on the core
-//! clock, free-running and polled.
+//! clock, free-running and polled, until the host drives it.
+//!
+//! **Virtual time.** This board is the hardware-in-the-loop rig, and the
+//! simulator owns its clock through SLCAN's virtual-time extension
+//! ([`handctl_core::slcan::virtual_time`]): from the first `@` step the
+//! port sets [`HOST_CLOCK`] at each step's first line, the clock reads it,
+//! the port's `receive` waits for the host's next line instead of returning
+//! between steps, it answers each step once the loop has run its timers,
+//! and the sleep returns at once (nothing happens between the host's
+//! steps). So what the controller sees is fixed by the bytes on the link,
+//! whatever the emulator's scheduling on the host; SysTick still counts
+//! instructions for the cost table (`-icount shift=0`). A warm restart
+//! goes back to SysTick until the next step.
 
-use super::{CycleCount, Monotonic, Sleep};
+use super::{BusEvents, CycleCount, Monotonic, Sleep};
+use core::cell::Cell;
+use cortex_m::interrupt::Mutex;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::{NVIC, SYST};
 use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
+use handctl_core::controller::TransportEvent;
 use handctl_core::cost::CycleCounter;
-use handctl_core::slcan::{self, DeviceLink};
+use handctl_core::slcan::{self, BusEvent, DeviceLink, StepLine, virtual_time};
 use handctl_core::{CanFrame, Instant};
+
+/// The host's clock, once a virtual-time step has set it: written by the
+/// port at each step's first line, read by the clock and the sleep. (The
+/// one state the parts share; no interrupt handler runs on this board, so
+/// the critical section is only a formality.)
+static HOST_CLOCK: Mutex<Cell<Option<Instant>>> = Mutex::new(Cell::new(None));
+
+/// Set when the host takes the clock over, taken by [`Monotonic::replaced`].
+static CLOCK_REPLACED: Mutex<Cell<bool>> = Mutex::new(Cell::new(false));
+
+fn host_clock() -> Option<Instant> {
+    cortex_m::interrupt::free(|cs| HOST_CLOCK.borrow(cs).get())
+}
+
+fn set_host_clock(at: Instant) {
+    cortex_m::interrupt::free(|cs| HOST_CLOCK.borrow(cs).set(Some(at)));
+}
 
 /// Core clock of the board.
 const CORE_CLOCK_HZ: u64 = 25_000_000;
@@ -57,8 +89,16 @@ impl Mps2An386 {
 }
 
 impl Monotonic for SysTickClock {
+    /// The host's clock in virtual time, SysTick otherwise.
     fn now(&mut self) -> Instant {
-        SysTickClock::now(self)
+        host_clock().unwrap_or_else(|| SysTickClock::now(self))
+    }
+
+    /// At the host's first step: what the controller did on SysTick while
+    /// the link was being opened (a heartbeat discarded on the closed
+    /// channel, its schedule) must not shape the run on the host's clock.
+    fn replaced(&mut self) -> bool {
+        cortex_m::interrupt::free(|cs| CLOCK_REPLACED.borrow(cs).replace(false))
     }
 }
 
@@ -90,7 +130,8 @@ impl Sleep for TimerSleep {
     /// delays UART bytes by tens of milliseconds under QEMU) and saves power
     /// on hardware.
     fn sleep_until(&mut self, now: Instant, until: Instant) {
-        if until <= now {
+        if until <= now || host_clock().is_some() {
+            // In virtual time the port waits for the host's next step.
             return;
         }
         let micros = (until - now).total_micros().min(LONGEST_SLEEP_US);
@@ -147,6 +188,11 @@ impl CmsdkTimer {
 
     fn clear_interrupt(self) {
         self.write(Self::INTCLEAR, 1);
+    }
+
+    fn stop(self) {
+        self.write(Self::CTRL, 0);
+        self.clear_interrupt();
     }
 }
 
@@ -272,10 +318,53 @@ impl CmsdkUart {
     }
 }
 
-/// An SLCAN adapter on a UART, as an `embedded_can::nb::Can` port.
+/// Virtual time: SysTick stands still while the port waits on or writes to
+/// the UART, whose timing is the host's. It then counts only instructions
+/// the input decides (the loop and the controller), so the cost table is
+/// the same on every run, to the tick. On its own clock the board never
+/// stops SysTick: it is the time base then.
+struct CyclesPaused(bool);
+
+impl CyclesPaused {
+    fn during_io() -> Self {
+        let mut paused = CyclesPaused(false);
+        paused.engage();
+        paused
+    }
+
+    /// Pauses SysTick if the host drives the clock and it is not paused yet.
+    fn engage(&mut self) {
+        if !self.0 && host_clock().is_some() {
+            // SAFETY: clears SysTick's ENABLE bit; the counter keeps its
+            // value (Armv7-M, B3.3.3) and the clock part, which owns the
+            // timer, does not read it in virtual time.
+            unsafe { (*SYST::PTR).csr.modify(|csr| csr & !1) }
+            self.0 = true;
+        }
+    }
+}
+
+impl Drop for CyclesPaused {
+    fn drop(&mut self) {
+        if self.0 {
+            // SAFETY: sets the ENABLE bit cleared in `during_io`.
+            unsafe { (*SYST::PTR).csr.modify(|csr| csr | 1) }
+        }
+    }
+}
+
+/// Bus events a step may carry before its frames are taken.
+const BUS_EVENTS: usize = 4;
+
+/// An SLCAN adapter on a UART, as an `embedded_can::nb::Can` port with
+/// [`BusEvents`] from the host's fault injection.
 pub struct SlcanUart {
     uart: CmsdkUart,
     link: DeviceLink,
+    /// The step whose answer is owed: the loop has run its timers by the
+    /// time it calls `receive` again.
+    answer_owed: Option<Instant>,
+    events: [Option<BusEvent>; BUS_EVENTS],
 }
 
 impl SlcanUart {
@@ -284,7 +373,67 @@ impl SlcanUart {
         SlcanUart {
             uart,
             link: DeviceLink::new(),
+            answer_owed: None,
+            events: [None; BUS_EVENTS],
         }
+    }
+
+    /// Acts on a virtual-time line; true at the end of a step.
+    fn step(&mut self, line: StepLine) -> bool {
+        match line {
+            StepLine::Begin(at) => {
+                if host_clock().is_none() {
+                    // The host's clock replaces SysTick's reading and the
+                    // wake-up timer; SysTick counts from its reload again,
+                    // so its phase is the same on every run.
+                    CmsdkTimer::TIMER0.stop();
+                    // SAFETY: stops SysTick and clears its current value
+                    // (any write does); `CyclesPaused` starts it again.
+                    unsafe {
+                        (*SYST::PTR).csr.modify(|csr| csr & !1);
+                        (*SYST::PTR).cvr.write(0);
+                    }
+                    cortex_m::interrupt::free(|cs| CLOCK_REPLACED.borrow(cs).set(true));
+                }
+                set_host_clock(at);
+                false
+            }
+            StepLine::End => {
+                self.answer_owed = self.link.virtual_now();
+                true
+            }
+            StepLine::Bus(event) => {
+                match self.events.iter_mut().find(|slot| slot.is_none()) {
+                    Some(slot) => *slot = Some(event),
+                    None => self.uart.write_bytes(slcan::Reply::Error.bytes()),
+                }
+                false
+            }
+        }
+    }
+
+    /// Waits for the host's next byte (virtual time: nothing happens
+    /// between its lines).
+    fn wait_for_byte(&mut self) {
+        self.uart.clear_rx_interrupt();
+        // SAFETY: write-one-to-clear of the pending bit this board owns.
+        unsafe {
+            (*NVIC::PTR).icpr[0].write(1 << UART0_RX_IRQ);
+        }
+        if !self.uart.rx_full() {
+            cortex_m::asm::wfi();
+        }
+    }
+}
+
+impl BusEvents for SlcanUart {
+    fn transport_event(&mut self) -> Option<TransportEvent> {
+        let event = self.events.first_mut()?.take()?;
+        self.events.rotate_left(1);
+        Some(match event {
+            BusEvent::BusOff => TransportEvent::BusOff,
+            BusEvent::Recovered => TransportEvent::Recovered,
+        })
     }
 }
 
@@ -304,6 +453,7 @@ impl embedded_can::nb::Can for SlcanUart {
     type Error = Never;
 
     fn transmit(&mut self, frame: &CanFrame) -> nb::Result<Option<CanFrame>, Never> {
+        let _paused = CyclesPaused::during_io();
         if self.link.is_open() {
             let mut line = [0u8; slcan::MAX_LINE];
             let len = slcan::encode_frame(frame, &mut line);
@@ -312,15 +462,40 @@ impl embedded_can::nb::Can for SlcanUart {
         Ok(None)
     }
 
+    /// The next frame from the host. In virtual time it waits for one,
+    /// and returns `WouldBlock` only at the end of a step (after answering
+    /// the step before, whose timers the loop has run by now).
     fn receive(&mut self) -> nb::Result<CanFrame, Never> {
-        while let Some(byte) = self.uart.try_read_byte() {
-            if let Some(action) = self.link.feed(byte) {
-                self.uart.write_bytes(action.reply.bytes());
-                if let Some(frame) = action.frame {
-                    return Ok(frame);
+        let mut paused = CyclesPaused::during_io();
+        if let Some(at) = self.answer_owed.take() {
+            let mut line = [0u8; slcan::MAX_LINE];
+            let len = virtual_time::encode_instant(at, &mut line);
+            self.uart.write_bytes(line.get(..len).unwrap_or(&[]));
+        }
+        loop {
+            let Some(byte) = self.uart.try_read_byte() else {
+                if self.link.virtual_now().is_none() {
+                    return Err(nb::Error::WouldBlock);
+                }
+                self.wait_for_byte();
+                continue;
+            };
+            let Some(action) = self.link.feed(byte) else {
+                continue;
+            };
+            self.uart.write_bytes(action.reply.bytes());
+            if let Some(line) = action.step {
+                let ended = self.step(line);
+                // The first step hands the clock over: from here on SysTick
+                // stands still for the rest of this call too.
+                paused.engage();
+                if ended {
+                    return Err(nb::Error::WouldBlock);
                 }
             }
+            if let Some(frame) = action.frame {
+                return Ok(frame);
+            }
         }
-        Err(nb::Error::WouldBlock)
     }
 }

@@ -16,6 +16,10 @@
 //! their own terms; the judge keeps the last commanded posture and the way
 //! back's offsets.
 
+pub mod digest;
+
+pub use digest::FrameDigest;
+
 use handctl_core::wire::{FINGERS, JOINTS_PER_FINGER};
 
 /// The largest change a sample of a limited command's difference to the

@@ -23,7 +23,7 @@ use crate::files::plan::PlanFile;
 use crate::files::profile::ProfileScenario;
 use crate::files::scenario::Scenario;
 use crate::target::Target;
-use crate::target::qemu::{Qemu, QemuOptions};
+use crate::target::qemu::{Qemu, QemuClock, QemuOptions};
 use anyhow::{Context, Result, bail};
 use handctl_core::cost::Stage;
 use handctl_core::wire::{CostAction, CostRequest, Encoder, Footprint, Message};
@@ -167,19 +167,20 @@ pub fn scenario_files(root: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn launch(elf: &Path, program: &str, realtime: bool) -> Result<Qemu> {
+fn launch(elf: &Path, program: &str) -> Result<Qemu> {
     let options = QemuOptions {
         program: program.into(),
-        realtime,
-        icount_shift: Some(0),
+        clock: QemuClock::Virtual,
         ..QemuOptions::default()
     };
     Qemu::launch(elf, &options).with_context(|| format!("starting {}", elf.display()))
 }
 
-/// The cost table and footprint the controller reports now.
+/// The cost table and footprint the controller reports now: the requests,
+/// then steps of 20 ms of virtual time after the firmware's last one until
+/// the footprint (the report's last frame) has come, 50 at most.
 fn collect(
-    target: &mut dyn Target,
+    target: &mut Qemu,
     encoder: &mut Encoder,
     action: CostAction,
 ) -> Result<(BTreeMap<u8, StageFigures>, Option<FootprintFigures>)> {
@@ -195,41 +196,41 @@ fn collect(
             .into(),
         ),
     )?;
-    let deadline = std::time::Instant::now() + Duration::from_secs(20);
     let mut footprint = None;
-    while std::time::Instant::now() < deadline {
-        let Some(frame) = target.receive(Duration::from_millis(200))? else {
-            continue;
-        };
-        match Message::parse(&frame) {
-            Ok((Message::StageCostReport(r), _)) => {
-                let entry = raw.entry(r.stage.code()).or_default();
-                entry.0 = u64::from(r.calls);
-                entry.1 = u64::from(r.max_ticks);
+    let start = target.last_step();
+    'steps: for k in 1..=50u32 {
+        target.advance(start + Duration::from_millis(20) * k)?;
+        while let Some(frame) = target.receive(Duration::ZERO)? {
+            match Message::parse(&frame) {
+                Ok((Message::StageCostReport(r), _)) => {
+                    let entry = raw.entry(r.stage.code()).or_default();
+                    entry.0 = u64::from(r.calls);
+                    entry.1 = u64::from(r.max_ticks);
+                }
+                Ok((Message::StageTotalReport(r), _)) => {
+                    raw.entry(r.stage.code()).or_default().2 = r.total_ticks;
+                }
+                Ok((
+                    Message::Footprint(Footprint {
+                        stack_peak,
+                        stack_size,
+                        static_ram,
+                    }),
+                    _,
+                )) => {
+                    footprint = Some(FootprintFigures {
+                        stack_peak_bytes: u64::from(stack_peak),
+                        stack_size_bytes: u64::from(stack_size),
+                        static_ram_bytes: u64::from(static_ram),
+                    });
+                    break 'steps;
+                }
+                _ => {}
             }
-            Ok((Message::StageTotalReport(r), _)) => {
-                raw.entry(r.stage.code()).or_default().2 = r.total_ticks;
-            }
-            Ok((
-                Message::Footprint(Footprint {
-                    stack_peak,
-                    stack_size,
-                    static_ram,
-                }),
-                _,
-            )) => {
-                footprint = Some(FootprintFigures {
-                    stack_peak_bytes: u64::from(stack_peak),
-                    stack_size_bytes: u64::from(stack_size),
-                    static_ram_bytes: u64::from(static_ram),
-                });
-                break;
-            }
-            _ => {}
         }
     }
     if footprint.is_none() {
-        bail!("the firmware did not answer the cost report within 20 s");
+        bail!("the firmware did not answer the cost report within 1 s of virtual time");
     }
     let figures = raw
         .into_iter()
@@ -254,7 +255,7 @@ fn collect(
     Ok((figures, footprint))
 }
 
-fn reset(target: &mut dyn Target, encoder: &mut Encoder) -> Result<()> {
+fn reset(target: &mut Qemu, encoder: &mut Encoder) -> Result<()> {
     target.send(
         &encoder.encode(
             &CostRequest {
@@ -275,7 +276,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
     let (name, passed, mut target) = match file {
         None => {
             let scenario = Scenario::builtin()?;
-            let mut target = launch(elf, program, true)?;
+            let mut target = launch(elf, program)?;
             let report = crate::runs::sim::run(&scenario, &mut target, None, &mut |_, _| true)?;
             (
                 "sim (built-in exoskeleton scenario)".to_string(),
@@ -285,7 +286,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
         }
         Some(path) if !is_plan => {
             let scenario = GraspScenario::load(path)?;
-            let mut target = launch(elf, program, false)?;
+            let mut target = launch(elf, program)?;
             let report = crate::runs::grasp::run::run_scenario(&scenario, &mut target, None)?;
             // A grasp run passes its own tracking checks separately (the
             // orientation target is a known miss); for the bench it must
@@ -295,7 +296,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
         }
         Some(path) => {
             let plan = PlanFile::load(path)?;
-            let mut target = launch(elf, program, true)?;
+            let mut target = launch(elf, program)?;
             let report = crate::runs::plan::run(&plan, &mut target, None)?;
             (format!("plan {}", path.display()), report.passed, target)
         }
@@ -312,7 +313,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
 fn run_profile(elf: &Path, program: &str) -> Result<ScenarioCosts> {
     let mut encoder = Encoder::new();
     let scenario = ProfileScenario::builtin()?;
-    let mut target = launch(elf, program, true)?;
+    let mut target = launch(elf, program)?;
     let report = crate::runs::profile::run(&scenario, &mut target)?;
     let (stages, footprint) = collect(&mut target, &mut encoder, CostAction::Report)?;
     Ok(ScenarioCosts {
@@ -342,7 +343,7 @@ fn run_probes(
     use crate::exoskeleton::Exoskeleton;
     use handctl_core::wire::{Mode, ModeCommand};
     let mut encoder = Encoder::new();
-    let mut target = launch(elf, program, true)?;
+    let mut target = launch(elf, program)?;
     target.send(&encoder.encode(&ModeCommand { mode: Mode::Idle }.into()))?;
     let samples = 50u32;
     let mut exoskeleton = Exoskeleton::new();

@@ -28,8 +28,13 @@ pub struct PlanRunReport {
     pub host_x_mm: f64,
     /// See `host_x_mm`.
     pub host_alpha_deg: f64,
-    /// Wall-clock seconds from the request to the result.
+    /// Seconds of the controller's clock from the request to the step that
+    /// answered it (the planner runs in slices, a slice a step).
     pub planning_s: f64,
+    /// The same on the host's wall clock (not in the JSON, which depends on
+    /// the run alone).
+    #[serde(skip)]
+    pub planning_wall_s: f64,
     /// Joint commands received while streaming.
     pub joint_frames: usize,
     /// The posture after the closing motion (fingers 1-3, 0.1 degree).
@@ -40,6 +45,9 @@ pub struct PlanRunReport {
     pub passed: bool,
     /// What failed.
     pub failures: Vec<String>,
+    /// FNV-1a 64 of every frame the controller sent, in order
+    /// ([`crate::check::FrameDigest`]): equal on every target in virtual time.
+    pub frames_digest: String,
 }
 
 impl PlanRunReport {
@@ -96,6 +104,7 @@ pub fn run(
     target: &mut dyn Target,
     mut log: Option<&mut crate::files::candump::FrameLog>,
 ) -> Result<PlanRunReport, TransportError> {
+    let mut digest = crate::check::FrameDigest::new();
     let mut report = PlanRunReport {
         name: file.name.clone(),
         target: target.name().to_string(),
@@ -138,7 +147,6 @@ pub fn run(
     let mut streamed_from: Option<Duration> = None;
     let mut last = [[0i16; 4]; 3];
     // Until the result, then the motion and a second of holding.
-    let overall = Instant::now();
     let wait = if target.response_timeout().is_zero() {
         Duration::ZERO
     } else {
@@ -148,6 +156,7 @@ pub fn run(
         at += period;
         target.advance(at)?;
         while let Some(frame) = target.receive(wait)? {
+            digest.frame(&frame);
             if let Some(log) = log.as_deref_mut() {
                 log.record_at(at, &frame);
             }
@@ -159,7 +168,8 @@ pub fn run(
             };
             match decoded.message {
                 Message::PlanResult(r) => {
-                    report.planning_s = asked.elapsed().as_secs_f64();
+                    report.planning_s = at.as_secs_f64();
+                    report.planning_wall_s = asked.elapsed().as_secs_f64();
                     report.outcome = format!("{:?}", r.outcome).to_lowercase();
                     report.x_mm = f64::from(r.x_centimm) / 100.0;
                     report.alpha_deg = f64::from(r.alpha_centideg) / 100.0;
@@ -181,8 +191,10 @@ pub fn run(
         {
             break;
         }
-        if result.is_none() && overall.elapsed() > Duration::from_secs(600) {
-            report.failures.push("no PlanResult within 600 s".into());
+        if result.is_none() && at > Duration::from_secs(60) {
+            report
+                .failures
+                .push("no PlanResult within 60 s of the controller's clock".into());
             break;
         }
     }
@@ -219,6 +231,7 @@ pub fn run(
         (Some(r), _) => report.failures.push(format!("outcome {:?}", r.outcome)),
         (None, _) => {}
     }
+    report.frames_digest = digest.hex();
     report.passed = report.failures.is_empty();
     Ok(report)
 }

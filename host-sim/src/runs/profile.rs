@@ -43,12 +43,16 @@ pub struct ProfileReport {
     pub faults: BTreeMap<String, usize>,
     /// Heartbeats received.
     pub heartbeats: usize,
-    /// Wall time, seconds.
+    /// Wall time, seconds (not in the JSON, which depends on the run alone).
+    #[serde(skip)]
     pub wall_time_s: f64,
     /// Every check passed.
     pub passed: bool,
     /// The first failures.
     pub failures: Vec<String>,
+    /// FNV-1a 64 of every frame the controller sent, in order
+    /// ([`crate::check::FrameDigest`]): equal on every target in virtual time.
+    pub frames_digest: String,
 }
 
 impl ProfileReport {
@@ -91,6 +95,7 @@ pub fn run(
 ) -> Result<ProfileReport, TransportError> {
     let wall = Instant::now();
     let hand = WrapHandModel::<f64>::case_study().map_err(|_| TransportError::Closed)?;
+    let mut digest = crate::check::FrameDigest::new();
     let mut report = ProfileReport {
         scenario: scenario.name.clone(),
         target: target.name().into(),
@@ -140,6 +145,7 @@ pub fn run(
             let Some(frame) = target.receive(remaining)? else {
                 break;
             };
+            digest.frame(&frame);
             let message = match Message::parse(&frame) {
                 Ok((message, _)) => message,
                 Err(e) => {
@@ -207,6 +213,7 @@ pub fn run(
         fail(&mut report, faults);
     }
     report.wall_time_s = wall.elapsed().as_secs_f64();
+    report.frames_digest = digest.hex();
     report.passed =
         report.failures.is_empty() && report.joint_frames_failed == 0 && report.joint_frames > 0;
     Ok(report)

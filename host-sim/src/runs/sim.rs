@@ -11,14 +11,14 @@
 //! most the return's velocity a sample. Every fault frame
 //! must be one the scenario expects.
 
-use crate::check::CommandJudge;
+use crate::check::{CommandJudge, FrameDigest};
 use crate::exoskeleton::{Exoskeleton, Sample, read_samples};
 use crate::files::candump::FrameLog;
 use crate::files::scenario::Scenario;
 use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
-use handctl_core::wire::{Encoder, FINGERS, FaultCode, JointCommand, Message, Mode, ModeCommand};
+use handctl_core::wire::{Encoder, FINGERS, JointCommand, Message, Mode, ModeCommand};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -68,15 +68,17 @@ pub struct Report {
     /// so the bytes of later frames too); they are checked against the last
     /// command instead.
     pub joint_frames_digest: String,
-    /// Input-timeout and error-reset faults that a measured stall of the
-    /// link explains: on a real-time target (QEMU on a shared machine) the
-    /// answers to some sample came later than the input timeout allows, so
-    /// the controller rightly saw its input go stale. Never in process.
-    pub stall_faults: usize,
-    /// Longest wait for a sample's four joint commands, milliseconds (0 in
-    /// process, where answers are synchronous).
+    /// FNV-1a 64 of every frame the controller sent (identifier, length,
+    /// data), in order: fresh, held and limited commands, faults,
+    /// heartbeats. Equal on every target in virtual time.
+    pub frames_digest: String,
+    /// Longest wait for a sample's four joint commands on the host's wall
+    /// clock, milliseconds (0 where answers are synchronous). Not in the
+    /// JSON, which depends on the run alone.
+    #[serde(skip)]
     pub max_response_ms: f64,
-    /// Wall time of the run, seconds.
+    /// Wall time of the run, seconds (not in the JSON either).
+    #[serde(skip)]
     pub wall_time_s: f64,
     /// Every check passed.
     pub passed: bool,
@@ -103,8 +105,8 @@ impl Report {
              joint frames   {} received, {} checked, {} failed, {} held, {} samples unanswered\n\
              angle error    max {:.3} deg, rms {:.3} deg\n\
              faults         {}\n\
-             digest         {}\n\
-             response       {:.1} ms at most ({} faults from link stalls)\n\
+             digest         {} (every frame {})\n\
+             response       {:.1} ms at most\n\
              wall time      {:.2} s\n\
              result         {}\n",
             self.scenario,
@@ -124,8 +126,8 @@ impl Report {
             self.rms_error_deg,
             faults,
             self.joint_frames_digest,
+            self.frames_digest,
             self.max_response_ms,
-            self.stall_faults,
             self.wall_time_s,
             if self.passed { "PASS" } else { "FAIL" },
         );
@@ -133,21 +135,6 @@ impl Report {
             text.push_str(&format!("  - {failure}\n"));
         }
         text
-    }
-}
-
-/// FNV-1a, 64 bits.
-#[derive(Clone, Copy, Debug)]
-struct Fnv1a(u64);
-
-impl Fnv1a {
-    fn new() -> Self {
-        Fnv1a(0xcbf2_9ce4_8422_2325)
-    }
-    fn update(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3);
-        }
     }
 }
 
@@ -170,11 +157,8 @@ struct Checker<'s> {
     squared_error_sum: f64,
     errors_counted: usize,
     judge: CommandJudge,
-    digest: Fnv1a,
-    /// Unexpected input-timeout and error-reset faults, when they arrived.
-    timing_faults: Vec<(Instant, FaultCode)>,
-    /// When answers arrived later than a stall threshold.
-    stalls: Vec<Instant>,
+    digest: FrameDigest,
+    frames_digest: FrameDigest,
     /// Samples sent and not yet fully answered, oldest first. Answers come
     /// in order, so the oldest is the one the next fresh commands are for.
     outstanding: std::collections::VecDeque<Outstanding>,
@@ -198,6 +182,7 @@ impl Checker<'_> {
 
     /// Checks one frame from the controller, whenever it arrives.
     fn check_frame(&mut self, frame: &CanFrame) {
+        self.frames_digest.frame(frame);
         let message = match Message::parse(frame) {
             Ok((message, _)) => message,
             Err(error) => {
@@ -226,11 +211,7 @@ impl Checker<'_> {
                     .faults
                     .entry(fault.code.name().to_string())
                     .or_default() += 1;
-                let timing = matches!(fault.code, FaultCode::InputTimeout | FaultCode::ErrorReset);
-                if timing && !self.scenario.expect_faults.contains(&fault.code) {
-                    // Judged at the end, against the measured stalls.
-                    self.timing_faults.push((Instant::now(), fault.code));
-                } else if !self.scenario.expect_faults.contains(&fault.code) {
+                if !self.scenario.expect_faults.contains(&fault.code) {
                     let name = fault.code.name().to_string();
                     if !self.report.unexpected_faults.contains(&name) {
                         self.report.unexpected_faults.push(name);
@@ -391,9 +372,8 @@ pub fn run(
         squared_error_sum: 0.0,
         errors_counted: 0,
         judge: CommandJudge::new(scenario.tolerance_deg),
-        digest: Fnv1a::new(),
-        timing_faults: Vec::new(),
-        stalls: Vec::new(),
+        digest: FrameDigest::new(),
+        frames_digest: FrameDigest::new(),
         outstanding: std::collections::VecDeque::new(),
     };
     let mut exoskeleton = Exoskeleton::new();
@@ -401,14 +381,8 @@ pub fn run(
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
     let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
     let mut lost = 0usize;
-    // Answers later than this leave the controller without input for longer
-    // than its timeout (the next sample is due a period after this one).
-    let input_timeout = std::time::Duration::from_micros(
-        handctl_core::controller::ControllerConfig::default()
-            .input_timeout
-            .total_micros(),
-    );
-    let stall_threshold = input_timeout.saturating_sub(period);
+    // A sample's latency on the wall clock (a real-time target's figure;
+    // nothing is judged by it).
     let mut sent_at: std::collections::VecDeque<Instant> = std::collections::VecDeque::new();
     let drain = |target: &mut dyn Target,
                  checker: &mut Checker<'_>,
@@ -429,15 +403,10 @@ pub fn run(
             checker.report.frames_received += 1;
             let before = checker.outstanding.len();
             checker.check_frame(&frame);
-            // A sample fully answered: how long it took.
             for _ in checker.outstanding.len()..before {
                 if let Some(sent) = sent_at.pop_front() {
-                    let latency = sent.elapsed();
-                    let ms = latency.as_secs_f64() * 1e3;
+                    let ms = sent.elapsed().as_secs_f64() * 1e3;
                     checker.report.max_response_ms = checker.report.max_response_ms.max(ms);
-                    if latency >= stall_threshold {
-                        checker.stalls.push(Instant::now());
-                    }
                 }
             }
         }
@@ -528,28 +497,6 @@ pub fn run(
         checker.close_oldest();
     }
 
-    // An unexpected input timeout (and the error reset that ends it) is the
-    // controller's correct reaction to a stall of the link, if one was
-    // measured near it; otherwise it is a failure.
-    let window = Duration::from_millis(300);
-    for (at, code) in std::mem::take(&mut checker.timing_faults) {
-        let explained = checker.stalls.iter().any(|s| {
-            let gap = if *s > at { *s - at } else { at - *s };
-            gap <= window
-        });
-        if explained {
-            checker.report.stall_faults += 1;
-        } else {
-            let name = code.name().to_string();
-            if !checker.report.unexpected_faults.contains(&name) {
-                checker.report.unexpected_faults.push(name);
-            }
-            checker.fail(format!(
-                "unexpected fault {} with no stall of the link near it",
-                code.name()
-            ));
-        }
-    }
     let mut report = checker.report;
     if checker.errors_counted > 0 {
         report.rms_error_deg = (checker.squared_error_sum / checker.errors_counted as f64).sqrt();
@@ -561,7 +508,8 @@ pub fn run(
                 .push(format!("expected fault {} did not occur", expected.name()));
         }
     }
-    report.joint_frames_digest = format!("{:016x}", checker.digest.0);
+    report.joint_frames_digest = checker.digest.hex();
+    report.frames_digest = checker.frames_digest.hex();
     report.wall_time_s = wall.elapsed().as_secs_f64();
     report.passed = report.failures.is_empty()
         && report.joint_frames_failed == 0

@@ -8,7 +8,9 @@ use handctl_core::{CanFrame, Instant};
 use std::time::Duration;
 
 /// A controller stepped on simulated time: every [`Target::advance`] is one
-/// `Controller::step` with the frames the bus delivered since the last one.
+/// step at its instant, as the firmware's loop runs one: each frame the bus
+/// delivered since the last step received and its answers sent, then the
+/// timers run.
 pub struct InProcess {
     host: virtual_bus::Endpoint,
     device: virtual_bus::Endpoint,
@@ -28,6 +30,15 @@ impl InProcess {
         }
     }
 
+    /// The outbox onto the bus, as the firmware's loop flushes it.
+    fn flush(&mut self) -> Result<(), TransportError> {
+        for frame in self.outbox.as_slice() {
+            self.device.transmit(frame).map_err(nb_error)?;
+        }
+        self.outbox.clear();
+        Ok(())
+    }
+
     /// The controller, for inspection.
     pub fn controller(&self) -> &Controller {
         &self.controller
@@ -45,14 +56,15 @@ impl Target for InProcess {
     }
 
     fn advance(&mut self, at: Duration) -> Result<(), TransportError> {
-        let incoming = self.device.drain();
-        self.outbox.clear();
         let now = Instant::from_micros(at.as_micros() as u64);
-        self.controller.step(now, &incoming, &mut self.outbox);
-        for frame in self.outbox.as_slice() {
-            self.device.transmit(frame).map_err(nb_error)?;
+        for frame in self.device.drain() {
+            self.outbox.clear();
+            self.controller.receive(now, &frame, &mut self.outbox);
+            self.flush()?;
         }
-        Ok(())
+        self.outbox.clear();
+        self.controller.poll(now, &mut self.outbox);
+        self.flush()
     }
 
     fn receive(&mut self, _wait: Duration) -> Result<Option<CanFrame>, TransportError> {
@@ -80,10 +92,7 @@ impl Target for InProcess {
         self.outbox.clear();
         let now = Instant::from_micros(at.as_micros() as u64);
         self.controller.transport(now, event, &mut self.outbox);
-        for frame in self.outbox.as_slice() {
-            self.device.transmit(frame).map_err(nb_error)?;
-        }
-        Ok(())
+        self.flush()
     }
 }
 

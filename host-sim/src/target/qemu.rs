@@ -1,6 +1,18 @@
 //! The firmware ELF in QEMU's `mps2-an386` (Cortex-M4F), reached over SLCAN
 //! on CMSDK UART0, which QEMU connects to a TCP socket this side listens on.
 //!
+//! On [`QemuClock::Virtual`], the default, the simulator owns the
+//! firmware's clock through SLCAN's virtual-time extension
+//! ([`handctl_core::slcan::virtual_time`]): each [`Target::advance`] is one
+//! step, the frames sent since the last one received at its instant, the
+//! timers run at it, and the step answered once every frame it produced is
+//! on the link. The run is then a function of the ELF and the input alone,
+//! frame for frame the in-process controller's, on a quiet host or a
+//! loaded one; the emulator runs with `-icount shift=0`, so the cost table
+//! counts instructions. [`QemuClock::RealTime`] keeps the firmware on its
+//! own clock and paces the run on the wall clock, for what needs wall time
+//! (latency); its frames are not a basis for comparison.
+//!
 //! The QEMU process is killed and reaped when [`Qemu`] is dropped, so every
 //! exit path (success, error, panic, Ctrl-C handled by the caller) shuts it
 //! down.
@@ -10,7 +22,8 @@ use crate::transport::slcan_tcp::SlcanClient;
 use crate::transport::{TransportError, receive_timeout};
 use embedded_can::nb::Can;
 use handctl_core::CanFrame;
-use handctl_core::slcan::Bitrate;
+use handctl_core::controller::TransportEvent;
+use handctl_core::slcan::{self, Bitrate, BusEvent};
 use std::io::ErrorKind;
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -55,6 +68,23 @@ pub enum QemuError {
     Io(#[from] std::io::Error),
 }
 
+/// Whose clock the emulated firmware runs on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum QemuClock {
+    /// The simulator's, step by step over the link; one instruction per
+    /// nanosecond for the cost table (`-icount shift=0`). Deterministic.
+    #[default]
+    Virtual,
+    /// Its own SysTick on the host's wall clock, QEMU as fast as the host
+    /// allows, the run paced on the wall clock: for latency measurements,
+    /// never for comparing frames.
+    RealTime,
+}
+
+/// How long a step may take before the firmware counts as dead (only a
+/// bound on a hung emulator: in virtual time a slow step changes nothing).
+const STEP_TIMEOUT: Duration = Duration::from_secs(60);
+
 /// Options for [`Qemu::launch`].
 #[derive(Clone, Debug)]
 pub struct QemuOptions {
@@ -64,13 +94,8 @@ pub struct QemuOptions {
     pub machine: String,
     /// Where QEMU's own output goes.
     pub log: PathBuf,
-    /// Pace the scenario on the wall clock (the firmware's clock is real time).
-    pub realtime: bool,
-    /// `-icount shift=N`: the emulated core runs one instruction per 2^N
-    /// ns of virtual time, so the firmware's clock (SysTick) counts
-    /// instructions and a long computation takes the same virtual time on
-    /// any host. `None`: as fast as the host allows, on the wall clock.
-    pub icount_shift: Option<u8>,
+    /// Whose clock the firmware runs on.
+    pub clock: QemuClock,
     /// More QEMU arguments (from `HANDCTL_QEMU_ARGS`, split on spaces).
     pub extra_args: Vec<String>,
 }
@@ -81,8 +106,7 @@ impl Default for QemuOptions {
             program: "qemu-system-arm".into(),
             machine: "mps2-an386".into(),
             log: std::env::temp_dir().join("handctl-qemu.log"),
-            realtime: true,
-            icount_shift: None,
+            clock: QemuClock::Virtual,
             extra_args: std::env::var("HANDCTL_QEMU_ARGS")
                 .map(|a| a.split_whitespace().map(String::from).collect())
                 .unwrap_or_default(),
@@ -133,7 +157,11 @@ pub struct Qemu {
     monitor_port: u16,
     link: SlcanClient,
     started: Instant,
-    realtime: bool,
+    clock: QemuClock,
+    /// Virtual time: the frame lines of the next step.
+    pending: Vec<u8>,
+    /// The instant of the last step.
+    last_step: Duration,
 }
 
 impl Qemu {
@@ -147,10 +175,10 @@ impl Qemu {
         listener.set_nonblocking(true)?;
         let port = listener.local_addr()?.port();
         let log = std::fs::File::create(&options.log)?;
-        let icount = options
-            .icount_shift
-            .map(|shift| vec!["-icount".to_string(), format!("shift={shift}")])
-            .unwrap_or_default();
+        let icount = match options.clock {
+            QemuClock::Virtual => vec!["-icount".to_string(), "shift=0".to_string()],
+            QemuClock::RealTime => Vec::new(),
+        };
         // The human monitor on a local socket, for a guest reset.
         let monitor_listener = TcpListener::bind("127.0.0.1:0")?;
         let monitor_port = monitor_listener.local_addr()?.port();
@@ -199,6 +227,10 @@ impl Qemu {
             }
         };
         let mut link = SlcanClient::from_stream(stream)?;
+        if options.clock == QemuClock::Virtual {
+            // The whole session on the simulator's clock, from its zero.
+            link.write_bytes(&SlcanClient::begin_line(handctl_core::Instant::ZERO))?;
+        }
         link.open(Bitrate::K500, Duration::from_secs(5))?;
         let child = guard
             .0
@@ -209,8 +241,20 @@ impl Qemu {
             monitor_port,
             link,
             started: Instant::now(),
-            realtime: options.realtime,
+            clock: options.clock,
+            pending: Vec::new(),
+            last_step: Duration::ZERO,
         })
+    }
+
+    /// The instant of the last [`Target::advance`].
+    pub fn last_step(&self) -> Duration {
+        self.last_step
+    }
+
+    /// Whose clock the firmware runs on.
+    pub fn clock(&self) -> QemuClock {
+        self.clock
     }
 
     /// The SLCAN link's reply counters.
@@ -234,7 +278,13 @@ impl Qemu {
         line.clear();
         reader.read_line(&mut line)?;
         drop(monitor);
-        // The firmware's SLCAN device starts closed.
+        // The firmware's SLCAN device starts closed, on its own clock until
+        // the host's takes over again.
+        self.pending.clear();
+        if self.clock == QemuClock::Virtual {
+            self.link
+                .write_bytes(&SlcanClient::begin_line(core_instant(self.last_step)))?;
+        }
         let deadline = Instant::now() + Duration::from_secs(5);
         loop {
             match self.link.open(Bitrate::K500, Duration::from_millis(500)) {
@@ -279,27 +329,81 @@ impl Target for Qemu {
         "qemu"
     }
 
+    /// Real time: on the link now. Virtual time: in the next step.
     fn send(&mut self, frame: &CanFrame) -> Result<(), TransportError> {
-        self.link.transmit(frame).map_err(super::inproc::nb_error)?;
+        match self.clock {
+            QemuClock::RealTime => {
+                self.link.transmit(frame).map_err(super::inproc::nb_error)?;
+            }
+            QemuClock::Virtual => {
+                let mut line = [0u8; slcan::MAX_LINE];
+                let len = slcan::encode_frame(frame, &mut line);
+                self.pending
+                    .extend_from_slice(line.get(..len).unwrap_or_default());
+            }
+        }
         Ok(())
     }
 
+    /// Real time: waits for the wall clock to reach `at`. Virtual time: the
+    /// step at `at`, answered.
     fn advance(&mut self, at: Duration) -> Result<(), TransportError> {
-        if self.realtime {
-            let target = self.started + at;
-            let now = Instant::now();
-            if target > now {
-                std::thread::sleep(target - now);
+        self.last_step = self.last_step.max(at);
+        match self.clock {
+            QemuClock::RealTime => {
+                let target = self.started + at;
+                let now = Instant::now();
+                if target > now {
+                    std::thread::sleep(target - now);
+                }
+            }
+            QemuClock::Virtual => {
+                let body = std::mem::take(&mut self.pending);
+                self.link.step(core_instant(at), &body, STEP_TIMEOUT)?;
             }
         }
         Ok(())
     }
 
     fn receive(&mut self, wait: Duration) -> Result<Option<CanFrame>, TransportError> {
-        receive_timeout(&mut self.link, wait)
+        match self.clock {
+            QemuClock::RealTime => receive_timeout(&mut self.link, wait),
+            // Every answer of a step is here when the step returns.
+            QemuClock::Virtual => receive_timeout(&mut self.link, Duration::ZERO),
+        }
     }
 
     fn response_timeout(&self) -> Duration {
-        Duration::from_secs(2)
+        match self.clock {
+            QemuClock::RealTime => Duration::from_secs(2),
+            QemuClock::Virtual => Duration::ZERO,
+        }
     }
+
+    /// Virtual time only: the clock set to `at` and the event sent; the
+    /// firmware takes it before the next step's frames (the fault
+    /// injection's next step is at `at`). A bus-off loses the frames
+    /// received and not yet taken.
+    fn transport(&mut self, at: Duration, event: TransportEvent) -> Result<(), TransportError> {
+        if self.clock == QemuClock::RealTime {
+            return Err(TransportError::Refused {
+                command: "a transport event on the real-time link".into(),
+            });
+        }
+        if event == TransportEvent::BusOff {
+            self.link.discard_received()?;
+        }
+        let line = match event {
+            TransportEvent::BusOff => BusEvent::BusOff,
+            TransportEvent::Recovered => BusEvent::Recovered,
+        }
+        .line();
+        self.link
+            .write_bytes(&SlcanClient::begin_line(core_instant(at)))?;
+        self.link.write_bytes(line)
+    }
+}
+
+fn core_instant(at: Duration) -> handctl_core::Instant {
+    handctl_core::Instant::from_micros(u64::try_from(at.as_micros()).unwrap_or(u64::MAX))
 }

@@ -49,6 +49,7 @@ pub struct SlcanClient {
     lines: LineBuffer<64>,
     frames: VecDeque<CanFrame>,
     replies: VecDeque<Reply>,
+    steps_done: VecDeque<CoreInstant>,
     counters: ClientCounters,
 }
 
@@ -70,6 +71,7 @@ impl SlcanClient {
             lines: LineBuffer::new(),
             frames: VecDeque::new(),
             replies: VecDeque::new(),
+            steps_done: VecDeque::new(),
             counters: ClientCounters::default(),
         })
     }
@@ -112,6 +114,102 @@ impl SlcanClient {
         }
     }
 
+    /// One step of virtual time
+    /// ([`handctl_core::slcan::virtual_time`]): sets the device's clock to
+    /// `at`, writes `body` (frame lines), ends the step and waits for the
+    /// device's answer. Every frame the device sent in the
+    /// step is then in the receive queue. `timeout` only bounds a dead
+    /// device: the answer's lateness changes nothing the device sees.
+    pub fn step(
+        &mut self,
+        at: CoreInstant,
+        body: &[u8],
+        timeout: Duration,
+    ) -> Result<(), TransportError> {
+        let mut bytes = Vec::with_capacity(body.len() + 2 * slcan::MAX_LINE);
+        bytes.extend_from_slice(&Self::begin_line(at));
+        bytes.extend_from_slice(body);
+        bytes.extend_from_slice(slcan::virtual_time::STEP_END);
+        self.replies.clear();
+        self.write(&bytes)?;
+        let deadline = Instant::now() + timeout;
+        loop {
+            self.pump()?;
+            if let Some(done) = self.steps_done.pop_front() {
+                if done == at {
+                    return Ok(());
+                }
+                return Err(TransportError::Refused {
+                    command: format!(
+                        "the step at {} us (the device answered {} us)",
+                        at.total_micros(),
+                        done.total_micros()
+                    ),
+                });
+            }
+            if let Some(Reply::Error) = self.replies.front() {
+                return Err(TransportError::Refused {
+                    command: format!("the step at {} us", at.total_micros()),
+                });
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(TransportError::Timeout(timeout));
+            }
+            self.wait_readable(deadline - now)?;
+        }
+    }
+
+    /// Blocks until a byte can be read or `wait` has passed (no busy
+    /// polling while the device computes a step).
+    fn wait_readable(&mut self, wait: Duration) -> Result<(), TransportError> {
+        self.stream
+            .set_nonblocking(false)
+            .map_err(io("set blocking"))?;
+        self.stream
+            .set_read_timeout(Some(wait.max(Duration::from_micros(1))))
+            .map_err(io("set read timeout"))?;
+        let mut byte = [0u8; 1];
+        let peeked = self.stream.peek(&mut byte);
+        self.stream
+            .set_nonblocking(true)
+            .map_err(io("set non-blocking"))?;
+        match peeked {
+            Ok(0) => Err(TransportError::Closed),
+            Ok(_) => Ok(()),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
+                ) =>
+            {
+                Ok(())
+            }
+            Err(e) => Err(io("read")(e)),
+        }
+    }
+
+    /// The line that begins a step at `at`.
+    pub fn begin_line(at: CoreInstant) -> Vec<u8> {
+        let mut line = [0u8; slcan::MAX_LINE];
+        let len = slcan::virtual_time::encode_instant(at, &mut line);
+        line.get(..len).unwrap_or_default().to_vec()
+    }
+
+    /// Writes raw bytes to the device (lines of the virtual-time
+    /// extension, between the steps' own lines).
+    pub fn write_bytes(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        self.write(bytes)
+    }
+
+    /// Drops the frames received and not yet taken (a bus-off loses what
+    /// the controller had queued).
+    pub fn discard_received(&mut self) -> Result<(), TransportError> {
+        self.pump()?;
+        self.frames.clear();
+        Ok(())
+    }
+
     fn write(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
         let mut rest = bytes;
         while !rest.is_empty() {
@@ -152,6 +250,7 @@ impl SlcanClient {
                         Ok(DeviceLine::Ok) => self.replies.push_back(Reply::Ok),
                         Ok(DeviceLine::Transmitted) => self.counters.transmit_acks += 1,
                         Ok(DeviceLine::Info) => {}
+                        Ok(DeviceLine::StepDone(at)) => self.steps_done.push_back(at),
                         Err(_) => self.counters.bad_lines += 1,
                     },
                 }
@@ -302,6 +401,11 @@ fn serve_session(
         for &byte in buffer.get(..n).unwrap_or_default() {
             if let Some(action) = link.feed(byte) {
                 reply.extend_from_slice(action.reply.bytes());
+                if action.step.is_some() {
+                    // `serve` is the real-time device: its clock is the
+                    // host's wall clock, not the client's.
+                    reply.extend_from_slice(slcan::Reply::Error.bytes());
+                }
                 if let Some(frame) = action.frame {
                     counters.frames_in += 1;
                     if let Some(log) = log.as_deref_mut() {

@@ -14,8 +14,15 @@
 //!   it tracks open/closed and the bit rate and says what to answer.
 //! * [`DeviceLink`] joins the two for a byte stream.
 //! * [`DeviceLine::parse`] is the host side: frames, acknowledgements, errors.
+//! * [`virtual_time`]: the hardware-in-the-loop extension (`@` steps of
+//!   virtual time, `!` bus events), through which a simulator owns an
+//!   emulated controller's clock.
 
-use crate::CanFrame;
+pub mod virtual_time;
+
+pub use virtual_time::{BusEvent, StepLine};
+
+use crate::{CanFrame, Instant};
 use embedded_can::{ExtendedId, Id, StandardId};
 
 /// The longest line this module writes or accepts, terminator included:
@@ -156,6 +163,8 @@ pub enum Command {
     SerialNumber,
     /// `F`: status flags.
     ReadStatus,
+    /// `@...` or `!.`: a line of the [`virtual_time`] extension.
+    Step(StepLine),
 }
 
 fn hex_value(byte: u8) -> Option<u8> {
@@ -167,7 +176,7 @@ fn hex_value(byte: u8) -> Option<u8> {
     }
 }
 
-fn parse_hex(line: &[u8], start: usize, digits: usize) -> Result<u32, SlcanError> {
+pub(crate) fn parse_hex(line: &[u8], start: usize, digits: usize) -> Result<u32, SlcanError> {
     let field = line
         .get(start..start + digits)
         .ok_or(SlcanError::BadLength {
@@ -252,12 +261,13 @@ impl Command {
                 _ => Err(SlcanError::BadLength { length }),
             },
             Some(b't' | b'T' | b'r' | b'R') => parse_frame(line).map(Command::Transmit),
+            Some(b'@' | b'!') => virtual_time::parse(line).map(Command::Step),
             Some(&byte) => Err(SlcanError::UnknownCommand { byte }),
         }
     }
 }
 
-const HEX_DIGITS: &[u8; 16] = b"0123456789ABCDEF";
+pub(crate) const HEX_DIGITS: &[u8; 16] = b"0123456789ABCDEF";
 
 /// Writes `frame` as an SLCAN line with its `\r` into `out`; returns the
 /// number of bytes written (at most [`MAX_LINE`]).
@@ -380,6 +390,9 @@ pub enum Reply {
     SerialNumber,
     /// `F` answer: no error flags.
     Status,
+    /// Nothing (the [`virtual_time`] lines; a step's answer comes when it
+    /// is done, from the board).
+    Silent,
 }
 
 impl Reply {
@@ -393,6 +406,7 @@ impl Reply {
             Reply::Version => b"V1010\r",
             Reply::SerialNumber => b"NHC01\r",
             Reply::Status => b"F00\r",
+            Reply::Silent => b"",
         }
     }
 }
@@ -403,6 +417,8 @@ pub struct Device {
     open: bool,
     listen_only: bool,
     bitrate: Option<Bitrate>,
+    /// The host's clock: the instant of the last step begun.
+    step: Option<Instant>,
 }
 
 /// The outcome of one line at the device.
@@ -412,6 +428,8 @@ pub struct DeviceAction {
     pub reply: Reply,
     /// A frame the host asked to put on the bus.
     pub frame: Option<CanFrame>,
+    /// A [`virtual_time`] line, for the board to act on.
+    pub step: Option<StepLine>,
 }
 
 impl Device {
@@ -421,7 +439,14 @@ impl Device {
             open: false,
             listen_only: false,
             bitrate: None,
+            step: None,
         }
+    }
+
+    /// The instant of the last step the host began, once it drives the
+    /// clock ([`virtual_time`]).
+    pub const fn virtual_now(&self) -> Option<Instant> {
+        self.step
     }
 
     /// True while the channel is open: only then do frames pass.
@@ -438,7 +463,11 @@ impl Device {
     /// `S` is refused while open and a frame is refused while closed or
     /// listen-only, as on a Lawicel adapter.
     pub fn handle(&mut self, line: &[u8]) -> DeviceAction {
-        let reply = |reply| DeviceAction { reply, frame: None };
+        let reply = |reply| DeviceAction {
+            reply,
+            frame: None,
+            step: None,
+        };
         match Command::parse(line) {
             Err(_) => reply(Reply::Error),
             Ok(Command::Empty) => reply(Reply::Ok),
@@ -461,11 +490,36 @@ impl Device {
                     extended: frame.is_extended(),
                 },
                 frame: Some(frame),
+                step: None,
             },
             Ok(Command::Transmit(_)) => reply(Reply::Error),
+            Ok(Command::Step(line)) => self.step(line),
             Ok(Command::Version) => reply(Reply::Version),
             Ok(Command::SerialNumber) => reply(Reply::SerialNumber),
             Ok(Command::ReadStatus) => reply(Reply::Status),
+        }
+    }
+
+    /// A [`virtual_time`] line: the clock never goes back, and an end needs
+    /// the host's clock.
+    fn step(&mut self, line: StepLine) -> DeviceAction {
+        let accepted = match (line, self.step) {
+            (StepLine::Begin(at), Some(last)) if at < last => false,
+            (StepLine::Begin(at), _) => {
+                self.step = Some(at);
+                true
+            }
+            (StepLine::End, last) => last.is_some(),
+            (StepLine::Bus(_), _) => true,
+        };
+        DeviceAction {
+            reply: if accepted {
+                Reply::Silent
+            } else {
+                Reply::Error
+            },
+            frame: None,
+            step: accepted.then_some(line),
         }
     }
 }
@@ -492,6 +546,11 @@ impl<const N: usize> DeviceLink<N> {
         self.device.is_open()
     }
 
+    /// The host's clock, once it drives it ([`Device::virtual_now`]).
+    pub const fn virtual_now(&self) -> Option<Instant> {
+        self.device.virtual_now()
+    }
+
     /// Feeds one byte from the host. At the end of a line, returns the reply
     /// to send and the frame to deliver, if any. An overlong line is
     /// answered with [`Reply::Error`]; a stray BEL is ignored.
@@ -501,6 +560,7 @@ impl<const N: usize> DeviceLink<N> {
             LineEvent::Overflow => Some(DeviceAction {
                 reply: Reply::Error,
                 frame: None,
+                step: None,
             }),
             LineEvent::Bell => None,
         }
@@ -518,6 +578,9 @@ pub enum DeviceLine {
     Transmitted,
     /// Another answer (`V...`, `N...`, `F..`).
     Info,
+    /// `@` and an instant: the step of that instant is done
+    /// ([`virtual_time`]).
+    StepDone(Instant),
 }
 
 impl DeviceLine {
@@ -528,6 +591,7 @@ impl DeviceLine {
             Some(b'z' | b'Z') if line.len() == 1 => Ok(DeviceLine::Transmitted),
             Some(b't' | b'T' | b'r' | b'R') => parse_frame(line).map(DeviceLine::Frame),
             Some(b'V' | b'N' | b'F') => Ok(DeviceLine::Info),
+            Some(b'@') => virtual_time::parse_instant(line).map(DeviceLine::StepDone),
             Some(&byte) => Err(SlcanError::UnknownCommand { byte }),
         }
     }

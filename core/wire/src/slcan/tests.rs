@@ -107,3 +107,65 @@ fn host_side_reads_frames_and_acknowledgements() {
     ));
     assert!(DeviceLine::parse(b"x").is_err());
 }
+
+#[test]
+fn a_step_of_virtual_time_is_begun_ended_and_answered_in_order() {
+    let mut device = Device::new();
+    let begin = |at: u64| {
+        let mut out = [0u8; MAX_LINE];
+        let len = virtual_time::encode_instant(Instant::from_micros(at), &mut out);
+        (out, len)
+    };
+    let (line, len) = begin(1_000_000);
+    assert_eq!(&line[..len], b"@00000000000F4240\r");
+    assert_eq!(device.virtual_now(), None);
+    let action = device.handle(&line[..len - 1]);
+    assert_eq!(action.reply, Reply::Silent);
+    assert_eq!(
+        action.step,
+        Some(StepLine::Begin(Instant::from_micros(1_000_000)))
+    );
+    assert_eq!(device.virtual_now(), Some(Instant::from_micros(1_000_000)));
+    // The clock may be set again before the end.
+    assert_eq!(device.handle(&line[..len - 1]).reply, Reply::Silent);
+    assert_eq!(
+        device.handle(b"!B").step,
+        Some(StepLine::Bus(BusEvent::BusOff))
+    );
+    assert_eq!(device.handle(b"@").step, Some(StepLine::End));
+    // An end before any begin, and time going back, are refused.
+    assert_eq!(Device::new().handle(b"@").reply, Reply::Error);
+    let (earlier, len) = begin(999_999);
+    assert_eq!(device.handle(&earlier[..len - 1]).reply, Reply::Error);
+    assert_eq!(device.virtual_now(), Some(Instant::from_micros(1_000_000)));
+    // The same instant again is a new step.
+    assert_eq!(device.handle(&line[..18 - 1]).reply, Reply::Silent);
+    // The host reads the device's answer.
+    assert_eq!(
+        DeviceLine::parse(&line[..len - 1]),
+        Ok(DeviceLine::StepDone(Instant::from_micros(1_000_000)))
+    );
+}
+
+#[test]
+fn malformed_virtual_time_lines_are_refused() {
+    let mut device = Device::new();
+    for line in [
+        &b"@12"[..],
+        b"@00000000000F424G",
+        b"@00000000000F42400",
+        b"!",
+        b"!X",
+        b"!BB",
+    ] {
+        let action = device.handle(line);
+        assert_eq!(action.reply, Reply::Error, "{line:?}");
+        assert_eq!(action.step, None);
+    }
+    let mut out = [0u8; MAX_LINE];
+    let len = virtual_time::encode_instant(Instant::from_micros(u64::MAX), &mut out);
+    assert_eq!(
+        virtual_time::parse_instant(&out[..len - 1]),
+        Ok(Instant::from_micros(u64::MAX))
+    );
+}

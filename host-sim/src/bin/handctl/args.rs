@@ -10,7 +10,7 @@ use handctl_host_sim::files::hand::Hand;
 use handctl_host_sim::report::RunReport;
 use handctl_host_sim::target::Target;
 use handctl_host_sim::target::inproc::InProcess;
-use handctl_host_sim::target::qemu::{self, Qemu, QemuOptions};
+use handctl_host_sim::target::qemu::{self, Qemu, QemuClock, QemuOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -34,6 +34,11 @@ pub struct FirmwareArgs {
     /// The QEMU binary.
     #[arg(long, default_value = "qemu-system-arm")]
     pub qemu: String,
+    /// Whose clock the firmware runs on: the simulator's virtual time, step
+    /// by step (deterministic), or its own on the wall clock (for latency;
+    /// its frames are not compared).
+    #[arg(long, value_enum, default_value = "virtual")]
+    pub clock: Clock,
 }
 
 /// A controller to run against.
@@ -54,13 +59,15 @@ pub struct OutputArgs {
     pub json: bool,
 }
 
-/// How the emulated target keeps time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Whose clock the emulated firmware runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Clock {
-    /// The host's wall clock: the exoskeleton streams on its own schedule.
+    /// The simulator's virtual time over the link, one instruction per
+    /// nanosecond for the cost table: every run the same.
+    Virtual,
+    /// The firmware's own SysTick, the run paced on the host's wall clock.
+    #[value(name = "realtime")]
     RealTime,
-    /// One instruction per nanosecond (`-icount shift=0`), in lockstep.
-    Instructions,
 }
 
 impl FirmwareArgs {
@@ -80,14 +87,9 @@ impl FirmwareArgs {
 
 impl TargetArgs {
     /// The controller under test: in process with `calibration`, or the
-    /// firmware in QEMU (built unless `--elf` is given) on `clock`.
-    pub fn open(
-        &self,
-        quiet: bool,
-        calibration: Calibration,
-        clock: Clock,
-    ) -> Result<Box<dyn Target>> {
-        open_target(self.target, &self.firmware, quiet, calibration, clock)
+    /// firmware in QEMU (built unless `--elf` is given) on `--clock`.
+    pub fn open(&self, quiet: bool, calibration: Calibration) -> Result<Box<dyn Target>> {
+        open_target(self.target, &self.firmware, quiet, calibration)
     }
 }
 
@@ -97,8 +99,10 @@ pub fn open_target(
     firmware: &FirmwareArgs,
     quiet: bool,
     calibration: Calibration,
-    clock: Clock,
 ) -> Result<Box<dyn Target>> {
+    if kind == TargetKind::Inproc && firmware.clock == Clock::RealTime {
+        usage_error("--clock realtime applies to --target qemu (in process, time is simulated)");
+    }
     Ok(match kind {
         TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
             calibration,
@@ -106,11 +110,12 @@ pub fn open_target(
         })),
         TargetKind::Qemu => {
             let elf = firmware.elf(quiet)?;
-            let realtime = clock == Clock::RealTime;
             let options = QemuOptions {
                 program: firmware.qemu.clone(),
-                realtime,
-                icount_shift: if realtime { None } else { Some(0) },
+                clock: match firmware.clock {
+                    Clock::Virtual => QemuClock::Virtual,
+                    Clock::RealTime => QemuClock::RealTime,
+                },
                 ..QemuOptions::default()
             };
             Box::new(

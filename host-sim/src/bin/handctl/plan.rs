@@ -2,7 +2,7 @@
 //! objective at one point, or the plan requested from a controller and its
 //! stream checked.
 
-use crate::args::{self, Clock, FirmwareArgs, OutputArgs, TargetKind};
+use crate::args::{self, FirmwareArgs, OutputArgs, TargetKind};
 use anyhow::{Context, Result};
 use clap::Args;
 use handctl_core::calibration::Calibration;
@@ -48,13 +48,8 @@ pub struct PlanArgs {
 pub fn run(args: PlanArgs) -> Result<ExitCode> {
     let plan_file = PlanFile::load(&args.file)?;
     if let Some(kind) = args.target {
-        let mut target = args::open_target(
-            kind,
-            &args.firmware,
-            args.output.json,
-            Calibration::NOMINAL,
-            Clock::RealTime,
-        )?;
+        let mut target =
+            args::open_target(kind, &args.firmware, args.output.json, Calibration::NOMINAL)?;
         let mut log = args::open_log(args.log.as_ref())?;
         let report = plan_run::run(&plan_file, target.as_mut(), log.as_mut());
         drop(target);

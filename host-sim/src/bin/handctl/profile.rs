@@ -1,7 +1,7 @@
 //! `handctl profile [FILE]`: radius profiles streamed in profile mode, every
 //! joint command checked against the wrap model (seed 000).
 
-use crate::args::{self, Clock, OutputArgs, TargetArgs};
+use crate::args::{self, OutputArgs, TargetArgs};
 use anyhow::Result;
 use clap::Args;
 use handctl_core::calibration::Calibration;
@@ -31,9 +31,7 @@ pub fn run(args: ProfileArgs) -> Result<ExitCode> {
         Some(path) => ProfileScenario::load(path)?,
         None => ProfileScenario::builtin()?,
     };
-    let mut target = args
-        .target
-        .open(args.output.json, Calibration::NOMINAL, Clock::RealTime)?;
+    let mut target = args.target.open(args.output.json, Calibration::NOMINAL)?;
     let mut log = args::open_log(args.log.as_ref())?;
     let report = match log.as_mut() {
         Some(log) => profile::run(&scenario, &mut Logged::new(target.as_mut(), log)),

@@ -2,7 +2,7 @@
 //! the truth), a grasp scenario (the tracked pose against the ground truth),
 //! or a joint scenario with a fault plan (every reaction judged).
 
-use crate::args::{self, Clock, OutputArgs, TargetArgs, TargetKind};
+use crate::args::{self, OutputArgs, TargetArgs, TargetKind};
 use anyhow::Result;
 use clap::Args;
 use handctl_core::calibration::Calibration;
@@ -102,9 +102,7 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
         scenario.frame_loss = loss;
     }
     let mut log = args::open_log(args.log.as_ref())?;
-    let mut target =
-        args.target
-            .open(args.output.json, Calibration::NOMINAL, Clock::Instructions)?;
+    let mut target = args.target.open(args.output.json, Calibration::NOMINAL)?;
     let report = grasp::run::run_scenario(&scenario, target.as_mut(), log.as_mut());
     drop(target);
     let report = report?;
@@ -134,19 +132,12 @@ fn joint_scenario(args: &SimArgs) -> Result<Scenario> {
 }
 
 fn run_faults(plan: &Path, args: &SimArgs) -> Result<ExitCode> {
-    if args.target.target != TargetKind::Inproc {
-        args::usage_error(
-            "--faults runs in process: each answer is matched to the step that caused it",
-        );
-    }
     let scenario = joint_scenario(args)?;
     let plan = FaultPlan::load(plan)?;
     let mut log = args::open_log(args.log.as_ref())?;
-    let mut target = args.target.open(
-        args.output.json,
-        scenario.hand.calibration(),
-        Clock::Instructions,
-    )?;
+    let mut target = args
+        .target
+        .open(args.output.json, scenario.hand.calibration())?;
     let report = faults::run(&scenario, &plan, target.as_mut(), log.as_mut())?;
     args::close_log(log, args.log.as_ref())?;
     args::finish(&report, args.output)
@@ -163,9 +154,7 @@ fn run_joints(args: &SimArgs) -> Result<ExitCode> {
             scenario.hand.name
         );
     }
-    let mut target = args
-        .target
-        .open(args.output.json, calibration, Clock::RealTime)?;
+    let mut target = args.target.open(args.output.json, calibration)?;
     let bar = if args.output.json || target.name() == "inproc" {
         indicatif::ProgressBar::hidden()
     } else {

@@ -24,12 +24,14 @@
 //!   babbling sender, and every intact sample answered where the fault
 //!   leaves the stream valid.
 //!
-//! The run is in process: each answer is matched to the step that caused
-//! it, which the emulator's wall-clock link does not allow.
+//! Each answer is matched to the step that caused it: in process, or on
+//! the firmware in QEMU in virtual time, where a step is answered before
+//! the next begins (the bus-off windows reach the firmware as the link's
+//! bus events).
 
 mod judges;
 
-use crate::check::CommandJudge;
+use crate::check::{CommandJudge, FrameDigest};
 use crate::exoskeleton::{Exoskeleton, Sample, read_samples};
 use crate::files::candump::FrameLog;
 use crate::files::faults::{FaultKind, FaultPlan};
@@ -85,6 +87,9 @@ pub struct FaultReport {
     pub failures: Vec<String>,
     /// Every check held.
     pub passed: bool,
+    /// FNV-1a 64 of every frame the controller sent, in order
+    /// ([`crate::check::FrameDigest`]): equal on every target in virtual time.
+    pub frames_digest: String,
 }
 
 impl FaultReport {
@@ -196,6 +201,7 @@ pub fn run(
 ) -> Result<FaultReport, TransportError> {
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
     let period_s = period.as_secs_f64();
+    let mut digest = FrameDigest::new();
     let mut report = FaultReport {
         scenario: scenario.name.clone(),
         faults_file: plan.source.display().to_string(),
@@ -281,6 +287,7 @@ pub fn run(
         // The answers of this step.
         let mut answered_now: Vec<usize> = Vec::new();
         while let Some(frame) = bus.receive(Duration::ZERO)? {
+            digest.frame(&frame);
             for (f, spec) in plan.faults.iter().enumerate() {
                 if spec.kind == FaultKind::BusOff && bus.bus_off(f) {
                     tallies[f].sent_while_off += 1;
@@ -354,6 +361,7 @@ pub fn run(
             .reactions
             .push(judge(fault, tally, period_s, scenario.rate_hz));
     }
+    report.frames_digest = digest.hex();
     report.passed = report.failures.is_empty()
         && report.reactions.iter().all(|r| r.ok)
         && report.fresh_commands > 0;

@@ -102,8 +102,13 @@ pub struct GraspReport {
     /// The trajectories (for plots; not in the JSON summary).
     #[serde(skip)]
     pub trajectory: Vec<TrajectorySample>,
-    /// Wall-clock seconds of the run.
+    /// Wall-clock seconds of the run (not in the JSON, which depends on the
+    /// run alone).
+    #[serde(skip)]
     pub wall_s: f64,
+    /// FNV-1a 64 of every frame the controller sent, in order
+    /// ([`crate::check::FrameDigest`]): equal on every target in virtual time.
+    pub frames_digest: String,
 }
 
 impl GraspReport {

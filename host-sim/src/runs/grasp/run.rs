@@ -118,6 +118,7 @@ struct Session<'a> {
     at: Duration,
     period: Duration,
     frames_received: usize,
+    digest: crate::check::FrameDigest,
     samples: usize,
     faults: Vec<String>,
     /// Frame loss once tracking runs: probability and the draws.
@@ -189,6 +190,7 @@ impl Session<'_> {
                 )));
             };
             self.frames_received += 1;
+            self.digest.frame(&frame);
             if let Some(log) = self.log.as_deref_mut() {
                 log.record_at(self.at, &frame);
             }
@@ -244,6 +246,7 @@ pub fn run(
         at: Duration::ZERO,
         period,
         frames_received: 0,
+        digest: crate::check::FrameDigest::new(),
         samples: 0,
         faults: Vec::new(),
         loss: None,
@@ -455,6 +458,7 @@ pub fn run(
     }
     report.samples = s.samples;
     report.frames_received = s.frames_received;
+    report.frames_digest = s.digest.hex();
     report.frame_loss = scenario.frame_loss;
     report.frames_lost = s.frames_lost;
     report.faults = s.faults;
