@@ -58,12 +58,9 @@ fn start() -> Option<(
     // which the singleton's critical section then restores, not clears.
     let board = Mps2::new(peripherals.SYST, peripherals.NVIC);
     let board = cortex_m::singleton!(: Mps2 = board)?;
-    let calibration = stored_calibration(&mut board.store);
-    let controller = cortex_m::singleton!(: Controller = Controller::new(ControllerConfig {
-        calibration,
-        ..ControllerConfig::default()
-    }))?;
-    controller.set_cycle_counter(board.clock.cycle_counter());
+    let counter = board.clock.cycle_counter();
+    let controller =
+        cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter))?;
     let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
     Some((board, controller, outbox))
 }
@@ -159,11 +156,22 @@ fn restart<S: CalibrationStore>(
     store: &mut S,
     counter: handctl_core::cost::CycleCounter,
 ) {
-    *controller = Controller::new(ControllerConfig {
+    *controller = fresh_controller(store, counter);
+}
+
+/// The controller with the stored calibration, metered by `counter`: the
+/// one construction of the start and of a restart.
+#[inline(never)]
+fn fresh_controller<S: CalibrationStore>(
+    store: &mut S,
+    counter: handctl_core::cost::CycleCounter,
+) -> Controller {
+    let mut controller = Controller::new(ControllerConfig {
         calibration: stored_calibration(store),
         ..ControllerConfig::default()
     });
     controller.set_cycle_counter(counter);
+    controller
 }
 
 /// The calibration kept in the store, or the nominal one when the store is

@@ -10,10 +10,8 @@
 //! rest, never `RealField`'s `sin`, `sqrt`...: for `f32` they are the
 //! single-precision kernels of [`crate::math`] (the M4F's FPU, no software
 //! `f64`, the same bits on the host and the target whatever `std` a host
-//! build links); for `f64` they are `RealField`'s own. `core/clippy.toml`
+//! build links); for `f64` they are the `libm` crate's, in every build. `core/clippy.toml`
 //! disallows the `RealField` methods in the core so that no call slips back.
-
-use nalgebra::{ComplexField, RealField};
 
 /// `f32` or `f64`.
 pub trait Real: nalgebra::RealField + Copy {
@@ -89,8 +87,12 @@ impl Real for f32 {
     }
 }
 
-// f64 keeps RealField's functions: the host's reference computations.
-#[allow(clippy::disallowed_methods)]
+// f64: the `libm` crate's functions, whatever the build. nalgebra's own
+// (`ComplexField::sin`...) switch to the C library's through simba and
+// num-traits when any crate of a build enables their `std` feature, which
+// differ in the last bit: the host's reference figures then depended on
+// which packages a build selected (`cargo build -p handctl-host-sim` against
+// the whole workspace). The square root is correctly rounded either way.
 impl Real for f64 {
     fn of(x: f64) -> Self {
         x
@@ -100,34 +102,34 @@ impl Real for f64 {
     }
     const EPSILON: f64 = f64::EPSILON;
     fn sine_cosine(self) -> (f64, f64) {
-        ComplexField::sin_cos(self)
+        (libm::sin(self), libm::cos(self))
     }
     fn sine(self) -> f64 {
-        ComplexField::sin(self)
+        libm::sin(self)
     }
     fn cosine(self) -> f64 {
-        ComplexField::cos(self)
+        libm::cos(self)
     }
     fn arc_sine(self) -> f64 {
-        ComplexField::asin(self)
+        libm::asin(self)
     }
     fn arc_cosine(self) -> f64 {
-        ComplexField::acos(self)
+        libm::acos(self)
     }
     fn arc_tangent2(self, x: f64) -> f64 {
-        RealField::atan2(self, x)
+        libm::atan2(self, x)
     }
     fn square_root(self) -> f64 {
-        ComplexField::sqrt(self)
+        libm::sqrt(self)
     }
     fn exponential(self) -> f64 {
-        ComplexField::exp(self)
+        libm::exp(self)
     }
     fn logarithm(self) -> f64 {
-        ComplexField::ln(self)
+        libm::log(self)
     }
     fn power(self, exponent: f64) -> f64 {
-        ComplexField::powf(self, exponent)
+        libm::pow(self, exponent)
     }
 }
 
