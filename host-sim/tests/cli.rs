@@ -173,3 +173,62 @@ fn entries_out_of_order_replay_at_their_predecessors_instant() {
     assert_eq!(report["gaps_shortened"], 0, "{report}");
     let _ = std::fs::remove_file(&log);
 }
+
+/// `serve --log` ended by SIGTERM (as a service manager stops it): it exits
+/// cleanly (the stop flag is polled every few milliseconds), and its log
+/// holds every frame of the session.
+#[test]
+fn serve_finishes_its_log_on_sigterm() {
+    use handctl_core::slcan::Bitrate;
+    use handctl_host_sim::transport::slcan_tcp::SlcanClient;
+    use std::io::{BufRead, BufReader};
+    use std::time::{Duration, Instant};
+    let log = scratch("serve.log");
+    let mut server = Command::new(env!("CARGO_BIN_EXE_handctl"))
+        .args(["serve", "--slcan", "127.0.0.1:0", "--log"])
+        .arg(&log)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut banner = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut banner)
+        .unwrap();
+    let address = banner.trim().rsplit(' ').next().unwrap().to_string();
+    let mut client = SlcanClient::connect(address.as_str()).unwrap();
+    client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
+    let mut encoder = handctl_core::wire::Encoder::new();
+    let frames = 3;
+    for _ in 0..frames {
+        let mode = handctl_core::wire::ModeCommand {
+            mode: handctl_core::wire::Mode::Idle,
+        };
+        embedded_can::nb::Can::transmit(&mut client, &encoder.encode(&mode.into())).unwrap();
+    }
+    client.command("", Duration::from_secs(2)).unwrap();
+    let status = Command::new("kill")
+        .args(["-TERM", &server.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let asked = Instant::now();
+    let exit = loop {
+        if let Some(exit) = server.try_wait().unwrap() {
+            break exit;
+        }
+        // A bound on a hung server, not a verdict on its speed.
+        assert!(
+            asked.elapsed() < Duration::from_secs(30),
+            "serve ignored SIGTERM"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(exit.success(), "{exit}");
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(
+        text.lines().filter(|l| l.contains(" 0A0#")).count(),
+        frames,
+        "{text}"
+    );
+    let _ = std::fs::remove_file(log);
+}

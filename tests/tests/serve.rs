@@ -66,3 +66,63 @@ fn a_client_gets_joint_commands_and_heartbeats() {
     assert_eq!(counters.sessions, 1);
     assert_eq!(counters.frames_in, 5);
 }
+
+/// 200 samples in one TCP write (800 frames): every one answered with its
+/// four joint commands, none lost to a full outbox.
+#[test]
+fn a_burst_in_one_write_is_answered_in_full() {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let server = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let options = ServeOptions {
+                config: ControllerConfig::default(),
+                once: true,
+            };
+            serve_controller(&listener, &options, &stop, None).unwrap()
+        })
+    };
+    let mut client = SlcanClient::connect(address).unwrap();
+    client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
+    let mut encoder = Encoder::new();
+    let mut burst = Vec::new();
+    let line = |frame: &handctl_core::CanFrame, burst: &mut Vec<u8>| {
+        let mut out = [0u8; handctl_core::slcan::MAX_LINE];
+        let len = handctl_core::slcan::encode_frame(frame, &mut out);
+        burst.extend_from_slice(&out[..len]);
+    };
+    let select = encoder.encode(
+        &ModeCommand {
+            mode: Mode::Exoskeleton,
+        }
+        .into(),
+    );
+    line(&select, &mut burst);
+    let samples = 200;
+    for k in 0..samples {
+        for group in 0..4 {
+            let counts = [2048 + (k % 50) as u16; 4];
+            let frame = encoder.encode(&PotSamples::new(group, counts).unwrap().into());
+            line(&frame, &mut burst);
+        }
+    }
+    client.write_bytes(&burst).unwrap();
+    let mut joints = 0;
+    let deadline = std::time::Instant::now() + Duration::from_secs(20);
+    while joints < 4 * samples && std::time::Instant::now() < deadline {
+        let Some(frame) = receive_timeout(&mut client, Duration::from_millis(500)).unwrap() else {
+            continue;
+        };
+        match Message::parse(&frame).unwrap().0 {
+            Message::JointCommand(_) => joints += 1,
+            Message::Fault(fault) => assert_ne!(fault.code, FaultCode::TxOverflow),
+            _ => {}
+        }
+    }
+    assert_eq!(joints, 4 * samples);
+    drop(client);
+    let counters = server.join().unwrap();
+    assert_eq!(counters.frames_in, 1 + 4 * samples as u64);
+}

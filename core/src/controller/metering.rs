@@ -5,7 +5,9 @@
 use super::Controller;
 use super::outbox::Outbox;
 use crate::cost::{CycleCounter, Meter, Stage};
-use crate::wire::{CostAction, CostRequest, Footprint, Mode, StageCostReport, StageTotalReport};
+use crate::wire::{
+    CostAction, CostRequest, Footprint, MessageKind, Mode, StageCostReport, StageTotalReport,
+};
 
 impl Controller {
     /// Meters every stage with `counter` from now on ([`crate::cost`]).
@@ -82,6 +84,11 @@ impl Controller {
                 self.footprint_requested = true;
             }
             CostAction::Reset => self.meter.reset(),
+            // Up to 65 535 kernel calls in one step: only while nothing
+            // waits for a command (idle), refused otherwise.
+            CostAction::Probe { stage, .. } if self.mode() != Mode::Idle => {
+                self.reject_command_from(MessageKind::CostRequest, stage.code(), outbox);
+            }
             CostAction::Probe { stage, repetitions } => {
                 #[cfg(feature = "probes")]
                 super::probe::run(self, stage, repetitions);

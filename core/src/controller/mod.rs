@@ -136,6 +136,9 @@ pub struct Controller {
     reported: FaultFlags,
     /// Fault codes already sent since the last heartbeat, one bit each.
     reported_codes: u16,
+    /// Frames a full outbox refused since the last `tx-overflow` fault
+    /// frame, reported at the next call that has room for it.
+    overflowed: u32,
     statistics: Statistics,
     /// Each finger's radius profile, played in profile mode.
     #[cfg(feature = "profile")]
@@ -186,6 +189,7 @@ impl Controller {
             next_heartbeat_at: None,
             reported: FaultFlags::NONE,
             reported_codes: 0,
+            overflowed: 0,
             #[cfg(feature = "profile")]
             profiles: [None; crate::wire::FINGERS],
             calibrator: TwoPoseCalibrator::new(),
@@ -263,6 +267,7 @@ impl Controller {
         outbox: &mut Outbox<N>,
     ) {
         let call = self.meter.start();
+        self.report_overflow(outbox);
         self.handle(now, frame, outbox);
         let ticks = self.meter.elapsed(call);
         self.close_call(ticks);
@@ -272,6 +277,7 @@ impl Controller {
     /// held posture, heartbeat. [`Controller::poll_at`] says when next.
     pub fn poll<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
         let call = self.meter.start();
+        self.report_overflow(outbox);
         self.timers(now, outbox);
         let ticks = self.meter.elapsed(call);
         self.close_call(ticks);

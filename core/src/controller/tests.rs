@@ -252,6 +252,29 @@ fn a_full_outbox_is_counted_and_reported() {
     assert_eq!(small.len(), 2);
     assert_eq!(controller.statistics().frames_dropped, 3);
     assert!(controller.faults().contains(FaultFlags::TX_OVERFLOW));
+    // Once the caller has flushed, the loss is on the bus: one fault frame
+    // saying how many, then nothing more about it.
+    small.clear();
+    controller.poll(Instant::from_micros(MS), &mut small);
+    let overflow = || {
+        small
+            .as_slice()
+            .iter()
+            .filter_map(|f| match Message::parse(f) {
+                Ok((Message::Fault(fault), _)) if fault.code == FaultCode::TxOverflow => {
+                    Some(fault)
+                }
+                _ => None,
+            })
+    };
+    assert_eq!(overflow().count(), 1, "{:?}", small.as_slice());
+    assert_eq!(overflow().next().map(|f| f.detail), Some(3));
+    small.clear();
+    controller.poll(Instant::from_micros(2 * MS), &mut small);
+    assert!(small.as_slice().iter().all(|f| !matches!(
+        Message::parse(f),
+        Ok((Message::Fault(fault), _)) if fault.code == FaultCode::TxOverflow
+    )));
 }
 
 static TICKS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
@@ -311,19 +334,52 @@ fn the_cost_table_is_reported_reset_and_probed_on_request() {
         .into(),
     );
     bench.step(60, &[reset]);
-    let probe = bench.host.encode(
-        &CostRequest {
-            action: CostAction::Probe {
-                stage: Stage::JointModel,
-                repetitions: 50,
-            },
-        }
-        .into(),
-    );
-    bench.step(80, &[probe]);
+    let probe = CostRequest {
+        action: CostAction::Probe {
+            stage: Stage::JointModel,
+            repetitions: 50,
+        },
+    };
+    // Not while commands are due: refused with a fault, nothing run.
+    let frame = bench.host.encode(&probe.into());
+    let out = bench.step(80, &[frame]);
+    assert!(faults(&out).any(|f| f.code == FaultCode::CommandRejected
+        && f.source_id == MessageKind::CostRequest.can_id()
+        && f.detail == Stage::JointModel.code()));
+    assert_eq!(bench.controller.meter().cost(Stage::JointModel).calls, 0);
+    // In idle mode: 50 calls of the joint model, only those.
+    let idle = bench.host.encode(&ModeCommand { mode: Mode::Idle }.into());
+    let frame = bench.host.encode(&probe.into());
+    bench.step(100, &[idle, frame]);
     let cost = bench.controller.meter().cost(Stage::JointModel);
     assert_eq!(cost.calls, 50);
     assert!(cost.max > 0 && cost.total >= u64::from(cost.max));
+}
+
+/// A probe request among the samples of exoskeleton mode never costs a
+/// joint command: the sample beside it is answered in its own step, and
+/// the probe is refused.
+#[test]
+fn a_probe_never_delays_a_joint_command() {
+    use crate::cost::Stage;
+    use crate::wire::{CostAction, CostRequest};
+    let mut bench = Bench::new();
+    for (k, repetitions) in [1u16, 1000, u16::MAX].into_iter().enumerate() {
+        let probe = bench.host.encode(
+            &CostRequest {
+                action: CostAction::Probe {
+                    stage: Stage::Kinematics,
+                    repetitions,
+                },
+            }
+            .into(),
+        );
+        let mut input = [probe; 5];
+        input[1..].copy_from_slice(&bench.sample_frames([2048; 16]));
+        let out = bench.step(20 * k as u64, &input);
+        assert_eq!(joints(&out).count(), 4, "{repetitions} repetitions");
+        assert_eq!(bench.controller.meter().cost(Stage::Kinematics).calls, 0);
+    }
 }
 
 /// The E2E supervision of the potentiometer stream: three corrupted frames

@@ -74,9 +74,30 @@ impl Controller {
             }
             Err(CapacityError(_dropped)) => {
                 self.statistics.frames_dropped = self.statistics.frames_dropped.wrapping_add(1);
+                self.overflowed = self.overflowed.saturating_add(1);
                 self.reported = self.reported.union(FaultFlags::TX_OVERFLOW);
                 false
             }
         }
+    }
+
+    /// After frames were refused by a full outbox: a `tx-overflow` fault
+    /// frame (detail: how many, at most 255) as soon as the outbox the
+    /// caller flushed has room, so the loss is on the bus, not only in a
+    /// flag.
+    pub(super) fn report_overflow<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
+        if self.overflowed != 0 {
+            self.send_overflow_fault(outbox);
+        }
+    }
+
+    #[inline(never)]
+    fn send_overflow_fault<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
+        if outbox.len() >= N || self.bus_off {
+            return;
+        }
+        let dropped = u8::try_from(self.overflowed).unwrap_or(u8::MAX);
+        self.overflowed = 0;
+        self.send_fault(FaultCode::TxOverflow, dropped, 0, outbox);
     }
 }

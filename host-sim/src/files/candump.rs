@@ -183,6 +183,12 @@ pub fn read_log(path: &Path) -> Result<Vec<LogEntry>, CandumpError> {
 }
 
 /// Writes frames to a candump log file.
+///
+/// A log to a regular file is written beside it as `NAME.partial` and
+/// renamed over `NAME` when it is finished (or dropped): `NAME` is never
+/// half written, and a run killed outright leaves the old file and the
+/// partial one. A device or a pipe (`/dev/stdout`, `/dev/full`) is
+/// written directly.
 pub struct FrameLog {
     out: BufWriter<std::fs::File>,
     interface: String,
@@ -190,31 +196,40 @@ pub struct FrameLog {
     /// The first write that failed: a log never stops a run, but
     /// [`FrameLog::finish`] reports it.
     failed: Option<std::io::Error>,
+    /// The partial file and the name it gets when done.
+    rename: Option<(std::path::PathBuf, std::path::PathBuf)>,
 }
 
 impl FrameLog {
-    /// Creates (truncates) `path`. Simulated times are counted from now.
+    /// Creates the log at `path` (replacing it when done). Simulated times
+    /// are counted from now.
     pub fn create(path: &Path, interface: &str) -> std::io::Result<Self> {
         let epoch = SystemTime::now()
             .duration_since(UNIX_EPOCH)
             .unwrap_or_default();
-        Ok(FrameLog {
-            out: BufWriter::new(std::fs::File::create(path)?),
-            interface: interface.to_string(),
-            epoch_micros: epoch.as_micros() as u64,
-            failed: None,
-        })
+        Self::create_at(path, interface, epoch.as_micros() as u64)
     }
 
-    /// Creates (truncates) `path`, simulated times counted from
+    /// Creates the log at `path`, simulated times counted from
     /// `epoch_micros` after the Unix epoch: with a fixed epoch, the same run
     /// writes the same bytes (the golden logs of `tests/golden/`).
     pub fn create_at(path: &Path, interface: &str, epoch_micros: u64) -> std::io::Result<Self> {
+        let special = std::fs::metadata(path).is_ok_and(|m| !m.is_file());
+        let (file, rename) = if special {
+            (std::fs::OpenOptions::new().write(true).open(path)?, None)
+        } else {
+            let mut name = path.file_name().unwrap_or_default().to_os_string();
+            name.push(".partial");
+            let partial = path.with_file_name(name);
+            let file = std::fs::File::create(&partial)?;
+            (file, Some((partial, path.to_path_buf())))
+        };
         Ok(FrameLog {
-            out: BufWriter::new(std::fs::File::create(path)?),
+            out: BufWriter::new(file),
             interface: interface.to_string(),
             epoch_micros,
             failed: None,
+            rename,
         })
     }
 
@@ -250,10 +265,12 @@ impl FrameLog {
         self.out.flush()
     }
 
-    /// Flushes and closes the log: the first write that failed, or the
-    /// flush's error.
+    /// Flushes and closes the log and gives it its name: the first write
+    /// that failed, or the flush's or the rename's error (the partial file
+    /// then stays).
     pub fn finish(mut self) -> std::io::Result<()> {
         if let Some(error) = self.failed.take() {
+            self.rename = None;
             return Err(error);
         }
         self.out.flush()?;
@@ -264,19 +281,60 @@ impl FrameLog {
                 std::io::ErrorKind::InvalidInput | std::io::ErrorKind::Unsupported => Ok(()),
                 _ => Err(error),
             }
-        })
+        })?;
+        match self.rename.take() {
+            Some((partial, path)) => std::fs::rename(partial, path),
+            None => Ok(()),
+        }
     }
 }
 
 impl Drop for FrameLog {
+    /// A log not finished (a run that failed or was interrupted) still
+    /// keeps what it recorded, under its name.
     fn drop(&mut self) {
-        let _ = self.out.flush();
+        if self.out.flush().is_ok()
+            && let Some((partial, path)) = self.rename.take()
+        {
+            let _ = std::fs::rename(partial, path);
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_log_replaces_its_file_only_when_done() {
+        let dir = std::env::temp_dir().join(format!("handctl-log-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("run.log");
+        let partial = dir.join("run.log.partial");
+        std::fs::write(&path, "the old log\n").unwrap();
+        let frame = CanFrame::standard(0x110, &[1, 2]).unwrap();
+        let mut log = FrameLog::create_at(&path, "can0", 0).unwrap();
+        log.record_at(Duration::from_micros(20), &frame);
+        log.flush().unwrap();
+        // While it runs, the old file is whole and the new one beside it.
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "the old log\n");
+        assert!(partial.exists());
+        log.finish().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "(0.000020) can0 110#0102\n"
+        );
+        assert!(!partial.exists());
+        // Dropped unfinished (a failed run): what it recorded, under its name.
+        let mut log = FrameLog::create_at(&path, "can0", 0).unwrap();
+        log.record_at(Duration::from_micros(40), &frame);
+        drop(log);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "(0.000040) can0 110#0102\n"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 
     #[test]
     fn formats_like_candump() {

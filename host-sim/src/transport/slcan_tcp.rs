@@ -382,7 +382,15 @@ fn serve_session(
     let mut outbox: Outbox<RECOMMENDED_OUTBOX> = Outbox::new();
     let mut buffer = [0u8; 1024];
     let mut reply = Vec::with_capacity(1024);
+    let mut flushed = Instant::now();
     while !stop.load(Ordering::Relaxed) {
+        // The log on disk at least once a second, whatever ends the server.
+        if flushed.elapsed() >= Duration::from_secs(1) {
+            if let Some(log) = log.as_deref_mut() {
+                let _ = log.flush();
+            }
+            flushed = Instant::now();
+        }
         let now = CoreInstant::from_micros(started.elapsed().as_micros() as u64);
         let n = match stream.read(&mut buffer) {
             Ok(0) => return Ok(()),
@@ -412,25 +420,41 @@ fn serve_session(
                         log.record(&frame);
                     }
                     controller.receive(now, &frame, &mut outbox);
+                    // Each frame's answers out before the next frame, as
+                    // the firmware's loop does: a burst of samples in one
+                    // write does not overflow the outbox.
+                    flush_outbox(&link, &mut outbox, &mut reply, counters, log.as_deref_mut());
                 }
             }
         }
         controller.poll(now, &mut outbox);
-        if link.is_open() {
-            for frame in outbox.as_slice() {
-                let mut line = [0u8; slcan::MAX_LINE];
-                let len = slcan::encode_frame(frame, &mut line);
-                reply.extend_from_slice(line.get(..len).unwrap_or_default());
-                counters.frames_out += 1;
-                if let Some(log) = log.as_deref_mut() {
-                    log.record(frame);
-                }
-            }
-        }
-        outbox.clear();
+        flush_outbox(&link, &mut outbox, &mut reply, counters, log.as_deref_mut());
         if !reply.is_empty() && stream.write_all(&reply).is_err() {
             return Ok(());
         }
     }
     Ok(())
+}
+
+/// The controller's frames onto the client's reply (while the channel is
+/// open; an adapter that is not open passes nothing), and into the log.
+fn flush_outbox(
+    link: &DeviceLink,
+    outbox: &mut Outbox<RECOMMENDED_OUTBOX>,
+    reply: &mut Vec<u8>,
+    counters: &mut ServeCounters,
+    mut log: Option<&mut FrameLog>,
+) {
+    if link.is_open() {
+        for frame in outbox.as_slice() {
+            let mut line = [0u8; slcan::MAX_LINE];
+            let len = slcan::encode_frame(frame, &mut line);
+            reply.extend_from_slice(line.get(..len).unwrap_or_default());
+            counters.frames_out += 1;
+            if let Some(log) = log.as_deref_mut() {
+                log.record(frame);
+            }
+        }
+    }
+    outbox.clear();
 }

@@ -164,7 +164,8 @@ pub fn calibration_of(hand: Option<&PathBuf>) -> Result<Calibration> {
     })
 }
 
-/// A flag set by Ctrl-C.
+/// A flag set by Ctrl-C, SIGTERM or SIGHUP (whatever ends the program
+/// politely: the run stops and its log is finished).
 pub fn interrupt_flag() -> Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
