@@ -146,6 +146,27 @@ fn a_corrupted_frame_held_back_is_still_corrupted() {
     );
 }
 
+/// A babbling sender on a command identifier: some of its random frames
+/// pass every E2E check (docs/reliability.md gives the rate) and are valid
+/// commands, which the controller refuses in exoskeleton mode
+/// (command-rejected); the checker expects that reaction.
+#[test]
+fn a_babbling_sender_on_a_command_identifier_is_judged_by_its_reaction() {
+    let plan = FaultPlan::parse(
+        Path::new("babble-plan-request.toml"),
+        "seed = 11\n\
+         [[fault]]\nkind = \"babble\"\nid = 0x0A6\nper_period = 200\nfrom_s = 1.0\nto_s = 3.0\n",
+    )
+    .unwrap();
+    let report = run(&mut inproc(&scenario()), &plan);
+    assert!(report.passed, "{}", report.summary());
+    assert!(
+        report.reactions[0].observed.contains("command-rejected"),
+        "{}",
+        report.summary()
+    );
+}
+
 #[test]
 fn bad_fault_files_name_the_field() {
     let cases = [

@@ -430,3 +430,50 @@ fn bad_values_in_the_files_name_the_file_and_the_field() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A babbling sender on one of the identifiers the controller accepts:
+/// random 8-byte payloads pass the CRC-8 about once in 256 (the data ID is
+/// in the CRC, so only the identifier's own type can match); of those, the
+/// content checks (reserved bits, ranges, the mode's and the actions'
+/// codes) and the alive counter (a repeat or a jump beyond the tolerated
+/// delta is refused) reject most of the rest. The residual rate is what
+/// reaches the controller as a valid message.
+#[test]
+fn a_babbling_sender_is_accepted_at_the_residual_rate_of_the_e2e_checks() {
+    use handctl_core::wire::Decoder;
+    use handctl_host_sim::exoskeleton::operator::SplitMix64;
+    let per_kind = 200_000u32;
+    let mut random = SplitMix64::new(0xBABB1E);
+    println!(
+        "| identifier | message | random frames | pass the CRC | valid content | accepted (counter too) |"
+    );
+    println!("|---|---|---:|---:|---:|---:|");
+    let (mut all_crc, mut all_accepted) = (0u32, 0u32);
+    for kind in MessageKind::TO_CONTROLLER {
+        let mut decoder = Decoder::new(ControllerConfig::default().max_counter_delta);
+        let (mut crc, mut valid, mut accepted) = (0u32, 0u32, 0u32);
+        for _ in 0..per_kind {
+            let payload = random.next_u64().to_le_bytes();
+            let frame = CanFrame::standard(kind.can_id(), &payload).unwrap();
+            let parsed = Message::parse(&frame);
+            crc += u32::from(!matches!(parsed, Err(Error::BadCrc { .. })));
+            valid += u32::from(parsed.is_ok());
+            accepted += u32::from(decoder.decode(&frame).is_ok());
+        }
+        println!(
+            "| `{:#05x}` | {:?} | {per_kind} | {crc} ({:.2} %) | {valid} | {accepted} ({:.4} %) |",
+            kind.can_id(),
+            kind,
+            100.0 * f64::from(crc) / f64::from(per_kind),
+            100.0 * f64::from(accepted) / f64::from(per_kind)
+        );
+        // 1/256 of 200 000 is 781; five standard deviations either side.
+        assert!((640..=920).contains(&crc), "{kind:?}: {crc}");
+        assert!(valid <= crc && accepted <= valid, "{kind:?}");
+        all_crc += crc;
+        all_accepted += accepted;
+    }
+    println!(
+        "babble: {all_accepted} of {all_crc} frames that passed the CRC accepted as valid messages"
+    );
+}

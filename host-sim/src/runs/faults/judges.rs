@@ -10,8 +10,8 @@ use handctl_core::wire::{FaultCode, JointCommand, MessageKind};
 /// The fault codes a fault may raise (near its window).
 pub(super) fn allowed_codes(kind: &FaultKind) -> &'static [FaultCode] {
     use FaultCode::{
-        BusOff, CrcError, ErrorReset, InputInvalid, InputTimeout, LengthError, ReservedBits,
-        SensorOpenOrShorted, SensorStuck, SequenceError, ValueOutOfRange,
+        BusOff, CommandRejected, CrcError, ErrorReset, InputInvalid, InputTimeout, LengthError,
+        ReservedBits, SensorOpenOrShorted, SensorStuck, SequenceError, ValueOutOfRange,
     };
     match kind {
         FaultKind::Loss { .. } | FaultKind::BurstLoss | FaultKind::Delay { .. } => {
@@ -30,6 +30,10 @@ pub(super) fn allowed_codes(kind: &FaultKind) -> &'static [FaultCode] {
         FaultKind::Stuck { .. } => &[SensorStuck],
         FaultKind::BusOff => &[BusOff, InputTimeout, ErrorReset, SequenceError],
         FaultKind::Open { .. } | FaultKind::Short { .. } => &[SensorOpenOrShorted],
+        // A random payload passes the CRC-8 about once in 256 and then
+        // meets the content and counter checks; the few that pass them all
+        // are valid commands, which the controller refuses where they do
+        // not apply (command-rejected: docs/reliability.md gives the rate).
         FaultKind::Babble { id, .. } => {
             if MessageKind::from_id(*id).is_some() {
                 &[
@@ -41,6 +45,7 @@ pub(super) fn allowed_codes(kind: &FaultKind) -> &'static [FaultCode] {
                     InputInvalid,
                     InputTimeout,
                     ErrorReset,
+                    CommandRejected,
                 ]
             } else {
                 &[]
