@@ -232,3 +232,52 @@ fn serve_finishes_its_log_on_sigterm() {
     );
     let _ = std::fs::remove_file(log);
 }
+
+#[test]
+fn numbers_that_are_not_finite_or_out_of_range_are_errors_naming_them() {
+    fails_with(
+        &handctl(&["plan", "plans/inclined.toml", "--eval", "nan,nan"]),
+        "--eval wants two finite numbers",
+    );
+    fails_with(
+        &handctl(&[
+            "posture",
+            "hands/wrap/case-study.toml",
+            "--finger",
+            "index",
+            "--r",
+            "inf",
+        ]),
+        "inf is not a finite number",
+    );
+    fails_with(
+        &handctl(&[
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--noise",
+            "-1",
+        ]),
+        "-1 is negative",
+    );
+    fails_with(
+        &handctl(&[
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--loss",
+            "nan",
+        ]),
+        "not a probability",
+    );
+}
+
+#[test]
+fn a_figure_that_cannot_be_written_is_an_error_naming_it() {
+    fails_with(
+        &handctl(&["validation", "--figures", "/dev/full/figures"]),
+        "writing /dev/full/figures/tracking-noise.svg",
+    );
+    fails_with(
+        &handctl(&["plan", "plans/inclined.toml", "--plot", "/dev/full"]),
+        "writing /dev/full",
+    );
+}

@@ -195,6 +195,14 @@ fn bad_fault_files_name_the_field() {
             "meteor",
         ),
         ("seed = 1\n", "fault"),
+        (
+            "[[fault]]\nkind = \"bus-off\"\nfrom_s = 0.0\nto_s = 1.0\nprobability = 0.5\n",
+            "probability",
+        ),
+        (
+            "[[fault]]\nkind = \"burst-loss\"\nfrom_s = 0.0\nto_s = 1.0\nperiods = 2\n",
+            "periods",
+        ),
     ];
     for (text, field) in cases {
         let error = FaultPlan::parse(Path::new("bad.toml"), text).unwrap_err();

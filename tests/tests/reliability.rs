@@ -418,6 +418,22 @@ fn bad_values_in_the_files_name_the_file_and_the_field() {
             "unknown field `colour`",
             |p| LmsHandFile::load(p).err().map(|e| e.to_string()),
         ),
+        (
+            write(
+                "plan-extra.toml",
+                plan.replacen("start = [0.0, 5.0]", "start = [0.0, 5.0, 7.0]", 1),
+            ),
+            "expected an array of 2 elements",
+            |p| PlanFile::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "lms-extra.toml",
+                lms.replacen("length_mm = [", "length_mm = [\"x\", ", 1),
+            ),
+            "invalid type: string",
+            |p| LmsHandFile::load(p).err().map(|e| e.to_string()),
+        ),
     ];
     for (path, wanted, load) in cases {
         let message = load(&path).unwrap_or_else(|| panic!("{}: accepted", path.display()));

@@ -61,6 +61,7 @@ struct InteractionSpec {
 #[serde(deny_unknown_fields)]
 struct CirclesFile {
     configuration: String,
+    #[serde(deserialize_with = "crate::files::exact")]
     r_range_mm: [f64; 2],
     virtual_circle_offset_mm: f64,
     #[serde(default)]

@@ -14,8 +14,9 @@ pub enum FaultKind {
         /// 0 to 1.
         probability: f64,
     },
-    /// Every potentiometer frame lost.
-    BurstLoss,
+    /// Every potentiometer frame lost. (Braces, not a unit variant: so
+    /// that an unknown field beside it is refused too.)
+    BurstLoss {},
     /// Each frame sent twice with `probability`.
     Duplicate {
         /// 0 to 1.
@@ -56,7 +57,7 @@ pub enum FaultKind {
     },
     /// The controller's transport bus-off for the window: it receives
     /// nothing, what it had queued is lost, and it is told when it is back.
-    BusOff,
+    BusOff {},
     /// Another node flooding the bus: `per_period` frames every sample
     /// period on identifier `id` with random payloads.
     Babble {
@@ -90,8 +91,8 @@ impl Fault {
     pub fn name(&self) -> String {
         let what = match self.kind {
             FaultKind::Loss { probability } => format!("loss {:.0} %", probability * 100.0),
-            FaultKind::BurstLoss => "burst loss".into(),
-            FaultKind::BusOff => "bus-off of the controller's transport".into(),
+            FaultKind::BurstLoss {} => "burst loss".into(),
+            FaultKind::BusOff {} => "bus-off of the controller's transport".into(),
             FaultKind::Duplicate { probability } => {
                 format!("duplication {:.0} %", probability * 100.0)
             }
@@ -199,7 +200,7 @@ impl FaultPlan {
                         "frames",
                     )?;
                 }
-                FaultKind::BurstLoss | FaultKind::BusOff => {}
+                FaultKind::BurstLoss {} | FaultKind::BusOff {} => {}
             }
         }
         Ok(FaultPlan {

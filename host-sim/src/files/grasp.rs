@@ -108,19 +108,23 @@ struct ObjectSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PlacementSpec {
+    #[serde(deserialize_with = "crate::files::exact_rows")]
     nominal_q_deg: [[f64; 4]; 3],
     #[serde(default)]
     axis: Option<[f64; 3]>,
     #[serde(default)]
+    #[serde(deserialize_with = "crate::files::exact")]
     offset_mm: [f64; 3],
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MotionSpec {
+    #[serde(deserialize_with = "crate::files::exact")]
     rotation_axis: [f64; 3],
     rotation_deg: f64,
     #[serde(default)]
+    #[serde(deserialize_with = "crate::files::exact")]
     translation_mm: [f64; 3],
     duration_s: f64,
 }

@@ -13,8 +13,10 @@ use std::path::Path;
 struct FingerSpec {
     name: String,
     kind: String,
+    #[serde(deserialize_with = "crate::files::exact")]
     base_mm: [f64; 3],
     gamma_deg: f64,
+    #[serde(deserialize_with = "crate::files::exact")]
     length_mm: [f64; 3],
 }
 

@@ -107,3 +107,44 @@ pub fn check_range(
         ))
     }
 }
+
+/// A fixed-size array in a file: exactly `N` elements. (serde's own
+/// `[T; N]` stops reading after `N`, so `[1, 240, "x"]` passed as `[1,
+/// 240]`.) For `#[serde(deserialize_with = "crate::files::exact")]`.
+pub fn exact<'de, D, T, const N: usize>(deserializer: D) -> Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::Deserialize<'de>,
+{
+    let items: Vec<T> = serde::Deserialize::deserialize(deserializer)?;
+    let found = items.len();
+    items.try_into().map_err(|_| {
+        serde::de::Error::invalid_length(found, &format!("an array of {N} elements").as_str())
+    })
+}
+
+/// Rows of a fixed-size table in a file: exactly `R` rows of exactly `C`
+/// elements ([`exact`] for each).
+pub fn exact_rows<'de, D, const R: usize, const C: usize>(
+    deserializer: D,
+) -> Result<[[f64; C]; R], D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    let rows: Vec<Vec<f64>> = serde::Deserialize::deserialize(deserializer)?;
+    let found = rows.len();
+    let mut table = [[0.0; C]; R];
+    if found != R {
+        return Err(serde::de::Error::invalid_length(
+            found,
+            &format!("{R} rows").as_str(),
+        ));
+    }
+    for (slot, row) in table.iter_mut().zip(rows) {
+        let length = row.len();
+        *slot = row.try_into().map_err(|_| {
+            serde::de::Error::invalid_length(length, &format!("a row of {C} elements").as_str())
+        })?;
+    }
+    Ok(table)
+}

@@ -12,8 +12,11 @@ use std::path::{Path, PathBuf};
 #[serde(deny_unknown_fields)]
 struct HandSpec {
     palm_mm: f64,
+    #[serde(deserialize_with = "crate::files::exact")]
     links_mm: [f64; 3],
+    #[serde(deserialize_with = "crate::files::exact")]
     thickness_mm: [f64; 4],
+    #[serde(deserialize_with = "crate::files::exact_rows")]
     mcp_offsets_mm: [[f64; 2]; 4],
     mcp_limit_deg: f64,
     mcp_extension_deg: f64,
@@ -32,6 +35,7 @@ struct ObjectSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SearchSpec {
+    #[serde(deserialize_with = "crate::files::exact")]
     start: [f64; 2],
     x_tolerance: f64,
     f_tolerance: f64,

@@ -49,7 +49,9 @@ enum BendSpec {
 struct FingerSpec {
     name: String,
     bend: BendSpec,
+    #[serde(deserialize_with = "crate::files::exact")]
     thickness_mm: [f64; 4],
+    #[serde(deserialize_with = "crate::files::exact")]
     length_mm: [f64; 3],
     #[serde(default)]
     base: Base,

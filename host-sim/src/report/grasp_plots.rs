@@ -32,12 +32,15 @@ fn unwrapped(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
 /// Writes every plot of `report` into `dir` (created if needed) and returns
 /// the files.
 pub fn write_all(report: &GraspReport, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+    fn named(path: &Path) -> impl FnOnce(std::io::Error) -> std::io::Error + '_ {
+        move |e| std::io::Error::new(e.kind(), format!("writing {}: {e}", path.display()))
+    }
+    std::fs::create_dir_all(dir).map_err(named(dir))?;
     let t = &report.trajectory;
     let mut files = Vec::new();
     let mut write = |name: &str, svg: String| -> std::io::Result<()> {
         let path = dir.join(name);
-        std::fs::write(&path, svg)?;
+        std::fs::write(&path, svg).map_err(named(&path))?;
         files.push(path);
         Ok(())
     };

@@ -157,8 +157,11 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
                 colour: i % 3,
             })
             .collect();
+        let named = |e: std::io::Error| {
+            std::io::Error::new(e.kind(), format!("writing {}: {e}", figure.display()))
+        };
         if let Some(dir) = figure.parent() {
-            std::fs::create_dir_all(dir)?;
+            std::fs::create_dir_all(dir).map_err(named)?;
         }
         std::fs::write(
             figure,
@@ -168,7 +171,8 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
                 "mm or degrees",
                 &series,
             ),
-        )?;
+        )
+        .map_err(named)?;
     }
 
     writeln!(out, "\n## Error budget of the orientation\n")?;

@@ -112,7 +112,7 @@ impl<'a> Faulty<'a> {
         self.step = Some((step, at, false));
         let t_s = at.as_secs_f64();
         for (f, fault) in self.plan.faults.iter().enumerate() {
-            if fault.kind != FaultKind::BusOff {
+            if !matches!(fault.kind, FaultKind::BusOff {}) {
                 continue;
             }
             if fault.active(t_s) != self.bus_off[f] {
@@ -171,7 +171,7 @@ impl<'a> Faulty<'a> {
                         lost = true;
                         self.injected[f] += 1;
                     }
-                    FaultKind::BurstLoss => {
+                    FaultKind::BurstLoss {} => {
                         lost = true;
                         self.injected[f] += 1;
                     }
@@ -222,7 +222,7 @@ impl<'a> Faulty<'a> {
             if lost || off {
                 if off {
                     for (f, spec) in plan.faults.iter().enumerate() {
-                        if spec.kind == FaultKind::BusOff && self.bus_off[f] {
+                        if matches!(spec.kind, FaultKind::BusOff {}) && self.bus_off[f] {
                             self.injected[f] += 1;
                         }
                     }

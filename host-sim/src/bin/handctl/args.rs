@@ -198,3 +198,27 @@ pub fn usage_error(message: impl std::fmt::Display) -> ! {
     )
     .exit()
 }
+
+/// A number that must be finite (clap's value parser): NaN and the
+/// infinities are refused naming the value.
+pub fn finite(text: &str) -> Result<f64, String> {
+    let x: f64 = text
+        .trim()
+        .parse()
+        .map_err(|e| format!("{text:?} is not a number ({e})"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{x} is not a finite number"))
+    }
+}
+
+/// A finite number that is not negative.
+pub fn non_negative(text: &str) -> Result<f64, String> {
+    let x = finite(text)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{x} is negative"))
+    }
+}

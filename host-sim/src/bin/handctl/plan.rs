@@ -60,8 +60,12 @@ pub fn run(args: PlanArgs) -> Result<ExitCode> {
     if let Some(point) = &args.eval {
         let (x, alpha) = point
             .split_once(',')
-            .and_then(|(x, a)| Some((x.trim().parse::<f64>().ok()?, a.trim().parse::<f64>().ok()?)))
-            .ok_or_else(|| anyhow::anyhow!("--eval wants X_MM,ALPHA_DEG, e.g. 20,0"))?;
+            .and_then(|(x, a)| Some((args::finite(x).ok()?, args::finite(a).ok()?)))
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--eval wants two finite numbers X_MM,ALPHA_DEG, e.g. 20,0 (not {point:?})"
+                )
+            })?;
         let value = plan_file.objective(x, alpha);
         println!(
             "{}",

@@ -19,7 +19,7 @@ pub struct PostureArgs {
     finger: String,
     /// Radius of the virtual circle, mm (with --eccentricity: the ellipse's
     /// semi-axis along the palm).
-    #[arg(long = "r")]
+    #[arg(long = "r", value_parser = crate::args::finite, allow_hyphen_values = true)]
     r_mm: f64,
     /// Wrap an ellipse of this eccentricity instead of a circle (section 2.2).
     #[arg(long)]

@@ -41,8 +41,8 @@ pub struct SimArgs {
 /// The flags of grasp scenarios (files with an `[object]` table).
 #[derive(Args, Debug)]
 struct GraspArgs {
-    /// Grasp scenarios: override the noise (counts rms).
-    #[arg(long)]
+    /// Grasp scenarios: override the noise (counts rms, finite, 0 or more).
+    #[arg(long, value_parser = args::non_negative, allow_hyphen_values = true)]
     noise: Option<f64>,
     /// Grasp scenarios: override the re-solved joints (case-1 or case-2).
     #[arg(long)]
@@ -53,7 +53,7 @@ struct GraspArgs {
     plot: Option<PathBuf>,
     /// Grasp scenarios: lose each potentiometer frame with this probability
     /// (0 to 1) once tracking runs.
-    #[arg(long, value_parser = probability)]
+    #[arg(long, value_parser = probability, allow_hyphen_values = true)]
     loss: Option<f64>,
 }
 

@@ -14,7 +14,7 @@ pub(super) fn allowed_codes(kind: &FaultKind) -> &'static [FaultCode] {
         ReservedBits, SensorOpenOrShorted, SensorStuck, SequenceError, ValueOutOfRange,
     };
     match kind {
-        FaultKind::Loss { .. } | FaultKind::BurstLoss | FaultKind::Delay { .. } => {
+        FaultKind::Loss { .. } | FaultKind::BurstLoss {} | FaultKind::Delay { .. } => {
             &[InputTimeout, ErrorReset, SequenceError]
         }
         FaultKind::Duplicate { .. } | FaultKind::Reorder { .. } => {
@@ -28,7 +28,7 @@ pub(super) fn allowed_codes(kind: &FaultKind) -> &'static [FaultCode] {
             SequenceError,
         ],
         FaultKind::Stuck { .. } => &[SensorStuck],
-        FaultKind::BusOff => &[BusOff, InputTimeout, ErrorReset, SequenceError],
+        FaultKind::BusOff {} => &[BusOff, InputTimeout, ErrorReset, SequenceError],
         FaultKind::Open { .. } | FaultKind::Short { .. } => &[SensorOpenOrShorted],
         // A random payload passes the CRC-8 about once in 256 and then
         // meets the content and counter checks; the few that pass them all
@@ -192,7 +192,7 @@ pub(super) fn judge(fault: &Fault, tally: &Tally, period_s: f64, rate_hz: f64) -
                 tally.answered, tally.verified, tally.held
             ),
         ),
-        FaultKind::BurstLoss => {
+        FaultKind::BurstLoss {} => {
             let silent = fault.to_s - fault.from_s;
             let timeout = first(FaultCode::InputTimeout);
             let within = timeout.is_some_and(|(s, _)| s <= from + 3);
@@ -295,7 +295,7 @@ pub(super) fn judge(fault: &Fault, tally: &Tally, period_s: f64, rate_hz: f64) -
                 ),
             )
         }
-        FaultKind::BusOff => {
+        FaultKind::BusOff {} => {
             let reports = codes(FaultCode::BusOff);
             (
                 format!("{} frames not received while off", tally.injected),

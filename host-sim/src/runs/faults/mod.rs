@@ -289,7 +289,7 @@ pub fn run(
         while let Some(frame) = bus.receive(Duration::ZERO)? {
             digest.frame(&frame);
             for (f, spec) in plan.faults.iter().enumerate() {
-                if spec.kind == FaultKind::BusOff && bus.bus_off(f) {
+                if matches!(spec.kind, FaultKind::BusOff {}) && bus.bus_off(f) {
                     tallies[f].sent_while_off += 1;
                 }
             }
