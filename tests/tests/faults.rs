@@ -203,6 +203,10 @@ fn bad_fault_files_name_the_field() {
             "[[fault]]\nkind = \"burst-loss\"\nfrom_s = 0.0\nto_s = 1.0\nperiods = 2\n",
             "periods",
         ),
+        (
+            "[[fault]]\nkind = \"babble\"\nid = 0x111\nper_period = 1000\nfrom_s = 0.0\nto_s = 3600.0\n",
+            "fault[0].per_period: 1000 frames a period for 3600 s is more babble",
+        ),
     ];
     for (text, field) in cases {
         let error = FaultPlan::parse(Path::new("bad.toml"), text).unwrap_err();

@@ -5,6 +5,13 @@ use crate::files::{self, ConfigError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// The most faults a plan may have.
+pub const MAX_FAULTS: usize = 100;
+
+/// The most babble a fault may ask for: frames a period times the window's
+/// seconds (1 000 a period for 20 s; a million frames at 50 Hz).
+pub const MAX_BABBLE_LOAD: f64 = 20_000.0;
+
 /// What a fault does.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
@@ -153,6 +160,16 @@ impl FaultPlan {
         if file.faults.is_empty() {
             return Err(ConfigError::invalid(path, "fault", "no [[fault]] given"));
         }
+        if file.faults.len() > MAX_FAULTS {
+            return Err(ConfigError::invalid(
+                path,
+                "fault",
+                format!(
+                    "{} faults, more than the {MAX_FAULTS} a plan may have",
+                    file.faults.len()
+                ),
+            ));
+        }
         for (i, fault) in file.faults.iter().enumerate() {
             let field = |name: &str| format!("fault[{i}].{name}");
             files::check_range(path, &field("from_s"), fault.from_s, 0.0, 3600.0, "s")?;
@@ -199,6 +216,17 @@ impl FaultPlan {
                         1000.0,
                         "frames",
                     )?;
+                    let load = f64::from(per_period) * (fault.to_s - fault.from_s);
+                    if load > MAX_BABBLE_LOAD {
+                        return Err(ConfigError::invalid(
+                            path,
+                            field("per_period"),
+                            format!(
+                                "{per_period} frames a period for {} s is more babble than a plan may ask for ({MAX_BABBLE_LOAD} frames a period times seconds, a million frames at 50 Hz)",
+                                fault.to_s - fault.from_s
+                            ),
+                        ));
+                    }
                 }
                 FaultKind::BurstLoss {} | FaultKind::BusOff {} => {}
             }

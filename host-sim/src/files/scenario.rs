@@ -7,6 +7,13 @@ use handctl_core::wire::FaultCode;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// The most samples a scenario may ask for (an hour at 100 Hz): a run's
+/// cost follows its samples, so a file cannot ask for hours of work.
+pub const MAX_SAMPLES: usize = 360_000;
+
+/// The most pauses a scenario may have (each sample looks at every one).
+pub const MAX_PAUSES: usize = 1_000;
+
 /// How the operator moves the exoskeleton.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
@@ -148,6 +155,27 @@ impl Scenario {
             seconds("motion.period_s", period_s, 0.01)?;
             seconds("motion.finger_lag_s", finger_lag_s, 0.0)?;
             seconds("motion.joint_lag_s", joint_lag_s, 0.0)?;
+        }
+        let samples = file.duration_s * file.rate_hz;
+        if samples > MAX_SAMPLES as f64 {
+            return Err(ConfigError::invalid(
+                path,
+                "duration_s",
+                format!(
+                    "{} s at {} Hz is {samples:.0} samples, more than the {MAX_SAMPLES} a scenario may ask for",
+                    file.duration_s, file.rate_hz
+                ),
+            ));
+        }
+        if file.pauses.len() > MAX_PAUSES {
+            return Err(ConfigError::invalid(
+                path,
+                "pauses",
+                format!(
+                    "{} pauses, more than the {MAX_PAUSES} a scenario may have",
+                    file.pauses.len()
+                ),
+            ));
         }
         for (i, pause) in file.pauses.iter().enumerate() {
             seconds(&format!("pauses[{i}].start_s"), pause.start_s, 0.0)?;
