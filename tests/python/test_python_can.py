@@ -94,3 +94,41 @@ def test_a_corrupted_frame_is_reported_and_not_used(db, device):
         assert not [m for m in received if 0x200 <= m.arbitration_id <= 0x203]
     finally:
         bus.shutdown()
+
+
+def test_two_python_can_clients_share_the_bus_and_sigterm_ends_the_server(db, handctl):
+    """Two python-can buses on one `serve` at once: each sees the other's
+    frames and the controller's answers, as nodes on one CAN bus; SIGTERM
+    ends the server cleanly."""
+    process = subprocess.Popen(
+        [handctl, "serve", "--slcan", "127.0.0.1:0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = process.stdout.readline()
+        port = int(re.search(r"on 127\.0\.0\.1:(\d+)", line).group(1))
+        sender = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{port}", bitrate=500000)
+        watcher = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{port}", bitrate=500000)
+        try:
+            frame_id, data = encode(db, "ModeCommand", 0, ModeCommand_Mode=1)
+            sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+            for frame_id, data in pot_frames(db, 0, [2048] * 16):
+                sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+            joints = lambda ms: [m for m in ms if 0x200 <= m.arbitration_id <= 0x203]
+            received = receive_until(sender, lambda ms: len(joints(ms)) >= 4)
+            seen = receive_until(watcher, lambda ms: len(joints(ms)) >= 4)
+            # The watcher saw the sender's frames too, the sender did not
+            # get its own back.
+            assert {m.arbitration_id for m in seen} >= {0x0A0, 0x110, 0x111, 0x112, 0x113}
+            assert not [m for m in received if m.arbitration_id in (0x0A0, 0x110)]
+            assert [bytes(m.data) for m in joints(seen)] == [bytes(m.data) for m in joints(received)]
+        finally:
+            sender.shutdown()
+            watcher.shutdown()
+        process.terminate()
+        assert process.wait(timeout=30) == 0
+        assert "served 2 client(s)" in process.stderr.read()
+    finally:
+        process.kill()

@@ -5,7 +5,8 @@ use handctl_core::controller::ControllerConfig;
 use handctl_core::slcan::Bitrate;
 use handctl_core::wire::{Encoder, FaultCode, Message, Mode, ModeCommand, PotSamples};
 use handctl_host_sim::transport::receive_timeout;
-use handctl_host_sim::transport::slcan_tcp::{ServeOptions, SlcanClient, serve_controller};
+use handctl_host_sim::transport::slcan_server::{ServeOptions, serve_controller};
+use handctl_host_sim::transport::slcan_tcp::SlcanClient;
 use std::net::TcpListener;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -20,8 +21,8 @@ fn a_client_gets_joint_commands_and_heartbeats() {
         let stop = stop.clone();
         std::thread::spawn(move || {
             let options = ServeOptions {
-                config: ControllerConfig::default(),
                 once: true,
+                ..ServeOptions::new(ControllerConfig::default())
             };
             serve_controller(&listener, &options, &stop, None).unwrap()
         })
@@ -78,8 +79,8 @@ fn a_burst_in_one_write_is_answered_in_full() {
         let stop = stop.clone();
         std::thread::spawn(move || {
             let options = ServeOptions {
-                config: ControllerConfig::default(),
                 once: true,
+                ..ServeOptions::new(ControllerConfig::default())
             };
             serve_controller(&listener, &options, &stop, None).unwrap()
         })
@@ -125,4 +126,96 @@ fn a_burst_in_one_write_is_answered_in_full() {
     drop(client);
     let counters = server.join().unwrap();
     assert_eq!(counters.frames_in, 1 + 4 * samples as u64);
+}
+
+/// Three clients at once: one that opens the channel and never reads, one
+/// that sends a sample and then only reads, one that sends 150 bursts of
+/// 1 000 frames (each read back before the next). Each sees the bus; the sample and every
+/// burst are answered in full; the silent client is dropped once what it
+/// left unread passes the bound (after the kernel's buffers are full, a few
+/// megabytes at most); the server ends when told to.
+#[test]
+fn three_clients_at_once_and_one_that_never_reads() {
+    use std::io::Write;
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let server = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let options = ServeOptions {
+                max_pending: 256 << 10,
+                ..ServeOptions::new(ControllerConfig::default())
+            };
+            serve_controller(&listener, &options, &stop, None).unwrap()
+        })
+    };
+    let mut silent = std::net::TcpStream::connect(address).unwrap();
+    silent.write_all(b"C\rS6\rO\r").unwrap();
+    let mut sampler = SlcanClient::connect(address).unwrap();
+    sampler.open(Bitrate::K500, Duration::from_secs(5)).unwrap();
+    let mut burster = SlcanClient::connect(address).unwrap();
+    burster.open(Bitrate::K500, Duration::from_secs(5)).unwrap();
+    let joints_until = |client: &mut SlcanClient, want: usize| {
+        let mut joints = 0;
+        let deadline = std::time::Instant::now() + Duration::from_secs(60);
+        while joints < want {
+            assert!(std::time::Instant::now() < deadline, "{joints} of {want}");
+            if let Some(frame) = receive_timeout(client, Duration::from_millis(100)).unwrap()
+                && let Message::JointCommand(_) = Message::parse(&frame).unwrap().0
+            {
+                joints += 1;
+            }
+        }
+    };
+    let mut encoder = Encoder::new();
+    let line = |frame: &handctl_core::CanFrame, out: &mut Vec<u8>| {
+        let mut bytes = [0u8; handctl_core::slcan::MAX_LINE];
+        let len = handctl_core::slcan::encode_frame(frame, &mut bytes);
+        out.extend_from_slice(&bytes[..len]);
+    };
+    let mut first = Vec::new();
+    line(
+        &encoder.encode(
+            &ModeCommand {
+                mode: Mode::Exoskeleton,
+            }
+            .into(),
+        ),
+        &mut first,
+    );
+    for group in 0..4 {
+        line(
+            &encoder.encode(&PotSamples::new(group, [2048; 4]).unwrap().into()),
+            &mut first,
+        );
+    }
+    sampler.write_bytes(&first).unwrap();
+    joints_until(&mut sampler, 4);
+    for burst in 0..150u32 {
+        let mut bytes = Vec::new();
+        for k in 0..250u32 {
+            for group in 0..4 {
+                let counts = [2048 + ((burst + k) % 50) as u16; 4];
+                line(
+                    &encoder.encode(&PotSamples::new(group, counts).unwrap().into()),
+                    &mut bytes,
+                );
+            }
+        }
+        burster.write_bytes(&bytes).unwrap();
+        joints_until(&mut burster, 1000);
+        // The sampler keeps reading: it sees the burster's frames and the
+        // answers to them, as a node on the bus does.
+        while receive_timeout(&mut sampler, Duration::ZERO)
+            .unwrap()
+            .is_some()
+        {}
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let counters = server.join().unwrap();
+    assert_eq!(counters.sessions, 3);
+    assert_eq!(counters.clients_dropped, 1, "{counters:?}");
+    assert_eq!(counters.frames_in, 5 + 150 * 1000);
+    drop(silent);
 }

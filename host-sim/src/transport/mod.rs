@@ -3,12 +3,14 @@
 //! [`CanFrame`], the ecosystem's standard interface.
 //!
 //! * [`virtual_bus`]: an in-process bus, the embedded default.
-//! * [`slcan_tcp`]: SLCAN (Lawicel ASCII) over TCP on 127.0.0.1, as a
+//! * [`slcan_tcp`]: SLCAN (Lawicel ASCII) over TCP on 127.0.0.1, the
 //!   client of a device ([`slcan_tcp::SlcanClient`]: the firmware in QEMU,
-//!   `handctl serve`) and as a device for other tools
-//!   ([`slcan_tcp::serve_controller`]).
+//!   `handctl serve`).
+//! * [`slcan_server`]: the device for other tools, a controller for any
+//!   number of SLCAN clients at once ([`slcan_server::serve_controller`]).
 //! * `socketcan` (cargo feature `socketcan`): Linux SocketCAN.
 
+pub mod slcan_server;
 pub mod slcan_tcp;
 #[cfg(feature = "socketcan")]
 pub mod socketcan;

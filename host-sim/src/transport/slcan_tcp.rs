@@ -3,21 +3,15 @@
 //! [`SlcanClient`] is the host end of a link to an SLCAN device: the firmware
 //! in QEMU (whose UART QEMU wires to a TCP socket) or `handctl serve`. It is
 //! what python-can's `slcan` interface does with
-//! `channel="socket://127.0.0.1:PORT"`.
-//!
-//! [`serve_controller`] is the device end: it exposes a [`Controller`] as an
-//! SLCAN adapter, so python-can, cantools or any SLCAN tool can drive it.
+//! `channel="socket://127.0.0.1:PORT"`. The device end, a controller for
+//! any number of such clients, is [`super::slcan_server`].
 
 use super::TransportError;
-use crate::files::candump::FrameLog;
-use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
-use handctl_core::slcan::{self, Bitrate, DeviceLine, DeviceLink, LineBuffer, LineEvent};
+use handctl_core::slcan::{self, Bitrate, DeviceLine, LineBuffer, LineEvent};
 use handctl_core::{CanFrame, Instant as CoreInstant};
 use std::collections::VecDeque;
 use std::io::{ErrorKind, Read, Write};
-use std::net::{TcpListener, TcpStream, ToSocketAddrs};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::net::{TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 fn io(context: &str) -> impl FnOnce(std::io::Error) -> TransportError + '_ {
@@ -301,160 +295,4 @@ fn nb_error(error: nb::Error<TransportError>) -> TransportError {
         nb::Error::Other(error) => error,
         nb::Error::WouldBlock => TransportError::Timeout(Duration::ZERO),
     }
-}
-
-/// How [`serve_controller`] behaves.
-#[derive(Clone, Debug)]
-pub struct ServeOptions {
-    /// The controller's configuration.
-    pub config: ControllerConfig,
-    /// Return after the first client disconnects.
-    pub once: bool,
-}
-
-/// Counters of one [`serve_controller`] run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct ServeCounters {
-    /// Clients served.
-    pub sessions: u64,
-    /// Frames from clients.
-    pub frames_in: u64,
-    /// Frames to clients.
-    pub frames_out: u64,
-}
-
-/// Exposes a controller as an SLCAN device on `listener` until `stop` is
-/// set (or, with `once`, until the first client leaves). The controller
-/// keeps its state across clients, as a device does across reconnections.
-/// Time is the wall clock since the call. Every frame in either direction is
-/// written to `log` when one is given.
-pub fn serve_controller(
-    listener: &TcpListener,
-    options: &ServeOptions,
-    stop: &Arc<AtomicBool>,
-    mut log: Option<&mut FrameLog>,
-) -> Result<ServeCounters, TransportError> {
-    listener
-        .set_nonblocking(true)
-        .map_err(io("set non-blocking"))?;
-    let started = Instant::now();
-    let mut controller = Controller::new(options.config);
-    let mut counters = ServeCounters::default();
-    while !stop.load(Ordering::Relaxed) {
-        let stream = match listener.accept() {
-            Ok((stream, _)) => stream,
-            Err(e) if e.kind() == ErrorKind::WouldBlock => {
-                std::thread::sleep(Duration::from_millis(5));
-                continue;
-            }
-            Err(e) => return Err(io("accept")(e)),
-        };
-        counters.sessions += 1;
-        serve_session(
-            stream,
-            &mut controller,
-            started,
-            stop,
-            &mut counters,
-            log.as_deref_mut(),
-        )?;
-        if options.once {
-            break;
-        }
-    }
-    Ok(counters)
-}
-
-fn serve_session(
-    mut stream: TcpStream,
-    controller: &mut Controller,
-    started: Instant,
-    stop: &Arc<AtomicBool>,
-    counters: &mut ServeCounters,
-    mut log: Option<&mut FrameLog>,
-) -> Result<(), TransportError> {
-    stream.set_nonblocking(false).map_err(io("set blocking"))?;
-    stream.set_nodelay(true).map_err(io("set TCP_NODELAY"))?;
-    stream
-        .set_read_timeout(Some(Duration::from_millis(1)))
-        .map_err(io("set read timeout"))?;
-    let mut link: DeviceLink = DeviceLink::new();
-    let mut outbox: Outbox<RECOMMENDED_OUTBOX> = Outbox::new();
-    let mut buffer = [0u8; 1024];
-    let mut reply = Vec::with_capacity(1024);
-    let mut flushed = Instant::now();
-    while !stop.load(Ordering::Relaxed) {
-        // The log on disk at least once a second, whatever ends the server.
-        if flushed.elapsed() >= Duration::from_secs(1) {
-            if let Some(log) = log.as_deref_mut() {
-                let _ = log.flush();
-            }
-            flushed = Instant::now();
-        }
-        let now = CoreInstant::from_micros(started.elapsed().as_micros() as u64);
-        let n = match stream.read(&mut buffer) {
-            Ok(0) => return Ok(()),
-            Ok(n) => n,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
-                ) =>
-            {
-                0
-            }
-            Err(_) => return Ok(()),
-        };
-        reply.clear();
-        for &byte in buffer.get(..n).unwrap_or_default() {
-            if let Some(action) = link.feed(byte) {
-                reply.extend_from_slice(action.reply.bytes());
-                if action.step.is_some() {
-                    // `serve` is the real-time device: its clock is the
-                    // host's wall clock, not the client's.
-                    reply.extend_from_slice(slcan::Reply::Error.bytes());
-                }
-                if let Some(frame) = action.frame {
-                    counters.frames_in += 1;
-                    if let Some(log) = log.as_deref_mut() {
-                        log.record(&frame);
-                    }
-                    controller.receive(now, &frame, &mut outbox);
-                    // Each frame's answers out before the next frame, as
-                    // the firmware's loop does: a burst of samples in one
-                    // write does not overflow the outbox.
-                    flush_outbox(&link, &mut outbox, &mut reply, counters, log.as_deref_mut());
-                }
-            }
-        }
-        controller.poll(now, &mut outbox);
-        flush_outbox(&link, &mut outbox, &mut reply, counters, log.as_deref_mut());
-        if !reply.is_empty() && stream.write_all(&reply).is_err() {
-            return Ok(());
-        }
-    }
-    Ok(())
-}
-
-/// The controller's frames onto the client's reply (while the channel is
-/// open; an adapter that is not open passes nothing), and into the log.
-fn flush_outbox(
-    link: &DeviceLink,
-    outbox: &mut Outbox<RECOMMENDED_OUTBOX>,
-    reply: &mut Vec<u8>,
-    counters: &mut ServeCounters,
-    mut log: Option<&mut FrameLog>,
-) {
-    if link.is_open() {
-        for frame in outbox.as_slice() {
-            let mut line = [0u8; slcan::MAX_LINE];
-            let len = slcan::encode_frame(frame, &mut line);
-            reply.extend_from_slice(line.get(..len).unwrap_or_default());
-            counters.frames_out += 1;
-            if let Some(log) = log.as_deref_mut() {
-                log.record(frame);
-            }
-        }
-    }
-    outbox.clear();
 }

@@ -4,7 +4,7 @@ use crate::args;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use handctl_core::controller::ControllerConfig;
-use handctl_host_sim::transport::slcan_tcp::{ServeOptions, serve_controller};
+use handctl_host_sim::transport::slcan_server::{ServeOptions, serve_controller};
 use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -18,7 +18,8 @@ pub struct ServeArgs {
     /// Hand file whose sensors set the calibration (default: nominal).
     #[arg(long)]
     hand: Option<PathBuf>,
-    /// Exit when the first client disconnects.
+    /// Exit when the first client disconnects (clients may connect at
+    /// once; each sees the bus).
     #[arg(long)]
     once: bool,
     /// Write every frame, both directions, to this candump log.
@@ -38,17 +39,17 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     let stop = args::interrupt_flag()?;
     let mut log = args::open_log(args.log.as_ref())?;
     let options = ServeOptions {
-        config: ControllerConfig {
+        once: args.once,
+        ..ServeOptions::new(ControllerConfig {
             calibration,
             ..ControllerConfig::default()
-        },
-        once: args.once,
+        })
     };
     let counters = serve_controller(&listener, &options, &stop, log.as_mut())?;
     args::close_log(log, args.log.as_ref())?;
     eprintln!(
-        "handctl: served {} client(s), {} frames in, {} frames out",
-        counters.sessions, counters.frames_in, counters.frames_out
+        "handctl: served {} client(s) ({} dropped for not reading), {} frames in, {} frames out",
+        counters.sessions, counters.clients_dropped, counters.frames_in, counters.frames_out
     );
     Ok(ExitCode::SUCCESS)
 }
