@@ -314,3 +314,63 @@ fn synthetic_power_grasps_are_recognised() {
         assert!(row[k] * 100 >= 95 * total, "class {k}: {row:?}");
     }
 }
+
+/// Contacts with measured forces, one to three per finger of up to five.
+fn any_contacts() -> impl Strategy<Value = Vec<handctl_core::recognition::Contact<f64>>> {
+    let contact = (
+        1u8..=5,
+        proptest::array::uniform3(-50.0f64..50.0),
+        proptest::array::uniform3(-1.0f64..1.0),
+        proptest::array::uniform3(-1.0f64..1.0),
+    );
+    proptest::collection::vec(contact, 2..=8).prop_map(|raw| {
+        let mut per_finger = [0u8; 6];
+        raw.into_iter()
+            .filter(|(finger, ..)| {
+                per_finger[usize::from(*finger)] += 1;
+                per_finger[usize::from(*finger)] <= 3
+            })
+            .map(|(finger, p, n, f)| handctl_core::recognition::Contact {
+                finger,
+                point: Vector3::from(p),
+                normal: Vector3::new(n[0], n[1], n[2] + 1.5),
+                force: Some(Vector3::new(f[0], f[1], f[2] + 1e-3)),
+                segment: 0,
+            })
+            .collect()
+    })
+}
+
+fn recognised(contacts: &[handctl_core::recognition::Contact<f64>], scale: f64) -> (String, f64) {
+    let scaled: Vec<_> = contacts
+        .iter()
+        .map(|c| handctl_core::recognition::Contact {
+            force: c.force.map(|f| f * scale),
+            ..*c
+        })
+        .collect();
+    let web = handctl_core::recognition::ContactWeb::new(&scaled).unwrap();
+    let (best, _) = best_configurations(web.fingers()).unwrap();
+    (format!("{:?}", best.configuration), best.c_eff)
+}
+
+proptest! {
+    /// The model is scale-invariant, and so are the results: forces of
+    /// 1e200 or 1e-200 newtons give the partition of the same forces near
+    /// unity (by a power of two: exactly the same figures; by a power of
+    /// ten, whose products round, the same partition).
+    #[test]
+    fn huge_and_tiny_forces_give_the_partition_of_unit_ones(
+        contacts in any_contacts(),
+        power in 70i32..1000,
+    ) {
+        let unit = recognised(&contacts, 1.0);
+        prop_assert_eq!(&recognised(&contacts, 2f64.powi(power)), &unit);
+        prop_assert_eq!(&recognised(&contacts, 2f64.powi(-power)), &unit);
+        for scale in [1e200, 1e-200] {
+            let (partition, c_eff) = recognised(&contacts, scale);
+            prop_assert_eq!(&partition, &unit.0);
+            prop_assert!((c_eff - unit.1).abs() < 1e-9, "{c_eff} against {}", unit.1);
+        }
+    }
+}

@@ -124,6 +124,7 @@ impl<T: Real> ContactWeb<T> {
             }
             count += 1;
         }
+        rescale(fingers.get_mut(..count).unwrap_or(&mut []));
         let mut kept = [None; MAX_WEB_CONTACTS];
         for (slot, c) in kept.iter_mut().zip(contacts) {
             *slot = Some(*c);
@@ -179,4 +180,40 @@ fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> Option<Vector3<T>> {
     }
     let normal: Vector3<T> = vectors.column(lo).into_owned();
     crate::real::try_unit(&normal, T::EPSILON)
+}
+
+/// The web's forces times a power of two while their largest component is
+/// beyond `2^±32`, so that no square over- or underflows (in `f32` either):
+/// every ratio, and so every membership and the partition, is that of the
+/// forces as given (the model is scale-invariant; a power of two scales
+/// exactly). A force of `1e200` or `1e-200` newtons then gets a unit
+/// force's partition, not an infinity's or a zero's. Forces within the
+/// bounds are untouched.
+#[inline(never)]
+fn rescale<T: Real>(fingers: &mut [RealFinger<T>]) {
+    let largest = |fingers: &[RealFinger<T>]| {
+        fingers
+            .iter()
+            .flat_map(|f| f.forces.iter().take(usize::from(f.count)))
+            .flat_map(|v| v.iter())
+            .fold(T::zero(), |m, x| m.max(x.abs()))
+    };
+    let step = T::of(4_294_967_296.0);
+    let (high, low) = (step, T::one() / step);
+    // Each pass moves the largest by 2^32: at most 32 for any f64.
+    for _ in 0..40 {
+        let m = largest(fingers);
+        let factor = if m > high && m.is_finite() {
+            low
+        } else if m < low && m > T::zero() {
+            high
+        } else {
+            return;
+        };
+        for finger in fingers.iter_mut() {
+            for force in finger.forces.iter_mut() {
+                *force *= factor;
+            }
+        }
+    }
 }
