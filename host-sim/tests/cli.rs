@@ -281,3 +281,36 @@ fn a_figure_that_cannot_be_written_is_an_error_naming_it() {
         "writing /dev/full",
     );
 }
+
+/// Errors in words: no `Debug` of an error enum, no OS error twice, no
+/// bare "Is a directory" for an empty path.
+#[test]
+fn file_errors_are_in_words_and_say_each_thing_once() {
+    let web = scratch("web.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/grasps/example-1.toml"),
+    )
+    .unwrap()
+    .replacen("normal = [0.0, -1.0, 0.0]", "normal = [0.0, 0.0, 0.0]", 1);
+    std::fs::write(&web, text).unwrap();
+    fails_with(
+        &handctl(&["recognize", web.to_str().unwrap()]),
+        "contact 1 (from 0): its point, normal or force is not finite, or its normal is zero",
+    );
+    let scenario = scratch("empty-hand.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"x\"\nhand = \"\"\nduration_s = 1.0\nrate_hz = 50.0\ntolerance_deg = 1\n[motion]\nkind = \"hold\"\n",
+    )
+    .unwrap();
+    fails_with(
+        &handctl(&["sim", scenario.to_str().unwrap()]),
+        "hand: an empty path",
+    );
+    let output = handctl(&["sim", "/nonexistent/scenario.toml"]);
+    fails_with(&output, "cannot read it: No such file or directory");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.matches("No such file or directory").count(), 1, "{stderr}");
+    let _ = std::fs::remove_file(web);
+    let _ = std::fs::remove_file(scenario);
+}

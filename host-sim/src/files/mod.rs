@@ -27,8 +27,9 @@ use std::path::{Path, PathBuf};
 /// A hand or scenario file that could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
+    /// The file could not be read. (The OS error is its source, printed
+    /// once after this: `FILE: cannot read it: Is a directory`.)
+    #[error("{path}: cannot read it")]
     Read {
         /// The file.
         path: PathBuf,

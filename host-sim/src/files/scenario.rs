@@ -108,6 +108,13 @@ impl Scenario {
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let file: ScenarioFile = files::load_toml(path)?;
         let hand = match &file.hand {
+            Some(hand) if hand.as_os_str().is_empty() => {
+                return Err(ConfigError::invalid(
+                    path,
+                    "hand",
+                    "an empty path: name a hand file (relative to this file) or leave `hand` out for the nominal hand",
+                ));
+            }
             Some(hand) => Hand::load(&path.parent().unwrap_or(Path::new(".")).join(hand))?,
             None => Hand::nominal()?,
         };

@@ -239,7 +239,7 @@ fn recognize_with_web(path: &Path) -> Result<(RecognitionReport, WebAndBest), Co
         });
     }
     let web = ContactWeb::new(&contacts)
-        .map_err(|e| ConfigError::invalid(path, "contacts", format!("{e:?}")))?;
+        .map_err(|e| ConfigError::invalid(path, "contacts", e.to_string()))?;
     let (best, second) = best_configurations(web.fingers())
         .ok_or_else(|| ConfigError::invalid(path, "contacts", "no contact"))?;
     let report = |s: handctl_core::recognition::Scored<f64>| ConfigurationReport {

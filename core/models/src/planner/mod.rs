@@ -37,6 +37,20 @@ pub enum PlanError {
     },
 }
 
+impl core::fmt::Display for PlanError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            PlanError::Posture(error) => write!(f, "no posture at the optimum: {error}"),
+            PlanError::Spiral { finger } => write!(
+                f,
+                "finger {finger}'s fingertip path is degenerate (the finger is open at the optimum)"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for PlanError {}
+
 /// A planned grasp: the posture and the four fingertip paths.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GraspPlan<T: Real> {

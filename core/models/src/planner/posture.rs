@@ -154,6 +154,28 @@ pub enum PostureError {
     NotFinite,
 }
 
+const FINGER_NAMES: [&str; 4] = ["index", "middle", "ring", "little"];
+const JOINT_NAMES: [&str; 4] = ["MCP", "PIP", "DIP", "fingertip"];
+
+impl core::fmt::Display for PostureError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            PostureError::Penetrates { finger, joint } => write!(
+                f,
+                "the {} finger's {} would start inside the object (the hand placed through it)",
+                FINGER_NAMES.get(usize::from(finger)).unwrap_or(&"?"),
+                JOINT_NAMES.get(usize::from(joint)).unwrap_or(&"?")
+            ),
+            PostureError::NotFinite => write!(
+                f,
+                "no finite posture there (the object, the hand or the start is out of reach)"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for PostureError {}
+
 /// How the fingers' planes of a hand turned by `alpha` map onto the plane
 /// perpendicular to the object's axis (eq. 6, 7): `e1`, the unit projection
 /// of the along-finger direction `u` there, and `c = |n_p . n_o|`, how much

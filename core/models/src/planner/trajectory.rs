@@ -40,6 +40,29 @@ pub enum IkError {
     NotFinite,
 }
 
+impl core::fmt::Display for IkError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            IkError::TooFar(r) => write!(
+                f,
+                "{r} mm from the MCP, farther than the open finger reaches"
+            ),
+            IkError::TooNear(r) => write!(
+                f,
+                "{r} mm from the MCP, nearer than the flexed finger reaches"
+            ),
+            IkError::McpLimit(angle) => write!(
+                f,
+                "it needs an MCP angle of {} degrees, outside the joint's range",
+                angle.to_degrees()
+            ),
+            IkError::NotFinite => write!(f, "a value is not finite"),
+        }
+    }
+}
+
+impl core::error::Error for IkError {}
+
 /// `|a1 + a2 e^(i t) + a3 e^(i 5/3 t)|`.
 fn reach<T: Real>(links: [T; 3], theta2: T) -> (T, T) {
     let [a1, a2, a3] = links;

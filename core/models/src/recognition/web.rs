@@ -53,6 +53,32 @@ pub enum WebError {
     NotFinite(usize),
 }
 
+impl core::fmt::Display for WebError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            WebError::Full(capacity) => {
+                write!(
+                    f,
+                    "more than {capacity} contacts: a web holds at most {capacity}"
+                )
+            }
+            WebError::UnknownFinger(id) => {
+                write!(f, "finger {id} is not one of 0 (palm) to 5 (little)")
+            }
+            WebError::TooManyOnFinger(id) => write!(
+                f,
+                "finger {id} has too many contacts (three at most, one on the palm)"
+            ),
+            WebError::NotFinite(k) => write!(
+                f,
+                "contact {k} (from 0): its point, normal or force is not finite, or its normal is zero"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for WebError {}
+
 /// The contact web: every finger's forces, ready for the virtual-finger
 /// search.
 #[derive(Clone, Copy, Debug, PartialEq)]

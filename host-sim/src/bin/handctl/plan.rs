@@ -76,11 +76,11 @@ pub fn run(args: PlanArgs) -> Result<ExitCode> {
     let file = &args.file;
     let planned = plan_file
         .plan()
-        .map_err(|e| anyhow::anyhow!("{}: no plan: {e:?}", file.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: no plan: {e}", file.display()))?;
     let report = plan::report(&plan_file, &planned)
-        .map_err(|e| anyhow::anyhow!("{}: trajectory: {e:?}", file.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", file.display()))?;
     let samples = plan::trajectory(&plan_file, &planned)
-        .map_err(|e| anyhow::anyhow!("{}: trajectory: {e:?}", file.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", file.display()))?;
     if let Some(path) = &args.csv {
         std::fs::write(path, plan::csv(&samples))
             .with_context(|| format!("writing {}", path.display()))?;
