@@ -20,6 +20,17 @@ pub fn repository_root() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The `.toml` files of a folder of the repository, sorted.
+pub fn toml_files(folder: &str) -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(repository_root().join(folder))
+        .expect("a folder of the repository")
+        .map(|entry| entry.expect("a directory entry").path())
+        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
 /// True when `qemu-system-arm` runs. Where it does not, says the test is
 /// skipped, unless `HANDCTL_REQUIRE_QEMU=1` (set by `.ci/run`): then panics.
 pub fn qemu_available() -> bool {

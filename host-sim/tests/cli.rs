@@ -310,7 +310,11 @@ fn file_errors_are_in_words_and_say_each_thing_once() {
     let output = handctl(&["sim", "/nonexistent/scenario.toml"]);
     fails_with(&output, "cannot read it: No such file or directory");
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(stderr.matches("No such file or directory").count(), 1, "{stderr}");
+    assert_eq!(
+        stderr.matches("No such file or directory").count(),
+        1,
+        "{stderr}"
+    );
     let _ = std::fs::remove_file(web);
     let _ = std::fs::remove_file(scenario);
 }

@@ -16,7 +16,7 @@ use handctl_host_sim::runs::plan::{self as plan_run, PlanRunReport};
 use handctl_host_sim::target::Target;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
-use handctl_tests::{qemu_available, repository_root};
+use handctl_tests::{qemu_available, toml_files};
 
 fn qemu(name: &str) -> Qemu {
     let elf = build_firmware().unwrap();
@@ -28,16 +28,6 @@ fn qemu(name: &str) -> Qemu {
         ..QemuOptions::default()
     };
     Qemu::launch(&elf, &options).unwrap()
-}
-
-fn files(folder: &str) -> Vec<std::path::PathBuf> {
-    let mut files: Vec<_> = std::fs::read_dir(repository_root().join(folder))
-        .unwrap()
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
 }
 
 /// The figures every grasp run must reach (the orientation's 0.5 degree is
@@ -64,7 +54,7 @@ fn check_grasp(name: &str, report: &GraspReport) {
 
 #[test]
 fn every_grasp_scenario_is_tracked_bit_for_bit_on_the_firmware() {
-    let scenarios = files("scenarios/grasp");
+    let scenarios = toml_files("scenarios/grasp");
     assert_eq!(scenarios.len(), 3, "{scenarios:?}");
     for path in scenarios {
         let name = path.file_stem().unwrap().to_string_lossy().to_string();
@@ -102,7 +92,7 @@ fn check_plan(name: &str, report: &PlanRunReport) {
 
 #[test]
 fn every_plan_file_is_planned_and_streamed_alike_on_the_firmware() {
-    let plans = files("plans");
+    let plans = toml_files("plans");
     let names: Vec<String> = plans
         .iter()
         .map(|p| p.file_stem().unwrap().to_string_lossy().to_string())

@@ -20,21 +20,11 @@ use handctl_host_sim::runs::{faults, grasp, plan, profile, sim};
 use handctl_host_sim::target::Target;
 use handctl_host_sim::target::inproc::InProcess;
 use handctl_host_sim::target::qemu::{Qemu, QemuOptions, build_firmware};
-use handctl_tests::{qemu_available, repository_root};
+use handctl_tests::{qemu_available, repository_root, toml_files};
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("handctl-hil-{name}-{}", std::process::id()))
-}
-
-fn toml_files(folder: &str) -> Vec<PathBuf> {
-    let mut files: Vec<_> = std::fs::read_dir(repository_root().join(folder))
-        .unwrap()
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
 }
 
 /// A run: on a target, with a log (when the run keeps one), its report.

@@ -12,21 +12,31 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-#[test]
-fn a_client_gets_joint_commands_and_heartbeats() {
+/// A server on a free port of the loopback in a thread: its address, its
+/// stop flag and the thread, which returns its counters.
+fn start_server(
+    options: ServeOptions,
+) -> (
+    std::net::SocketAddr,
+    Arc<AtomicBool>,
+    std::thread::JoinHandle<handctl_host_sim::transport::slcan_server::ServeCounters>,
+) {
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let address = listener.local_addr().unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let server = {
         let stop = stop.clone();
-        std::thread::spawn(move || {
-            let options = ServeOptions {
-                once: true,
-                ..ServeOptions::new(ControllerConfig::default())
-            };
-            serve_controller(&listener, &options, &stop, None).unwrap()
-        })
+        std::thread::spawn(move || serve_controller(&listener, &options, &stop, None).unwrap())
     };
+    (address, stop, server)
+}
+
+#[test]
+fn a_client_gets_joint_commands_and_heartbeats() {
+    let (address, _stop, server) = start_server(ServeOptions {
+        once: true,
+        ..ServeOptions::new(ControllerConfig::default())
+    });
     let mut client = SlcanClient::connect(address).unwrap();
     // Frames are refused while the channel is closed.
     assert!(client.command("t1100", Duration::from_secs(2)).is_err());
@@ -72,19 +82,10 @@ fn a_client_gets_joint_commands_and_heartbeats() {
 /// four joint commands, none lost to a full outbox.
 #[test]
 fn a_burst_in_one_write_is_answered_in_full() {
-    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
-    let address = listener.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let server = {
-        let stop = stop.clone();
-        std::thread::spawn(move || {
-            let options = ServeOptions {
-                once: true,
-                ..ServeOptions::new(ControllerConfig::default())
-            };
-            serve_controller(&listener, &options, &stop, None).unwrap()
-        })
-    };
+    let (address, _stop, server) = start_server(ServeOptions {
+        once: true,
+        ..ServeOptions::new(ControllerConfig::default())
+    });
     let mut client = SlcanClient::connect(address).unwrap();
     client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
     let mut encoder = Encoder::new();
@@ -137,19 +138,10 @@ fn a_burst_in_one_write_is_answered_in_full() {
 #[test]
 fn three_clients_at_once_and_one_that_never_reads() {
     use std::io::Write;
-    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
-    let address = listener.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let server = {
-        let stop = stop.clone();
-        std::thread::spawn(move || {
-            let options = ServeOptions {
-                max_pending: 256 << 10,
-                ..ServeOptions::new(ControllerConfig::default())
-            };
-            serve_controller(&listener, &options, &stop, None).unwrap()
-        })
-    };
+    let (address, stop, server) = start_server(ServeOptions {
+        max_pending: 256 << 10,
+        ..ServeOptions::new(ControllerConfig::default())
+    });
     let mut silent = std::net::TcpStream::connect(address).unwrap();
     silent.write_all(b"C\rS6\rO\r").unwrap();
     let mut sampler = SlcanClient::connect(address).unwrap();
