@@ -350,6 +350,7 @@ type Loader = fn(&std::path::Path) -> Option<String>;
 /// `tests/tests/sim.rs`; fault plans: `tests/tests/faults.rs`).
 #[test]
 fn bad_values_in_the_files_name_the_file_and_the_field() {
+    use handctl_host_sim::files::grasp::GraspScenario;
     use handctl_host_sim::files::lms_hand::LmsHandFile;
     use handctl_host_sim::files::plan::PlanFile;
     use handctl_host_sim::files::wrap_hand::WrapHand;
@@ -364,6 +365,18 @@ fn bad_values_in_the_files_name_the_file_and_the_field() {
     let plan = std::fs::read_to_string(root.join("plans/inclined.toml")).unwrap();
     let wrap = std::fs::read_to_string(root.join("hands/wrap/case-study.toml")).unwrap();
     let lms = std::fs::read_to_string(root.join("hands/lms/average-adult.toml")).unwrap();
+    let grasp = std::fs::read_to_string(root.join("scenarios/grasp/box-translation.toml"))
+        .unwrap()
+        .replacen(
+            "hand = \"../../hands/lms/average-adult.toml\"",
+            &format!(
+                "hand = {:?}",
+                root.join("hands/lms/average-adult.toml")
+                    .display()
+                    .to_string()
+            ),
+            1,
+        );
     let cases: Vec<(std::path::PathBuf, &str, Loader)> = vec![
         (
             write(
@@ -417,6 +430,30 @@ fn bad_values_in_the_files_name_the_file_and_the_field() {
             ),
             "unknown field `colour`",
             |p| LmsHandFile::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "grasp-nan.toml",
+                grasp.replacen("size_mm = [80.0", "size_mm = [nan", 1),
+            ),
+            "object.size_mm[0]: NaN is outside",
+            |p| GraspScenario::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "grasp-q-nan.toml",
+                grasp.replacen("nominal_q_deg = [[-20.0", "nominal_q_deg = [[nan", 1),
+            ),
+            "placement.nominal_q_deg[0][0]: NaN is outside",
+            |p| GraspScenario::load(p).err().map(|e| e.to_string()),
+        ),
+        (
+            write(
+                "grasp-gain-nan.toml",
+                grasp.replacen("gain_fraction = 0.04", "gain_fraction = nan", 1),
+            ),
+            "sensors.gain_fraction: NaN is outside",
+            |p| GraspScenario::load(p).err().map(|e| e.to_string()),
         ),
         (
             write(

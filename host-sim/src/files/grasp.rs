@@ -285,6 +285,60 @@ impl GraspScenario {
                 "more samples than the hold lasts",
             ));
         }
+        if let Some(d) = file.object.diameter_mm {
+            files::check_range(path, "object.diameter_mm", d, 1.0, 500.0, "mm")?;
+        }
+        for (i, &x) in file.object.size_mm.iter().flatten().enumerate() {
+            files::check_range(path, &format!("object.size_mm[{i}]"), x, 1.0, 500.0, "mm")?;
+        }
+        for (f, row) in file.placement.nominal_q_deg.iter().enumerate() {
+            for (j, &q) in row.iter().enumerate() {
+                files::check_range(
+                    path,
+                    &format!("placement.nominal_q_deg[{f}][{j}]"),
+                    q,
+                    -180.0,
+                    180.0,
+                    "degrees",
+                )?;
+            }
+        }
+        for (i, &x) in file.placement.offset_mm.iter().enumerate() {
+            files::check_range(
+                path,
+                &format!("placement.offset_mm[{i}]"),
+                x,
+                -500.0,
+                500.0,
+                "mm",
+            )?;
+        }
+        for (i, &x) in file.motion.translation_mm.iter().enumerate() {
+            files::check_range(
+                path,
+                &format!("motion.translation_mm[{i}]"),
+                x,
+                -500.0,
+                500.0,
+                "mm",
+            )?;
+        }
+        files::check_range(
+            path,
+            "sensors.offset_counts",
+            file.sensors.offset_counts,
+            0.0,
+            1000.0,
+            "counts",
+        )?;
+        files::check_range(
+            path,
+            "sensors.gain_fraction",
+            file.sensors.gain_fraction,
+            0.0,
+            0.5,
+            "",
+        )?;
         let object = match (
             file.object.shape.as_str(),
             file.object.diameter_mm,
