@@ -145,11 +145,22 @@ impl PlanFile {
             }
         };
         let s = &file.search;
-        if !(s.x_tolerance > 0.0 && s.f_tolerance > 0.0 && s.max_evaluations > 0) {
+        files::check_range(path, "search.start[0]", s.start[0], -500.0, 500.0, "mm (x)")?;
+        files::check_range(
+            path,
+            "search.start[1]",
+            s.start[1],
+            -90.0,
+            90.0,
+            "degrees (alpha)",
+        )?;
+        files::check_range(path, "search.x_tolerance", s.x_tolerance, 1e-12, 100.0, "")?;
+        files::check_range(path, "search.f_tolerance", s.f_tolerance, 1e-12, 1e6, "")?;
+        if s.max_evaluations == 0 {
             return Err(ConfigError::invalid(
                 path,
-                "search",
-                "tolerances and max_evaluations must be positive",
+                "search.max_evaluations",
+                "must be at least 1",
             ));
         }
         Ok(PlanFile {
