@@ -12,6 +12,9 @@
 //! * [`bus_state`]: the error state (active, passive, bus-off) from the
 //!   peripheral's counters and flag, and the transitions the controller is
 //!   told of.
+//! * [`store`]: the calibration record in wear-levelled flash
+//!   (`sequential-storage`), safe against a power cut, as the core's
+//!   `CalibrationStore`.
 //!
 //! `no_std`, no allocation, no `unsafe`; every fallible function returns a
 //! small typed error. The register writes stay in the board's module
@@ -22,3 +25,4 @@
 pub mod bit_timing;
 pub mod bus_state;
 pub mod filters;
+pub mod store;
