@@ -17,9 +17,10 @@
 //! * [`report`]: drawings, the validation document, and the [`report::RunReport`]
 //!   trait of every run's report.
 //!
-//! The `handctl` binary is its command line.
+//! * [`cli`]: the `handctl` command line (the binary is its `main`).
 
 pub mod check;
+pub mod cli;
 pub mod exoskeleton;
 pub mod files;
 pub mod report;

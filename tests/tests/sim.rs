@@ -121,14 +121,15 @@ fn bad_files_name_the_file_and_the_field() {
     std::fs::write(&path, "name = \"x\"\nhand = \"missing.toml\"\nduration_s = 1.0\nrate_hz = 50.0\ntolerance_deg = 1\n[motion]\nkind = \"hold\"\n").unwrap();
     let error = Scenario::load(&path).unwrap_err().to_string();
     assert!(error.contains("missing.toml"), "{error}");
-    // What a file may ask for is bounded: an hour at 1 kHz, 100 000 pauses.
+    // What a file may ask for is bounded: an hour at 1 kHz, 2 000 pauses,
+    // 4 MiB of text.
     std::fs::write(&path, "name = \"x\"\nduration_s = 3600.0\nrate_hz = 1000.0\ntolerance_deg = 1\n[motion]\nkind = \"hold\"\n").unwrap();
     let error = Scenario::load(&path).unwrap_err().to_string();
     assert!(
         error.contains("duration_s") && error.contains("3600000 samples"),
         "{error}"
     );
-    let pauses: String = (0..100_000)
+    let pauses: String = (0..2_000)
         .map(|k| {
             format!(
                 "[[pauses]]\nstart_s = {}\nduration_s = 0.01\n",
@@ -138,6 +139,12 @@ fn bad_files_name_the_file_and_the_field() {
         .collect();
     std::fs::write(&path, format!("name = \"x\"\nduration_s = 10.0\nrate_hz = 50.0\ntolerance_deg = 1\n{pauses}[motion]\nkind = \"hold\"\n")).unwrap();
     let error = Scenario::load(&path).unwrap_err().to_string();
-    assert!(error.contains("100000 pauses"), "{error}");
+    assert!(error.contains("2000 pauses"), "{error}");
+    std::fs::write(&path, format!("name = \"x\"\n{}", "#\n".repeat(3 << 20))).unwrap();
+    let error = Scenario::load(&path).unwrap_err().to_string();
+    assert!(
+        error.contains("bad.toml: larger than 4194304 bytes"),
+        "{error}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,6 +1,7 @@
 //! Fault plans (`faults/*.toml`): what each fault does and when, for
 //! [`crate::runs::faults`].
 
+use crate::files::fields::{Fields, unknown_kind};
 use crate::files::{self, ConfigError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -12,9 +13,10 @@ pub const MAX_FAULTS: usize = 100;
 /// seconds (1 000 a period for 20 s; a million frames at 50 Hz).
 pub const MAX_BABBLE_LOAD: f64 = 20_000.0;
 
-/// What a fault does.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+/// What a fault does. (Read by [`Fault`]'s field-by-field reader, so that
+/// a wrong value names its field; written tagged, `kind = "loss"`.)
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum FaultKind {
     /// Each potentiometer frame lost with `probability`.
     Loss {
@@ -75,9 +77,9 @@ pub enum FaultKind {
     },
 }
 
-/// One fault and when it acts. (Unknown fields are refused by the
-/// flattened [`FaultKind`], which receives every field but these two.)
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+/// One fault and when it acts: `from_s`, `to_s`, `kind` and the kind's
+/// fields in one table; any other field is refused.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Fault {
     /// Start, seconds after the scenario's start.
     pub from_s: f64,
@@ -88,7 +90,69 @@ pub struct Fault {
     pub kind: FaultKind,
 }
 
+/// The `kind`s of a fault, as written in a file.
+const FAULT_KINDS: [&str; 11] = [
+    "loss",
+    "burst-loss",
+    "duplicate",
+    "reorder",
+    "delay",
+    "corrupt",
+    "stuck",
+    "open",
+    "short",
+    "bus-off",
+    "babble",
+];
+
+impl<'de> Deserialize<'de> for Fault {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        Fields::read(deserializer, Fault::from_fields)
+    }
+}
+
 impl Fault {
+    fn from_fields(fields: &mut Fields) -> Result<Self, String> {
+        let from_s = fields.take("from_s")?;
+        let to_s = fields.take("to_s")?;
+        let kind: String = fields.take("kind")?;
+        let kind = match kind.as_str() {
+            "loss" => FaultKind::Loss {
+                probability: fields.take("probability")?,
+            },
+            "burst-loss" => FaultKind::BurstLoss {},
+            "duplicate" => FaultKind::Duplicate {
+                probability: fields.take("probability")?,
+            },
+            "reorder" => FaultKind::Reorder {
+                probability: fields.take("probability")?,
+            },
+            "delay" => FaultKind::Delay {
+                periods: fields.take("periods")?,
+            },
+            "corrupt" => FaultKind::Corrupt {
+                probability: fields.take("probability")?,
+                bits: fields.take("bits")?,
+            },
+            "stuck" => FaultKind::Stuck {
+                channel: fields.take("channel")?,
+            },
+            "open" => FaultKind::Open {
+                channel: fields.take("channel")?,
+            },
+            "short" => FaultKind::Short {
+                channel: fields.take("channel")?,
+            },
+            "bus-off" => FaultKind::BusOff {},
+            "babble" => FaultKind::Babble {
+                id: fields.take("id")?,
+                per_period: fields.take("per_period")?,
+            },
+            other => return Err(unknown_kind(other, &FAULT_KINDS)),
+        };
+        Ok(Fault { from_s, to_s, kind })
+    }
+
     /// True while the fault acts, at `t_s` seconds after the start.
     pub fn active(&self, t_s: f64) -> bool {
         t_s >= self.from_s && t_s < self.to_s

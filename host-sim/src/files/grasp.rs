@@ -216,7 +216,7 @@ impl GraspScenario {
     /// True when `path` is a grasp scenario (it has an `[object]` table),
     /// not an exoskeleton-motion one.
     pub fn is_grasp_file(path: &Path) -> bool {
-        std::fs::read_to_string(path)
+        super::read_text(path)
             .ok()
             .and_then(|text| text.parse::<toml::Table>().ok())
             .is_some_and(|table| table.contains_key("object"))

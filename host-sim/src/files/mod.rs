@@ -10,10 +10,13 @@
 //!   (`hands/wrap/`); [`circles`]: circle configurations
 //!   (`examples/circles/`).
 //! * [`candump`]: candump logs, read and written.
+//! * [`fields`]: a table read field by field, for the ones whose `kind`
+//!   decides their fields.
 
 pub mod candump;
 pub mod circles;
 pub mod faults;
+pub mod fields;
 pub mod grasp;
 pub mod hand;
 pub mod lms_hand;
@@ -35,6 +38,14 @@ pub enum ConfigError {
         path: PathBuf,
         /// The OS error.
         source: std::io::Error,
+    },
+    /// The file is larger than any input of its kind can be
+    /// ([`MAX_TEXT_BYTES`]): `/dev/zero`, a disk image, a log given where
+    /// a TOML file was meant. Read no further than that.
+    #[error("{path}: larger than {MAX_TEXT_BYTES} bytes: not an input file of handctl")]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
     },
     /// The file is not valid TOML or does not have the expected fields (the
     /// message names the line, the column and the key).
@@ -80,12 +91,34 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
     })
 }
 
-/// Reads and parses `path`.
-pub fn load_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+/// The largest TOML input read: the largest shipped one is a few
+/// kilobytes, a scenario at its limits well under a megabyte.
+pub const MAX_TEXT_BYTES: u64 = 4 << 20;
+
+/// The text of `path`, read no further than [`MAX_TEXT_BYTES`] (a file
+/// with no end, `/dev/zero`, is refused after that, not read into memory).
+pub fn read_text(path: &Path) -> Result<String, ConfigError> {
+    use std::io::Read;
+    let read_error = |source| ConfigError::Read {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let file = std::fs::File::open(path).map_err(read_error)?;
+    let mut text = String::new();
+    file.take(MAX_TEXT_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(read_error)?;
+    if text.len() as u64 > MAX_TEXT_BYTES {
+        return Err(ConfigError::TooLarge {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(text)
+}
+
+/// Reads and parses `path`.
+pub fn load_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
+    let text = read_text(path)?;
     parse_toml(path, &text)
 }
 

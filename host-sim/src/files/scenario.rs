@@ -1,6 +1,7 @@
 //! Scenario files: what the virtual operator does and what the simulator
 //! accepts. `scenarios/open-close.toml` is the default, built in.
 
+use crate::files::fields::{Fields, unknown_kind};
 use crate::files::hand::Hand;
 use crate::files::{self, ConfigError};
 use handctl_core::wire::FaultCode;
@@ -14,9 +15,10 @@ pub const MAX_SAMPLES: usize = 360_000;
 /// The most pauses a scenario may have (each sample looks at every one).
 pub const MAX_PAUSES: usize = 1_000;
 
-/// How the operator moves the exoskeleton.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+/// How the operator moves the exoskeleton: `kind = "open-close"` with its
+/// fields, or `kind = "hold"` (read field by field, so that a wrong value
+/// names its field).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Motion {
     /// Open and close the hand: each joint follows
     /// `open + (closed - open) (1 - cos(2 pi (t - lag) / period_s)) / 2`,
@@ -25,15 +27,29 @@ pub enum Motion {
     OpenClose {
         /// One open-close cycle.
         period_s: f64,
-        /// Delay between consecutive fingers.
-        #[serde(default)]
+        /// Delay between consecutive fingers (0 unless given).
         finger_lag_s: f64,
-        /// Delay between consecutive joints of a finger.
-        #[serde(default)]
+        /// Delay between consecutive joints of a finger (0 unless given).
         joint_lag_s: f64,
     },
     /// Hold the open posture.
     Hold,
+}
+
+impl<'de> Deserialize<'de> for Motion {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        Fields::read(deserializer, |fields| {
+            match fields.take::<String>("kind")?.as_str() {
+                "open-close" => Ok(Motion::OpenClose {
+                    period_s: fields.take("period_s")?,
+                    finger_lag_s: fields.take_or_default("finger_lag_s")?,
+                    joint_lag_s: fields.take_or_default("joint_lag_s")?,
+                }),
+                "hold" => Ok(Motion::Hold),
+                other => Err(unknown_kind(other, &["open-close", "hold"])),
+            }
+        })
+    }
 }
 
 /// An interval during which the exoskeleton sends nothing.

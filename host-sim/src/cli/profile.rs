@@ -1,13 +1,13 @@
 //! `handctl profile [FILE]`: radius profiles streamed in profile mode, every
 //! joint command checked against the wrap model (seed 000).
 
-use crate::args::{self, OutputArgs, TargetArgs};
+use super::args::{self, OutputArgs, TargetArgs};
+use crate::files::profile::ProfileScenario;
+use crate::runs::profile;
+use crate::target::logged::Logged;
 use anyhow::Result;
 use clap::Args;
 use handctl_core::calibration::Calibration;
-use handctl_host_sim::files::profile::ProfileScenario;
-use handctl_host_sim::runs::profile;
-use handctl_host_sim::target::logged::Logged;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

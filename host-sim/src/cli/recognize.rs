@@ -1,10 +1,10 @@
 //! `handctl recognize FILE`: a grasp recognised from its contact web
 //! (seed 004).
 
-use crate::args::{self, OutputArgs};
+use super::args::{self, OutputArgs};
+use crate::runs::recognize;
 use anyhow::{Context, Result};
 use clap::Args;
-use handctl_host_sim::runs::recognize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

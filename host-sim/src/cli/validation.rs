@@ -1,11 +1,11 @@
 //! `handctl validation`: docs/validation.md, the seeds' tables and
 //! scenarios recomputed beside the papers' values.
 
+use crate::files::wrap_hand::WrapHand;
+use crate::report::{grasp_validation, recognition_synth, validation};
+use crate::target::qemu;
 use anyhow::Result;
 use clap::Args;
-use handctl_host_sim::files::wrap_hand::WrapHand;
-use handctl_host_sim::report::{grasp_validation, recognition_synth, validation};
-use handctl_host_sim::target::qemu;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -1,10 +1,10 @@
 //! `handctl bench target`: the release firmware measured in QEMU.
 
-use crate::args::{self, FirmwareArgs, OutputArgs};
+use super::args::{self, FirmwareArgs, OutputArgs};
+use crate::runs::bench;
+use crate::target::qemu;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use handctl_host_sim::runs::bench;
-use handctl_host_sim::target::qemu;
 use std::process::ExitCode;
 
 /// What `handctl bench` measures.

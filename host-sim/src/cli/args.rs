@@ -1,16 +1,16 @@
 //! The argument groups that several subcommands share, and the set-up they
 //! share: the target, the firmware, the output, the log.
 
+use crate::files::candump::FrameLog;
+use crate::files::hand::Hand;
+use crate::report::RunReport;
+use crate::target::Target;
+use crate::target::inproc::InProcess;
+use crate::target::qemu::{self, Qemu, QemuClock, QemuOptions};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use handctl_core::calibration::Calibration;
 use handctl_core::controller::ControllerConfig;
-use handctl_host_sim::files::candump::FrameLog;
-use handctl_host_sim::files::hand::Hand;
-use handctl_host_sim::report::RunReport;
-use handctl_host_sim::target::Target;
-use handctl_host_sim::target::inproc::InProcess;
-use handctl_host_sim::target::qemu::{self, Qemu, QemuClock, QemuOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -101,7 +101,9 @@ pub fn open_target(
     calibration: Calibration,
 ) -> Result<Box<dyn Target>> {
     if kind == TargetKind::Inproc && firmware.clock == Clock::RealTime {
-        usage_error("--clock realtime applies to --target qemu (in process, time is simulated)");
+        return Err(usage_error(
+            "--clock realtime applies to --target qemu (in process, time is simulated)",
+        ));
     }
     Ok(match kind {
         TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
@@ -189,14 +191,15 @@ pub fn finish(report: &impl RunReport, output: OutputArgs) -> Result<ExitCode> {
     })
 }
 
-/// A command line whose flags do not go together: clap's usage error
-/// (exit status 2), raised after a file showed what the run is.
-pub fn usage_error(message: impl std::fmt::Display) -> ! {
+/// A command line whose flags do not go together, found after a file
+/// showed what the run is: clap's usage error, which [`super::main`]
+/// prints as clap prints its own (exit status 2).
+pub fn usage_error(message: impl std::fmt::Display) -> anyhow::Error {
     clap::Error::raw(
         clap::error::ErrorKind::ArgumentConflict,
         format!("{message}\n"),
     )
-    .exit()
+    .into()
 }
 
 /// A number that must be finite (clap's value parser): NaN and the

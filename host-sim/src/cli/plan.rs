@@ -2,13 +2,13 @@
 //! objective at one point, or the plan requested from a controller and its
 //! stream checked.
 
-use crate::args::{self, FirmwareArgs, OutputArgs, TargetKind};
+use super::args::{self, FirmwareArgs, OutputArgs, TargetKind};
+use crate::files::plan::PlanFile;
+use crate::report::plan;
+use crate::runs::plan as plan_run;
 use anyhow::{Context, Result};
 use clap::Args;
 use handctl_core::calibration::Calibration;
-use handctl_host_sim::files::plan::PlanFile;
-use handctl_host_sim::report::plan;
-use handctl_host_sim::runs::plan as plan_run;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

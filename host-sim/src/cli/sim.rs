@@ -2,15 +2,15 @@
 //! the truth), a grasp scenario (the tracked pose against the ground truth),
 //! or a joint scenario with a fault plan (every reaction judged).
 
-use crate::args::{self, OutputArgs, TargetArgs, TargetKind};
+use super::args::{self, OutputArgs, TargetArgs, TargetKind};
+use crate::files::faults::FaultPlan;
+use crate::files::grasp::GraspScenario;
+use crate::files::scenario::Scenario;
+use crate::report::grasp_plots;
+use crate::runs::{faults, grasp, sim};
 use anyhow::Result;
 use clap::Args;
 use handctl_core::calibration::Calibration;
-use handctl_host_sim::files::faults::FaultPlan;
-use handctl_host_sim::files::grasp::GraspScenario;
-use handctl_host_sim::files::scenario::Scenario;
-use handctl_host_sim::report::grasp_plots;
-use handctl_host_sim::runs::{faults, grasp, sim};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
@@ -86,7 +86,9 @@ pub fn run(args: SimArgs) -> Result<ExitCode> {
 
 fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
     if args.faults.is_some() {
-        args::usage_error("--faults applies to the joint scenarios, not to grasp scenarios");
+        return Err(args::usage_error(
+            "--faults applies to the joint scenarios, not to grasp scenarios",
+        ));
     }
     let mut scenario = GraspScenario::load(path)?;
     if let Some(seed) = args.seed {
@@ -117,9 +119,9 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
 
 fn joint_scenario(args: &SimArgs) -> Result<Scenario> {
     if args.grasp.given() {
-        args::usage_error(
+        return Err(args::usage_error(
             "--noise, --unknown, --plot and --loss apply to grasp scenarios (files with an [object] table)",
-        );
+        ));
     }
     let mut scenario = match &args.scenario {
         Some(path) => Scenario::load(path)?,

@@ -1,11 +1,11 @@
 //! `handctl posture HAND --finger NAME --r R`: one finger of a wrap-model
 //! hand at radius R (seed 000).
 
-use crate::args::OutputArgs;
+use super::args::OutputArgs;
+use crate::files::wrap_hand::WrapHand;
+use crate::report::svg;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use handctl_host_sim::files::wrap_hand::WrapHand;
-use handctl_host_sim::report::svg;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -19,7 +19,7 @@ pub struct PostureArgs {
     finger: String,
     /// Radius of the virtual circle, mm (with --eccentricity: the ellipse's
     /// semi-axis along the palm).
-    #[arg(long = "r", value_parser = crate::args::finite, allow_hyphen_values = true)]
+    #[arg(long = "r", value_parser = super::args::finite, allow_hyphen_values = true)]
     r_mm: f64,
     /// Wrap an ellipse of this eccentricity instead of a circle (section 2.2).
     #[arg(long)]

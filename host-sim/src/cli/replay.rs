@@ -1,11 +1,11 @@
 //! `handctl replay LOG`: a candump log fed to an in-process controller.
 
-use crate::args::{self, OutputArgs};
+use super::args::{self, OutputArgs};
+use crate::files::candump;
+use crate::runs::replay;
 use anyhow::Result;
 use clap::Args;
 use handctl_core::controller::ControllerConfig;
-use handctl_host_sim::files::candump;
-use handctl_host_sim::runs::replay;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

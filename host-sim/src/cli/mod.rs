@@ -1,10 +1,14 @@
-//! `handctl`: run the hand controller against a virtual exoskeleton, expose
-//! it as an SLCAN device, replay a candump log, compute the seeds' models.
+//! The `handctl` command line: run the hand controller against a virtual
+//! exoskeleton, expose it as an SLCAN device, replay a candump log, compute
+//! the seeds' models.
 //!
 //! One module per subcommand, each with its own `clap::Args` and `run`;
 //! the groups several share (the target and the firmware, the output) and
-//! the set-up they share are in [`args`]. A subcommand is a module here and
-//! a line in [`Command`].
+//! the set-up they share are in `args`. A subcommand is a module here and
+//! a line in [`Command`]. It is in the library, not the binary, so that the
+//! argument handling can be fuzzed and property-tested as the binary sees
+//! it ([`Cli::try_parse_from`], then [`run`]); `src/bin/handctl.rs` is
+//! [`main`].
 
 mod args;
 mod bench;
@@ -17,23 +21,27 @@ mod replay;
 mod serve;
 mod sim;
 mod validation;
+pub mod vocabulary;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// The command line: one subcommand.
 #[derive(Parser)]
 #[command(
     name = "handctl",
     version,
     about = "Hand controller simulator: virtual exoskeleton, CAN transports, firmware in QEMU"
 )]
-struct Cli {
+pub struct Cli {
+    /// What to do.
     #[command(subcommand)]
-    command: Command,
+    pub command: Command,
 }
 
+/// The subcommands.
 #[derive(Subcommand)]
-enum Command {
+pub enum Command {
     /// Run a scenario (default: the built-in open-close) and check every joint command.
     Sim(sim::SimArgs),
     /// Expose the controller as an SLCAN device on a TCP address.
@@ -57,8 +65,19 @@ enum Command {
     Replay(replay::ReplayArgs),
 }
 
-fn main() -> ExitCode {
-    let outcome = match Cli::parse().command {
+/// Parses a command line (its first word is the program's name) as the
+/// binary does, without exiting: clap's error for one it refuses.
+pub fn parse<I, T>(line: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    Cli::try_parse_from(line)
+}
+
+/// Runs one parsed command line: the exit status, or an error to print.
+pub fn run(command: Command) -> anyhow::Result<ExitCode> {
+    match command {
         Command::Sim(args) => sim::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Posture(args) => posture::run(args),
@@ -69,10 +88,18 @@ fn main() -> ExitCode {
         Command::Validation(args) => validation::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),
-    };
-    match outcome {
+    }
+}
+
+/// The binary: parses the process's arguments (clap prints its usage
+/// errors, exit status 2), runs them, prints an error (exit status 2).
+pub fn main() -> ExitCode {
+    match run(Cli::parse().command) {
         Ok(code) => code,
         Err(error) => {
+            if let Some(usage) = error.downcast_ref::<clap::Error>() {
+                usage.exit()
+            }
             eprintln!("handctl: {error:#}");
             ExitCode::from(2)
         }

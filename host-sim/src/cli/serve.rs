@@ -1,10 +1,10 @@
 //! `handctl serve --slcan ADDRESS`: the controller as an SLCAN device.
 
-use crate::args;
+use super::args;
+use crate::transport::slcan_server::{ServeOptions, serve_controller};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use handctl_core::controller::ControllerConfig;
-use handctl_host_sim::transport::slcan_server::{ServeOptions, serve_controller};
 use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,12 +1,12 @@
 //! `handctl circles FILE`: every root R of eq. 3-5 for a circle
 //! configuration (seed 000).
 
-use crate::args::OutputArgs;
+use super::args::OutputArgs;
+use crate::files::circles::CircleProblem;
+use crate::report::svg;
 use anyhow::{Context, Result};
 use clap::Args;
 use handctl_core::circles::RootOptions;
-use handctl_host_sim::files::circles::CircleProblem;
-use handctl_host_sim::report::svg;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
