@@ -16,6 +16,8 @@ mkdir -p "$out"
 out=$(cd "$out" && pwd)
 rm -f "$out"/digests-*.txt
 elf=firmware/target/thumbv7em-none-eabihf/release/handctl-firmware
+# Sized beside it in the bench (built by .ci/run's board step).
+board_elf=firmware/target/thumbv7em-none-eabihf/release/handctl-nucleo-f446re
 cargo test -p handctl-tests --test qemu --locked --no-run --quiet 2>/dev/null
 cargo build -p handctl-host-sim --bin handctl --locked --quiet
 load=$(scripts/cpu-load.sh 1800)
@@ -30,7 +32,7 @@ for i in $(seq 1 "$repetitions"); do
     echo "repetition $i: $(wc -l < "$out/digests-$i.txt") runs, $(( $(date +%s) - t0 )) s, load average $(cut -d' ' -f1 /proc/loadavg)"
 done
 seconds=$(( $(date +%s) - started ))
-target/debug/handctl bench target --elf "$elf" --markdown > "$out/bench-loaded.md"
+target/debug/handctl bench target --elf "$elf" --board-elf "$board_elf" --markdown > "$out/bench-loaded.md"
 kill $load 2>/dev/null || true
 trap - EXIT
 for i in $(seq 2 "$repetitions"); do cmp "$out/digests-1.txt" "$out/digests-$i.txt"; done

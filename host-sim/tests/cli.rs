@@ -318,3 +318,49 @@ fn file_errors_are_in_words_and_say_each_thing_once() {
     let _ = std::fs::remove_file(web);
     let _ = std::fs::remove_file(scenario);
 }
+
+/// `sim --target slcan:HOST:PORT`: a controller on a bus behind an SLCAN
+/// device (here `handctl serve`, as a board behind an adapter would be),
+/// driven on the wall clock. The verdict's figures depend on the host's
+/// timing, so this checks only that the run happened over that link: the
+/// report names the target, every sample went out, and the controller's
+/// answers came back through the device.
+#[test]
+fn a_controller_behind_an_slcan_device_is_a_target() {
+    use std::io::{BufRead, BufReader};
+    let mut server = Command::new(env!("CARGO_BIN_EXE_handctl"))
+        .args(["serve", "--slcan", "127.0.0.1:0", "--once"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut banner = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut banner)
+        .unwrap();
+    let address = banner.trim().rsplit(' ').next().unwrap().to_string();
+    let output = handctl(&["sim", "--target", &format!("slcan:{address}"), "--json"]);
+    let _ = server.kill();
+    let _ = server.wait();
+    assert!(
+        matches!(output.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["target"], "slcan");
+    assert_eq!(report["samples_sent"], report["samples"]);
+    assert!(report["joint_frames"].as_u64().unwrap() > 0, "{report}");
+}
+
+#[test]
+fn a_target_that_is_not_one_is_refused_naming_the_forms() {
+    for bad in ["socketcan:", "slcan:nohost", "can0", "qemu:x"] {
+        let output = handctl(&["sim", "--target", bad]);
+        assert_eq!(output.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.contains("socketcan:IFACE") && stderr.contains("slcan:HOST:PORT"),
+            "{bad}: {stderr}"
+        );
+    }
+}

@@ -80,7 +80,7 @@ fn trait_items(text: &str) -> BTreeSet<String> {
 fn the_documented_board_capabilities_are_the_firmwares() {
     let doc = read("docs/architecture.md");
     let section = doc.split("**A board.**").nth(1).expect("the board section");
-    let code = trait_items(&read("firmware/src/board/mod.rs"));
+    let code = trait_items(&read("firmware/app/src/capabilities.rs"));
     assert_eq!(
         trait_items(
             section
@@ -104,7 +104,7 @@ fn the_documented_outbox_and_budgets_are_the_codes() {
     assert!(read("core/src/controller/outbox.rs").contains(&format!(
         "[`crate::controller::RECOMMENDED_OUTBOX`] ({RECOMMENDED_OUTBOX}) frames"
     )));
-    let memory = read("firmware/memory.x");
+    let memory = read("firmware/mps2-an386/memory.x");
     let kib = |bytes: u64| bytes / 1024;
     assert!(
         memory.contains(&format!(
@@ -113,7 +113,7 @@ fn the_documented_outbox_and_budgets_are_the_codes() {
             kib(budget::STATIC_RAM),
             kib(budget::STACK)
         )),
-        "firmware/memory.x names other budgets than handctl bench target checks"
+        "firmware/mps2-an386/memory.x names other budgets than handctl bench target checks"
     );
 }
 
@@ -195,4 +195,29 @@ fn the_accuracy_figures_of_the_kinematics_are_the_validations() {
         "stays within {:.2} degree",
         (exact * 100.0).ceil() / 100.0
     )));
+}
+
+/// docs/board.md's bit timing table is what the firmware computes from the
+/// F446's APB1 clock.
+#[test]
+fn the_documented_bit_timings_are_the_boards() {
+    use handctl_board::bit_timing::BitTiming;
+    let doc = read("docs/board.md");
+    let mut rows = 0;
+    for (label, bitrate) in [
+        ("125 kbit/s", 125_000),
+        ("250 kbit/s", 250_000),
+        ("500 kbit/s", 500_000),
+        ("1 Mbit/s", 1_000_000),
+    ] {
+        let t = BitTiming::for_bitrate(45_000_000, bitrate).unwrap();
+        let percent = f64::from(1 + t.segment1 as u32) / f64::from(t.quanta()) * 100.0;
+        let row = format!(
+            "| {label} | {} | 1 + {} + {} | {percent:.1} % |",
+            t.prescaler, t.segment1, t.segment2
+        );
+        assert!(doc.contains(&row), "docs/board.md lacks {row}");
+        rows += 1;
+    }
+    assert_eq!(rows, 4);
 }

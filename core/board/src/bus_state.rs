@@ -33,6 +33,16 @@ impl ErrorState {
     }
 }
 
+impl ErrorState {
+    /// The state in bxCAN's error status register (`CAN_ESR`): the
+    /// transmit error counter in bits 16-23, the receive error counter in
+    /// bits 24-31, the bus-off flag in bit 2.
+    pub const fn of_bxcan_esr(esr: u32) -> ErrorState {
+        let [_, _, transmit_errors, receive_errors] = esr.to_le_bytes();
+        ErrorState::of(transmit_errors, receive_errors, esr & (1 << 2) != 0)
+    }
+}
+
 /// A change the controller must hear of (`Controller::transport`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BusChange {
@@ -91,6 +101,19 @@ mod tests {
         assert_eq!(ErrorState::of(255, 0, true), ErrorState::BusOff);
         // The flag decides: a counter that wrapped past 255 reads low.
         assert_eq!(ErrorState::of(3, 0, true), ErrorState::BusOff);
+    }
+
+    #[test]
+    fn the_bxcan_status_register_reads_as_its_fields() {
+        // RM0390 (STM32F446) 30.9.2: REC 31:24, TEC 23:16, BOFF bit 2,
+        // EPVF bit 1, EWGF bit 0.
+        assert_eq!(ErrorState::of_bxcan_esr(0), ErrorState::Active);
+        assert_eq!(ErrorState::of_bxcan_esr(0x007F_0001), ErrorState::Active);
+        assert_eq!(ErrorState::of_bxcan_esr(0x0080_0003), ErrorState::Passive);
+        assert_eq!(ErrorState::of_bxcan_esr(0x8000_0003), ErrorState::Passive);
+        assert_eq!(ErrorState::of_bxcan_esr(0x00F8_0007), ErrorState::BusOff);
+        // The error code bits (LEC, 6:4) change nothing.
+        assert_eq!(ErrorState::of_bxcan_esr(0x0000_0070), ErrorState::Active);
     }
 
     #[test]

@@ -87,10 +87,28 @@ pub fn exact_filters(ids: &[u16], out: &mut [MaskFilter]) -> Result<usize, Filte
     Ok(used)
 }
 
+/// The filters of the controller's own identifiers (every message kind
+/// sent to it, `MessageKind::TO_CONTROLLER`), into `out`; how many.
+pub fn controller_filters(out: &mut [MaskFilter]) -> Result<usize, FilterError> {
+    exact_filters(
+        &handctl_wire::MessageKind::TO_CONTROLLER.map(|kind| kind.can_id()),
+        out,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use handctl_wire::MessageKind;
+
+    #[test]
+    fn the_controller_filters_are_the_catalogue_s() {
+        let mut out = [MaskFilter { id: 0, mask: 0 }; 4];
+        let mut expected = [MaskFilter { id: 0, mask: 0 }; 4];
+        assert_eq!(controller_filters(&mut out), Ok(2));
+        assert_eq!(exact_filters(&accepted(), &mut expected), Ok(2));
+        assert_eq!(out, expected);
+    }
 
     fn accepted() -> [u16; MessageKind::TO_CONTROLLER.len()] {
         MessageKind::TO_CONTROLLER.map(|k| k.can_id())

@@ -18,7 +18,7 @@
 //!
 //! `no_std`, no allocation, no `unsafe`; every fallible function returns a
 //! small typed error. The register writes stay in the board's module
-//! (`firmware/src/board/`), on the HAL.
+//! (`firmware/nucleo-f446re`), on the HAL.
 #![no_std]
 #![forbid(unsafe_code)]
 

@@ -13,7 +13,9 @@
 //!
 //! The crate is asynchronous; a board's flash driver completes each
 //! operation before it returns, so each call is driven to completion with
-//! `embassy_futures::block_on`.
+//! `embassy_futures::block_on`, and [`Blocking`] lends a HAL's blocking
+//! driver (`embedded_storage::nor_flash::NorFlash`, as stm32f4xx-hal's)
+//! the asynchronous traits.
 //!
 //! [`CalibrationRecord::parse`]: handctl_core::acquisition::CalibrationRecord::parse
 
@@ -22,6 +24,43 @@ use embedded_storage_async::nor_flash::NorFlash;
 use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
 use sequential_storage::cache::NoCache;
 use sequential_storage::map::{fetch_item, store_item};
+
+/// A blocking flash driver as an asynchronous one: each operation completes
+/// before its future is first polled to the end.
+pub struct Blocking<F>(pub F);
+
+impl<F: embedded_storage::nor_flash::ErrorType> embedded_storage_async::nor_flash::ErrorType
+    for Blocking<F>
+{
+    type Error = F::Error;
+}
+
+impl<F: embedded_storage::nor_flash::ReadNorFlash> embedded_storage_async::nor_flash::ReadNorFlash
+    for Blocking<F>
+{
+    const READ_SIZE: usize = F::READ_SIZE;
+
+    async fn read(&mut self, offset: u32, bytes: &mut [u8]) -> Result<(), Self::Error> {
+        self.0.read(offset, bytes)
+    }
+
+    fn capacity(&self) -> usize {
+        self.0.capacity()
+    }
+}
+
+impl<F: embedded_storage::nor_flash::NorFlash> NorFlash for Blocking<F> {
+    const WRITE_SIZE: usize = F::WRITE_SIZE;
+    const ERASE_SIZE: usize = F::ERASE_SIZE;
+
+    async fn erase(&mut self, from: u32, to: u32) -> Result<(), Self::Error> {
+        self.0.erase(from, to)
+    }
+
+    async fn write(&mut self, offset: u32, bytes: &[u8]) -> Result<(), Self::Error> {
+        self.0.write(offset, bytes)
+    }
+}
 
 /// The map key of the calibration record.
 const CALIBRATION_KEY: u8 = 1;
@@ -120,6 +159,58 @@ mod tests {
     /// Four pages of 256 words of 4 bytes (the F446's sectors are larger;
     /// the map's logic is the same at any page size).
     type Flash = MockFlashBase<4, 4, 256>;
+
+    /// A blocking flash in RAM with the F446's write granularity (one
+    /// byte) and erase value (0xFF), for [`Blocking`].
+    struct RamFlash([u8; 4 * 1024]);
+
+    impl embedded_storage::nor_flash::ErrorType for RamFlash {
+        type Error = embedded_storage::nor_flash::NorFlashErrorKind;
+    }
+
+    impl embedded_storage::nor_flash::ReadNorFlash for RamFlash {
+        const READ_SIZE: usize = 1;
+        fn read(&mut self, offset: u32, bytes: &mut [u8]) -> Result<(), Self::Error> {
+            let start = offset as usize;
+            bytes.copy_from_slice(&self.0[start..start + bytes.len()]);
+            Ok(())
+        }
+        fn capacity(&self) -> usize {
+            self.0.len()
+        }
+    }
+
+    impl embedded_storage::nor_flash::NorFlash for RamFlash {
+        const WRITE_SIZE: usize = 1;
+        const ERASE_SIZE: usize = 1024;
+        fn erase(&mut self, from: u32, to: u32) -> Result<(), Self::Error> {
+            self.0[from as usize..to as usize].fill(0xFF);
+            Ok(())
+        }
+        fn write(&mut self, offset: u32, bytes: &[u8]) -> Result<(), Self::Error> {
+            // NOR flash clears bits; it never sets them.
+            for (cell, byte) in self.0[offset as usize..].iter_mut().zip(bytes) {
+                *cell &= byte;
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_blocking_driver_keeps_the_records_through_the_adapter() {
+        let mut s = FlashStore::new(Blocking(RamFlash([0xFF; 4 * 1024])), 0..4 * 1024);
+        let mut out = [0; RECORD_LEN];
+        assert_eq!(s.load(&mut out), Ok(false));
+        for k in 0..40 {
+            s.save(&record(k)).unwrap();
+            assert_eq!(s.load(&mut out), Ok(true));
+            assert_eq!(out, record(k));
+        }
+        // A fresh store on the same flash (a reboot) reads the last one.
+        let mut rebooted = FlashStore::new(s.release(), 0..4 * 1024);
+        assert_eq!(rebooted.load(&mut out), Ok(true));
+        assert_eq!(out, record(39));
+    }
 
     fn record(k: u8) -> [u8; RECORD_LEN] {
         let mut calibration = Calibration::NOMINAL;

@@ -5,24 +5,53 @@ use crate::files::candump::FrameLog;
 use crate::files::hand::Hand;
 use crate::report::RunReport;
 use crate::target::Target;
+use crate::target::bus::Bus;
 use crate::target::inproc::InProcess;
 use crate::target::qemu::{self, Qemu, QemuClock, QemuOptions};
+use crate::transport::slcan_tcp::SlcanClient;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use handctl_core::calibration::Calibration;
 use handctl_core::controller::ControllerConfig;
+use handctl_core::slcan::Bitrate;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
-/// Where the controller runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+/// Where the controller runs (`--target`).
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum TargetKind {
-    /// The core's controller in this process, on simulated time.
+    /// `inproc`: the core's controller in this process, on simulated time.
     Inproc,
-    /// The release firmware ELF in QEMU mps2-an386, over SLCAN on its UART.
+    /// `qemu`: the release firmware ELF in QEMU mps2-an386, over SLCAN on its UART.
     Qemu,
+    /// `socketcan:IFACE`: a controller on a real bus behind a SocketCAN
+    /// interface (a board and a USB-CAN adapter), on the wall clock.
+    SocketCan(String),
+    /// `slcan:HOST:PORT`: a controller behind an SLCAN device on a TCP
+    /// address (an adapter behind `socat`, `handctl serve`), on the wall
+    /// clock.
+    Slcan(String),
+}
+
+/// What `--target` takes, in words (the value parser's error).
+const TARGETS: &str = "inproc, qemu, socketcan:IFACE (e.g. socketcan:can0) or slcan:HOST:PORT";
+
+/// Parses `--target`.
+pub fn target_kind(text: &str) -> Result<TargetKind, String> {
+    match text.split_once(':') {
+        None if text == "inproc" => Ok(TargetKind::Inproc),
+        None if text == "qemu" => Ok(TargetKind::Qemu),
+        Some(("socketcan", iface)) if !iface.is_empty() && !iface.contains(['/', ' ']) => {
+            Ok(TargetKind::SocketCan(iface.to_string()))
+        }
+        Some(("slcan", address)) if address.contains(':') => {
+            Ok(TargetKind::Slcan(address.to_string()))
+        }
+        _ => Err(format!("{text:?}: one of {TARGETS}")),
+    }
 }
 
 /// The firmware and the emulator that runs it.
@@ -44,8 +73,10 @@ pub struct FirmwareArgs {
 /// A controller to run against.
 #[derive(Args, Clone, Debug)]
 pub struct TargetArgs {
-    /// Where the controller runs.
-    #[arg(long, value_enum, default_value = "inproc")]
+    /// Where the controller runs: inproc (this process, simulated time), qemu
+    /// (the release firmware in QEMU), socketcan:IFACE or slcan:HOST:PORT (a
+    /// board on a real bus, on the wall clock: docs/board.md).
+    #[arg(long, value_parser = target_kind, default_value = "inproc")]
     pub target: TargetKind,
     #[command(flatten)]
     pub firmware: FirmwareArgs,
@@ -89,18 +120,18 @@ impl TargetArgs {
     /// The controller under test: in process with `calibration`, or the
     /// firmware in QEMU (built unless `--elf` is given) on `--clock`.
     pub fn open(&self, quiet: bool, calibration: Calibration) -> Result<Box<dyn Target>> {
-        open_target(self.target, &self.firmware, quiet, calibration)
+        open_target(&self.target, &self.firmware, quiet, calibration)
     }
 }
 
 /// The controller under test of kind `kind`.
 pub fn open_target(
-    kind: TargetKind,
+    kind: &TargetKind,
     firmware: &FirmwareArgs,
     quiet: bool,
     calibration: Calibration,
 ) -> Result<Box<dyn Target>> {
-    if kind == TargetKind::Inproc && firmware.clock == Clock::RealTime {
+    if *kind == TargetKind::Inproc && firmware.clock == Clock::RealTime {
         return Err(usage_error(
             "--clock realtime applies to --target qemu (in process, time is simulated)",
         ));
@@ -125,7 +156,30 @@ pub fn open_target(
                     .with_context(|| format!("starting {}", elf.display()))?,
             )
         }
+        TargetKind::Slcan(address) => {
+            let mut client = SlcanClient::connect(address.as_str())
+                .with_context(|| format!("connecting to the SLCAN device at {address}"))?;
+            client
+                .open(Bitrate::K500, Duration::from_secs(2))
+                .with_context(|| format!("opening the channel of {address} at 500 kbit/s"))?;
+            Box::new(Bus::new(client, "slcan"))
+        }
+        TargetKind::SocketCan(interface) => open_socketcan(interface)?,
     })
+}
+
+#[cfg(feature = "socketcan")]
+fn open_socketcan(interface: &str) -> Result<Box<dyn Target>> {
+    let port = crate::transport::socketcan::SocketCan::open(interface)?;
+    Ok(Box::new(Bus::new(port, "socketcan")))
+}
+
+#[cfg(not(feature = "socketcan"))]
+fn open_socketcan(interface: &str) -> Result<Box<dyn Target>> {
+    anyhow::bail!(
+        "socketcan:{interface}: this handctl was built without SocketCAN \
+         (cargo build --release --features socketcan -p handctl-host-sim)"
+    )
 }
 
 /// The candump log at `path`, if one was asked for.

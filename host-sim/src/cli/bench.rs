@@ -32,6 +32,10 @@ pub struct BenchArgs {
     /// Only the scenarios whose name contains this (e.g. `plans`), and the probes.
     #[arg(long)]
     only: Option<String>,
+    /// A real board's release ELF (e.g. firmware/target/thumbv7em-none-eabihf/release/handctl-nucleo-f446re),
+    /// sized beside the emulated board's against its budgets; repeatable.
+    #[arg(long = "board-elf")]
+    board_elves: Vec<std::path::PathBuf>,
 }
 
 pub fn run(args: BenchArgs) -> Result<ExitCode> {
@@ -41,6 +45,7 @@ pub fn run(args: BenchArgs) -> Result<ExitCode> {
     let report = bench::run(
         &root,
         &elf,
+        &args.board_elves,
         &args.firmware.qemu,
         args.only.as_deref(),
         &mut |what| eprintln!("handctl: bench: {what}"),

@@ -35,8 +35,9 @@ pub struct PlanArgs {
     /// joint angles beside it).
     #[arg(long, conflicts_with = "target")]
     plot: Option<PathBuf>,
-    /// Send the plan as a PlanRequest to a controller and check what it streams.
-    #[arg(long, value_enum)]
+    /// Send the plan as a PlanRequest to a controller and check what it
+    /// streams: inproc, qemu, socketcan:IFACE or slcan:HOST:PORT.
+    #[arg(long, value_parser = args::target_kind)]
     target: Option<TargetKind>,
     #[command(flatten)]
     firmware: FirmwareArgs,
@@ -47,7 +48,7 @@ pub struct PlanArgs {
 
 pub fn run(args: PlanArgs) -> Result<ExitCode> {
     let plan_file = PlanFile::load(&args.file)?;
-    if let Some(kind) = args.target {
+    if let Some(kind) = &args.target {
         let mut target =
             args::open_target(kind, &args.firmware, args.output.json, Calibration::NOMINAL)?;
         let mut log = args::open_log(args.log.as_ref())?;

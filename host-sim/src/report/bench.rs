@@ -53,20 +53,29 @@ impl BenchReport {
                 f.stage, f.mean_instructions, f.max_instructions
             );
         }
-        let s = &self.size;
-        let _ = writeln!(
-            out,
-            "\n**Size**: flash {} bytes (vector table {}, text {}, rodata {}, data {}); static RAM {} bytes (data {}, bss {}, uninit {}).\n",
-            s.flash,
-            s.vector_table,
-            s.text,
-            s.rodata,
-            s.data,
-            s.static_ram,
-            s.data,
-            s.bss,
-            s.uninit
-        );
+        let size_line = |s: &crate::runs::bench::SizeReport| {
+            format!(
+                "flash {} bytes (vector table {}, text {}, rodata {}, data {}); static RAM {} bytes (data {}, bss {}, uninit {}).",
+                s.flash,
+                s.vector_table,
+                s.text,
+                s.rodata,
+                s.data,
+                s.static_ram,
+                s.data,
+                s.bss,
+                s.uninit
+            )
+        };
+        let _ = writeln!(out, "\n**Size**: {}\n", size_line(&self.size));
+        for board in &self.boards {
+            let _ = writeln!(
+                out,
+                "**Size on the {}** (the same application on its HAL, measured, not run): {}\n",
+                board.board,
+                size_line(&board.size)
+            );
+        }
         let _ = writeln!(
             out,
             "**Budgets**\n\n| what | worst | where | budget | holds |\n|---|---:|---|---:|---|"

@@ -55,6 +55,63 @@ pub mod budget {
     pub const STATIC_RAM: u64 = 16 * 1024;
     /// The stack's high-water mark.
     pub const STACK: u64 = 16 * 1024;
+    /// The NUCLEO-F446RE's program flash: sectors 0-5 (its `memory.x`;
+    /// sectors 6 and 7 are the calibration store).
+    pub const F446_FLASH: u64 = 384 * 1024;
+    /// The NUCLEO-F446RE's static RAM: half its 128 KiB, the rest for the
+    /// stack and what comes.
+    pub const F446_STATIC_RAM: u64 = 64 * 1024;
+}
+
+/// A real board whose release ELF the bench sizes beside the emulated
+/// board's. It runs no scenario: the instruction counts are measured on the
+/// emulated M4F, the same core with the same compiler flags and the same
+/// application (docs/performance.md).
+#[derive(Clone, Copy, Debug)]
+pub struct Board {
+    /// Its name in the report.
+    pub name: &'static str,
+    /// Its binary's file name.
+    pub binary: &'static str,
+    /// Its flash budget, bytes.
+    pub flash: u64,
+    /// Its static RAM budget, bytes.
+    pub static_ram: u64,
+}
+
+/// The real boards the bench knows.
+pub const BOARDS: [Board; 1] = [Board {
+    name: "NUCLEO-F446RE",
+    binary: "handctl-nucleo-f446re",
+    flash: budget::F446_FLASH,
+    static_ram: budget::F446_STATIC_RAM,
+}];
+
+/// A real board's ELF and its sizes.
+#[derive(Clone, Debug, Serialize)]
+pub struct BoardSize {
+    /// The board ([`Board::name`]).
+    pub board: String,
+    /// Its ELF.
+    pub elf: String,
+    /// Its sizes.
+    pub size: SizeReport,
+}
+
+/// The board of the ELF at `path`, by its file name.
+pub fn board_of(path: &Path) -> Result<Board> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    BOARDS
+        .iter()
+        .find(|board| board.binary == name)
+        .copied()
+        .with_context(|| {
+            format!(
+                "{}: not a board's release ELF (known: {})",
+                path.display(),
+                BOARDS.map(|b| b.binary).join(", ")
+            )
+        })
 }
 
 /// One stage's cost in one run.
@@ -145,6 +202,8 @@ pub struct BenchReport {
     pub probes: Vec<StageFigures>,
     /// The ELF's sizes.
     pub size: SizeReport,
+    /// The real boards' sizes.
+    pub boards: Vec<BoardSize>,
     /// Every budget.
     pub budgets: Vec<BudgetCheck>,
     /// Every budget holds and every scenario passed.
@@ -444,10 +503,16 @@ fn check(what: &str, worst: u64, at: &str, budget: u64) -> BudgetCheck {
 pub fn run(
     root: &Path,
     elf: &Path,
+    board_elves: &[PathBuf],
     program: &str,
     only: Option<&str>,
     progress: &mut dyn FnMut(&str),
 ) -> Result<BenchReport> {
+    let mut boards = Vec::new();
+    for path in board_elves {
+        let board = board_of(path)?;
+        boards.push((board, path, elf_sizes(path)?));
+    }
     let wanted = |name: &str| only.is_none_or(|o| name.contains(o));
     let mut scenarios = Vec::new();
     if wanted("sim (built-in)") {
@@ -517,6 +582,16 @@ pub fn run(
         "ELF",
         budget::STATIC_RAM,
     ));
+    for (board, _, size) in &boards {
+        let what = |figure: &str| format!("{} {figure} (bytes)", board.name);
+        budgets.push(check(&what("flash"), size.flash, "ELF", board.flash));
+        budgets.push(check(
+            &what("static RAM"),
+            size.static_ram,
+            "ELF",
+            board.static_ram,
+        ));
+    }
     let stack = scenarios
         .iter()
         .filter_map(|s| s.footprint.map(|f| (s.scenario.clone(), f)))
@@ -561,6 +636,14 @@ pub fn run(
         scenarios,
         probes,
         size,
+        boards: boards
+            .into_iter()
+            .map(|(board, path, size)| BoardSize {
+                board: board.name.into(),
+                elf: path.display().to_string(),
+                size,
+            })
+            .collect(),
         budgets,
         passed,
     })

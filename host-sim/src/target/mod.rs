@@ -8,6 +8,7 @@
 //!   a candump log; [`faulty::Faulty`]: any target behind the frame faults
 //!   of a fault plan.
 
+pub mod bus;
 pub mod faulty;
 pub mod inproc;
 pub mod logged;

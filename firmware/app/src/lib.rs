@@ -1,76 +1,54 @@
-//! handctl firmware: the core's controller on a Cortex-M4F.
+//! The hand controller's application, for any board: the control loop and
+//! the controller's construction, on a board's capabilities.
 //!
-//! The main loop is the whole program: read the clock, hand every received
-//! CAN frame to the controller, run its timers, send what it produced. No
-//! heap, no interrupts, no global state but what `main` owns: the
-//! controller, its outbox and the board are `cortex_m::singleton!`s (static
-//! memory, handed to `main` once), so the stack keeps its budget for the
-//! solvers.
+//! The loop is the whole program: read the clock, hand every received CAN
+//! frame to the controller, run its timers, send what it produced, save a
+//! calibration the controller asks to keep, feed the watchdog after each
+//! completed pass, sleep until the controller's next deadline. No heap, no
+//! interrupts, no global state: a board's binary puts the controller, its
+//! outbox and its parts in `cortex_m::singleton!`s (static memory, handed
+//! over once), so the stack keeps its budget for the solvers, and calls
+//! [`run`].
 //!
-//! The loop sees the board only through its capabilities ([`board`]: a
-//! monotonic clock, a sleep, a CAN port, a calibration store, a cycle
-//! counter); `board::mps2_an386` carries CAN frames as SLCAN over the UART
-//! that QEMU wires to a TCP socket.
+//! The capabilities a board provides, one trait each, are in
+//! [`capabilities`]; [`stack`] measures the stack by painting it (any
+//! cortex-m-rt board). Each board's binary brings its panic handler: the
+//! emulated board's cannot be linked, so its ELF proves that no panic is
+//! reachable from the application; the F446's resets the chip, because its
+//! flash store and HAL keep a few asserts of their own (docs/board.md). The
+//! boards: `firmware/mps2-an386` (QEMU, SLCAN over its UART, the HIL rig and
+//! the instruction-count bench) and `firmware/nucleo-f446re` (STM32F446RE,
+//! bxCAN).
 #![no_std]
-#![no_main]
 
-mod board;
-mod panic;
-mod stack;
+pub mod capabilities;
+pub mod stack;
 
-use board::{BusEvents, CycleCount, Monotonic, Sleep};
+use capabilities::{BusEvents, CycleCount, Monotonic, Sleep, Watchdog};
 use embedded_can::nb::Can;
 use handctl_core::CanFrame;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
 use handctl_core::calibration::Calibration;
-use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::controller::{Controller, ControllerConfig, Outbox};
 use handctl_core::wire::Footprint;
 
-#[cortex_m_rt::entry]
-fn main() -> ! {
-    stack::paint();
-    let Some((board, controller, outbox)) = start() else {
-        halt()
-    };
-    let Mps2 {
-        clock,
-        sleep,
-        can,
-        store,
-    } = board;
-    run(clock, sleep, can, store, controller, outbox)
-}
-
-type Mps2 = board::mps2_an386::Mps2An386;
-
-/// The board, the controller with the stored calibration and the outbox, in
-/// their singletons. Not inlined: its temporaries (a `ControllerConfig`
-/// and more, about 2 KiB) leave the stack before the loop starts.
-#[inline(never)]
-fn start() -> Option<(
-    &'static mut Mps2,
-    &'static mut Controller,
-    &'static mut Outbox<RECOMMENDED_OUTBOX>,
-)> {
-    // `take` succeeds on the first call, which this is.
-    let peripherals = cortex_m::Peripherals::take()?;
-    // Made before it moves into its singleton: `new` leaves PRIMASK set,
-    // which the singleton's critical section then restores, not clears.
-    let board = Mps2::new(peripherals.SYST, peripherals.NVIC);
-    let board = cortex_m::singleton!(: Mps2 = board)?;
-    let counter = board.clock.cycle_counter();
-    let controller =
-        cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter))?;
-    let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
-    Some((board, controller, outbox))
+/// A board's parts, each by the capability the loop uses it for.
+pub struct Parts<'a, C, W, P, S, D> {
+    /// Time since boot, and the cycle counter of the cost meter.
+    pub clock: &'a mut C,
+    /// Waiting for the next deadline or a frame.
+    pub sleep: &'a mut W,
+    /// The CAN port, with its bus events.
+    pub can: &'a mut P,
+    /// The calibration store.
+    pub store: &'a mut S,
+    /// The watchdog, fed after every completed pass of the loop.
+    pub watchdog: &'a mut D,
 }
 
 /// The control loop, for any board's parts.
-fn run<C, W, P, S, const N: usize>(
-    clock: &mut C,
-    sleep: &mut W,
-    can: &mut P,
-    store: &mut S,
+pub fn run<C, W, P, S, D, const N: usize>(
+    parts: Parts<'_, C, W, P, S, D>,
     controller: &mut Controller,
     outbox: &mut Outbox<N>,
 ) -> !
@@ -79,7 +57,15 @@ where
     W: Sleep,
     P: Can<Frame = CanFrame> + BusEvents,
     S: CalibrationStore,
+    D: Watchdog,
 {
+    let Parts {
+        clock,
+        sleep,
+        can,
+        store,
+        watchdog,
+    } = parts;
     loop {
         let mut busy = false;
         // Each frame at the instant it is taken: the port may move the clock
@@ -108,6 +94,8 @@ where
             controller.report_footprint(footprint, outbox);
             flush(can, outbox);
         }
+        // Every frame taken and every deadline served: the loop is alive.
+        watchdog.feed();
         if !busy {
             // Asleep until the controller's next deadline or a frame.
             let now = clock.now();
@@ -149,7 +137,8 @@ where
 }
 
 /// A fresh controller with the stored calibration, in place. Not inlined,
-/// as [`start`], so that its temporaries leave the stack at once.
+/// so that its temporaries (a `ControllerConfig` and more, about 2 KiB)
+/// leave the stack at once.
 #[inline(never)]
 fn restart<S: CalibrationStore>(
     controller: &mut Controller,
@@ -162,7 +151,7 @@ fn restart<S: CalibrationStore>(
 /// The controller with the stored calibration, metered by `counter`: the
 /// one construction of the start and of a restart.
 #[inline(never)]
-fn fresh_controller<S: CalibrationStore>(
+pub fn fresh_controller<S: CalibrationStore>(
     store: &mut S,
     counter: handctl_core::cost::CycleCounter,
 ) -> Controller {
@@ -199,7 +188,8 @@ fn saturate(bytes: usize) -> u16 {
     u16::try_from(bytes).unwrap_or(u16::MAX)
 }
 
-fn halt() -> ! {
+/// Stops: the board could not be brought up.
+pub fn halt() -> ! {
     loop {
         cortex_m::asm::wfi();
     }

@@ -1,5 +1,5 @@
 //! What the control loop needs from a board, one capability per trait in
-//! the embedded-hal manner, and the boards.
+//! the embedded-hal manner.
 //!
 //! * [`Monotonic`]: time since boot.
 //! * The CAN port: `embedded_can::nb::Can` with the core's `CanFrame`, and
@@ -7,17 +7,15 @@
 //! * The calibration store: the core's `CalibrationStore`.
 //! * [`CycleCount`]: a free-running cycle counter, for the cost table.
 //! * [`Sleep`]: waiting for the controller's next deadline or a frame.
+//! * [`Watchdog`]: fed after every completed pass of the loop.
 //!
 //! A board is a struct of parts, each implementing what it is, and its own
-//! rules stay in its module (when a byte already waits, the emulated board
-//! does not sleep). `main` takes the parts apart and hands each to the loop
-//! by its capability. A board with a real CAN peripheral (bxCAN on an
-//! STM32F4, FDCAN on an STM32G4/H7) is a new module here with the HAL's CAN
-//! driver as its port, a timer for its clock and sleep, and a flash page for
-//! its store (docs/architecture.md); the controller and the loop do not
-//! change.
-
-pub mod mps2_an386;
+//! rules stay in its crate (when a byte already waits, the emulated board
+//! does not sleep). Its `main` takes the parts apart and hands each to the
+//! loop by its capability ([`crate::Parts`]). A board with a real CAN
+//! peripheral has the HAL's CAN driver as its port, a timer for its clock
+//! and sleep, and flash sectors for its store (`firmware/nucleo-f446re`,
+//! docs/board.md); the controller and the loop do not change.
 
 use handctl_core::Instant;
 use handctl_core::controller::TransportEvent;
@@ -30,7 +28,7 @@ pub trait Monotonic {
     fn now(&mut self) -> Instant;
 
     /// True, once, when the clock has been replaced since the last call
-    /// (the emulated board's host taking it over, `board::mps2_an386`):
+    /// (the emulated board's host taking it over, `firmware/mps2-an386`):
     /// timers set on the old clock mean nothing on the new one, so the loop
     /// starts the controller afresh. A board's own clock never is.
     fn replaced(&mut self) -> bool {
@@ -58,4 +56,18 @@ pub trait Sleep {
 pub trait BusEvents {
     /// The oldest event not yet taken, if any.
     fn transport_event(&mut self) -> Option<TransportEvent>;
+}
+
+/// A watchdog that resets the processor unless fed in time.
+pub trait Watchdog {
+    /// Restarts its countdown. The loop calls it once per completed pass:
+    /// a solver that never returns, or a loop that stops, is reset.
+    fn feed(&mut self);
+}
+
+/// No watchdog (the emulated board: its host ends a stuck run).
+pub struct NoWatchdog;
+
+impl Watchdog for NoWatchdog {
+    fn feed(&mut self) {}
 }

@@ -17,11 +17,11 @@
 //! instructions for the cost table (`-icount shift=0`). A warm restart
 //! goes back to SysTick until the next step.
 
-use super::{BusEvents, CycleCount, Monotonic, Sleep};
 use core::cell::Cell;
 use cortex_m::interrupt::Mutex;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::{NVIC, SYST};
+use handctl_app::capabilities::{BusEvents, CycleCount, Monotonic, NoWatchdog, Sleep};
 use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
 use handctl_core::controller::TransportEvent;
 use handctl_core::cost::CycleCounter;
@@ -62,6 +62,8 @@ pub struct Mps2An386 {
     pub can: SlcanUart,
     /// The calibration record across warm restarts.
     pub store: RetainedRam,
+    /// None: QEMU's emulation is the rig, and its host ends a stuck run.
+    pub watchdog: NoWatchdog,
 }
 
 impl Mps2An386 {
@@ -84,6 +86,7 @@ impl Mps2An386 {
             },
             can: SlcanUart::new(CmsdkUart::UART0),
             store: RetainedRam,
+            watchdog: NoWatchdog,
         }
     }
 }

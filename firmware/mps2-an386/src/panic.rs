@@ -1,7 +1,10 @@
 //! A panic handler that cannot be linked.
 //!
 //! The core promises not to panic, and the firmware is built to keep that
-//! promise: the handler calls a function that exists nowhere. When the
+//! promise: the handler calls a function that exists nowhere. This board's
+//! ELF holds the whole application (`handctl-app`, the core and its
+//! models) and nothing else that could panic, so its link is the proof for
+//! the application on every board. When the
 //! optimiser proves every panic unreachable, the handler is removed and the
 //! ELF links; if any panic path survives, the link fails with an undefined
 //! reference to `handctl_firmware_has_a_reachable_panic`, naming the problem.
