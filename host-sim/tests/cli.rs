@@ -364,3 +364,103 @@ fn a_target_that_is_not_one_is_refused_naming_the_forms() {
         );
     }
 }
+
+/// `calibrate` against a controller behind an SLCAN device (`handctl
+/// serve`), with an exoskeleton on the same bus (a second client streaming
+/// samples at the zero pose, then 333 counts further at the jig): the
+/// operator's two Enters, sixteen channels back, each with the zero pose's
+/// counts as its offset, and the save acknowledged by no fault.
+#[test]
+fn calibrate_walks_the_two_poses_with_the_operator() {
+    use handctl_core::slcan::Bitrate;
+    use handctl_host_sim::exoskeleton::Exoskeleton;
+    use handctl_host_sim::transport::slcan_tcp::SlcanClient;
+    use std::io::{BufRead, BufReader, Write};
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
+    use std::time::Duration;
+    let mut server = Command::new(env!("CARGO_BIN_EXE_handctl"))
+        .args(["serve", "--slcan", "127.0.0.1:0"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut banner = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut banner)
+        .unwrap();
+    let address = banner.trim().rsplit(' ').next().unwrap().to_string();
+    // The exoskeleton: every channel at `counts`, a sample every 20 ms.
+    let counts = Arc::new(AtomicU16::new(2100));
+    let stop = Arc::new(AtomicBool::new(false));
+    let feeder = {
+        let (counts, stop, address) = (counts.clone(), stop.clone(), address.clone());
+        std::thread::spawn(move || {
+            let mut client = SlcanClient::connect(address.as_str()).unwrap();
+            client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
+            let mut exoskeleton = Exoskeleton::new();
+            while !stop.load(Ordering::Relaxed) {
+                let sample = [counts.load(Ordering::Relaxed); 16];
+                for frame in exoskeleton.frames(&sample) {
+                    embedded_can::nb::Can::transmit(&mut client, &frame).unwrap();
+                }
+                // Drain what the bus sends this node.
+                while embedded_can::nb::Can::receive(&mut client).is_ok() {}
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        })
+    };
+    let mut calibrate = Command::new(env!("CARGO_BIN_EXE_handctl"))
+        .args(["calibrate", "--target", &format!("slcan:{address}")])
+        .args(["--samples", "5", "--save", "--json"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = calibrate.stdin.take().unwrap();
+    let mut stderr = BufReader::new(calibrate.stderr.take().unwrap());
+    let mut wait_for = |text: &str| {
+        let mut seen = String::new();
+        loop {
+            let mut line = String::new();
+            assert!(stderr.read_line(&mut line).unwrap() > 0, "{seen}");
+            seen.push_str(&line);
+            if line.contains(text) {
+                return;
+            }
+        }
+    };
+    wait_for("every joint at zero");
+    stdin.write_all(b"\n").unwrap();
+    wait_for("on the jig");
+    counts.store(2433, Ordering::Relaxed);
+    // The operator moves the exoskeleton before pressing Enter: the samples
+    // at the zero pose already sent reach the controller before the jig
+    // command does (they travel on another connection to the device).
+    std::thread::sleep(Duration::from_millis(300));
+    stdin.write_all(b"\n").unwrap();
+    drop(stdin);
+    let output = calibrate.wait_with_output().unwrap();
+    stop.store(true, Ordering::Relaxed);
+    feeder.join().unwrap();
+    let _ = server.kill();
+    let _ = server.wait();
+    assert!(output.status.success(), "{:?}", output.status);
+    let channels: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let channels = channels.as_array().unwrap();
+    assert_eq!(channels.len(), 16);
+    for c in channels {
+        assert_eq!(c["offset_counts"], 2100, "{c}");
+        assert_eq!(c["inverted"], false, "{c}");
+        // The jig's 30 degrees over 333 counts: 90.09 millidegrees a count.
+        let gain = c["gain_mdeg_per_count"].as_f64().unwrap();
+        assert!((gain - 30_000.0 / 333.0).abs() < 0.01, "{c}");
+    }
+}
+
+#[test]
+fn calibrate_needs_a_controller_on_a_bus() {
+    let output = handctl(&["calibrate", "--target", "inproc"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("socketcan:IFACE"));
+}

@@ -101,6 +101,18 @@ pub enum Clock {
     RealTime,
 }
 
+impl Default for FirmwareArgs {
+    /// The release build of `firmware/`, `qemu-system-arm`, virtual time:
+    /// the flags' defaults.
+    fn default() -> Self {
+        FirmwareArgs {
+            elf: None,
+            qemu: "qemu-system-arm".into(),
+            clock: Clock::Virtual,
+        }
+    }
+}
+
 impl FirmwareArgs {
     /// The ELF to run: the given one, or the release build of `firmware/`.
     pub fn elf(&self, quiet: bool) -> Result<PathBuf> {

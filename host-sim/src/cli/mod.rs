@@ -12,6 +12,7 @@
 
 mod args;
 mod bench;
+mod calibrate;
 mod circles;
 mod plan;
 mod posture;
@@ -63,6 +64,9 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Feed a candump log to an in-process controller.
     Replay(replay::ReplayArgs),
+    /// Calibrate a controller on a bus: prompts for the zero and jig poses, prints the
+    /// sixteen channels, saves them with --save (docs/acquisition.md, docs/board.md).
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 /// Parses a command line (its first word is the program's name) as the
@@ -88,6 +92,7 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::Validation(args) => validation::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
     }
 }
 
