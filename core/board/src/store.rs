@@ -136,6 +136,11 @@ where
         }
     }
 
+    /// Flash: the record outlives a power cycle.
+    fn survives_power_off(&self) -> bool {
+        true
+    }
+
     fn save(&mut self, record: &[u8; RECORD_LEN]) -> Result<(), Self::Error> {
         embassy_futures::block_on(store_item::<u8, [u8; RECORD_LEN], _>(
             &mut self.flash,

@@ -14,6 +14,13 @@ pub trait CalibrationStore {
 
     /// Replaces the stored bytes (a flash page is erased and written).
     fn save(&mut self, record: &[u8; RECORD_LEN]) -> Result<(), Self::Error>;
+
+    /// True when a record outlives a power cycle (flash). A store that
+    /// does not (RAM, the emulated board's retained section) starts empty
+    /// by design, so an empty one is no sign of an uncalibrated device.
+    fn survives_power_off(&self) -> bool {
+        false
+    }
 }
 
 /// A store in caller-owned RAM: the host simulator's and, placed in a

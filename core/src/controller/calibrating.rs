@@ -40,6 +40,7 @@ impl Controller {
             CaptureDone::Zero => {}
             CaptureDone::Calibrated(Ok(calibration)) => {
                 self.config.calibration = calibration;
+                self.uncalibrated = false;
                 self.report_calibration(outbox);
             }
             CaptureDone::Calibrated(Err(failure)) => {

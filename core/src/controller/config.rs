@@ -55,6 +55,20 @@ pub struct ControllerConfig {
     /// The exoskeleton's sample period, which the return's limits are
     /// counted in.
     pub sample_period: Duration,
+    /// How the controller came to start, as its board saw it: reported in
+    /// the heartbeats (`UNCALIBRATED`, `WATCHDOG_RESET`).
+    pub boot: Boot,
+}
+
+/// What a board knows about the start: said on the bus, because a user
+/// who sees a hand behave oddly must be able to tell why.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Boot {
+    /// The board's persistent store held no valid calibration record, so
+    /// the controller runs on the nominal one.
+    pub uncalibrated: bool,
+    /// The board was reset by its watchdog.
+    pub watchdog_reset: bool,
 }
 
 impl Default for ControllerConfig {
@@ -82,6 +96,10 @@ impl Default for ControllerConfig {
             supervision: SupervisionConfig::POT_STREAM,
             return_limits: ReturnLimits::DEFAULT,
             sample_period: Duration::from_millis(20),
+            boot: Boot {
+                uncalibrated: false,
+                watchdog_reset: false,
+            },
         }
     }
 }

@@ -22,6 +22,12 @@ impl Controller {
         if self.input_invalid {
             flags = flags.union(FaultFlags::INPUT_INVALID);
         }
+        if self.uncalibrated {
+            flags = flags.union(FaultFlags::UNCALIBRATED);
+        }
+        if self.watchdog_heartbeats > 0 {
+            flags = flags.union(FaultFlags::WATCHDOG_RESET);
+        }
         flags
     }
 

@@ -46,6 +46,7 @@ impl Controller {
             if self.send(&status.into(), outbox) {
                 self.reported = FaultFlags::NONE;
                 self.reported_codes = 0;
+                self.watchdog_heartbeats = self.watchdog_heartbeats.saturating_sub(1);
             }
             let next = due + self.config.heartbeat_period;
             self.next_heartbeat_at = Some(if next > now {

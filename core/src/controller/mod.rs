@@ -82,7 +82,7 @@ mod transport;
 pub use assembler::SampleAssembler;
 #[cfg(feature = "planner")]
 pub use config::PlannerConfig;
-pub use config::{ControllerConfig, SUPERVISION_WINDOW};
+pub use config::{Boot, ControllerConfig, SUPERVISION_WINDOW};
 #[cfg(feature = "tracking")]
 pub use grasp::{GraspConfig, GraspEvent, GraspSession};
 pub use outbox::{CapacityError, Outbox};
@@ -164,7 +164,15 @@ pub struct Controller {
     /// The mode whose period the current call ends, if it ends one.
     period_ends: Option<Mode>,
     footprint_requested: bool,
+    /// Set from a boot without a calibration until one is applied.
+    uncalibrated: bool,
+    /// Heartbeats left that report the watchdog's reset.
+    watchdog_heartbeats: u8,
 }
+
+/// Heartbeats that say the controller was reset by its watchdog: the first
+/// second's at the default 10 Hz.
+const WATCHDOG_HEARTBEATS: u8 = 10;
 
 impl Controller {
     /// A controller in `config.initial_mode` with no measured posture.
@@ -180,6 +188,12 @@ impl Controller {
             period_ticks: 0,
             period_ends: None,
             footprint_requested: false,
+            uncalibrated: config.boot.uncalibrated,
+            watchdog_heartbeats: if config.boot.watchdog_reset {
+                WATCHDOG_HEARTBEATS
+            } else {
+                0
+            },
             config,
             mode: ModeState::start(config.initial_mode, Instant::ZERO),
             decoder: Decoder::new(config.max_counter_delta),

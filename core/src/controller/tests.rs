@@ -636,3 +636,81 @@ proptest::proptest! {
         proptest::prop_assert!(polls_on_deadline < polls_every_ms / 2);
     }
 }
+
+#[test]
+fn an_uncalibrated_boot_is_said_until_a_calibration_is_applied() {
+    use crate::wire::{CalibrationAction, CalibrationCommand};
+    let mut bench = Bench::new();
+    bench.controller = Controller::new(ControllerConfig {
+        boot: Boot {
+            uncalibrated: true,
+            watchdog_reset: false,
+        },
+        ..ControllerConfig::default()
+    });
+    let zero = bench.sample_frames([2100; 16]);
+    let out = bench.step(0, &zero);
+    let first = status(&out).unwrap();
+    assert!(first.faults.contains(FaultFlags::UNCALIBRATED));
+    assert!(!first.faults.contains(FaultFlags::WATCHDOG_RESET));
+    // The two poses, two samples each, 20 ms apart.
+    let mut t = 20;
+    for (action, counts) in [
+        (CalibrationAction::CaptureZero, 2100),
+        (CalibrationAction::CaptureJig, 2433),
+    ] {
+        let command = bench
+            .host
+            .encode(&CalibrationCommand { action, samples: 2 }.into());
+        bench.step(t, &[command]);
+        for _ in 0..2 {
+            t += 20;
+            let frames = bench.sample_frames([counts; 16]);
+            bench.step(t, &frames);
+        }
+    }
+    // Every heartbeat from the next one on: calibrated.
+    let mut heartbeats = 0;
+    for _ in 0..20 {
+        t += 20;
+        let frames = bench.sample_frames([2433; 16]);
+        if let Some(s) = status(&bench.step(t, &frames)) {
+            assert!(!s.faults.contains(FaultFlags::UNCALIBRATED), "{s:?}");
+            heartbeats += 1;
+        }
+    }
+    assert!(heartbeats >= 2);
+}
+
+#[test]
+fn a_watchdog_reset_is_said_in_the_first_second_of_heartbeats() {
+    let mut bench = Bench::new();
+    bench.controller = Controller::new(ControllerConfig {
+        boot: Boot {
+            uncalibrated: false,
+            watchdog_reset: true,
+        },
+        ..ControllerConfig::default()
+    });
+    let mut flagged = 0;
+    let mut after = 0;
+    for k in 0..100 {
+        let frames = bench.sample_frames([2048; 16]);
+        if let Some(s) = status(&bench.step(k * 20, &frames)) {
+            if s.faults.contains(FaultFlags::WATCHDOG_RESET) {
+                assert_eq!(after, 0, "flagged again after it stopped");
+                flagged += 1;
+            } else {
+                after += 1;
+            }
+        }
+    }
+    assert_eq!(flagged, 10);
+    assert!(after >= 9);
+    // A plain start says neither.
+    let mut plain = Bench::new();
+    let frames = plain.sample_frames([2048; 16]);
+    let s = status(&plain.step(0, &frames)).unwrap();
+    assert!(!s.faults.contains(FaultFlags::WATCHDOG_RESET));
+    assert!(!s.faults.contains(FaultFlags::UNCALIBRATED));
+}

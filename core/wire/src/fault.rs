@@ -37,8 +37,15 @@ impl FaultFlags {
     /// The transport went bus-off since the previous heartbeat (and has
     /// recovered, or this would not be sent).
     pub const BUS_OFF: FaultFlags = FaultFlags(1 << 10);
+    /// The controller started without a valid calibration record in its
+    /// store and runs on the nominal calibration (condition: set from boot
+    /// until a calibration is applied).
+    pub const UNCALIBRATED: FaultFlags = FaultFlags(1 << 11);
+    /// The controller started after a reset by its watchdog (set in the
+    /// heartbeats of its first second).
+    pub const WATCHDOG_RESET: FaultFlags = FaultFlags(1 << 12);
     /// Every defined flag.
-    pub const ALL: FaultFlags = FaultFlags(0x7FF);
+    pub const ALL: FaultFlags = FaultFlags(0x1FFF);
 
     /// `None` when an undefined bit is set.
     pub const fn from_bits(bits: u16) -> Option<Self> {

@@ -29,7 +29,7 @@ use embedded_can::nb::Can;
 use handctl_core::CanFrame;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
 use handctl_core::calibration::Calibration;
-use handctl_core::controller::{Controller, ControllerConfig, Outbox};
+use handctl_core::controller::{Boot, Controller, ControllerConfig, Outbox};
 use handctl_core::wire::Footprint;
 
 /// A board's parts, each by the capability the loop uses it for.
@@ -145,33 +145,42 @@ fn restart<S: CalibrationStore>(
     store: &mut S,
     counter: handctl_core::cost::CycleCounter,
 ) {
-    *controller = fresh_controller(store, counter);
+    // A restart on the emulated board's new clock is no reset of the chip.
+    *controller = fresh_controller(store, counter, false);
 }
 
 /// The controller with the stored calibration, metered by `counter`: the
-/// one construction of the start and of a restart.
+/// one construction of the start and of a restart. Without a valid record
+/// in a store that survives power-off, it runs on the nominal calibration
+/// and its heartbeats say `UNCALIBRATED` until a calibration is applied;
+/// after a reset by the watchdog (`watchdog_reset`, from the board's reset
+/// flags) they say `WATCHDOG_RESET` for a second.
 #[inline(never)]
 pub fn fresh_controller<S: CalibrationStore>(
     store: &mut S,
     counter: handctl_core::cost::CycleCounter,
+    watchdog_reset: bool,
 ) -> Controller {
+    let stored = stored_calibration(store);
     let mut controller = Controller::new(ControllerConfig {
-        calibration: stored_calibration(store),
+        calibration: stored.unwrap_or(Calibration::NOMINAL),
+        boot: Boot {
+            uncalibrated: stored.is_none() && store.survives_power_off(),
+            watchdog_reset,
+        },
         ..ControllerConfig::default()
     });
     controller.set_cycle_counter(counter);
     controller
 }
 
-/// The calibration kept in the store, or the nominal one when the store is
-/// empty or its record is corrupt.
-fn stored_calibration<S: CalibrationStore>(store: &mut S) -> Calibration {
+/// The calibration kept in the store; `None` when the store is empty, its
+/// record is corrupt or it cannot be read (never garbage).
+fn stored_calibration<S: CalibrationStore>(store: &mut S) -> Option<Calibration> {
     let mut bytes = [0u8; RECORD_LEN];
     match store.load(&mut bytes) {
-        Ok(true) => {
-            CalibrationRecord::parse(&bytes).map_or(Calibration::NOMINAL, |r| r.calibration)
-        }
-        _ => Calibration::NOMINAL,
+        Ok(true) => CalibrationRecord::parse(&bytes).ok().map(|r| r.calibration),
+        _ => None,
     }
 }
 

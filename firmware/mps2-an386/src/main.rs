@@ -59,7 +59,7 @@ fn start() -> Option<(
     let board = cortex_m::singleton!(: Mps2 = board)?;
     let counter = board.clock.cycle_counter();
     let controller =
-        cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter))?;
+        cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter, false))?;
     let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
     Some((board, controller, outbox))
 }

@@ -142,8 +142,7 @@ fn start() -> Option<(
     };
     let board = cortex_m::singleton!(: Nucleo = board)?;
     let counter = board.clock.cycle_counter();
-    let controller =
-        cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter))?;
+    let controller = cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter, by_watchdog))?;
     let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
     defmt::info!("handctl on the NUCLEO-F446RE: CAN at {} bit/s", BITRATE);
     Some((board, controller, outbox))
