@@ -374,3 +374,49 @@ fn a_plan_spread_over_slices_is_the_plan_computed_at_once() {
         check::<f32>(slice);
     }
 }
+
+/// An object that reaches the palm's plane or lies behind it is refused in
+/// words, by the core (any caller, the controller's PlanRequest included)
+/// and by the plan file naming the field; one just in front is planned or
+/// refused for another reason, never this one.
+#[test]
+fn an_object_behind_the_palm_is_refused() {
+    let hand = PlannerHand::<f64>::table_i();
+    let options = NelderMeadOptions::fminsearch(2);
+    for z in [-100.0, -25.5, 0.0, 10.0, 25.5, f64::NAN] {
+        let object = Cylinder {
+            radius: 25.5,
+            x: 95.0,
+            z,
+            inclination: 0.0,
+        };
+        let error = GraspPlan::new(&hand, &object, [0.0, 5.0], &options, 1.0).unwrap_err();
+        assert_eq!(
+            error,
+            handctl_core::planner::PlanError::ObjectBehindPalm,
+            "z {z}"
+        );
+        assert!(error.to_string().contains("behind the palm"));
+    }
+    let object = Cylinder {
+        radius: 25.5,
+        x: 95.0,
+        z: 26.0,
+        inclination: 0.0,
+    };
+    assert_ne!(
+        GraspPlan::new(&hand, &object, [0.0, 5.0], &options, 1.0).err(),
+        Some(handctl_core::planner::PlanError::ObjectBehindPalm)
+    );
+    let text = std::fs::read_to_string(repository_root().join("plans/parallel.toml")).unwrap();
+    let behind = text.replace("z_mm = 100.0", "z_mm = -40.0");
+    assert_ne!(behind, text, "plans/parallel.toml names z_mm = 100.0");
+    let path = std::env::temp_dir().join(format!("handctl-behind-{}.toml", std::process::id()));
+    std::fs::write(&path, behind).unwrap();
+    let message = PlanFile::load(&path).unwrap_err().to_string();
+    let _ = std::fs::remove_file(&path);
+    assert!(
+        message.contains("object.z_mm") && message.contains("behind the palm"),
+        "{message}"
+    );
+}

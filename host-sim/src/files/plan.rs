@@ -84,6 +84,17 @@ impl PlanFile {
         files::check_range(path, "object.radius_mm", o.radius_mm, 1.0, 200.0, "mm")?;
         files::check_range(path, "object.x_mm", o.x_mm, -500.0, 500.0, "mm")?;
         files::check_range(path, "object.z_mm", o.z_mm, -500.0, 500.0, "mm")?;
+        if o.z_mm <= o.radius_mm {
+            return Err(ConfigError::invalid(
+                path,
+                "object.z_mm",
+                format!(
+                    "{} mm puts the object against or behind the palm: its axis must be more \
+                     than its radius ({} mm) in front of it",
+                    o.z_mm, o.radius_mm
+                ),
+            ));
+        }
         files::check_range(
             path,
             "object.inclination_deg",

@@ -35,6 +35,12 @@ pub enum PlanError {
         /// Index 0 .. little 3.
         finger: u8,
     },
+    /// The object reaches the palm's plane or lies behind it (`z_o <
+    /// r_obj`, or not a number): the fingers flex towards `+z`, so no
+    /// posture wraps it (the search would wander to the edge of its domain,
+    /// alpha at 90 degrees). An object in front of the palm but nearer than
+    /// `r_obj + t0` is planned: the hand may shift along `x` to clear it.
+    ObjectBehindPalm,
 }
 
 impl core::fmt::Display for PlanError {
@@ -44,6 +50,11 @@ impl core::fmt::Display for PlanError {
             PlanError::Spiral { finger } => write!(
                 f,
                 "finger {finger}'s fingertip path is degenerate (the finger is open at the optimum)"
+            ),
+            PlanError::ObjectBehindPalm => write!(
+                f,
+                "the object reaches the palm's plane or lies behind the palm (its axis must be more \
+                 than its radius in front of the palm, z > r)"
             ),
         }
     }
@@ -190,6 +201,10 @@ impl<T: Real> PlanJob<T> {
     /// Wraps at most `fingers` fingers (at least one); `Some` once the plan
     /// is finished.
     pub fn advance(&mut self, fingers: usize) -> Option<Result<GraspPlan<T>, PlanError>> {
+        let in_front = self.object.z > self.object.radius;
+        if !in_front {
+            return Some(Err(PlanError::ObjectBehindPalm));
+        }
         let radians = T::of(core::f64::consts::PI / 180.0);
         for _ in 0..fingers.max(1) {
             let Some(point) = self.search.point() else {

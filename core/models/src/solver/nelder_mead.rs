@@ -6,8 +6,13 @@
 //! Stops, as `fminsearch` does, when the simplex is smaller than
 //! `x_tolerance` (the largest coordinate distance of a vertex from the
 //! best, in each coordinate's unit) **and** its function values spread by
-//! less than `f_tolerance`; or when `max_evaluations` or `max_iterations`
-//! is reached, which is reported, not hidden. `N + 1` vertices of `N`
+//! less than `f_tolerance`; or when `max_iterations` is reached; or when
+//! `max_evaluations` is, which is reported, not hidden. The evaluation
+//! budget is exact: the search stops at the evaluation that spends it, in
+//! the initial simplex or in the middle of an iteration, with the best
+//! point evaluated (`fminsearch` and scipy's `fmin` check it only between
+//! iterations, and so spend up to `N + 1` more; their paths are the same
+//! until the budget runs out). `N + 1` vertices of `N`
 //! coordinates live in fixed arrays: no heap.
 //!
 //! A non-finite function value counts as `+infinity` (the point is
@@ -115,6 +120,10 @@ pub struct NelderMead<T, const N: usize, const M: usize> {
     centroid: [T; N],
     worst: [T; N],
     phase: Phase<T, N>,
+    /// The best point evaluated and its value: the simplex's best at the
+    /// end of every iteration, and the result when the budget stops the
+    /// search inside one.
+    best_seen: Option<([T; N], T)>,
 }
 
 impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
@@ -131,6 +140,7 @@ impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
             centroid: x0,
             worst: x0,
             phase: Phase::Start,
+            best_seen: None,
         }
     }
 
@@ -153,8 +163,14 @@ impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
             return None;
         };
         Some(result.map(|stop| {
-            let (x, f) = match (self.points.first(), self.values.first()) {
-                (Some(x), Some(f)) => (*x, *f),
+            let (x, f) = match (
+                stop,
+                self.best_seen,
+                self.points.first(),
+                self.values.first(),
+            ) {
+                (StopReason::MaxEvaluations, Some((x, f)), _, _) => (x, f),
+                (_, _, Some(x), Some(f)) => (*x, *f),
                 _ => (self.start, T::zero()),
             };
             NelderMeadReport {
@@ -283,6 +299,9 @@ impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
         } else {
             T::one() / T::zero()
         };
+        if v.is_finite() && self.best_seen.is_none_or(|(_, best)| v < best) {
+            self.best_seen = Some((self.pending, v));
+        }
         let f_worst = self.values.last().copied().unwrap_or(v);
         let half = T::of(0.5);
         match self.phase {
@@ -370,6 +389,11 @@ impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
             }
             Phase::Done(_) => {}
         }
+        // The budget is spent: no further point is asked for.
+        if !matches!(self.phase, Phase::Done(_)) && self.evaluations >= self.options.max_evaluations
+        {
+            self.phase = Phase::Done(Ok(StopReason::MaxEvaluations));
+        }
     }
 }
 
@@ -418,6 +442,46 @@ pub fn minimise_3<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
+    use std::vec::Vec;
+
+    fn rosenbrock(x: &[f64; 2]) -> f64 {
+        100.0 * (x[1] - x[0] * x[0]).powi(2) + (1.0 - x[0]).powi(2)
+    }
+
+    proptest::proptest! {
+        /// Any evaluation budget is spent exactly, never exceeded: the
+        /// search asks for the unlimited search's points, in its order,
+        /// until the budget runs out, and reports the best it evaluated.
+        #[test]
+        fn the_evaluation_budget_is_exact(budget in 1u32..200, x0 in -2.0f64..2.0, y0 in -2.0f64..2.0) {
+            let unlimited = NelderMeadOptions { max_evaluations: 10_000, max_iterations: 10_000,
+                ..NelderMeadOptions::fminsearch(2) };
+            let mut all = Vec::new();
+            let mut search = NelderMead::<f64, 2, 3>::new([x0, y0], &unlimited);
+            while let Some(p) = search.point() {
+                all.push(p);
+                search.tell(rosenbrock(&p));
+            }
+            let limited = NelderMeadOptions { max_evaluations: budget, ..unlimited };
+            let mut asked = Vec::new();
+            let mut search = NelderMead::<f64, 2, 3>::new([x0, y0], &limited);
+            while let Some(p) = search.point() {
+                asked.push(p);
+                search.tell(rosenbrock(&p));
+            }
+            let report = search.report().unwrap().unwrap();
+            proptest::prop_assert_eq!(asked.len(), (budget as usize).min(all.len()));
+            proptest::prop_assert_eq!(&asked[..], &all[..asked.len()]);
+            proptest::prop_assert_eq!(report.evaluations as usize, asked.len());
+            let best = asked.iter().map(rosenbrock).fold(f64::INFINITY, f64::min);
+            proptest::prop_assert_eq!(report.f, best);
+            proptest::prop_assert_eq!(rosenbrock(&report.x), best);
+            if asked.len() == budget as usize && budget as usize != all.len() {
+                proptest::prop_assert_eq!(report.stop, StopReason::MaxEvaluations);
+            }
+        }
+    }
 
     #[test]
     fn rosenbrock_is_minimised_as_fminsearch_does() {
