@@ -420,3 +420,38 @@ fn an_object_behind_the_palm_is_refused() {
         "{message}"
     );
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
+
+    /// Any object in front of the palm and any hand placement: no joint of
+    /// a posture the planner reports lies inside its clearance, checked in
+    /// 3D (a shallow graze of the PIP between the first-contact scan's
+    /// samples used to pass unseen).
+    #[test]
+    fn no_reported_posture_has_a_joint_inside_its_clearance(
+        radius in 15.0f64..50.0,
+        gap in 10.0f64..80.0,
+        object_x in 60.0f64..140.0,
+        inclination in -30.0f64..30.0,
+        x in -20.0f64..60.0,
+        alpha in -40.0f64..40.0,
+    ) {
+        let hand = PlannerHand::<f64>::table_i();
+        let object = Cylinder {
+            radius,
+            x: object_x,
+            z: radius + gap,
+            inclination: inclination.to_radians(),
+        };
+        if let Ok(p) = posture(&hand, &object, x, alpha.to_radians()) {
+            for (i, f) in p.fingers.iter().enumerate() {
+                let joints = joints_3d(&hand, x, alpha.to_radians(), i, f.angles);
+                for (j, point) in joints.iter().enumerate() {
+                    let depth = object.radius + hand.thickness[j] - axis_distance(&object, *point);
+                    prop_assert!(depth <= 1e-6, "finger {} joint {}: {} mm inside", i, j, depth);
+                }
+            }
+        }
+    }
+}

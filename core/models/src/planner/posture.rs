@@ -313,9 +313,22 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
         (dip - dip_clear).min(tip - tip_clear)
     };
     // The first contact of a clearance `g` (non-negative at `lo`) on
-    // `[lo, hi]`: the last feasible point.
-    let first_contact = |g: &dyn Fn(T) -> T, lo: T, g_lo: T, hi: T| {
+    // `[lo, hi]`: the last feasible point. `curvature` bounds `|g''|`: a
+    // sample that is a local minimum of the scan and lower than the
+    // curvature allows between samples may hide a graze, a dip below zero
+    // between two positive samples; Brent's minimum over its two intervals
+    // then decides, and a negative minimum is the contact's bracket.
+    // Brent's minimum of `g` on `[from.0, to]`; below zero, the contact
+    // between `from` (clear) and it.
+    let graze = |g: &dyn Fn(T) -> T, from: (T, T), to: T| {
+        let (x_min, g_min) = brent_minimum(g, from.0, to, tolerance, 40);
+        (g_min < T::zero())
+            .then(|| illinois_root(g, from, (x_min, g_min), tolerance, g_tolerance, 40))
+    };
+    let first_contact = |g: &dyn Fn(T) -> T, lo: T, g_lo: T, hi: T, curvature: T| {
         let step = (hi - lo) / T::of(SCAN as f64);
+        let hidden = curvature * step * step * T::of(0.5);
+        let mut before = None;
         let mut previous = (lo, g_lo);
         for k in 1..=SCAN {
             let at = if k == SCAN {
@@ -334,9 +347,26 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
                     40,
                 );
             }
+            // A local minimum of the samples (the first one counts when
+            // the scan rises from it): the true one is within a step.
+            let (x_before, g_before) = before.unwrap_or(previous);
+            if previous.1 <= g_before
+                && previous.1 <= value
+                && previous.1 < hidden
+                && let Some(contact) = graze(g, (x_before, g_before), at)
+            {
+                return contact;
+            }
+            before = Some(previous);
             previous = (at, value);
         }
-        hi
+        // Still falling at the end: the minimum may lie in the last step.
+        match before {
+            Some(last_but_one) if previous.1 <= last_but_one.1 && previous.1 < hidden => {
+                graze(g, last_but_one, hi).unwrap_or(hi)
+            }
+            _ => hi,
+        }
     };
     // For the MCP flexion theta1: the PIP flexion whose DIP is nearest with
     // the DIP and the fingertip clear, and the DIP's squared distance;
@@ -426,8 +456,11 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
     if !g0.is_finite() || g0 < T::zero() {
         return Err(1);
     }
-    // The MCP closes until the PIP touches.
-    let contact = first_contact(&pip_clearance, T::zero(), g0, hand.mcp_limit);
+    // The MCP closes until the PIP touches. The PIP's squared distance is
+    // `|(x0 + c a1 cos, z0 + a1 sin)|^2`: its second derivative is at most
+    // `2 a1 (a1 (1 + c^2) + c |x0| + |z0|)`.
+    let pip_curvature = T::of(2.0) * a1 * (a1 * (T::one() + c * c) + c * x0.abs() + z0.abs());
+    let contact = first_contact(&pip_clearance, T::zero(), g0, hand.mcp_limit, pip_curvature);
     let total = |theta1: T| match distal_wrap(theta1) {
         Some((_, dip)) => (pip_clearance(theta1) + pip_clear).square_root() + dip.square_root(),
         None => T::one() / T::zero(),
