@@ -18,6 +18,24 @@ fn scratch(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("handctl-cli-{name}-{}", std::process::id()))
 }
 
+/// `handctl serve --slcan 127.0.0.1:0` with `extra` flags, and the address
+/// its banner names.
+fn serve(extra: &[&std::ffi::OsStr]) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    let mut server = Command::new(env!("CARGO_BIN_EXE_handctl"))
+        .args(["serve", "--slcan", "127.0.0.1:0"])
+        .args(extra)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut banner = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut banner)
+        .unwrap();
+    let address = banner.trim().rsplit(' ').next().unwrap().to_string();
+    (server, address)
+}
+
 /// The default scenario's candump log, written by `handctl sim --log`.
 fn sim_log(name: &str) -> PathBuf {
     let log = scratch(name);
@@ -181,20 +199,9 @@ fn entries_out_of_order_replay_at_their_predecessors_instant() {
 fn serve_finishes_its_log_on_sigterm() {
     use handctl_core::slcan::Bitrate;
     use handctl_host_sim::transport::slcan_tcp::SlcanClient;
-    use std::io::{BufRead, BufReader};
     use std::time::{Duration, Instant};
     let log = scratch("serve.log");
-    let mut server = Command::new(env!("CARGO_BIN_EXE_handctl"))
-        .args(["serve", "--slcan", "127.0.0.1:0", "--log"])
-        .arg(&log)
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut banner = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut banner)
-        .unwrap();
-    let address = banner.trim().rsplit(' ').next().unwrap().to_string();
+    let (mut server, address) = serve(&["--log".as_ref(), log.as_os_str()]);
     let mut client = SlcanClient::connect(address.as_str()).unwrap();
     client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
     let mut encoder = handctl_core::wire::Encoder::new();
@@ -327,17 +334,7 @@ fn file_errors_are_in_words_and_say_each_thing_once() {
 /// answers came back through the device.
 #[test]
 fn a_controller_behind_an_slcan_device_is_a_target() {
-    use std::io::{BufRead, BufReader};
-    let mut server = Command::new(env!("CARGO_BIN_EXE_handctl"))
-        .args(["serve", "--slcan", "127.0.0.1:0", "--once"])
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut banner = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut banner)
-        .unwrap();
-    let address = banner.trim().rsplit(' ').next().unwrap().to_string();
+    let (mut server, address) = serve(&["--once".as_ref()]);
     let output = handctl(&["sim", "--target", &format!("slcan:{address}"), "--json"]);
     let _ = server.kill();
     let _ = server.wait();
@@ -379,16 +376,7 @@ fn calibrate_walks_the_two_poses_with_the_operator() {
     use std::sync::Arc;
     use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
     use std::time::Duration;
-    let mut server = Command::new(env!("CARGO_BIN_EXE_handctl"))
-        .args(["serve", "--slcan", "127.0.0.1:0"])
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut banner = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut banner)
-        .unwrap();
-    let address = banner.trim().rsplit(' ').next().unwrap().to_string();
+    let (mut server, address) = serve(&[]);
     // The exoskeleton: every channel at `counts`, a sample every 20 ms.
     let counts = Arc::new(AtomicU16::new(2100));
     let stop = Arc::new(AtomicBool::new(false));

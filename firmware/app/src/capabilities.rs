@@ -71,3 +71,14 @@ pub struct NoWatchdog;
 impl Watchdog for NoWatchdog {
     fn feed(&mut self) {}
 }
+
+/// The error of a CAN port that cannot fail (a UART that only drops, a
+/// peripheral wrapped with its own queue): no value exists.
+#[derive(Debug)]
+pub enum Never {}
+
+impl embedded_can::Error for Never {
+    fn kind(&self) -> embedded_can::ErrorKind {
+        match *self {}
+    }
+}

@@ -46,6 +46,51 @@ pub struct Parts<'a, C, W, P, S, D> {
     pub watchdog: &'a mut D,
 }
 
+/// Puts a board, the controller with the stored calibration and the
+/// outbox in their `cortex_m::singleton!`s, inside a function returning
+/// `Option` (`None` if one was taken before):
+/// `let (board, controller, outbox) = handctl_app::singletons!(Board = board, watchdog_reset);`.
+/// The board is a struct whose fields are named after the capabilities
+/// (`clock`, `sleep`, `can`, `store`, `watchdog`), as [`run_board!`] takes
+/// them.
+#[macro_export]
+macro_rules! singletons {
+    ($board_type:ty = $board:expr, $watchdog_reset:expr) => {{
+        use $crate::capabilities::CycleCount as _;
+        let board = ::cortex_m::singleton!(: $board_type = $board)?;
+        let counter = board.clock.cycle_counter();
+        let controller = ::cortex_m::singleton!(
+            : ::handctl_core::controller::Controller =
+                $crate::fresh_controller(&mut board.store, counter, $watchdog_reset)
+        )?;
+        let outbox = ::cortex_m::singleton!(
+            : ::handctl_core::controller::Outbox<{ ::handctl_core::controller::RECOMMENDED_OUTBOX }> =
+                ::handctl_core::controller::Outbox::new()
+        )?;
+        (board, controller, outbox)
+    }};
+}
+
+/// Runs the loop ([`run`]) on a board struct whose fields are named after
+/// the capabilities, each handed over by the capability it is.
+#[macro_export]
+macro_rules! run_board {
+    ($board:expr, $controller:expr, $outbox:expr) => {{
+        let board = $board;
+        $crate::run(
+            $crate::Parts {
+                clock: &mut board.clock,
+                sleep: &mut board.sleep,
+                can: &mut board.can,
+                store: &mut board.store,
+                watchdog: &mut board.watchdog,
+            },
+            $controller,
+            $outbox,
+        )
+    }};
+}
+
 /// The control loop, for any board's parts.
 pub fn run<C, W, P, S, D, const N: usize>(
     parts: Parts<'_, C, W, P, S, D>,

@@ -21,7 +21,7 @@ use core::cell::Cell;
 use cortex_m::interrupt::Mutex;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::{NVIC, SYST};
-use handctl_app::capabilities::{BusEvents, CycleCount, Monotonic, NoWatchdog, Sleep};
+use handctl_app::capabilities::{BusEvents, CycleCount, Monotonic, Never, NoWatchdog, Sleep};
 use handctl_core::acquisition::{CalibrationStore, RECORD_LEN};
 use handctl_core::controller::TransportEvent;
 use handctl_core::cost::CycleCounter;
@@ -440,17 +440,9 @@ impl BusEvents for SlcanUart {
     }
 }
 
-/// The UART port cannot fail; frames sent while the SLCAN channel is closed
-/// are discarded, as an adapter that is not open passes nothing.
-#[derive(Debug)]
-pub enum Never {}
-
-impl embedded_can::Error for Never {
-    fn kind(&self) -> embedded_can::ErrorKind {
-        match *self {}
-    }
-}
-
+/// The UART port cannot fail ([`Never`]); frames sent while the SLCAN
+/// channel is closed are discarded, as an adapter that is not open passes
+/// nothing.
 impl embedded_can::nb::Can for SlcanUart {
     type Frame = CanFrame;
     type Error = Never;

@@ -13,8 +13,7 @@
 mod board;
 mod panic;
 
-use handctl_app::capabilities::CycleCount;
-use handctl_app::{Parts, fresh_controller, halt, run, stack};
+use handctl_app::{halt, run_board, singletons, stack};
 use handctl_core::controller::{Controller, Outbox, RECOMMENDED_OUTBOX};
 
 #[cortex_m_rt::entry]
@@ -23,21 +22,7 @@ fn main() -> ! {
     let Some((board, controller, outbox)) = start() else {
         halt()
     };
-    let Mps2 {
-        clock,
-        sleep,
-        can,
-        store,
-        watchdog,
-    } = board;
-    let parts = Parts {
-        clock,
-        sleep,
-        can,
-        store,
-        watchdog,
-    };
-    run(parts, controller, outbox)
+    run_board!(board, controller, outbox)
 }
 
 type Mps2 = board::Mps2An386;
@@ -56,10 +41,6 @@ fn start() -> Option<(
     // Made before it moves into its singleton: `new` leaves PRIMASK set,
     // which the singleton's critical section then restores, not clears.
     let board = Mps2::new(peripherals.SYST, peripherals.NVIC);
-    let board = cortex_m::singleton!(: Mps2 = board)?;
-    let counter = board.clock.cycle_counter();
-    let controller =
-        cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter, false))?;
-    let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
-    Some((board, controller, outbox))
+    // No reset is the watchdog's here: the emulated board has none.
+    Some(singletons!(Mps2 = board, false))
 }

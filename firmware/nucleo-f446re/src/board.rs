@@ -20,7 +20,7 @@
 //! no setter for automatic bus-off management) and `CAN_ESR` (nor a reader
 //! of the error counters), both through the PAC.
 
-use handctl_app::capabilities::{BusEvents, CycleCount, Monotonic, Sleep, Watchdog};
+use handctl_app::capabilities::{BusEvents, CycleCount, Monotonic, Never, Sleep, Watchdog};
 use handctl_board::bus_state::{BusChange, BusMonitor, ErrorState};
 use handctl_board::filters::{MaskFilter, controller_filters};
 use handctl_board::store::{Blocking, FlashStore};
@@ -277,18 +277,9 @@ impl BusEvents for BxCanPort {
     }
 }
 
-/// The port cannot fail: a frame no mailbox or queue slot takes is
-/// counted in [`BxCanPort::dropped`], and a receive overrun loses frames
-/// the E2E counters then report.
-#[derive(Debug)]
-pub enum Never {}
-
-impl embedded_can::Error for Never {
-    fn kind(&self) -> embedded_can::ErrorKind {
-        match *self {}
-    }
-}
-
+/// The port cannot fail ([`Never`]): a frame no mailbox or queue slot
+/// takes is counted in [`BxCanPort::dropped`], and a receive overrun loses
+/// frames the E2E counters then report.
 impl embedded_can::nb::Can for BxCanPort {
     type Frame = CanFrame;
     type Error = Never;

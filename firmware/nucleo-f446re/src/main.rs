@@ -16,8 +16,7 @@
 mod board;
 
 use defmt_rtt as _;
-use handctl_app::capabilities::CycleCount;
-use handctl_app::{Parts, fresh_controller, halt, run, stack};
+use handctl_app::{halt, run_board, singletons, stack};
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
 use handctl_core::controller::{Controller, Outbox, RECOMMENDED_OUTBOX};
 use stm32f4xx_hal::pac;
@@ -59,21 +58,7 @@ fn main() -> ! {
     let Some((board, controller, outbox)) = start() else {
         halt()
     };
-    let Nucleo {
-        clock,
-        sleep,
-        can,
-        store,
-        watchdog,
-    } = board;
-    let parts = Parts {
-        clock,
-        sleep,
-        can,
-        store,
-        watchdog,
-    };
-    run(parts, controller, outbox)
+    run_board!(board, controller, outbox)
 }
 
 /// The board's parts, one per capability.
@@ -140,12 +125,9 @@ fn start() -> Option<(
         store,
         watchdog: board::Iwdg(watchdog),
     };
-    let board = cortex_m::singleton!(: Nucleo = board)?;
-    let counter = board.clock.cycle_counter();
-    let controller = cortex_m::singleton!(: Controller = fresh_controller(&mut board.store, counter, by_watchdog))?;
-    let outbox = cortex_m::singleton!(: Outbox<RECOMMENDED_OUTBOX> = Outbox::new())?;
+    let singletons = singletons!(Nucleo = board, by_watchdog);
     defmt::info!("handctl on the NUCLEO-F446RE: CAN at {} bit/s", BITRATE);
-    Some((board, controller, outbox))
+    Some(singletons)
 }
 
 /// Says on the log which calibration the controller starts with: the
