@@ -278,7 +278,12 @@ mod tests {
             assert_eq!(FaultCode::from_code(code.code()), Some(*code));
         }
         assert_eq!(FaultCode::from_code(0x1234), None);
-        assert_eq!(FaultFlags::from_bits(0x800), None);
+        assert_eq!(FaultFlags::from_bits(0x2000), None);
+        assert_eq!(FaultFlags::from_bits(0x800), Some(FaultFlags::UNCALIBRATED));
+        assert_eq!(
+            FaultFlags::from_bits(0x1000),
+            Some(FaultFlags::WATCHDOG_RESET)
+        );
         assert_eq!(
             FaultFlags::from_bits(0x200),
             Some(FaultFlags::INPUT_INVALID)
