@@ -2,17 +2,18 @@
 
 use handctl_core::CanFrame;
 use handctl_core::e2e::{self, AliveCounter};
-use handctl_core::wire::MessageKind;
+use handctl_core::wire::{MessageKind, NodeId};
 
-/// A frame of `kind` with `payload`, CRC and counter recomputed, so a test
-/// can build frames that pass the CRC but break another rule.
+/// A frame of `kind` at node 1 with `payload`, CRC and counter recomputed,
+/// so a test can build frames that pass the CRC but break another rule.
 pub fn sealed(kind: MessageKind, counter: u8, mut payload: [u8; 8]) -> CanFrame {
+    let node = NodeId::DEFAULT;
     e2e::protect(
-        kind.data_id(),
+        kind.data_id(node),
         AliveCounter::from_low_nibble(counter),
         &mut payload,
     );
-    CanFrame::standard(kind.can_id(), &payload).expect("catalogue identifiers are 11-bit")
+    CanFrame::standard(kind.can_id(node), &payload).expect("catalogue identifiers are 11-bit")
 }
 
 /// The repository root.
@@ -227,8 +228,8 @@ impl Rig {
     /// A fresh controller with `config`.
     pub fn new(config: handctl_core::controller::ControllerConfig) -> Self {
         Rig {
+            host: handctl_core::wire::Encoder::new(config.node),
             controller: handctl_core::controller::Controller::new(config),
-            host: handctl_core::wire::Encoder::new(),
             exoskeleton: handctl_host_sim::exoskeleton::Exoskeleton::new(),
             now_ms: 0,
         }
@@ -249,7 +250,11 @@ impl Rig {
         outbox
             .as_slice()
             .iter()
-            .map(|f| handctl_core::wire::Message::parse(f).unwrap().0)
+            .map(|f| {
+                handctl_core::wire::Message::parse(f, self.host.node())
+                    .unwrap()
+                    .0
+            })
             .collect()
     }
 

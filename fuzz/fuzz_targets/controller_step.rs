@@ -30,11 +30,18 @@ fuzz_target!(|data: &[u8]| {
         bytes[1..].copy_from_slice(payload);
         let frame = if step & 0x80 == 0 {
             let counter = AliveCounter::new(counter & 0x0F).unwrap_or_default();
-            protect(kind.data_id(), counter, &mut bytes);
-            CanFrame::standard(kind.can_id(), &bytes)
+            protect(
+                kind.data_id(handctl_core::wire::NodeId::DEFAULT),
+                counter,
+                &mut bytes,
+            );
+            CanFrame::standard(kind.can_id(handctl_core::wire::NodeId::DEFAULT), &bytes)
         } else {
             let len = usize::from(counter >> 4).min(8);
-            CanFrame::standard(kind.can_id(), &bytes[..len])
+            CanFrame::standard(
+                kind.can_id(handctl_core::wire::NodeId::DEFAULT),
+                &bytes[..len],
+            )
         };
         let Some(frame) = frame else { continue };
         let at = Instant::from_millis(now_ms);

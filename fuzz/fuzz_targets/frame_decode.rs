@@ -12,7 +12,7 @@ use handctl_core::wire::{Decoder, Message};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let mut decoder = Decoder::new(3);
+    let mut decoder = Decoder::new(handctl_core::wire::NodeId::DEFAULT, 3);
     let mut rest = data;
     while let [lo, hi, len, tail @ ..] = rest {
         let id = u16::from_le_bytes([*lo, *hi]) & 0x7FF;
@@ -23,12 +23,16 @@ fuzz_target!(|data: &[u8]| {
             continue;
         };
         let _ = decoder.decode(&frame);
-        if let Ok((message, counter)) = Message::parse(&frame) {
+        if let Ok((message, counter)) = Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT)
+        {
             // What parses re-emits bit for bit (the CRC and the counter
             // included), and parses again to the same message.
-            let again = message.emit(counter);
+            let again = message.emit(handctl_core::wire::NodeId::DEFAULT, counter);
             assert_eq!(again.data(), frame.data(), "{message:?}");
-            assert_eq!(Message::parse(&again).ok(), Some((message, counter)));
+            assert_eq!(
+                Message::parse(&again, handctl_core::wire::NodeId::DEFAULT).ok(),
+                Some((message, counter))
+            );
             let _ = AliveCounter::new(counter.value());
         }
     }

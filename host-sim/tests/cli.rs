@@ -204,7 +204,7 @@ fn serve_finishes_its_log_on_sigterm() {
     let (mut server, address) = serve(&["--log".as_ref(), log.as_os_str()]);
     let mut client = SlcanClient::connect(address.as_str()).unwrap();
     client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
-    let mut encoder = handctl_core::wire::Encoder::new();
+    let mut encoder = handctl_core::wire::Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let frames = 3;
     for _ in 0..frames {
         let mode = handctl_core::wire::ModeCommand {
@@ -233,7 +233,7 @@ fn serve_finishes_its_log_on_sigterm() {
     assert!(exit.success(), "{exit}");
     let text = std::fs::read_to_string(&log).unwrap();
     assert_eq!(
-        text.lines().filter(|l| l.contains(" 0A0#")).count(),
+        text.lines().filter(|l| l.contains(" 011#")).count(),
         frames,
         "{text}"
     );

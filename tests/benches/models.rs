@@ -167,11 +167,11 @@ fn stages(c: &mut Criterion) {
     use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
     use handctl_core::wire::{Decoder, Encoder, JointCommand, Message, PotSamples};
     let mut group = c.benchmark_group("stages");
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let frame = encoder.encode(&PotSamples::saturating(0, [1000, 2000, 3000, 4000]).into());
     group.bench_function("decode: one frame (CRC, counter, fields)", |b| {
         b.iter(|| {
-            let mut decoder = Decoder::new(3);
+            let mut decoder = Decoder::new(handctl_core::wire::NodeId::DEFAULT, 3);
             decoder.decode(black_box(&frame))
         })
     });
@@ -202,7 +202,7 @@ fn stages(c: &mut Criterion) {
     // Whole controller steps: one complete sample in exoskeleton mode (four
     // frames, the commands, a heartbeat at times).
     let mut controller = Controller::new(ControllerConfig::default());
-    let mut host = Encoder::new();
+    let mut host = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let mut t = 0u64;
     group.bench_function("step: one exoskeleton sample, no grasp", |b| {
         b.iter(|| {

@@ -40,6 +40,15 @@ def receive_until(bus, predicate, timeout=5.0):
     return received
 
 
+def id_of(db, name):
+    """The identifier of message `name` in the DBC (node 1's)."""
+    return db.get_message_by_name(name).frame_id
+
+
+def joint_ids(db):
+    return {id_of(db, f"JointCommand{f}") for f in ("Thumb", "Index", "Middle", "Ring")}
+
+
 def pot_frames(db, counter, counts):
     return [
         encode(db, f"PotSamples{g}", counter, **{f"Pot{4 * g + i:02d}": counts[4 * g + i] for i in range(4)})
@@ -57,22 +66,22 @@ def test_pot_frames_in_joint_frames_out(db, device):
         counts = [2048 + 30 * c for c in range(16)]
         for frame_id, data in pot_frames(db, 0, counts):
             bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
-        joints = lambda ms: [m for m in ms if 0x200 <= m.arbitration_id <= 0x203]
+        joints = lambda ms: [m for m in ms if m.arbitration_id in joint_ids(db)]
         received = receive_until(bus, lambda ms: len(joints(ms)) >= 4)
         for message in joints(received):
             assert message.dlc == 8
             assert message.data[0] == e2e_crc(db, message.arbitration_id, bytes(message.data))
             decoded = db.decode_message(message.arbitration_id, message.data)
-            finger = message.arbitration_id - 0x200
+            finger = sorted(joint_ids(db)).index(message.arbitration_id)
             name = ["Thumb", "Index", "Middle", "Ring"][finger]
             assert decoded[f"JointCommand{name}_Held"] == 0
             for joint in range(4):
                 channel = 4 * finger + joint
                 expected = round(30 * channel * 73.2421875 / 100) / 10  # rounded to 0.1 degree
                 assert decoded[f"{name}Joint{joint}"] == pytest.approx(expected, abs=0.051)
-        heartbeats = [m for m in received if m.arbitration_id == 0x300]
+        heartbeats = [m for m in received if m.arbitration_id == id_of(db, "Status")]
         for message in heartbeats:
-            assert db.decode_message(0x300, message.data)["Status_Faults"] == 0
+            assert db.decode_message(id_of(db, "Status"), message.data)["Status_Faults"] == 0
     finally:
         bus.shutdown()
 
@@ -86,12 +95,12 @@ def test_a_corrupted_frame_is_reported_and_not_used(db, device):
         frames[2] = (frame_id, corrupted)
         for frame_id, data in frames:
             bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
-        faults = lambda ms: [m for m in ms if m.arbitration_id == 0x081]
-        received = receive_until(bus, lambda ms: faults(ms) and any(m.arbitration_id == 0x300 for m in ms))
-        fault = db.decode_message(0x081, faults(received)[0].data, decode_choices=True)
+        faults = lambda ms: [m for m in ms if m.arbitration_id == id_of(db, "Fault")]
+        received = receive_until(bus, lambda ms: faults(ms) and any(m.arbitration_id == id_of(db, "Status") for m in ms))
+        fault = db.decode_message(id_of(db, "Fault"), faults(received)[0].data, decode_choices=True)
         assert str(fault["Fault_Code"]) == "crc-error"
-        assert fault["Fault_SourceId"] == 0x112
-        assert not [m for m in received if 0x200 <= m.arbitration_id <= 0x203]
+        assert fault["Fault_SourceId"] == id_of(db, "PotSamples2")
+        assert not [m for m in received if m.arbitration_id in joint_ids(db)]
     finally:
         bus.shutdown()
 
@@ -116,13 +125,14 @@ def test_two_python_can_clients_share_the_bus_and_sigterm_ends_the_server(db, ha
             sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
             for frame_id, data in pot_frames(db, 0, [2048] * 16):
                 sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
-            joints = lambda ms: [m for m in ms if 0x200 <= m.arbitration_id <= 0x203]
+            joints = lambda ms: [m for m in ms if m.arbitration_id in joint_ids(db)]
             received = receive_until(sender, lambda ms: len(joints(ms)) >= 4)
             seen = receive_until(watcher, lambda ms: len(joints(ms)) >= 4)
             # The watcher saw the sender's frames too, the sender did not
             # get its own back.
-            assert {m.arbitration_id for m in seen} >= {0x0A0, 0x110, 0x111, 0x112, 0x113}
-            assert not [m for m in received if m.arbitration_id in (0x0A0, 0x110)]
+            sent = {id_of(db, name) for name in ("ModeCommand", "PotSamples0", "PotSamples1", "PotSamples2", "PotSamples3")}
+            assert {m.arbitration_id for m in seen} >= sent
+            assert not [m for m in received if m.arbitration_id in sent]
             assert [bytes(m.data) for m in joints(seen)] == [bytes(m.data) for m in joints(received)]
         finally:
             sender.shutdown()

@@ -226,8 +226,8 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
         ..QemuOptions::default()
     };
     let mut qemu = Qemu::launch(&elf, &options).unwrap();
-    let mut host = Encoder::new();
-    let mut exoskeleton = Encoder::new();
+    let mut host = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
+    let mut exoskeleton = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     // Sensors 10 % steeper than nominal and offset by 100 counts.
     let counts = |millideg: f64| [(2148.0 + millideg / 73.242_187_5 * 1.1).round() as u16; 16];
     // One step of virtual time, 20 ms after the last: what it answered.
@@ -236,7 +236,11 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
             .unwrap();
         let mut out = Vec::new();
         while let Some(frame) = qemu.receive(Duration::ZERO).unwrap() {
-            out.push(Message::parse(&frame).unwrap().0);
+            out.push(
+                Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT)
+                    .unwrap()
+                    .0,
+            );
         }
         out
     };
@@ -271,7 +275,7 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
     step(&mut qemu);
     qemu.reset().unwrap();
     // A fresh firmware: new alive counters on both sides.
-    let mut exoskeleton = Encoder::new();
+    let mut exoskeleton = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let after = sample(&mut qemu, counts(15_000.0), &mut exoskeleton);
     // The firmware did restart: its counters begin again (a heartbeat's
     // status within its period of 1 s).

@@ -17,12 +17,12 @@ fn read(path: &str) -> String {
 fn received_ids() -> BTreeSet<u16> {
     MessageKind::TO_CONTROLLER
         .iter()
-        .map(|kind| kind.can_id())
+        .map(|kind| kind.can_id(handctl_core::wire::NodeId::DEFAULT))
         .collect()
 }
 
 /// The identifiers of the filter table in docs/architecture.md: its rows
-/// are `` | `0x0A0` | `` or `` | `0x110`-`0x113` | ``.
+/// are `` | `0x011` | `` or `` | `0x021`, `0x029` | ``.
 fn documented_filter_ids(doc: &str) -> BTreeSet<u16> {
     let table = doc
         .split("| identifiers | messages |")
@@ -31,14 +31,10 @@ fn documented_filter_ids(doc: &str) -> BTreeSet<u16> {
     let mut ids = BTreeSet::new();
     for row in table.lines().skip(2).take_while(|l| l.starts_with('|')) {
         let cell = row.split('|').nth(1).unwrap().trim();
-        let bounds: Vec<u16> = cell
-            .split('-')
-            .map(|part| {
-                u16::from_str_radix(part.trim_matches('`').trim_start_matches("0x"), 16).unwrap()
-            })
-            .collect();
-        let (first, last) = (bounds[0], *bounds.last().unwrap());
-        ids.extend(first..=last);
+        for part in cell.split(',') {
+            let hex = part.trim().trim_matches('`').trim_start_matches("0x");
+            ids.insert(u16::from_str_radix(hex, 16).unwrap());
+        }
     }
     ids
 }
@@ -47,10 +43,18 @@ fn documented_filter_ids(doc: &str) -> BTreeSet<u16> {
 fn the_documented_acceptance_filters_are_the_catalogues() {
     let doc = read("docs/architecture.md");
     assert_eq!(documented_filter_ids(&doc), received_ids());
-    // The two mask filters the document proposes pass exactly these.
-    assert!(doc.contains("`0x0A0` with mask `0x7F8`") && doc.contains("`0x110` with mask `0x7FC`"));
+    // The four mask filters the document proposes pass exactly these.
+    let filters = [
+        (0x011, 0x7F7),
+        (0x021, 0x7E7),
+        (0x101, 0x7E7),
+        (0x121, 0x7F7),
+    ];
+    for (id, mask) in filters {
+        assert!(doc.contains(&format!("`0x{id:03X}` with mask `0x{mask:03X}`")));
+    }
     let passed: BTreeSet<u16> = (0..0x800u16)
-        .filter(|id| id & 0x7F8 == 0x0A0 || id & 0x7FC == 0x110)
+        .filter(|id| filters.iter().any(|&(f, mask)| id & mask == f))
         .collect();
     assert_eq!(passed, received_ids());
     // And the list is every message the controller receives.

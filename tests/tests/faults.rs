@@ -59,13 +59,15 @@ impl Target for Extrapolating {
         let Some(frame) = self.0.receive(wait)? else {
             return Ok(None);
         };
-        match Message::parse(&frame) {
+        match Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT) {
             Ok((Message::JointCommand(command), counter)) if command.held() => {
                 let mut angles = command.decidegrees();
                 angles[1] += 1;
                 let moved =
                     handctl_core::wire::JointCommand::new(command.finger(), true, angles).unwrap();
-                Ok(Some(Message::JointCommand(moved).emit(counter)))
+                Ok(Some(
+                    Message::JointCommand(moved).emit(handctl_core::wire::NodeId::DEFAULT, counter),
+                ))
             }
             _ => Ok(Some(frame)),
         }
@@ -155,7 +157,7 @@ fn a_babbling_sender_on_a_command_identifier_is_judged_by_its_reaction() {
     let plan = FaultPlan::parse(
         Path::new("babble-plan-request.toml"),
         "seed = 11\n\
-         [[fault]]\nkind = \"babble\"\nid = 0x0A6\nper_period = 200\nfrom_s = 1.0\nto_s = 3.0\n",
+         [[fault]]\nkind = \"babble\"\nid = 0x121\nper_period = 200\nfrom_s = 1.0\nto_s = 3.0\n",
     )
     .unwrap();
     let report = run(&mut inproc(&scenario()), &plan);
@@ -204,7 +206,7 @@ fn bad_fault_files_name_the_field() {
             "periods",
         ),
         (
-            "[[fault]]\nkind = \"babble\"\nid = 0x111\nper_period = 1000\nfrom_s = 0.0\nto_s = 3600.0\n",
+            "[[fault]]\nkind = \"babble\"\nid = 0x029\nper_period = 1000\nfrom_s = 0.0\nto_s = 3600.0\n",
             "fault[0].per_period: 1000 frames a period for 3600 s is more babble",
         ),
     ];

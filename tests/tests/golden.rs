@@ -113,7 +113,7 @@ fn controller_frames(path: &Path) -> Vec<(u32, Vec<u8>)> {
                 embedded_can::Id::Standard(id) => id.as_raw(),
                 embedded_can::Id::Extended(_) => return None,
             };
-            let kind = MessageKind::from_id(raw)?;
+            let (kind, _) = MessageKind::from_id(raw)?;
             (kind.direction() == Direction::FromController && kind != MessageKind::Status).then(
                 || {
                     (

@@ -252,7 +252,7 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     let file = plan_file("inclined.toml");
     let request = plan_run::request_of(&file).unwrap();
     let mut controller = Controller::new(ControllerConfig::default());
-    let mut host = Encoder::new();
+    let mut host = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let mut step = |controller: &mut Controller, ms: u64, messages: &[Message]| {
         let frames: Vec<_> = messages.iter().map(|m| host.encode(m)).collect();
         let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
@@ -260,7 +260,11 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
         outbox
             .as_slice()
             .iter()
-            .map(|f| Message::parse(f).unwrap().0)
+            .map(|f| {
+                Message::parse(f, handctl_core::wire::NodeId::DEFAULT)
+                    .unwrap()
+                    .0
+            })
             .collect::<Vec<_>>()
     };
     // Exoskeleton mode (the default): refused, with a fault.

@@ -24,7 +24,7 @@ fn the_default_profiles_are_streamed_as_the_model_says() {
 #[test]
 fn a_profile_outside_the_valid_interval_is_rejected_with_a_fault() {
     let mut controller = Controller::new(ControllerConfig::default());
-    let mut host = Encoder::new();
+    let mut host = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let frames: [CanFrame; 2] = [
         host.encode(
             &ModeCommand {
@@ -49,10 +49,12 @@ fn a_profile_outside_the_valid_interval_is_rejected_with_a_fault() {
     let faults: Vec<_> = outbox
         .as_slice()
         .iter()
-        .filter_map(|f| match Message::parse(f) {
-            Ok((Message::Fault(fault), _)) => Some(fault),
-            _ => None,
-        })
+        .filter_map(
+            |f| match Message::parse(f, handctl_core::wire::NodeId::DEFAULT) {
+                Ok((Message::Fault(fault), _)) => Some(fault),
+                _ => None,
+            },
+        )
         .collect();
     assert_eq!(faults.len(), 1);
     assert_eq!(faults[0].code, FaultCode::CommandRejected);
@@ -61,7 +63,7 @@ fn a_profile_outside_the_valid_interval_is_rejected_with_a_fault() {
     let joints = outbox
         .as_slice()
         .iter()
-        .filter(|f| (0x200..0x204).contains(&f.raw_id()))
+        .filter(|f| (0x041..0x060).contains(&f.raw_id()))
         .count();
     assert_eq!(joints, 4);
 }

@@ -29,7 +29,11 @@ fn protected_payloads(kind: MessageKind) -> [[u8; 8]; 3] {
         [0, 0x50, 0x12, 0x34, 0x56, 0x78, 0x9A, 0xBC],
     ];
     for (k, p) in payloads.iter_mut().enumerate() {
-        protect(kind.data_id(), AliveCounter::new(k as u8 * 5).unwrap(), p);
+        protect(
+            kind.data_id(handctl_core::wire::NodeId::DEFAULT),
+            AliveCounter::new(k as u8 * 5).unwrap(),
+            p,
+        );
     }
     payloads
 }
@@ -77,9 +81,19 @@ fn every_corruption_of_up_to_three_bits_is_detected() {
                 for &mask in &masks(bits) {
                     let corrupted = (word ^ mask).to_le_bytes();
                     tried += 1;
-                    let frame = CanFrame::standard(kind.can_id(), &corrupted).unwrap();
-                    let by_crc = payload_crc(kind.data_id(), &corrupted) != corrupted[0];
-                    let rejected = matches!(Message::parse(&frame), Err(Error::BadCrc { .. }));
+                    let frame = CanFrame::standard(
+                        kind.can_id(handctl_core::wire::NodeId::DEFAULT),
+                        &corrupted,
+                    )
+                    .unwrap();
+                    let by_crc = payload_crc(
+                        kind.data_id(handctl_core::wire::NodeId::DEFAULT),
+                        &corrupted,
+                    ) != corrupted[0];
+                    let rejected = matches!(
+                        Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT),
+                        Err(Error::BadCrc { .. })
+                    );
                     assert_eq!(by_crc, rejected, "{kind:?} {mask:#x}");
                     detected += u64::from(rejected);
                 }
@@ -98,15 +112,27 @@ fn every_payload_on_a_wrong_identifier_is_rejected() {
     let (mut tried, mut rejected) = (0u32, 0u32);
     for sent in MessageKind::ALL {
         for payload in protected_payloads(sent) {
-            let own = CanFrame::standard(sent.can_id(), &payload).unwrap();
+            let own =
+                CanFrame::standard(sent.can_id(handctl_core::wire::NodeId::DEFAULT), &payload)
+                    .unwrap();
             assert!(
-                !matches!(Message::parse(&own), Err(Error::BadCrc { .. })),
+                !matches!(
+                    Message::parse(&own, handctl_core::wire::NodeId::DEFAULT),
+                    Err(Error::BadCrc { .. })
+                ),
                 "{sent:?}: its own identifier passes the CRC"
             );
             for received in MessageKind::ALL.into_iter().filter(|&k| k != sent) {
-                let moved = CanFrame::standard(received.can_id(), &payload).unwrap();
+                let moved = CanFrame::standard(
+                    received.can_id(handctl_core::wire::NodeId::DEFAULT),
+                    &payload,
+                )
+                .unwrap();
                 tried += 1;
-                rejected += u32::from(matches!(Message::parse(&moved), Err(Error::BadCrc { .. })));
+                rejected += u32::from(matches!(
+                    Message::parse(&moved, handctl_core::wire::NodeId::DEFAULT),
+                    Err(Error::BadCrc { .. })
+                ));
             }
         }
     }
@@ -503,19 +529,24 @@ fn a_babbling_sender_is_accepted_at_the_residual_rate_of_the_e2e_checks() {
     println!("|---|---|---:|---:|---:|---:|");
     let (mut all_crc, mut all_accepted) = (0u32, 0u32);
     for kind in MessageKind::TO_CONTROLLER {
-        let mut decoder = Decoder::new(ControllerConfig::default().max_counter_delta);
+        let mut decoder = Decoder::new(
+            handctl_core::wire::NodeId::DEFAULT,
+            ControllerConfig::default().max_counter_delta,
+        );
         let (mut crc, mut valid, mut accepted) = (0u32, 0u32, 0u32);
         for _ in 0..per_kind {
             let payload = random.next_u64().to_le_bytes();
-            let frame = CanFrame::standard(kind.can_id(), &payload).unwrap();
-            let parsed = Message::parse(&frame);
+            let frame =
+                CanFrame::standard(kind.can_id(handctl_core::wire::NodeId::DEFAULT), &payload)
+                    .unwrap();
+            let parsed = Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT);
             crc += u32::from(!matches!(parsed, Err(Error::BadCrc { .. })));
             valid += u32::from(parsed.is_ok());
             accepted += u32::from(decoder.decode(&frame).is_ok());
         }
         println!(
             "| `{:#05x}` | {:?} | {per_kind} | {crc} ({:.2} %) | {valid} | {accepted} ({:.4} %) |",
-            kind.can_id(),
+            kind.can_id(handctl_core::wire::NodeId::DEFAULT),
             kind,
             100.0 * f64::from(crc) / f64::from(per_kind),
             100.0 * f64::from(accepted) / f64::from(per_kind)

@@ -41,7 +41,7 @@ fn a_client_gets_joint_commands_and_heartbeats() {
     // Frames are refused while the channel is closed.
     assert!(client.command("t1100", Duration::from_secs(2)).is_err());
     client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     client
         .transmit(
             &encoder.encode(
@@ -62,7 +62,10 @@ fn a_client_gets_joint_commands_and_heartbeats() {
         let frame = receive_timeout(&mut client, Duration::from_secs(5))
             .unwrap()
             .expect("an answer");
-        match Message::parse(&frame).unwrap().0 {
+        match Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT)
+            .unwrap()
+            .0
+        {
             Message::JointCommand(command) => joints.push(command),
             Message::Status(_) => heartbeats += 1,
             // One sample and then silence: the input goes stale after 60 ms.
@@ -88,7 +91,7 @@ fn a_burst_in_one_write_is_answered_in_full() {
     });
     let mut client = SlcanClient::connect(address).unwrap();
     client.open(Bitrate::K500, Duration::from_secs(2)).unwrap();
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let mut burst = Vec::new();
     let line = |frame: &handctl_core::CanFrame, burst: &mut Vec<u8>| {
         let mut out = [0u8; handctl_core::slcan::MAX_LINE];
@@ -117,7 +120,10 @@ fn a_burst_in_one_write_is_answered_in_full() {
         let Some(frame) = receive_timeout(&mut client, Duration::from_millis(500)).unwrap() else {
             continue;
         };
-        match Message::parse(&frame).unwrap().0 {
+        match Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT)
+            .unwrap()
+            .0
+        {
             Message::JointCommand(_) => joints += 1,
             Message::Fault(fault) => assert_ne!(fault.code, FaultCode::TxOverflow),
             _ => {}
@@ -154,13 +160,16 @@ fn three_clients_at_once_and_one_that_never_reads() {
         while joints < want {
             assert!(std::time::Instant::now() < deadline, "{joints} of {want}");
             if let Some(frame) = receive_timeout(client, Duration::from_millis(100)).unwrap()
-                && let Message::JointCommand(_) = Message::parse(&frame).unwrap().0
+                && let Message::JointCommand(_) =
+                    Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT)
+                        .unwrap()
+                        .0
             {
                 joints += 1;
             }
         }
     };
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let line = |frame: &handctl_core::CanFrame, out: &mut Vec<u8>| {
         let mut bytes = [0u8; handctl_core::slcan::MAX_LINE];
         let len = handctl_core::slcan::encode_frame(frame, &mut bytes);

@@ -295,7 +295,11 @@ fn any_frame() -> impl Strategy<Value = CanFrame> {
             proptest::sample::select(MessageKind::ALL.to_vec()),
             proptest::collection::vec(any::<u8>(), 0..=8)
         )
-            .prop_map(|(kind, data)| CanFrame::standard(kind.can_id(), &data).unwrap()),
+            .prop_map(|(kind, data)| CanFrame::standard(
+                kind.can_id(handctl_core::wire::NodeId::DEFAULT),
+                &data
+            )
+            .unwrap()),
         (
             0u32..0x2000_0000,
             proptest::collection::vec(any::<u8>(), 0..=8)
@@ -307,19 +311,19 @@ fn any_frame() -> impl Strategy<Value = CanFrame> {
 proptest! {
     #[test]
     fn every_message_round_trips(message in any_message(), counter in 0u8..16) {
-        let frame = message.emit(AliveCounter::new(counter).unwrap());
+        let frame = message.emit(handctl_core::wire::NodeId::DEFAULT, AliveCounter::new(counter).unwrap());
         prop_assert_eq!(frame.dlc(), 8);
-        prop_assert_eq!(frame.raw_id(), u32::from(message.kind().can_id()));
-        let (parsed, parsed_counter) = Message::parse(&frame).unwrap();
+        prop_assert_eq!(frame.raw_id(), u32::from(message.kind().can_id(handctl_core::wire::NodeId::DEFAULT)));
+        let (parsed, parsed_counter) = Message::parse(&frame, handctl_core::wire::NodeId::DEFAULT).unwrap();
         prop_assert_eq!(parsed, message);
         prop_assert_eq!(parsed_counter.value(), counter);
     }
 
     #[test]
     fn arbitrary_frames_never_panic_the_decoders(frames in proptest::collection::vec(any_frame(), 1..20)) {
-        let mut decoder = Decoder::new(3);
+        let mut decoder = Decoder::new(handctl_core::wire::NodeId::DEFAULT, 3);
         for frame in &frames {
-            let _ = Message::parse(frame);
+            let _ = Message::parse(frame, handctl_core::wire::NodeId::DEFAULT);
             let _ = decoder.decode(frame);
         }
     }
@@ -327,12 +331,12 @@ proptest! {
     /// Every single-bit error in any byte of any message is detected.
     #[test]
     fn every_single_bit_flip_is_detected(message in any_message(), bit in 0usize..64) {
-        let frame = message.emit(AliveCounter::default());
+        let frame = message.emit(handctl_core::wire::NodeId::DEFAULT, AliveCounter::default());
         let mut bytes = [0u8; 8];
         bytes.copy_from_slice(frame.data());
         bytes[bit / 8] ^= 1 << (bit % 8);
         let corrupted = CanFrame::standard(frame.raw_id() as u16, &bytes).unwrap();
-        let detected = matches!(Message::parse(&corrupted), Err(Error::BadCrc { .. }));
+        let detected = matches!(Message::parse(&corrupted, handctl_core::wire::NodeId::DEFAULT), Err(Error::BadCrc { .. }));
         prop_assert!(detected);
     }
 
@@ -341,41 +345,48 @@ proptest! {
     #[test]
     fn a_payload_on_the_wrong_identifier_is_rejected(message in any_message(), other in proptest::sample::select(MessageKind::ALL.to_vec())) {
         prop_assume!(other != message.kind());
-        let frame = message.emit(AliveCounter::default());
-        let moved = CanFrame::standard(other.can_id(), frame.data()).unwrap();
-        let rejected = matches!(Message::parse(&moved), Err(Error::BadCrc { .. }));
+        let frame = message.emit(handctl_core::wire::NodeId::DEFAULT, AliveCounter::default());
+        let moved = CanFrame::standard(other.can_id(handctl_core::wire::NodeId::DEFAULT), frame.data()).unwrap();
+        let rejected = matches!(Message::parse(&moved, handctl_core::wire::NodeId::DEFAULT), Err(Error::BadCrc { .. }));
         prop_assert!(rejected);
     }
 }
 
 #[test]
 fn each_error_kind_has_its_cause() {
-    let pot =
-        Message::from(PotSamples::new(0, [1, 2, 3, 4]).unwrap()).emit(AliveCounter::default());
+    let pot = Message::from(PotSamples::new(0, [1, 2, 3, 4]).unwrap())
+        .emit(handctl_core::wire::NodeId::DEFAULT, AliveCounter::default());
 
-    let extended = CanFrame::extended(0x110, pot.data()).unwrap();
+    let extended = CanFrame::extended(0x021, pot.data()).unwrap();
     assert_eq!(
-        Message::parse(&extended),
-        Err(Error::ExtendedId { raw: 0x110 })
+        Message::parse(&extended, handctl_core::wire::NodeId::DEFAULT),
+        Err(Error::ExtendedId { raw: 0x021 })
     );
 
     let remote = CanFrame::remote(pot.id(), 8).unwrap();
     assert_eq!(
-        Message::parse(&remote),
-        Err(Error::RemoteFrame { id: 0x110 })
+        Message::parse(&remote, handctl_core::wire::NodeId::DEFAULT),
+        Err(Error::RemoteFrame { id: 0x021 })
     );
 
     let unknown = CanFrame::standard(0x555, pot.data()).unwrap();
     assert_eq!(
-        Message::parse(&unknown),
+        Message::parse(&unknown, handctl_core::wire::NodeId::DEFAULT),
         Err(Error::UnknownId { id: 0x555 })
     );
 
-    let short = CanFrame::standard(0x110, &pot.data()[..7]).unwrap();
+    // Node 2's frame at node 1: refused before any other check.
+    let other = CanFrame::standard(0x022, &[0; 3]).unwrap();
     assert_eq!(
-        Message::parse(&short),
+        Message::parse(&other, handctl_core::wire::NodeId::DEFAULT),
+        Err(Error::OtherNode { id: 0x022, node: 2 })
+    );
+
+    let short = CanFrame::standard(0x021, &pot.data()[..7]).unwrap();
+    assert_eq!(
+        Message::parse(&short, handctl_core::wire::NodeId::DEFAULT),
         Err(Error::WrongLength {
-            id: 0x110,
+            id: 0x021,
             expected: 8,
             found: 7
         })
@@ -384,28 +395,28 @@ fn each_error_kind_has_its_cause() {
     let mut bytes = [0u8; 8];
     bytes.copy_from_slice(pot.data());
     bytes[0] ^= 0xFF;
-    let bad_crc = CanFrame::standard(0x110, &bytes).unwrap();
+    let bad_crc = CanFrame::standard(0x021, &bytes).unwrap();
     assert!(matches!(
-        Message::parse(&bad_crc),
-        Err(Error::BadCrc { id: 0x110, .. })
+        Message::parse(&bad_crc, handctl_core::wire::NodeId::DEFAULT),
+        Err(Error::BadCrc { id: 0x021, .. })
     ));
 
     let reserved = sealed(MessageKind::PotSamples(0), 0, [0, 0x40, 0, 0, 0, 0, 0, 0]);
     assert_eq!(
-        Message::parse(&reserved),
-        Err(Error::ReservedBits { id: 0x110, byte: 1 })
+        Message::parse(&reserved, handctl_core::wire::NodeId::DEFAULT),
+        Err(Error::ReservedBits { id: 0x021, byte: 1 })
     );
     let mode_reserved = sealed(MessageKind::ModeCommand, 0, [0, 0, 1, 0, 0, 0, 7, 0]);
     assert_eq!(
-        Message::parse(&mode_reserved),
-        Err(Error::ReservedBits { id: 0x0A0, byte: 6 })
+        Message::parse(&mode_reserved, handctl_core::wire::NodeId::DEFAULT),
+        Err(Error::ReservedBits { id: 0x011, byte: 6 })
     );
 
     let bad_mode = sealed(MessageKind::ModeCommand, 0, [0, 0, 9, 0, 0, 0, 0, 0]);
     assert_eq!(
-        Message::parse(&bad_mode),
+        Message::parse(&bad_mode, handctl_core::wire::NodeId::DEFAULT),
         Err(Error::OutOfRange {
-            id: 0x0A0,
+            id: 0x011,
             field: Field::Mode,
             raw: 9
         })
@@ -417,31 +428,31 @@ fn each_error_kind_has_its_cause() {
         [0, 0, 0x00, 0x90, 0x70, 0, 0, 0],
     );
     assert_eq!(
-        Message::parse(&too_far),
+        Message::parse(&too_far, handctl_core::wire::NodeId::DEFAULT),
         Err(Error::OutOfRange {
-            id: 0x202,
+            id: 0x051,
             field: Field::JointAngle { joint: 1 },
             raw: 1801
         })
     );
     let bad_code = sealed(MessageKind::Fault, 0, [0, 0, 0x34, 0x12, 0, 0, 0, 0]);
     assert!(matches!(
-        Message::parse(&bad_code),
+        Message::parse(&bad_code, handctl_core::wire::NodeId::DEFAULT),
         Err(Error::OutOfRange {
             field: Field::FaultCode,
             ..
         })
     ));
 
-    let mut decoder = Decoder::new(3);
-    let mut encoder = Encoder::new();
+    let mut decoder = Decoder::new(handctl_core::wire::NodeId::DEFAULT, 3);
+    let mut encoder = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let message: Message = PotSamples::new(1, [0; 4]).unwrap().into();
     let first = encoder.encode(&message);
     assert!(decoder.decode(&first).is_ok());
     assert_eq!(
         decoder.decode(&first),
         Err(Error::CounterRepeated {
-            id: 0x111,
+            id: 0x029,
             counter: 0
         })
     );
@@ -452,7 +463,7 @@ fn each_error_kind_has_its_cause() {
     assert_eq!(
         decoder.decode(&jumped),
         Err(Error::CounterJump {
-            id: 0x111,
+            id: 0x029,
             delta: 5
         })
     );

@@ -6,10 +6,17 @@
 //! largest power-of-two block that starts at the lowest uncovered one and
 //! lies wholly inside the set, as routes aggregate into prefixes), so that
 //! the filters pass every identifier of the set and nothing else, with the
-//! fewest such blocks. For the catalogue's
+//! fewest such blocks. A controller's own identifiers are spaced eight
+//! apart (the node is in the low three bits, `handctl_wire::node`), so its
+//! filters are the same blocks taken over the kinds' codes, the node's bits
+//! kept in every mask: for the catalogue's
 //! [`MessageKind::TO_CONTROLLER`](handctl_wire::MessageKind::TO_CONTROLLER)
-//! that is two filters: `0x0A0` mask `0x7F8` (the eight commands) and
-//! `0x110` mask `0x7FC` (the four potentiometer groups).
+//! at node 1 that is four filters: `0x011` mask `0x7F7` (mode and grasp
+//! commands), `0x021` mask `0x7E7` (the four potentiometer groups), `0x101`
+//! mask `0x7E7` (four commands) and `0x121` mask `0x7F7` (plan and cost
+//! requests).
+
+use handctl_wire::{MessageKind, NodeId};
 
 /// An 11-bit mask filter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -87,61 +94,97 @@ pub fn exact_filters(ids: &[u16], out: &mut [MaskFilter]) -> Result<usize, Filte
     Ok(used)
 }
 
-/// The filters of the controller's own identifiers (every message kind
-/// sent to it, `MessageKind::TO_CONTROLLER`), into `out`; how many.
-pub fn controller_filters(out: &mut [MaskFilter]) -> Result<usize, FilterError> {
-    exact_filters(
-        &handctl_wire::MessageKind::TO_CONTROLLER.map(|kind| kind.can_id()),
-        out,
-    )
+/// The filters of a controller's own identifiers at `node` (every message
+/// kind sent to it, `MessageKind::TO_CONTROLLER`), into `out`; how many.
+/// Each passes an aligned block of kind codes at that node and nothing
+/// else.
+pub fn controller_filters(node: NodeId, out: &mut [MaskFilter]) -> Result<usize, FilterError> {
+    let wanted = |code: u8| {
+        MessageKind::TO_CONTROLLER
+            .iter()
+            .any(|kind| kind.code() == code)
+    };
+    let mut used = 0;
+    let mut code = 0u8;
+    while code < 32 {
+        if !wanted(code) {
+            code += 1;
+            continue;
+        }
+        // The largest aligned block of codes from `code` inside the set,
+        // within one pool (16 codes).
+        let mut size = 1u8;
+        while size < 16 && code.is_multiple_of(2 * size) && (code..code + 2 * size).all(wanted) {
+            size *= 2;
+        }
+        let Some(kind) = MessageKind::from_code(code) else {
+            code += 1;
+            continue;
+        };
+        let slot = out
+            .get_mut(used)
+            .ok_or(FilterError::Full { capacity: used })?;
+        *slot = MaskFilter {
+            id: kind.can_id(node),
+            mask: 0x7FF & !(u16::from(size - 1) << 3),
+        };
+        used += 1;
+        code += size;
+    }
+    Ok(used)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use handctl_wire::MessageKind;
 
-    #[test]
-    fn the_controller_filters_are_the_catalogue_s() {
-        let mut out = [MaskFilter { id: 0, mask: 0 }; 4];
-        let mut expected = [MaskFilter { id: 0, mask: 0 }; 4];
-        assert_eq!(controller_filters(&mut out), Ok(2));
-        assert_eq!(exact_filters(&accepted(), &mut expected), Ok(2));
-        assert_eq!(out, expected);
-    }
-
-    fn accepted() -> [u16; MessageKind::TO_CONTROLLER.len()] {
-        MessageKind::TO_CONTROLLER.map(|k| k.can_id())
+    fn accepted(node: NodeId) -> [u16; MessageKind::TO_CONTROLLER.len()] {
+        MessageKind::TO_CONTROLLER.map(|k| k.can_id(node))
     }
 
     #[test]
-    fn the_catalogue_needs_two_filters_that_pass_exactly_its_identifiers() {
-        let mut out = [MaskFilter { id: 0, mask: 0 }; 28];
-        let n = exact_filters(&accepted(), &mut out).unwrap();
-        assert_eq!(
-            &out[..n],
-            &[
-                MaskFilter {
-                    id: 0x0A0,
-                    mask: 0x7F8
-                },
-                MaskFilter {
-                    id: 0x110,
-                    mask: 0x7FC
-                }
-            ]
-        );
-        for id in 0..=0x7FFu16 {
-            let passes = out[..n].iter().any(|f| f.passes(id));
-            assert_eq!(passes, accepted().contains(&id), "{id:#05x}");
+    fn each_node_s_filters_pass_exactly_its_identifiers() {
+        for node in NodeId::ALL {
+            let mut out = [MaskFilter { id: 0, mask: 0 }; 14];
+            let n = controller_filters(node, &mut out).unwrap();
+            assert_eq!(n, 4, "node {node}");
+            for id in 0..=0x7FFu16 {
+                let passes = out[..n].iter().any(|f| f.passes(id));
+                assert_eq!(
+                    passes,
+                    accepted(node).contains(&id),
+                    "node {node}, {id:#05x}"
+                );
+            }
         }
+    }
+
+    #[test]
+    fn node_1_needs_four_filters() {
+        let mut out = [MaskFilter { id: 0, mask: 0 }; 4];
+        let n = controller_filters(NodeId::DEFAULT, &mut out).unwrap();
+        let expected = [
+            (0x011, 0x7F7),
+            (0x021, 0x7E7),
+            (0x101, 0x7E7),
+            (0x121, 0x7F7),
+        ];
+        assert_eq!(n, expected.len());
+        for (filter, (id, mask)) in out.iter().zip(expected) {
+            assert_eq!((filter.id, filter.mask), (id, mask));
+        }
+        let mut three = [MaskFilter { id: 0, mask: 0 }; 3];
+        assert_eq!(
+            controller_filters(NodeId::DEFAULT, &mut three),
+            Err(FilterError::Full { capacity: 3 })
+        );
     }
 
     #[test]
     fn too_few_filters_and_long_identifiers_are_errors() {
         let mut one = [MaskFilter { id: 0, mask: 0 }; 1];
         assert_eq!(
-            exact_filters(&accepted(), &mut one),
+            exact_filters(&accepted(NodeId::DEFAULT), &mut one),
             Err(FilterError::Full { capacity: 1 })
         );
         assert_eq!(

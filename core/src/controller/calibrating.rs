@@ -53,7 +53,7 @@ impl Controller {
                 self.send_fault(
                     FaultCode::CalibrationFailed,
                     detail,
-                    MessageKind::CalibrationCommand.can_id(),
+                    MessageKind::CalibrationCommand.can_id(self.config.node),
                     outbox,
                 );
             }

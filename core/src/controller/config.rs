@@ -4,7 +4,7 @@ use crate::acquisition::{Jig, PlausibilityLimits};
 use crate::calibration::Calibration;
 use crate::e2e::SupervisionConfig;
 use crate::time::Duration;
-use crate::wire::Mode;
+use crate::wire::{Mode, NodeId};
 
 #[cfg(feature = "tracking")]
 use super::grasp::GraspConfig;
@@ -18,6 +18,9 @@ pub const SUPERVISION_WINDOW: usize = 16;
 /// Settings fixed at start-up.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig {
+    /// The controller's node on the bus: every identifier it sends and
+    /// accepts derives from it (`handctl_wire::node`).
+    pub node: NodeId,
     /// Per-channel gain, offset and sign.
     pub calibration: Calibration,
     /// Longest gap between complete samples before the input is stale.
@@ -72,12 +75,13 @@ pub struct Boot {
 }
 
 impl Default for ControllerConfig {
-    /// 50 Hz input: 60 ms (three periods) timeout, 20 ms hold and profile
+    /// Node 1, 50 Hz input: 60 ms (three periods) timeout, 20 ms hold and profile
     /// periods, 10 Hz heartbeat, two lost frames tolerated, nominal
     /// calibration, the case-study hand of seed 000 for profiles, the
     /// average adult hand for tracking, Table I's hand for plans.
     fn default() -> Self {
         ControllerConfig {
+            node: NodeId::DEFAULT,
             calibration: Calibration::NOMINAL,
             input_timeout: Duration::from_millis(60),
             hold_period: Duration::from_millis(20),

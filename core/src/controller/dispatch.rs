@@ -7,12 +7,12 @@ use crate::CanFrame;
 use crate::cost::Stage;
 use crate::e2e::CheckStatus;
 use crate::time::Instant;
-use crate::wire::{Error, FaultCode, Message, MessageKind};
+use crate::wire::{Error, FaultCode, Message, MessageKind, NodeId};
 
 /// The supervision check of a potentiometer frame that failed to decode;
 /// `None` for any other stream's frame.
-fn pot_check(error: &Error) -> Option<CheckStatus> {
-    let pot = (0..4u8).any(|g| MessageKind::PotSamples(g).can_id() == error.id());
+fn pot_check(error: &Error, node: NodeId) -> Option<CheckStatus> {
+    let pot = (0..4u8).any(|g| MessageKind::PotSamples(g).can_id(node) == error.id());
     if !pot {
         return None;
     }
@@ -23,7 +23,10 @@ fn pot_check(error: &Error) -> Option<CheckStatus> {
         | Error::BadCrc { .. }
         | Error::ReservedBits { .. }
         | Error::OutOfRange { .. } => CheckStatus::Error,
-        Error::ExtendedId { .. } | Error::RemoteFrame { .. } | Error::UnknownId { .. } => {
+        Error::ExtendedId { .. }
+        | Error::RemoteFrame { .. }
+        | Error::UnknownId { .. }
+        | Error::OtherNode { .. } => {
             return None;
         }
     })
@@ -73,7 +76,7 @@ impl Controller {
                 }
             },
             Err(error) => {
-                if let Some(status) = pot_check(&error) {
+                if let Some(status) = pot_check(&error, self.config.node) {
                     self.supervise(now, status, frame, outbox);
                 }
                 self.reject(&error, outbox);
@@ -85,7 +88,10 @@ impl Controller {
     /// fault code between two heartbeats; foreign traffic is only counted.
     fn reject<const N: usize>(&mut self, error: &Error, outbox: &mut Outbox<N>) {
         let code = match error {
-            Error::ExtendedId { .. } | Error::RemoteFrame { .. } | Error::UnknownId { .. } => {
+            Error::ExtendedId { .. }
+            | Error::RemoteFrame { .. }
+            | Error::UnknownId { .. }
+            | Error::OtherNode { .. } => {
                 self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 return;
             }

@@ -92,7 +92,7 @@ impl Controller {
             self.send_fault(
                 FaultCode::InputTimeout,
                 0,
-                MessageKind::PotSamples(0).can_id(),
+                MessageKind::PotSamples(0).can_id(self.config.node),
                 outbox,
             );
         }

@@ -44,7 +44,12 @@ impl Controller {
         let code_bit = 1u16 << FaultCode::CommandRejected.index();
         if self.reported_codes & code_bit == 0 {
             self.reported_codes |= code_bit;
-            self.send_fault(FaultCode::CommandRejected, detail, source.can_id(), outbox);
+            self.send_fault(
+                FaultCode::CommandRejected,
+                detail,
+                source.can_id(self.config.node),
+                outbox,
+            );
         }
     }
 

@@ -126,7 +126,7 @@ impl Controller {
             self.send_fault(
                 code,
                 channel,
-                MessageKind::PotSamples(channel / 4).can_id(),
+                MessageKind::PotSamples(channel / 4).can_id(self.config.node),
                 outbox,
             );
         }

@@ -26,18 +26,22 @@ pub(super) fn run(controller: &mut Controller, stage: Stage, repetitions: u16) {
     let count = usize::from(repetitions);
     match stage {
         Stage::Decode => {
-            let mut decoder = Decoder::new(controller.config.max_counter_delta);
+            let mut decoder =
+                Decoder::new(controller.config.node, controller.config.max_counter_delta);
             for k in 0..count {
                 let counts = [(k % 4096) as u16, 1000, 2000, 3000];
                 let message = Message::from(PotSamples::saturating(0, counts));
-                let frame = message.emit(AliveCounter::from_low_nibble(k as u8));
+                let frame = message.emit(
+                    controller.config.node,
+                    AliveCounter::from_low_nibble(k as u8),
+                );
                 let mark = controller.meter.start();
                 black_box(decoder.decode(black_box(&frame))).ok();
                 controller.meter.stop(Stage::Decode, mark);
             }
         }
         Stage::Encode => {
-            let mut encoder = Encoder::new_const();
+            let mut encoder = Encoder::new_const(controller.config.node);
             for k in 0..count {
                 let angles = [crate::posture::JointAngle::from_millidegrees(k as i32); 4];
                 let Some(command) = JointCommand::from_angles(1, false, angles) else {

@@ -15,7 +15,7 @@ impl Bench {
     fn new() -> Self {
         Bench {
             controller: Controller::new(ControllerConfig::default()),
-            host: Encoder::new(),
+            host: Encoder::new(crate::wire::NodeId::DEFAULT),
             outbox: Outbox::new(),
         }
     }
@@ -34,7 +34,11 @@ impl Bench {
             .step(Instant::from_micros(millis * MS), frames, &mut self.outbox);
         let mut out = [None; RECOMMENDED_OUTBOX];
         for (slot, frame) in out.iter_mut().zip(self.outbox.as_slice()) {
-            *slot = Some(Message::parse(frame).unwrap().0);
+            *slot = Some(
+                Message::parse(frame, crate::wire::NodeId::DEFAULT)
+                    .unwrap()
+                    .0,
+            );
         }
         out
     }
@@ -152,7 +156,11 @@ fn a_bad_crc_is_reported_once_per_heartbeat_and_dropped() {
     let mut bytes = [0u8; 8];
     bytes.copy_from_slice(frames[2].data());
     bytes[4] ^= 0x10;
-    frames[2] = CanFrame::standard(0x112, &bytes).unwrap();
+    frames[2] = CanFrame::standard(
+        MessageKind::PotSamples(2).can_id(crate::wire::NodeId::DEFAULT),
+        &bytes,
+    )
+    .unwrap();
     let out = bench.step(10, &frames);
     assert_eq!(
         joints(&out).count(),
@@ -161,7 +169,10 @@ fn a_bad_crc_is_reported_once_per_heartbeat_and_dropped() {
     );
     let fault = faults(&out).next().unwrap();
     assert_eq!(fault.code, FaultCode::CrcError);
-    assert_eq!(fault.source_id, 0x112);
+    assert_eq!(
+        fault.source_id,
+        MessageKind::PotSamples(2).can_id(crate::wire::NodeId::DEFAULT)
+    );
     assert_eq!(u16::from(fault.register), FaultFlags::CRC.bits());
     let out = bench.step(20, &[frames[2]]);
     assert_eq!(faults(&out).count(), 0, "already reported this period");
@@ -178,28 +189,40 @@ fn a_bad_crc_is_reported_once_per_heartbeat_and_dropped() {
 fn each_decoder_error_maps_to_its_fault_code() {
     let mut bench = Bench::new();
     let good = bench.sample_frames([2048; 16]);
-    let short = CanFrame::standard(0x110, &[0; 7]).unwrap();
+    let short = CanFrame::standard(
+        MessageKind::PotSamples(0).can_id(crate::wire::NodeId::DEFAULT),
+        &[0; 7],
+    )
+    .unwrap();
     let mut reserved = [0u8; 8];
     reserved.copy_from_slice(good[1].data());
     reserved[1] |= 0x80;
     crate::e2e::protect(
-        MessageKind::PotSamples(1).data_id(),
+        MessageKind::PotSamples(1).data_id(crate::wire::NodeId::DEFAULT),
         crate::e2e::AliveCounter::from_low_nibble(reserved[1]),
         &mut reserved,
     );
-    let reserved = CanFrame::standard(0x111, &reserved).unwrap();
-    let mut mode = Encoder::new();
+    let reserved = CanFrame::standard(
+        MessageKind::PotSamples(1).can_id(crate::wire::NodeId::DEFAULT),
+        &reserved,
+    )
+    .unwrap();
+    let mut mode = Encoder::new(crate::wire::NodeId::DEFAULT);
     let bad_mode = {
         let frame = mode.encode(&ModeCommand { mode: Mode::Idle }.into());
         let mut bytes = [0u8; 8];
         bytes.copy_from_slice(frame.data());
         bytes[2] = 9;
         crate::e2e::protect(
-            MessageKind::ModeCommand.data_id(),
+            MessageKind::ModeCommand.data_id(crate::wire::NodeId::DEFAULT),
             crate::e2e::AliveCounter::from_low_nibble(bytes[1]),
             &mut bytes,
         );
-        CanFrame::standard(0x0A0, &bytes).unwrap()
+        CanFrame::standard(
+            MessageKind::ModeCommand.can_id(crate::wire::NodeId::DEFAULT),
+            &bytes,
+        )
+        .unwrap()
     };
     let out = bench.step(0, &[good[0], good[0], short, reserved, bad_mode]);
     let codes: [FaultCode; 4] = {
@@ -221,7 +244,7 @@ fn each_decoder_error_maps_to_its_fault_code() {
 #[test]
 fn mode_command_selects_idle_and_back() {
     let mut bench = Bench::new();
-    let mut host = Encoder::new();
+    let mut host = Encoder::new(crate::wire::NodeId::DEFAULT);
     let idle = host.encode(&ModeCommand { mode: Mode::Idle }.into());
     let frames = bench.sample_frames([2048; 16]);
     let mut input = [idle; 5];
@@ -244,7 +267,7 @@ fn mode_command_selects_idle_and_back() {
 #[test]
 fn a_full_outbox_is_counted_and_reported() {
     let mut controller = Controller::new(ControllerConfig::default());
-    let mut host = Encoder::new();
+    let mut host = Encoder::new(crate::wire::NodeId::DEFAULT);
     let frames: [CanFrame; 4] =
         core::array::from_fn(|g| host.encode(&PotSamples::new(g as u8, [2048; 4]).unwrap().into()));
     let mut small = Outbox::<2>::new();
@@ -257,22 +280,21 @@ fn a_full_outbox_is_counted_and_reported() {
     small.clear();
     controller.poll(Instant::from_micros(MS), &mut small);
     let overflow = || {
-        small
-            .as_slice()
-            .iter()
-            .filter_map(|f| match Message::parse(f) {
+        small.as_slice().iter().filter_map(|f| {
+            match Message::parse(f, crate::wire::NodeId::DEFAULT) {
                 Ok((Message::Fault(fault), _)) if fault.code == FaultCode::TxOverflow => {
                     Some(fault)
                 }
                 _ => None,
-            })
+            }
+        })
     };
     assert_eq!(overflow().count(), 1, "{:?}", small.as_slice());
     assert_eq!(overflow().next().map(|f| f.detail), Some(3));
     small.clear();
     controller.poll(Instant::from_micros(2 * MS), &mut small);
     assert!(small.as_slice().iter().all(|f| !matches!(
-        Message::parse(f),
+        Message::parse(f, crate::wire::NodeId::DEFAULT),
         Ok((Message::Fault(fault), _)) if fault.code == FaultCode::TxOverflow
     )));
 }
@@ -344,7 +366,7 @@ fn the_cost_table_is_reported_reset_and_probed_on_request() {
     let frame = bench.host.encode(&probe.into());
     let out = bench.step(80, &[frame]);
     assert!(faults(&out).any(|f| f.code == FaultCode::CommandRejected
-        && f.source_id == MessageKind::CostRequest.can_id()
+        && f.source_id == MessageKind::CostRequest.can_id(crate::wire::NodeId::DEFAULT)
         && f.detail == Stage::JointModel.code()));
     assert_eq!(bench.controller.meter().cost(Stage::JointModel).calls, 0);
     // In idle mode: 50 calls of the joint model, only those.
@@ -536,7 +558,7 @@ fn a_bus_off_is_survived_and_reported_once() {
         .outbox
         .as_slice()
         .iter()
-        .filter(|f| matches!(Message::parse(f), Ok((Message::Fault(x), _)) if x.code == FaultCode::BusOff))
+        .filter(|f| matches!(Message::parse(f, crate::wire::NodeId::DEFAULT), Ok((Message::Fault(x), _)) if x.code == FaultCode::BusOff))
         .count();
     assert_eq!(reports, 1);
     // A second recovery without a bus-off reports nothing.
@@ -583,7 +605,7 @@ proptest::proptest! {
     ) {
         extern crate std;
         use std::vec::Vec;
-        let mut host = Encoder::new();
+        let mut host = Encoder::new(crate::wire::NodeId::DEFAULT);
         let mut every_ms = Controller::new(ControllerConfig::default());
         let mut on_deadline = Controller::new(ControllerConfig::default());
         let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();

@@ -109,7 +109,7 @@ impl Controller {
             self.send_fault(
                 FaultCode::TrackingHeld,
                 0,
-                MessageKind::ObjectPosition.can_id(),
+                MessageKind::ObjectPosition.can_id(self.config.node),
                 outbox,
             );
         } else if !held && self.tracking_failures_reported {

@@ -1,6 +1,6 @@
 //! `CalibrationCommand` (`0x0A2`) and `CalibrationResult` (`0x310`).
 
-use super::{CHANNELS, E2ePayload, Error, Field, MessageKind};
+use super::{CHANNELS, E2ePayload, Error, Field};
 
 /// What a calibration command asks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -44,7 +44,7 @@ pub struct CalibrationCommand {
 
 impl CalibrationCommand {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::CalibrationCommand.can_id();
+        let id = payload.id();
         let action = CalibrationAction::from_code(payload.flags()).ok_or(Error::OutOfRange {
             id,
             field: Field::CalibrationAction,
@@ -96,8 +96,8 @@ pub struct CalibrationResult {
 
 impl CalibrationResult {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::CalibrationResult.can_id();
-        payload.check_flags(MessageKind::CalibrationResult, 0b0111)?;
+        let id = payload.id();
+        payload.check_flags(0b0111)?;
         let [channel, o0, o1, g0, g1, g2] = payload.signals();
         if usize::from(channel) >= CHANNELS {
             return Err(Error::OutOfRange {

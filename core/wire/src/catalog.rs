@@ -8,25 +8,31 @@
 //!
 //! ```text
 //! /// doc
-//! Kind(index in COUNT): Payload = identifier, data-ID low byte, direction;
+//! Kind(index in COUNT): Payload = pool, slot, direction;
 //! ```
 //!
-//! `(index in COUNT)` makes a group of `COUNT` consecutive identifiers and
-//! data IDs (four potentiometer groups, four fingers); the payload type then
-//! parses with the index and knows it (`kind()`). The first line must be a
-//! single message (it seeds the generated arrays). Adding a message is a
-//! line here, its payload module (`parse`, `emit`), the DBC and
-//! `docs/protocol.md`.
+//! The pool (0 or 1) and the slot (0 to 15) are the kind's place in the
+//! identifier rule of [`crate::node`]: its identifier for node `n` is
+//! `pool * 0x100 + slot * 8 + n`, so a lower slot wins arbitration, and
+//! the kind's code `pool * 16 + slot` is the low byte of its data ID
+//! (with the node in the top three bits). `(index in COUNT)` makes a group
+//! of `COUNT` consecutive slots (four potentiometer groups, four fingers);
+//! the payload type then parses with the index and knows it (`kind()`).
+//! The first line must be a single message (it seeds the generated
+//! arrays). Adding a message is a line here, its payload module (`parse`,
+//! `emit`), the DBC and `docs/protocol.md`.
 
 use super::{
     CalibrationCommand, CalibrationResult, CostRequest, E2ePayload, Error, FINGERS, Fault,
     Footprint, GraspBox, GraspClassReport, GraspCommand, GraspHeights, GraspResult, JointCommand,
-    ModeCommand, ObjectOrientation, ObjectPosition, POT_FRAMES, PlanRequest, PlanResult,
+    ModeCommand, NodeId, ObjectOrientation, ObjectPosition, POT_FRAMES, PlanRequest, PlanResult,
     PotSamples, ProfileCommand, SolvedJoints, StageCostReport, StageTotalReport, Status,
 };
 
 /// High byte shared by every data ID. Keeping it common means two data IDs
-/// differ in their low byte only, which CRC-8H2F always detects.
+/// (of any two kinds, of any two nodes) differ in their low byte only,
+/// which CRC-8H2F always detects: a frame that reaches the wrong node or
+/// the wrong kind by a corrupted identifier fails its CRC.
 pub const DATA_ID_HIGH_BYTE: u8 = 0x48;
 
 /// Who sends a message.
@@ -71,7 +77,7 @@ macro_rules! catalogue {
     ($(
         $(#[$doc:meta])*
         $kind:ident $(($index:ident in $count:expr))? : $payload:ident =
-            $id:literal, $data:literal, $direction:ident;
+            $pool:literal, $slot:literal, $direction:ident;
     )*) => {
         /// Every message of the protocol.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -139,11 +145,11 @@ macro_rules! catalogue {
 
             $(
                 pub(super) mod $kind {
-                    /// The first identifier.
-                    pub(in super::super) const FIRST: u16 = $id;
-                    /// The last identifier.
-                    pub(in super::super) const LAST: u16 =
-                        $id + (super::SIZES[super::Ordinal::$kind as usize] as u16) - 1;
+                    /// The first member's code, `pool * 16 + slot`.
+                    pub(in super::super) const FIRST: u8 = $pool * 16 + $slot;
+                    /// The last member's code.
+                    pub(in super::super) const LAST: u8 =
+                        FIRST + (super::SIZES[super::Ordinal::$kind as usize] as u8) - 1;
                     /// The stream index of the first member.
                     pub(in super::super) const INDEX: usize =
                         super::OFFSETS[super::Ordinal::$kind as usize];
@@ -178,14 +184,14 @@ macro_rules! catalogue {
                 all
             };
 
-            /// The kind sent on standard identifier `id`, if any.
-            pub const fn from_id(id: u16) -> Option<Self> {
-                match id {
+            /// The kind with code `code` (`pool * 16 + slot`), if any.
+            pub const fn from_code(code: u8) -> Option<Self> {
+                match code {
                     $(
                         table::$kind::FIRST..=table::$kind::LAST => {
-                            let _ = id;
+                            let _ = code;
                             Some(MessageKind::$kind $(({
-                                let $index = (id - table::$kind::FIRST) as u8;
+                                let $index = code - table::$kind::FIRST;
                                 $index
                             }))?)
                         }
@@ -194,29 +200,17 @@ macro_rules! catalogue {
                 }
             }
 
-            /// The 11-bit identifier. Group indices are taken modulo the
+            /// The kind's code, `pool * 16 + slot` (0 to 31): its place in
+            /// the identifier rule. Group indices are taken modulo the
             /// group's size.
-            pub const fn can_id(self) -> u16 {
+            pub const fn code(self) -> u8 {
                 match self {
                     $(
                         MessageKind::$kind $(($index))? => {
-                            $id $(+ ($index as u16 % ($count as u16)))?
+                            table::$kind::FIRST $(+ ($index % ($count as u8)))?
                         }
                     )*
                 }
-            }
-
-            /// The 16-bit data ID that enters the CRC but is never
-            /// transmitted.
-            pub const fn data_id(self) -> u16 {
-                let low: u8 = match self {
-                    $(
-                        MessageKind::$kind $(($index))? => {
-                            $data $(+ ($index % ($count as u8)))?
-                        }
-                    )*
-                };
-                u16::from_le_bytes([low, DATA_ID_HIGH_BYTE])
             }
 
             /// Position in [`MessageKind::ALL`], for per-stream state arrays.
@@ -282,58 +276,93 @@ macro_rules! group_index {
 }
 
 catalogue! {
-    /// EMCY-like fault report, `0x081`.
-    Fault: Fault = 0x081, 0x01, FromController;
-    /// Mode selection, `0x0A0`.
-    ModeCommand: ModeCommand = 0x0A0, 0x02, ToController;
-    /// Heartbeat with mode, fault flags and counters, `0x300`.
-    Status: Status = 0x300, 0x03, FromController;
-    /// A radius profile for one finger, `0x0A1`.
-    ProfileCommand: ProfileCommand = 0x0A1, 0x04, ToController;
-    /// A calibration step, `0x0A2`.
-    CalibrationCommand: CalibrationCommand = 0x0A2, 0x05, ToController;
-    /// One channel's calibration, `0x310`.
-    CalibrationResult: CalibrationResult = 0x310, 0x06, FromController;
-    /// Potentiometer counts of channels `4g..4g+4`, `0x110 + g`, g in 0..4.
-    PotSamples(group in POT_FRAMES): PotSamples = 0x110, 0x10, ToController;
-    /// Joint angles of finger f, `0x200 + f`, f in 0..4 (0 is the thumb).
-    JointCommand(finger in FINGERS): JointCommand = 0x200, 0x20, FromController;
-    /// Contact heights of the initial grasp, `0x0A3`.
-    GraspHeights: GraspHeights = 0x0A3, 0x07, ToController;
-    /// Known box dimensions of the initial grasp, `0x0A4`.
-    GraspBox: GraspBox = 0x0A4, 0x08, ToController;
-    /// Start or stop tracking a grasped object, `0x0A5`.
-    GraspCommand: GraspCommand = 0x0A5, 0x09, ToController;
-    /// The initial grasp's outcome, `0x320`.
-    GraspResult: GraspResult = 0x320, 0x0A, FromController;
-    /// The tracked object's position, `0x330`.
-    ObjectPosition: ObjectPosition = 0x330, 0x30, FromController;
-    /// The tracked object's orientation, `0x331`.
-    ObjectOrientation: ObjectOrientation = 0x331, 0x31, FromController;
-    /// Half h of the re-solved joints, `0x332 + h`, h in 0..2.
-    SolvedJoints(half in 2): SolvedJoints = 0x332, 0x32, FromController;
-    /// Plan a power grasp, `0x0A6`.
-    PlanRequest: PlanRequest = 0x0A6, 0x0B, ToController;
-    /// The plan's outcome, `0x340`.
-    PlanResult: PlanResult = 0x340, 0x40, FromController;
-    /// The recognised grasp, `0x350`.
-    GraspClass: GraspClassReport = 0x350, 0x50, FromController;
-    /// Ask for the cost table, reset it or probe a stage, `0x0A7`.
-    CostRequest: CostRequest = 0x0A7, 0x0C, ToController;
-    /// One stage's calls and worst case, `0x360`.
-    StageCostReport: StageCostReport = 0x360, 0x60, FromController;
-    /// One stage's total ticks, `0x361`.
-    StageTotalReport: StageTotalReport = 0x361, 0x61, FromController;
-    /// The firmware's stack and static memory, `0x362`.
-    Footprint: Footprint = 0x362, 0x62, FromController;
+    /// EMCY-like fault report, pool 0 slot 0 (`0x001` at node 1).
+    Fault: Fault = 0, 0, FromController;
+    /// Heartbeat with mode, fault flags and counters, pool 0 slot 1 (`0x009`).
+    Status: Status = 0, 1, FromController;
+    /// Mode selection, pool 0 slot 2 (`0x011`).
+    ModeCommand: ModeCommand = 0, 2, ToController;
+    /// Start or stop tracking a grasped object, pool 0 slot 3 (`0x019`).
+    GraspCommand: GraspCommand = 0, 3, ToController;
+    /// Potentiometer counts of channels `4g..4g+4`, pool 0 slot `4 + g`
+    /// (`0x021 + 8g`), g in 0..4.
+    PotSamples(group in POT_FRAMES): PotSamples = 0, 4, ToController;
+    /// Joint angles of finger f, pool 0 slot `8 + f` (`0x041 + 8f`), f in
+    /// 0..4 (0 is the thumb).
+    JointCommand(finger in FINGERS): JointCommand = 0, 8, FromController;
+    /// The tracked object's position, pool 0 slot 12 (`0x061`).
+    ObjectPosition: ObjectPosition = 0, 12, FromController;
+    /// The tracked object's orientation, pool 0 slot 13 (`0x069`).
+    ObjectOrientation: ObjectOrientation = 0, 13, FromController;
+    /// Half h of the re-solved joints, pool 0 slot `14 + h` (`0x071 + 8h`),
+    /// h in 0..2.
+    SolvedJoints(half in 2): SolvedJoints = 0, 14, FromController;
+    /// A radius profile for one finger, pool 1 slot 0 (`0x101`).
+    ProfileCommand: ProfileCommand = 1, 0, ToController;
+    /// A calibration step, pool 1 slot 1 (`0x109`).
+    CalibrationCommand: CalibrationCommand = 1, 1, ToController;
+    /// Contact heights of the initial grasp, pool 1 slot 2 (`0x111`).
+    GraspHeights: GraspHeights = 1, 2, ToController;
+    /// Known box dimensions of the initial grasp, pool 1 slot 3 (`0x119`).
+    GraspBox: GraspBox = 1, 3, ToController;
+    /// Plan a power grasp, pool 1 slot 4 (`0x121`).
+    PlanRequest: PlanRequest = 1, 4, ToController;
+    /// Ask for the cost table, reset it or probe a stage, pool 1 slot 5 (`0x129`).
+    CostRequest: CostRequest = 1, 5, ToController;
+    /// One channel's calibration, pool 1 slot 8 (`0x141`).
+    CalibrationResult: CalibrationResult = 1, 8, FromController;
+    /// The initial grasp's outcome, pool 1 slot 9 (`0x149`).
+    GraspResult: GraspResult = 1, 9, FromController;
+    /// The plan's outcome, pool 1 slot 10 (`0x151`).
+    PlanResult: PlanResult = 1, 10, FromController;
+    /// The recognised grasp, pool 1 slot 11 (`0x159`).
+    GraspClass: GraspClassReport = 1, 11, FromController;
+    /// One stage's calls and worst case, pool 1 slot 13 (`0x169`).
+    StageCostReport: StageCostReport = 1, 13, FromController;
+    /// One stage's total ticks, pool 1 slot 14 (`0x171`).
+    StageTotalReport: StageTotalReport = 1, 14, FromController;
+    /// The firmware's stack and static memory, pool 1 slot 15 (`0x179`).
+    Footprint: Footprint = 1, 15, FromController;
 }
 
 impl MessageKind {
-    /// The identifier as an [`embedded_can::StandardId`].
-    pub const fn standard_id(self) -> embedded_can::StandardId {
-        match embedded_can::StandardId::new(self.can_id()) {
+    /// The 11-bit identifier of this kind at `node`:
+    /// `pool * 0x100 + slot * 8 + node` ([`crate::node`]).
+    pub const fn can_id(self, node: NodeId) -> u16 {
+        let code = self.code() as u16;
+        ((code >> 4) << 8) | ((code & 0x0F) << 3) | node.get() as u16
+    }
+
+    /// The kind and node of standard identifier `id`; `None` for an
+    /// identifier outside the rule (another protocol's).
+    pub const fn from_id(id: u16) -> Option<(Self, NodeId)> {
+        let pool = id >> 8;
+        if pool > 1 || id & 0x80 != 0 {
+            return None;
+        }
+        let Some(node) = NodeId::new((id & 0x07) as u8) else {
+            return None;
+        };
+        let code = (pool << 4) as u8 | ((id >> 3) & 0x0F) as u8;
+        match Self::from_code(code) {
+            Some(kind) => Some((kind, node)),
+            None => None,
+        }
+    }
+
+    /// The 16-bit data ID that enters the CRC but is never transmitted:
+    /// [`DATA_ID_HIGH_BYTE`], and the node (top three bits) with the code
+    /// (low five) in the low byte, unique per kind and node.
+    pub const fn data_id(self, node: NodeId) -> u16 {
+        let low = ((node.get() - 1) << 5) | self.code();
+        u16::from_le_bytes([low, DATA_ID_HIGH_BYTE])
+    }
+
+    /// The identifier at `node` as an [`embedded_can::StandardId`].
+    pub const fn standard_id(self, node: NodeId) -> embedded_can::StandardId {
+        match embedded_can::StandardId::new(self.can_id(node)) {
             Some(id) => id,
-            // Every catalogue identifier is below 0x800.
+            // Every identifier of the rule is below 0x180.
             None => embedded_can::StandardId::MAX,
         }
     }
@@ -357,8 +386,8 @@ impl MessageKind {
 
     /// The kinds the controller receives, in [`MessageKind::ALL`] order:
     /// the list a board's CAN acceptance filters must pass (their
-    /// identifiers by [`MessageKind::can_id`]); every other identifier is
-    /// another node's.
+    /// identifiers at the controller's node by [`MessageKind::can_id`]);
+    /// every other identifier is another node's or another protocol's.
     #[allow(
         clippy::indexing_slicing,
         reason = "evaluated at compile time: an index out of range fails the build"
@@ -389,20 +418,36 @@ mod tests {
 
     #[test]
     fn catalogue_is_consistent() {
-        let mut data_ids = [0u16; MessageKind::COUNT];
+        let mut data_ids = [0u16; MessageKind::COUNT * NodeId::ALL.len()];
+        let mut next = 0;
         for (i, kind) in MessageKind::ALL.iter().enumerate() {
             assert_eq!(kind.index(), i);
-            assert_eq!(MessageKind::from_id(kind.can_id()), Some(*kind));
-            assert_eq!(kind.data_id() >> 8, u16::from(DATA_ID_HIGH_BYTE));
-            data_ids[i] = kind.data_id();
+            assert_eq!(MessageKind::from_code(kind.code()), Some(*kind));
+            for node in NodeId::ALL {
+                assert_eq!(MessageKind::from_id(kind.can_id(node)), Some((*kind, node)));
+                assert_eq!(kind.data_id(node) >> 8, u16::from(DATA_ID_HIGH_BYTE));
+                data_ids[next] = kind.data_id(node);
+                next += 1;
+            }
         }
         data_ids.sort_unstable();
         assert!(data_ids.windows(2).all(|w| w[0] != w[1]), "data IDs unique");
-        assert_eq!(MessageKind::from_id(0x114), None);
         let received = MessageKind::ALL
             .iter()
             .filter(|k| k.direction() == Direction::ToController);
         assert!(received.eq(MessageKind::TO_CONTROLLER.iter()));
-        assert_eq!(MessageKind::from_id(0x334), None);
+    }
+
+    #[test]
+    fn identifiers_outside_the_rule_are_no_kind() {
+        let ours = |id: u16| MessageKind::from_id(id).is_some();
+        // Node 0, bit 7, pools above 1, an unused slot.
+        assert!(!ours(0x000) && !ours(0x008) && !ours(0x100));
+        assert!(!ours(0x081) && !ours(0x181) && !ours(0x201));
+        assert!(!ours(0x131));
+        assert_eq!(
+            (0..0x800u16).filter(|&id| ours(id)).count(),
+            MessageKind::COUNT * NodeId::ALL.len()
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! The cost report: `CostRequest` (`0x0A7`), `StageCostReport` (`0x360`),
 //! `StageTotalReport` (`0x361`) and `Footprint` (`0x362`).
 
-use super::{E2ePayload, Error, Field, MessageKind};
+use super::{E2ePayload, Error, Field};
 use crate::Stage;
 
 /// What a [`CostRequest`] asks for.
@@ -36,8 +36,7 @@ pub struct CostRequest {
 
 impl CostRequest {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let kind = MessageKind::CostRequest;
-        let id = kind.can_id();
+        let id = payload.id();
         let [stage, r0, r1, rest @ ..] = payload.signals();
         let reserved = |from: u8, bytes: &[u8]| match bytes.iter().position(|&b| b != 0) {
             Some(offset) => Err(Error::ReservedBits {
@@ -95,11 +94,11 @@ impl CostRequest {
     }
 }
 
-fn stage_of(payload: &E2ePayload, kind: MessageKind) -> Result<Stage, Error> {
-    payload.check_flags(kind, 0)?;
+fn stage_of(payload: &E2ePayload) -> Result<Stage, Error> {
+    payload.check_flags(0)?;
     let [code, ..] = payload.signals();
     Stage::from_code(code).ok_or(Error::OutOfRange {
-        id: kind.can_id(),
+        id: payload.id(),
         field: Field::Stage,
         raw: i32::from(code),
     })
@@ -126,7 +125,7 @@ impl StageCostReport {
     pub const MAX_TICKS: u32 = 0x00FF_FFFF;
 
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let stage = stage_of(payload, MessageKind::StageCostReport)?;
+        let stage = stage_of(payload)?;
         let [_, c0, c1, m0, m1, m2] = payload.signals();
         Ok(StageCostReport {
             stage,
@@ -159,7 +158,7 @@ impl StageTotalReport {
     pub const MAX_TICKS: u64 = (1 << 40) - 1;
 
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let stage = stage_of(payload, MessageKind::StageTotalReport)?;
+        let stage = stage_of(payload)?;
         let [_, t0, t1, t2, t3, t4] = payload.signals();
         Ok(StageTotalReport {
             stage,
@@ -192,7 +191,7 @@ pub struct Footprint {
 
 impl Footprint {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        payload.check_flags(MessageKind::Footprint, 0)?;
+        payload.check_flags(0)?;
         let [a0, a1, b0, b1, c0, c1] = payload.signals();
         Ok(Footprint {
             stack_peak: u16::from_le_bytes([a0, a1]),

@@ -1,6 +1,6 @@
 //! Stateful decoding (counter supervision) and encoding (counter keeping).
 
-use super::{Error, Message, MessageKind};
+use super::{Error, Message, MessageKind, NodeId};
 use crate::CanFrame;
 use crate::e2e::{AliveCounter, CounterMonitor, CounterStatus};
 
@@ -15,17 +15,21 @@ pub struct Decoded {
     pub status: CounterStatus,
 }
 
-/// Decodes frames and supervises the alive counter of every stream.
+/// Decodes the frames of one node and supervises the alive counter of
+/// every stream.
 #[derive(Clone, Debug)]
 pub struct Decoder {
+    node: NodeId,
     monitors: [CounterMonitor; MessageKind::COUNT],
 }
 
 impl Decoder {
-    /// A decoder that accepts up to `max_counter_delta - 1` lost frames in a
-    /// row on each stream; a larger jump is [`Error::CounterJump`].
-    pub const fn new(max_counter_delta: u8) -> Self {
+    /// A decoder of `node`'s frames that accepts up to
+    /// `max_counter_delta - 1` lost frames in a row on each stream; a
+    /// larger jump is [`Error::CounterJump`].
+    pub const fn new(node: NodeId, max_counter_delta: u8) -> Self {
         Decoder {
+            node,
             monitors: [CounterMonitor::new(max_counter_delta); MessageKind::COUNT],
         }
     }
@@ -34,7 +38,7 @@ impl Decoder {
     /// frame that fails parsing leaves the stream's counter untouched; a jump
     /// re-synchronises it, so the next in-sequence frame is accepted.
     pub fn decode(&mut self, frame: &CanFrame) -> Result<Decoded, Error> {
-        let (message, counter) = Message::parse(frame)?;
+        let (message, counter) = Message::parse(frame, self.node)?;
         let kind = message.kind();
         let status = match self.monitors.get_mut(kind.index()) {
             Some(monitor) => monitor.check(counter),
@@ -42,11 +46,11 @@ impl Decoder {
         };
         match status {
             CounterStatus::Repeated => Err(Error::CounterRepeated {
-                id: kind.can_id(),
+                id: kind.can_id(self.node),
                 counter: counter.value(),
             }),
             CounterStatus::WrongSequence { delta } => Err(Error::CounterJump {
-                id: kind.can_id(),
+                id: kind.can_id(self.node),
                 delta,
             }),
             _ => Ok(Decoded {
@@ -57,29 +61,41 @@ impl Decoder {
         }
     }
 
+    /// The node whose frames it decodes.
+    pub const fn node(&self) -> NodeId {
+        self.node
+    }
+
     /// Forgets every stream's counter.
     pub fn reset(&mut self) {
         self.monitors.iter_mut().for_each(CounterMonitor::reset);
     }
 }
 
-/// Encodes messages, advancing each stream's alive counter.
+/// Encodes the messages of one node, advancing each stream's alive counter.
 #[derive(Clone, Debug, Default)]
 pub struct Encoder {
+    node: NodeId,
     counters: [AliveCounter; MessageKind::COUNT],
 }
 
 impl Encoder {
-    /// All counters at zero.
-    pub fn new() -> Self {
-        Self::new_const()
+    /// `node`'s encoder, all counters at zero.
+    pub fn new(node: NodeId) -> Self {
+        Self::new_const(node)
     }
 
-    /// All counters at zero, in a `const` context.
-    pub const fn new_const() -> Self {
+    /// `node`'s encoder, all counters at zero, in a `const` context.
+    pub const fn new_const(node: NodeId) -> Self {
         Encoder {
+            node,
             counters: [AliveCounter::from_low_nibble(0); MessageKind::COUNT],
         }
+    }
+
+    /// The node whose frames it encodes.
+    pub const fn node(&self) -> NodeId {
+        self.node
     }
 
     /// The protected frame for `message`, with its stream's next counter.
@@ -89,6 +105,6 @@ impl Encoder {
         if let Some(slot) = self.counters.get_mut(index) {
             *slot = counter.next();
         }
-        message.emit(counter)
+        message.emit(self.node, counter)
     }
 }

@@ -62,6 +62,13 @@ pub enum Error {
         /// The identifier.
         id: u16,
     },
+    /// A handctl identifier of another node: not addressed to this one.
+    OtherNode {
+        /// The identifier.
+        id: u16,
+        /// The node it is from or for.
+        node: u8,
+    },
     /// A data length other than the message's.
     WrongLength {
         /// The identifier.
@@ -116,7 +123,8 @@ pub enum Error {
 /// drivers: what a supervisor needs to count and report.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ErrorKind {
-    /// Extended ID, remote frame, unknown ID: not a handctl frame.
+    /// Extended ID, remote frame, unknown ID, another node's: not a frame
+    /// for this node.
     NotOurs,
     /// Wrong length, reserved bits, out-of-range value.
     Format,
@@ -130,9 +138,10 @@ impl Error {
     /// The class of this error.
     pub const fn kind(&self) -> ErrorKind {
         match self {
-            Error::ExtendedId { .. } | Error::RemoteFrame { .. } | Error::UnknownId { .. } => {
-                ErrorKind::NotOurs
-            }
+            Error::ExtendedId { .. }
+            | Error::RemoteFrame { .. }
+            | Error::UnknownId { .. }
+            | Error::OtherNode { .. } => ErrorKind::NotOurs,
             Error::WrongLength { .. } | Error::ReservedBits { .. } | Error::OutOfRange { .. } => {
                 ErrorKind::Format
             }
@@ -147,6 +156,7 @@ impl Error {
             Error::ExtendedId { raw } => raw as u16,
             Error::RemoteFrame { id }
             | Error::UnknownId { id }
+            | Error::OtherNode { id, .. }
             | Error::WrongLength { id, .. }
             | Error::BadCrc { id, .. }
             | Error::ReservedBits { id, .. }
@@ -163,6 +173,7 @@ impl fmt::Display for Error {
             Error::ExtendedId { raw } => write!(f, "extended identifier {raw:#010x} is not used"),
             Error::RemoteFrame { id } => write!(f, "remote frame on {id:#05x}"),
             Error::UnknownId { id } => write!(f, "unknown identifier {id:#05x}"),
+            Error::OtherNode { id, node } => write!(f, "{id:#05x} is node {node}'s"),
             Error::WrongLength {
                 id,
                 expected,

@@ -1,6 +1,6 @@
 //! Fault flags, fault codes and the EMCY-like `Fault` message, `0x081`.
 
-use super::{E2ePayload, Error, Field, MessageKind};
+use super::{E2ePayload, Error, Field};
 
 /// A set of fault conditions, as carried by [`super::Status`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -243,12 +243,11 @@ pub struct Fault {
 
 impl Fault {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let kind = MessageKind::Fault;
-        payload.check_flags(kind, 0)?;
+        payload.check_flags(0)?;
         let [c0, c1, register, detail, s0, s1] = payload.signals();
         let raw = u16::from_le_bytes([c0, c1]);
         let code = FaultCode::from_code(raw).ok_or(Error::OutOfRange {
-            id: kind.can_id(),
+            id: payload.id(),
             field: Field::FaultCode,
             raw: i32::from(raw),
         })?;

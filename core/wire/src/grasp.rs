@@ -51,7 +51,7 @@ pub struct GraspHeights {
 
 impl GraspHeights {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        payload.check_flags(MessageKind::GraspHeights, 0)?;
+        payload.check_flags(0)?;
         Ok(GraspHeights {
             heights_centimm: triple(payload.signals()),
         })
@@ -78,8 +78,8 @@ pub struct GraspBox {
 
 impl GraspBox {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::GraspBox.can_id();
-        payload.check_flags(MessageKind::GraspBox, 0)?;
+        let id = payload.id();
+        payload.check_flags(0)?;
         let [length, height, e] = triple(payload.signals());
         for v in [length, height] {
             if v <= 0 {
@@ -184,7 +184,7 @@ impl GraspCommand {
     };
 
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::GraspCommand.can_id();
+        let id = payload.id();
         let [shape, unknown, n0, n1, samples, reserved] = payload.signals();
         let out_of_range = |field, raw: u8| Error::OutOfRange {
             id,
@@ -297,7 +297,7 @@ impl GraspResult {
     };
 
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::GraspResult.can_id();
+        let id = payload.id();
         let outcome = match payload.flags() {
             0 => GraspOutcome::Grasped,
             1 => GraspOutcome::NotConverged,
@@ -348,7 +348,7 @@ pub struct ObjectPosition {
 
 impl ObjectPosition {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        payload.check_flags(MessageKind::ObjectPosition, POSE_HELD)?;
+        payload.check_flags(POSE_HELD)?;
         Ok(ObjectPosition {
             held: payload.flags() & POSE_HELD != 0,
             position_centimm: triple(payload.signals()),
@@ -374,7 +374,7 @@ pub struct ObjectOrientation {
 
 impl ObjectOrientation {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        payload.check_flags(MessageKind::ObjectOrientation, POSE_HELD)?;
+        payload.check_flags(POSE_HELD)?;
         Ok(ObjectOrientation {
             held: payload.flags() & POSE_HELD != 0,
             angles_centideg: triple(payload.signals()),
@@ -406,8 +406,7 @@ pub struct SolvedJoints {
 
 impl SolvedJoints {
     pub(super) fn parse(payload: &E2ePayload, half: u8) -> Result<Self, Error> {
-        let kind = MessageKind::SolvedJoints(half);
-        payload.check_flags(kind, POSE_HELD | 2)?;
+        payload.check_flags(POSE_HELD | 2)?;
         let flags = payload.flags();
         Ok(SolvedJoints {
             held: flags & POSE_HELD != 0,
@@ -458,7 +457,7 @@ pub struct GraspClassReport {
 
 impl GraspClassReport {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::GraspClass.can_id();
+        let id = payload.id();
         let class = payload.flags();
         if class > 8 {
             return Err(Error::OutOfRange {

@@ -85,8 +85,7 @@ impl JointCommand {
     }
 
     pub(super) fn parse(payload: &E2ePayload, finger: u8) -> Result<Self, Error> {
-        let kind = MessageKind::JointCommand(finger);
-        payload.check_flags(kind, HELD_FLAG | LIMITED_FLAG)?;
+        payload.check_flags(HELD_FLAG | LIMITED_FLAG)?;
         let raw = unpack_12bit(payload.signals());
         let mut decidegrees = [0i16; JOINTS_PER_FINGER];
         for ((joint, out), value) in (0u8..).zip(decidegrees.iter_mut()).zip(raw) {
@@ -94,7 +93,7 @@ impl JointCommand {
             let angle = ((value << 4) as i16) >> 4;
             if angle.unsigned_abs() > JOINT_ANGLE_LIMIT_DECIDEGREES.unsigned_abs() {
                 return Err(Error::OutOfRange {
-                    id: kind.can_id(),
+                    id: payload.id(),
                     field: Field::JointAngle { joint },
                     raw: i32::from(angle),
                 });

@@ -16,7 +16,9 @@
 //! ## The protocol
 //!
 //! Every message is a classic CAN data frame with an 11-bit identifier and
-//! exactly 8 data bytes, E2E-protected as [`e2e`] describes. The normative
+//! exactly 8 data bytes, E2E-protected as [`e2e`] describes. The identifier
+//! names the message and the node ([`NodeId`], 1 to 7) it is from or for,
+//! by one rule that keeps clear of every CANopen node's objects ([`node`]). The normative
 //! description, with bit layouts, is `docs/protocol.md`; the
 //! machine-readable one is `can/handctl.dbc`. The catalogue
 //! ([`MessageKind`]) is one table from which identifiers, data IDs,
@@ -34,6 +36,7 @@
 //! ## Map
 //!
 //! * [`frame`]: a classic CAN 2.0 frame implementing [`embedded_can::Frame`].
+//! * [`node`]: the node ID and the identifier rule.
 //! * [`time`]: [`Instant`] and [`Duration`] in microseconds.
 //! * [`e2e`]: CRC-8H2F with a data ID, the 4-bit alive counter and the E2E
 //!   state machine over a window of checks.
@@ -51,11 +54,13 @@
 
 pub mod e2e;
 pub mod frame;
+pub mod node;
 pub mod posture;
 pub mod slcan;
 pub mod time;
 
 pub use frame::CanFrame;
+pub use node::NodeId;
 pub use time::{Duration, Instant};
 
 mod calibration;

@@ -1,6 +1,6 @@
 //! Controller modes and the `ModeCommand` message, `0x0A0`.
 
-use super::{E2ePayload, Error, Field, MessageKind};
+use super::{E2ePayload, Error, Field};
 
 /// What the controller does with its inputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -55,17 +55,16 @@ pub struct ModeCommand {
 
 impl ModeCommand {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let kind = MessageKind::ModeCommand;
-        payload.check_flags(kind, 0)?;
+        payload.check_flags(0)?;
         let [code, rest @ ..] = payload.signals();
         if let Some(offset) = rest.iter().position(|&b| b != 0) {
             return Err(Error::ReservedBits {
-                id: kind.can_id(),
+                id: payload.id(),
                 byte: 3 + offset as u8,
             });
         }
         let mode = Mode::from_code(code).ok_or(Error::OutOfRange {
-            id: kind.can_id(),
+            id: payload.id(),
             field: Field::Mode,
             raw: i32::from(code),
         })?;

@@ -1,6 +1,6 @@
 //! The checked view over an E2E-protected 8-byte payload.
 
-use super::{Error, MessageKind};
+use super::{Error, MessageKind, NodeId};
 use crate::CanFrame;
 use crate::e2e::{self, AliveCounter, PAYLOAD_LEN};
 
@@ -12,12 +12,15 @@ use crate::e2e::{self, AliveCounter, PAYLOAD_LEN};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct E2ePayload {
     bytes: [u8; PAYLOAD_LEN],
+    /// The identifier it was read from (0 for one being built), which
+    /// every error about it names.
+    id: u16,
 }
 
 impl E2ePayload {
     /// Wraps bytes of the right length without further checks.
     pub const fn new_unchecked(bytes: [u8; PAYLOAD_LEN]) -> Self {
-        E2ePayload { bytes }
+        E2ePayload { bytes, id: 0 }
     }
 
     /// Checks that `frame` is an 8-byte standard data frame of `kind`.
@@ -34,17 +37,22 @@ impl E2ePayload {
                 expected: kind.dlc(),
                 found: frame.dlc(),
             })?;
-        Ok(E2ePayload { bytes })
+        Ok(E2ePayload { bytes, id })
     }
 
-    /// Checks the CRC against `kind`'s data ID.
-    pub fn verify(&self, kind: MessageKind) -> Result<(), Error> {
-        let expected = e2e::payload_crc(kind.data_id(), &self.bytes);
+    /// The identifier the payload was read from.
+    pub const fn id(&self) -> u16 {
+        self.id
+    }
+
+    /// Checks the CRC against the data ID of `kind` at `node`.
+    pub fn verify(&self, kind: MessageKind, node: NodeId) -> Result<(), Error> {
+        let expected = e2e::payload_crc(kind.data_id(node), &self.bytes);
         if expected == self.crc() {
             Ok(())
         } else {
             Err(Error::BadCrc {
-                id: kind.can_id(),
+                id: self.id,
                 expected,
                 found: self.crc(),
             })
@@ -83,23 +91,25 @@ impl E2ePayload {
         let [s0, s1, s2, s3, s4, s5] = signals;
         E2ePayload {
             bytes: [0, (flags & 0x0F) << 4, s0, s1, s2, s3, s4, s5],
+            id: 0,
         }
     }
 
-    /// Writes the counter and the CRC for `kind` and returns the frame.
-    pub fn seal(mut self, kind: MessageKind, counter: AliveCounter) -> CanFrame {
-        e2e::protect(kind.data_id(), counter, &mut self.bytes);
-        CanFrame::standard_8(kind.standard_id(), self.bytes)
+    /// Writes the counter and the CRC for `kind` at `node` and returns the
+    /// frame, on the kind's identifier at that node.
+    pub fn seal(mut self, kind: MessageKind, node: NodeId, counter: AliveCounter) -> CanFrame {
+        e2e::protect(kind.data_id(node), counter, &mut self.bytes);
+        CanFrame::standard_8(kind.standard_id(node), self.bytes)
     }
 
     /// Fails with [`Error::ReservedBits`] when the high nibble of byte 1 has
     /// bits outside `allowed_flags`.
-    pub fn check_flags(&self, kind: MessageKind, allowed_flags: u8) -> Result<(), Error> {
+    pub fn check_flags(&self, allowed_flags: u8) -> Result<(), Error> {
         if self.flags() & !allowed_flags == 0 {
             Ok(())
         } else {
             Err(Error::ReservedBits {
-                id: kind.can_id(),
+                id: self.id,
                 byte: 1,
             })
         }

@@ -1,7 +1,7 @@
 //! The grasp planner's messages (seed 001): `PlanRequest` (`0x0A6`) and
 //! `PlanResult` (`0x340`).
 
-use super::{E2ePayload, Error, Field, MessageKind, pack_12bit, unpack_12bit};
+use super::{E2ePayload, Error, Field, pack_12bit, unpack_12bit};
 
 /// Plans a power grasp of a cylinder and streams it (profile mode).
 ///
@@ -38,7 +38,7 @@ fn signed_12(v: u16) -> i16 {
 
 impl PlanRequest {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::PlanRequest.can_id();
+        let id = payload.id();
         let duration_quarter_s = payload.flags();
         if duration_quarter_s == 0 {
             return Err(Error::OutOfRange {
@@ -118,7 +118,7 @@ pub struct PlanResult {
 
 impl PlanResult {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::PlanResult.can_id();
+        let id = payload.id();
         let outcome = match payload.flags() {
             0 => PlanOutcome::Planned,
             1 => PlanOutcome::NoPosture,

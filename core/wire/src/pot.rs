@@ -49,7 +49,7 @@ impl PotSamples {
     }
 
     pub(super) fn parse(payload: &E2ePayload, group: u8) -> Result<Self, Error> {
-        payload.check_flags(MessageKind::PotSamples(group), 0)?;
+        payload.check_flags(0)?;
         Ok(PotSamples {
             group,
             counts: unpack_12bit(payload.signals()),

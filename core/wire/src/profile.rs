@@ -1,6 +1,6 @@
 //! `ProfileCommand`: a radius profile for one finger, `0x0A1`.
 
-use super::{E2ePayload, Error, FINGERS, Field, MessageKind};
+use super::{E2ePayload, Error, FINGERS, Field};
 
 /// Units of the duration field.
 pub const PROFILE_DURATION_UNIT_MS: u64 = 20;
@@ -27,7 +27,7 @@ pub struct ProfileCommand {
 
 impl ProfileCommand {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let id = MessageKind::ProfileCommand.can_id();
+        let id = payload.id();
         let finger = payload.flags();
         if usize::from(finger) >= FINGERS {
             return Err(Error::OutOfRange {

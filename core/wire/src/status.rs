@@ -1,6 +1,6 @@
 //! `Status`: the controller's heartbeat, `0x300`.
 
-use super::{E2ePayload, Error, FaultFlags, Field, MessageKind, Mode};
+use super::{E2ePayload, Error, FaultFlags, Field, Mode};
 
 /// Mode, fault flags and counters, sent at a fixed rate.
 ///
@@ -21,16 +21,15 @@ pub struct Status {
 
 impl Status {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        let kind = MessageKind::Status;
         let mode = Mode::from_code(payload.flags()).ok_or(Error::OutOfRange {
-            id: kind.can_id(),
+            id: payload.id(),
             field: Field::Mode,
             raw: i32::from(payload.flags()),
         })?;
         let [f0, f1, a0, a1, r0, r1] = payload.signals();
         let faults =
             FaultFlags::from_bits(u16::from_le_bytes([f0, f1])).ok_or(Error::ReservedBits {
-                id: kind.can_id(),
+                id: payload.id(),
                 byte: 2,
             })?;
         Ok(Status {

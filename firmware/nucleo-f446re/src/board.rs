@@ -160,13 +160,14 @@ pub enum CanSetupError {
 impl BxCanPort {
     /// Configures bxCAN1 for `bitrate` from APB1's `pclk1_hz`: bit timing
     /// (`handctl_board::bit_timing`), automatic bus-off recovery, the
-    /// controller's acceptance filters into FIFO 0, the receive interrupt
+    /// acceptance filters of the controller at `node` into FIFO 0, the receive interrupt
     /// as a wake-up; then joins the bus (or keeps trying, from the loop,
     /// until 11 recessive bits are seen).
     pub fn new(
         can: stm32f4xx_hal::can::Can<pac::CAN1>,
         pclk1_hz: u32,
         bitrate: u32,
+        node: handctl_core::wire::NodeId,
     ) -> Result<Self, CanSetupError> {
         let timing = handctl_board::bit_timing::BitTiming::for_bitrate(pclk1_hz, bitrate)
             .map_err(|_| CanSetupError::BitTiming)?;
@@ -179,7 +180,7 @@ impl BxCanPort {
         unsafe { (*pac::CAN1::ptr()).mcr().modify(|_, w| w.abom().set_bit()) };
         let mut can = builder.leave_disabled();
         let mut filters = [MaskFilter { id: 0, mask: 0 }; 14];
-        let count = controller_filters(&mut filters).map_err(|_| CanSetupError::Filters)?;
+        let count = controller_filters(node, &mut filters).map_err(|_| CanSetupError::Filters)?;
         {
             let mut banks = can.modify_filters();
             banks.clear();

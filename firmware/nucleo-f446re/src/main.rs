@@ -108,13 +108,14 @@ fn start() -> Option<(
 
     let gpiob = dp.GPIOB.split(&mut rcc);
     let can = dp.CAN1.can((gpiob.pb9, gpiob.pb8), &mut rcc);
-    let can = match board::BxCanPort::new(can, PCLK1_HZ, BITRATE) {
-        Ok(can) => can,
-        Err(error) => {
-            defmt::error!("CAN set-up failed: {}", error);
-            return None;
-        }
-    };
+    let can =
+        match board::BxCanPort::new(can, PCLK1_HZ, BITRATE, handctl_core::wire::NodeId::DEFAULT) {
+            Ok(can) => can,
+            Err(error) => {
+                defmt::error!("CAN set-up failed: {}", error);
+                return None;
+            }
+        };
     let mut store = board::store(dp.FLASH);
     report_calibration(&mut store);
 

@@ -54,6 +54,14 @@ pub fn target_kind(text: &str) -> Result<TargetKind, String> {
     }
 }
 
+/// Parses `--node`: a node ID, 1 to 7.
+pub fn node_id(text: &str) -> Result<handctl_core::wire::NodeId, String> {
+    text.parse::<u8>()
+        .ok()
+        .and_then(handctl_core::wire::NodeId::new)
+        .ok_or_else(|| format!("{text:?}: a node ID from 1 to 7"))
+}
+
 /// The firmware and the emulator that runs it.
 #[derive(Args, Clone, Debug)]
 pub struct FirmwareArgs {

@@ -12,6 +12,7 @@ use super::args::{self, FirmwareArgs, TargetKind};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use handctl_core::calibration::Calibration;
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{
     CalibrationAction, CalibrationCommand, CalibrationResult, Encoder, FaultCode, Message,
 };
@@ -70,7 +71,7 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
         true,
         Calibration::NOMINAL,
     )?;
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(NodeId::DEFAULT);
     let mut send = |action, target: &mut dyn crate::target::Target| {
         let command = CalibrationCommand {
             action,
@@ -160,7 +161,7 @@ fn watch(target: &mut dyn crate::target::Target, wait: Duration) -> Result<Optio
             continue;
         };
         // Every node's frames pass here; only the controller's answers matter.
-        let Ok((message, _)) = Message::parse(&frame) else {
+        let Ok((message, _)) = Message::parse(&frame, NodeId::DEFAULT) else {
             continue;
         };
         match message {

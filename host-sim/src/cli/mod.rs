@@ -14,6 +14,7 @@ mod args;
 mod bench;
 mod calibrate;
 mod circles;
+mod dbc;
 mod plan;
 mod posture;
 mod profile;
@@ -67,6 +68,8 @@ pub enum Command {
     /// Calibrate a controller on a bus: prompts for the zero and jig poses, prints the
     /// sixteen channels, saves them with --save (docs/acquisition.md, docs/board.md).
     Calibrate(calibrate::CalibrateArgs),
+    /// Write the DBC file of a node (can/handctl.dbc is node 1's).
+    Dbc(dbc::DbcArgs),
 }
 
 /// Parses a command line (its first word is the program's name) as the
@@ -93,6 +96,7 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Calibrate(args) => calibrate::run(args),
+        Command::Dbc(args) => dbc::run(args),
     }
 }
 

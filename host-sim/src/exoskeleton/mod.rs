@@ -5,6 +5,7 @@
 pub mod operator;
 
 use handctl_core::CanFrame;
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{CHANNELS, CHANNELS_PER_POT_FRAME, Encoder, POT_FRAMES, PotSamples};
 
 pub use operator::{SplitMix64, read_counts, true_angles};
@@ -64,7 +65,7 @@ impl Exoskeleton {
     /// An exoskeleton whose streams start at counter zero.
     pub fn new() -> Self {
         Exoskeleton {
-            encoder: Encoder::new(),
+            encoder: Encoder::new(NodeId::DEFAULT),
         }
     }
 

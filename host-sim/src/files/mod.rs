@@ -9,12 +9,14 @@
 //!   kinematics hands (`hands/lms/`); [`wrap_hand`]: wrap-model hands
 //!   (`hands/wrap/`); [`circles`]: circle configurations
 //!   (`examples/circles/`).
-//! * [`candump`]: candump logs, read and written.
+//! * [`candump`]: candump logs, read and written; [`dbc`]: the DBC of a
+//!   node.
 //! * [`fields`]: a table read field by field, for the ones whose `kind`
 //!   decides their fields.
 
 pub mod candump;
 pub mod circles;
+pub mod dbc;
 pub mod faults;
 pub mod fields;
 pub mod grasp;

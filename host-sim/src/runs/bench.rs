@@ -26,6 +26,7 @@ use crate::target::Target;
 use crate::target::qemu::{Qemu, QemuClock, QemuOptions};
 use anyhow::{Context, Result, bail};
 use handctl_core::cost::Stage;
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{CostAction, CostRequest, Encoder, Footprint, Message};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -57,7 +58,7 @@ pub mod budget {
     pub const STACK: u64 = 16 * 1024;
     /// The NUCLEO-F446RE's program flash: sectors 0-5 (its `memory.x`;
     /// sectors 6 and 7 are the calibration store).
-    pub const F446_FLASH: u64 = 384 * 1024;
+    pub const F446_FLASH: u64 = 256 * 1024;
     /// The NUCLEO-F446RE's static RAM: half its 128 KiB, the rest for the
     /// stack and what comes.
     pub const F446_STATIC_RAM: u64 = 64 * 1024;
@@ -260,7 +261,7 @@ fn collect(
     'steps: for k in 1..=50u32 {
         target.advance(start + Duration::from_millis(20) * k)?;
         while let Some(frame) = target.receive(Duration::ZERO)? {
-            match Message::parse(&frame) {
+            match Message::parse(&frame, NodeId::DEFAULT) {
                 Ok((Message::StageCostReport(r), _)) => {
                     let entry = raw.entry(r.stage.code()).or_default();
                     entry.0 = u64::from(r.calls);
@@ -331,7 +332,7 @@ fn reset(target: &mut Qemu, encoder: &mut Encoder) -> Result<()> {
 fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<ScenarioCosts> {
     let is_plan =
         file.is_some_and(|p| p.parent().and_then(Path::file_name) == Some("plans".as_ref()));
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(NodeId::DEFAULT);
     let (name, passed, mut target) = match file {
         None => {
             let scenario = Scenario::builtin()?;
@@ -370,7 +371,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
 }
 
 fn run_profile(elf: &Path, program: &str) -> Result<ScenarioCosts> {
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(NodeId::DEFAULT);
     let scenario = ProfileScenario::builtin()?;
     let mut target = launch(elf, program)?;
     let report = crate::runs::profile::run(&scenario, &mut target)?;
@@ -401,7 +402,7 @@ fn run_probes(
 ) -> Result<(ScenarioCosts, Vec<StageFigures>, Option<FootprintFigures>)> {
     use crate::exoskeleton::Exoskeleton;
     use handctl_core::wire::{Mode, ModeCommand};
-    let mut encoder = Encoder::new();
+    let mut encoder = Encoder::new(NodeId::DEFAULT);
     let mut target = launch(elf, program)?;
     target.send(&encoder.encode(&ModeCommand { mode: Mode::Idle }.into()))?;
     let samples = 50u32;

@@ -5,6 +5,7 @@
 use crate::files::plan::PlanFile;
 use crate::target::Target;
 use crate::transport::TransportError;
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{Decoder, Encoder, Message, Mode, ModeCommand, PlanOutcome, PlanRequest};
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -121,8 +122,8 @@ pub fn run(
         report.host_x_mm = plan.posture.x;
         report.host_alpha_deg = plan.posture.alpha.to_degrees();
     }
-    let mut encoder = Encoder::new();
-    let mut decoder = Decoder::new(3);
+    let mut encoder = Encoder::new(NodeId::DEFAULT);
+    let mut decoder = Decoder::new(NodeId::DEFAULT, 3);
     let mut at = Duration::ZERO;
     let period = Duration::from_millis(20);
     let mode = encoder.encode(

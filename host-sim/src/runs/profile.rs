@@ -15,6 +15,7 @@ use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::Duration as CoreDuration;
 use handctl_core::joint_model::{RProfile, WrapHandModel};
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{
     Encoder, FINGERS, JOINTS_PER_FINGER, JointCommand, Message, Mode, ModeCommand,
 };
@@ -102,7 +103,7 @@ pub fn run(
         ..ProfileReport::default()
     };
     let synchronous = target.response_timeout().is_zero();
-    let mut host = Encoder::new();
+    let mut host = Encoder::new(NodeId::DEFAULT);
     target.send(
         &host.encode(
             &ModeCommand {
@@ -146,7 +147,7 @@ pub fn run(
                 break;
             };
             digest.frame(&frame);
-            let message = match Message::parse(&frame) {
+            let message = match Message::parse(&frame, NodeId::DEFAULT) {
                 Ok((message, _)) => message,
                 Err(e) => {
                     fail(&mut report, format!("undecodable frame {frame:?}: {e}"));
@@ -170,7 +171,7 @@ pub fn run(
                 }
                 _ => {}
             }
-            if let Ok((Message::JointCommand(c), _)) = Message::parse(&frame) {
+            if let Ok((Message::JointCommand(c), _)) = Message::parse(&frame, NodeId::DEFAULT) {
                 last[usize::from(c.finger())] = Some(c.decidegrees());
             }
         }

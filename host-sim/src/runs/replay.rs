@@ -91,6 +91,7 @@ pub fn replay(
     };
     let mut previous_stamp = first.timestamp_micros;
     let mut at = Instant::ZERO;
+    let node = config.node;
     let mut controller = Controller::new(config);
     let mut outbox: Outbox<RECOMMENDED_OUTBOX> = Outbox::new();
     let mut clock = Instant::ZERO;
@@ -100,7 +101,7 @@ pub fn replay(
                 if let Some(out) = out.as_deref_mut() {
                     out.record_at(std::time::Duration::from_micros(at.total_micros()), frame);
                 }
-                match Message::parse(frame) {
+                match Message::parse(frame, node) {
                     Ok((Message::JointCommand(_), _)) => report.joint_frames += 1,
                     Ok((Message::Status(_), _)) => report.heartbeats += 1,
                     Ok((Message::Fault(fault), _)) => {
@@ -137,7 +138,7 @@ pub fn replay(
             .frame
             .standard_id()
             .and_then(MessageKind::from_id)
-            .is_none_or(|kind| kind.direction() == Direction::ToController);
+            .is_none_or(|(kind, _)| kind.direction() == Direction::ToController);
         if addressed {
             report.frames_fed += 1;
             controller.step(at, &[entry.frame], &mut outbox);

@@ -18,6 +18,7 @@ use crate::files::scenario::Scenario;
 use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{Encoder, FINGERS, JointCommand, Message, Mode, ModeCommand};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -183,7 +184,7 @@ impl Checker<'_> {
     /// Checks one frame from the controller, whenever it arrives.
     fn check_frame(&mut self, frame: &CanFrame) {
         self.frames_digest.frame(frame);
-        let message = match Message::parse(frame) {
+        let message = match Message::parse(frame, NodeId::DEFAULT) {
             Ok((message, _)) => message,
             Err(error) => {
                 self.report.undecodable_frames += 1;
@@ -377,7 +378,7 @@ pub fn run(
         outstanding: std::collections::VecDeque::new(),
     };
     let mut exoskeleton = Exoskeleton::new();
-    let mut host = Encoder::new();
+    let mut host = Encoder::new(NodeId::DEFAULT);
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
     let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
     let mut lost = 0usize;

@@ -19,6 +19,7 @@ use crate::transport::TransportError;
 use handctl_core::CanFrame;
 use handctl_core::controller::TransportEvent;
 use handctl_core::wire::MessageKind;
+use handctl_core::wire::NodeId;
 use std::time::Duration;
 
 /// One potentiometer frame put on the bus in a step.
@@ -196,7 +197,7 @@ impl<'a> Faulty<'a> {
                             }
                             let word = u64::from_le_bytes(bytes) ^ flipped;
                             if let Some(f2) = CanFrame::standard(
-                                MessageKind::PotSamples(group as u8).can_id(),
+                                MessageKind::PotSamples(group as u8).can_id(NodeId::DEFAULT),
                                 &word.to_le_bytes(),
                             ) {
                                 frame = f2;

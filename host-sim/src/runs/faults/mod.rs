@@ -39,6 +39,7 @@ use crate::files::scenario::Scenario;
 use crate::target::Target;
 use crate::target::faulty::Faulty;
 use crate::transport::TransportError;
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{Encoder, FINGERS, FaultCode, Message, Mode, ModeCommand, POT_FRAMES};
 use judges::{allowed_codes, check_command, judge};
 use serde::Serialize;
@@ -222,7 +223,7 @@ pub fn run(
     let mut commands = CommandJudge::new(scenario.tolerance_deg);
     let mut bus = Faulty::new(target, plan, period);
 
-    let select = Encoder::new().encode(
+    let select = Encoder::new(NodeId::DEFAULT).encode(
         &ModeCommand {
             mode: Mode::Exoskeleton,
         }
@@ -296,7 +297,7 @@ pub fn run(
             if let Some(log) = log.as_deref_mut() {
                 log.record_at(at, &frame);
             }
-            let Ok((message, _)) = Message::parse(&frame) else {
+            let Ok((message, _)) = Message::parse(&frame, NodeId::DEFAULT) else {
                 fail(&mut report, format!("step {step}: an undecodable frame"));
                 continue;
             };

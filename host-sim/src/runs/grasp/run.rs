@@ -18,6 +18,7 @@ use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
 use handctl_core::grasp::pitch_yaw_roll;
+use handctl_core::wire::NodeId;
 use handctl_core::wire::{
     CHANNELS, COUNTS_MAX, CalibrationAction, CalibrationCommand, Decoder, Encoder, FaultCode,
     GraspAction, GraspBox, GraspCommand, GraspHeights, GraspOutcome, GraspShape, Message, Mode,
@@ -240,9 +241,9 @@ pub fn run(
     let mut s = Session {
         target,
         log,
-        host: Encoder::new(),
+        host: Encoder::new(NodeId::DEFAULT),
         exoskeleton: Exoskeleton::new(),
-        decoder: Decoder::new(3),
+        decoder: Decoder::new(NodeId::DEFAULT, 3),
         at: Duration::ZERO,
         period,
         frames_received: 0,
