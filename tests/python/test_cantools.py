@@ -59,3 +59,29 @@ def db_path():
     from conftest import ROOT
 
     return ROOT / "can" / "handctl.dbc"
+
+
+def test_a_node_s_dbc_decodes_that_node_s_log(handctl, tmp_path):
+    """`handctl dbc --node 3` writes node 3's DBC, and cantools decodes with it
+    the log of `handctl sim --node 3`: every frame is in it, every CRC right
+    for that node's data IDs."""
+    import cantools
+
+    dbc = tmp_path / "node3.dbc"
+    result = subprocess.run([handctl, "dbc", "--node", "3", "--out", str(dbc)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    db = cantools.database.load_file(str(dbc))
+    log = tmp_path / "node3.log"
+    result = subprocess.run([handctl, "sim", "--node", "3", "--json", "--log", str(log)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["passed"] and report["node"] == 3
+    kinds = {}
+    for message in can.CanutilsLogReader(str(log)):
+        name = db.get_message_by_frame_id(message.arbitration_id).name
+        db.decode_message(message.arbitration_id, message.data)
+        assert message.data[0] == e2e_crc(db, message.arbitration_id, bytes(message.data)), name
+        kinds[name] = kinds.get(name, 0) + 1
+    assert kinds["PotSamples0"] == report["samples_sent"]
+    assert sum(v for k, v in kinds.items() if k.startswith("JointCommand")) == report["joint_frames"] == 800
+    assert db.get_message_by_name("Status").frame_id == 0x00B

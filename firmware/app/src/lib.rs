@@ -30,7 +30,26 @@ use handctl_core::CanFrame;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
 use handctl_core::calibration::Calibration;
 use handctl_core::controller::{Boot, Controller, ControllerConfig, Outbox};
-use handctl_core::wire::Footprint;
+use handctl_core::wire::{Footprint, NodeId};
+
+/// The controller's node ID on the bus (1 to 7), from `HANDCTL_NODE_ID`
+/// at build time (`HANDCTL_NODE_ID=2 cargo build --release`); node 1
+/// unless set. A build with another value fails here, at compile time.
+pub const NODE: NodeId = node_id(option_env!("HANDCTL_NODE_ID"));
+
+const fn node_id(text: Option<&str>) -> NodeId {
+    let Some(text) = text else {
+        return NodeId::DEFAULT;
+    };
+    let node = match text.as_bytes() {
+        [digit] if digit.is_ascii_digit() => NodeId::new(*digit - b'0'),
+        _ => None,
+    };
+    match node {
+        Some(node) => node,
+        None => panic!("HANDCTL_NODE_ID: a node ID from 1 to 7"),
+    }
+}
 
 /// A board's parts, each by the capability the loop uses it for.
 pub struct Parts<'a, C, W, P, S, D> {
@@ -194,8 +213,8 @@ fn restart<S: CalibrationStore>(
     *controller = fresh_controller(store, counter, false);
 }
 
-/// The controller with the stored calibration, metered by `counter`: the
-/// one construction of the start and of a restart. Without a valid record
+/// The controller at [`NODE`] with the stored calibration, metered by
+/// `counter`: the one construction of the start and of a restart. Without a valid record
 /// in a store that survives power-off, it runs on the nominal calibration
 /// and its heartbeats say `UNCALIBRATED` until a calibration is applied;
 /// after a reset by the watchdog (`watchdog_reset`, from the board's reset
@@ -208,6 +227,7 @@ pub fn fresh_controller<S: CalibrationStore>(
 ) -> Controller {
     let stored = stored_calibration(store);
     let mut controller = Controller::new(ControllerConfig {
+        node: NODE,
         calibration: stored.unwrap_or(Calibration::NOMINAL),
         boot: Boot {
             uncalibrated: stored.is_none() && store.survives_power_off(),

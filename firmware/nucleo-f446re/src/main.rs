@@ -9,7 +9,8 @@
 //! `cortex_m::singleton!`s, says on the defmt log what it started with,
 //! and runs the loop. The CAN bit rate is fixed at build time:
 //! `HANDCTL_CAN_BITRATE=250000 cargo build --release` (125 000, 250 000,
-//! 500 000 or 1 000 000; 500 000 unless set).
+//! 500 000 or 1 000 000; 500 000 unless set), the node ID with
+//! `HANDCTL_NODE_ID` (1 to 7; 1 unless set).
 #![no_std]
 #![no_main]
 
@@ -108,14 +109,13 @@ fn start() -> Option<(
 
     let gpiob = dp.GPIOB.split(&mut rcc);
     let can = dp.CAN1.can((gpiob.pb9, gpiob.pb8), &mut rcc);
-    let can =
-        match board::BxCanPort::new(can, PCLK1_HZ, BITRATE, handctl_core::wire::NodeId::DEFAULT) {
-            Ok(can) => can,
-            Err(error) => {
-                defmt::error!("CAN set-up failed: {}", error);
-                return None;
-            }
-        };
+    let can = match board::BxCanPort::new(can, PCLK1_HZ, BITRATE, handctl_app::NODE) {
+        Ok(can) => can,
+        Err(error) => {
+            defmt::error!("CAN set-up failed: {}", error);
+            return None;
+        }
+    };
     let mut store = board::store(dp.FLASH);
     report_calibration(&mut store);
 
@@ -127,7 +127,11 @@ fn start() -> Option<(
         watchdog: board::Iwdg(watchdog),
     };
     let singletons = singletons!(Nucleo = board, by_watchdog);
-    defmt::info!("handctl on the NUCLEO-F446RE: CAN at {} bit/s", BITRATE);
+    defmt::info!(
+        "handctl on the NUCLEO-F446RE: node {}, CAN at {} bit/s",
+        handctl_app::NODE.get(),
+        BITRATE
+    );
     Some(singletons)
 }
 

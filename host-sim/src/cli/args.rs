@@ -86,6 +86,12 @@ pub struct TargetArgs {
     /// board on a real bus, on the wall clock: docs/board.md).
     #[arg(long, value_parser = target_kind, default_value = "inproc")]
     pub target: TargetKind,
+    /// The controller's node ID on the bus, 1 to 7: the identifiers the
+    /// host sends to and expects from (docs/protocol.md). In process, the
+    /// controller's own; the firmware's is its build's (`HANDCTL_NODE_ID`,
+    /// 1 by default).
+    #[arg(long, value_parser = node_id, default_value = "1")]
+    pub node: handctl_core::wire::NodeId,
     #[command(flatten)]
     pub firmware: FirmwareArgs,
 }
@@ -140,7 +146,7 @@ impl TargetArgs {
     /// The controller under test: in process with `calibration`, or the
     /// firmware in QEMU (built unless `--elf` is given) on `--clock`.
     pub fn open(&self, quiet: bool, calibration: Calibration) -> Result<Box<dyn Target>> {
-        open_target(&self.target, &self.firmware, quiet, calibration)
+        open_target(&self.target, &self.firmware, quiet, calibration, self.node)
     }
 }
 
@@ -150,6 +156,7 @@ pub fn open_target(
     firmware: &FirmwareArgs,
     quiet: bool,
     calibration: Calibration,
+    node: handctl_core::wire::NodeId,
 ) -> Result<Box<dyn Target>> {
     if *kind == TargetKind::Inproc && firmware.clock == Clock::RealTime {
         return Err(usage_error(
@@ -158,6 +165,7 @@ pub fn open_target(
     }
     Ok(match kind {
         TargetKind::Inproc => Box::new(InProcess::new(ControllerConfig {
+            node,
             calibration,
             ..ControllerConfig::default()
         })),

@@ -30,6 +30,9 @@ pub struct CalibrateArgs {
     /// on the same bus streams the samples).
     #[arg(long, value_parser = args::target_kind)]
     target: TargetKind,
+    /// The controller's node ID, 1 to 7.
+    #[arg(long, value_parser = args::node_id, default_value = "1")]
+    node: NodeId,
     /// Samples to average in each pose (at 50 Hz: 50 is one second).
     #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u8).range(1..))]
     samples: u8,
@@ -70,8 +73,9 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
         &FirmwareArgs::default(),
         true,
         Calibration::NOMINAL,
+        args.node,
     )?;
-    let mut encoder = Encoder::new(NodeId::DEFAULT);
+    let mut encoder = Encoder::new(args.node);
     let mut send = |action, target: &mut dyn crate::target::Target| {
         let command = CalibrationCommand {
             action,
@@ -84,12 +88,12 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
     let capture = Duration::from_millis(u64::from(args.samples) * 20) + MARGIN;
     let channels = if args.nominal {
         send(CalibrationAction::RestoreNominal, target.as_mut())?;
-        collect(target.as_mut(), MARGIN)?
+        collect(target.as_mut(), args.node, MARGIN)?
     } else {
         prompt("Hold the exoskeleton with every joint at zero, then press Enter.")?;
         send(CalibrationAction::CaptureZero, target.as_mut())?;
         // No answer to a zero capture but a failure: wait out its samples.
-        if let Some(channels) = watch(target.as_mut(), capture)? {
+        if let Some(channels) = watch(target.as_mut(), args.node, capture)? {
             bail!(
                 "the controller sent {} results to a zero capture",
                 channels.len()
@@ -100,11 +104,11 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
             "Hold the exoskeleton on the jig (every joint at its jig angle), then press Enter.",
         )?;
         send(CalibrationAction::CaptureJig, target.as_mut())?;
-        collect(target.as_mut(), capture)?
+        collect(target.as_mut(), args.node, capture)?
     };
     if args.save {
         send(CalibrationAction::Save, target.as_mut())?;
-        if watch(target.as_mut(), MARGIN)?.is_some() {
+        if watch(target.as_mut(), args.node, MARGIN)?.is_some() {
             bail!("the controller answered the save with results");
         }
         eprintln!("handctl: saved to the controller's store");
@@ -141,8 +145,12 @@ fn prompt(text: &str) -> Result<()> {
 }
 
 /// The sixteen channels, within `wait`.
-fn collect(target: &mut dyn crate::target::Target, wait: Duration) -> Result<Vec<Channel>> {
-    match watch(target, wait)? {
+fn collect(
+    target: &mut dyn crate::target::Target,
+    node: NodeId,
+    wait: Duration,
+) -> Result<Vec<Channel>> {
+    match watch(target, node, wait)? {
         Some(channels) => Ok(channels),
         None => bail!(
             "no calibration result within {:.1} s: is the exoskeleton streaming its samples?",
@@ -153,7 +161,11 @@ fn collect(target: &mut dyn crate::target::Target, wait: Duration) -> Result<Vec
 
 /// The controller's frames for `wait`: the sixteen channels once all are
 /// in, an error on a `calibration-failed` fault, `None` when neither came.
-fn watch(target: &mut dyn crate::target::Target, wait: Duration) -> Result<Option<Vec<Channel>>> {
+fn watch(
+    target: &mut dyn crate::target::Target,
+    node: NodeId,
+    wait: Duration,
+) -> Result<Option<Vec<Channel>>> {
     let deadline = Instant::now() + wait;
     let mut channels: Vec<Option<Channel>> = vec![None; handctl_core::wire::CHANNELS];
     while let Some(left) = deadline.checked_duration_since(Instant::now()) {
@@ -161,7 +173,7 @@ fn watch(target: &mut dyn crate::target::Target, wait: Duration) -> Result<Optio
             continue;
         };
         // Every node's frames pass here; only the controller's answers matter.
-        let Ok((message, _)) = Message::parse(&frame, NodeId::DEFAULT) else {
+        let Ok((message, _)) = Message::parse(&frame, node) else {
             continue;
         };
         match message {

@@ -49,8 +49,13 @@ pub struct PlanArgs {
 pub fn run(args: PlanArgs) -> Result<ExitCode> {
     let plan_file = PlanFile::load(&args.file)?;
     if let Some(kind) = &args.target {
-        let mut target =
-            args::open_target(kind, &args.firmware, args.output.json, Calibration::NOMINAL)?;
+        let mut target = args::open_target(
+            kind,
+            &args.firmware,
+            args.output.json,
+            Calibration::NOMINAL,
+            handctl_core::wire::NodeId::DEFAULT,
+        )?;
         let mut log = args::open_log(args.log.as_ref())?;
         let report = plan_run::run(&plan_file, target.as_mut(), log.as_mut());
         drop(target);

@@ -73,6 +73,17 @@ fn probability(text: &str) -> Result<f64, String> {
 }
 
 pub fn run(args: SimArgs) -> Result<ExitCode> {
+    if args.target.node != handctl_core::wire::NodeId::DEFAULT
+        && (args.faults.is_some()
+            || args
+                .scenario
+                .as_deref()
+                .is_some_and(GraspScenario::is_grasp_file))
+    {
+        return Err(args::usage_error(
+            "--node applies to joint scenarios; grasp and fault runs address node 1",
+        ));
+    }
     let grasp_file = args
         .scenario
         .as_deref()
@@ -172,7 +183,13 @@ fn run_joints(args: &SimArgs) -> Result<ExitCode> {
         bar.set_position(done as u64);
         !stop.load(Ordering::Relaxed)
     };
-    let report = sim::run(&scenario, target.as_mut(), log.as_mut(), &mut progress);
+    let report = sim::run_at(
+        args.target.node,
+        &scenario,
+        target.as_mut(),
+        log.as_mut(),
+        &mut progress,
+    );
     bar.finish_and_clear();
     drop(target);
     let report = report?;

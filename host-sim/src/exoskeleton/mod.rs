@@ -62,10 +62,16 @@ pub struct Exoskeleton {
 }
 
 impl Exoskeleton {
-    /// An exoskeleton whose streams start at counter zero.
+    /// An exoskeleton of node 1's controller whose streams start at
+    /// counter zero.
     pub fn new() -> Self {
+        Self::for_node(NodeId::DEFAULT)
+    }
+
+    /// An exoskeleton whose frames go to the controller at `node`.
+    pub fn for_node(node: NodeId) -> Self {
         Exoskeleton {
-            encoder: Encoder::new(NodeId::DEFAULT),
+            encoder: Encoder::new(node),
         }
     }
 

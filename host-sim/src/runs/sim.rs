@@ -19,7 +19,7 @@ use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
 use handctl_core::wire::NodeId;
-use handctl_core::wire::{Encoder, FINGERS, JointCommand, Message, Mode, ModeCommand};
+use handctl_core::wire::{Encoder, Error, FINGERS, JointCommand, Message, Mode, ModeCommand};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -61,8 +61,13 @@ pub struct Report {
     pub faults: BTreeMap<String, usize>,
     /// Fault codes that the scenario did not expect.
     pub unexpected_faults: Vec<String>,
+    /// The controller's node ID.
+    pub node: u8,
     /// Frames from the controller that did not decode.
     pub undecodable_frames: usize,
+    /// Frames of other nodes on a shared bus (another handctl node's, a
+    /// CANopen node's): seen and left alone, neither checked nor digested.
+    pub foreign_frames: usize,
     /// FNV-1a 64 of every fresh (not held) joint command, finger and four
     /// angles, in order: equal digests mean equal answers to the same
     /// samples. Held frames depend on timing (and advance the alive counter,
@@ -102,7 +107,7 @@ impl Report {
         let mut text = format!(
             "scenario {} on {} (seed {})\n\
              samples        {} ({} sent)\n\
-             frames         {} sent, {} received ({} heartbeats)\n\
+             frames         {} sent, {} received ({} heartbeats), {} of other nodes\n\
              joint frames   {} received, {} checked, {} failed, {} held, {} samples unanswered\n\
              angle error    max {:.3} deg, rms {:.3} deg\n\
              faults         {}\n\
@@ -118,6 +123,7 @@ impl Report {
             self.frames_sent,
             self.frames_received,
             self.heartbeats,
+            self.foreign_frames,
             self.joint_frames,
             self.joint_frames_checked,
             self.joint_frames_failed,
@@ -154,6 +160,7 @@ struct Outstanding {
 
 struct Checker<'s> {
     scenario: &'s Scenario,
+    node: NodeId,
     report: Report,
     squared_error_sum: f64,
     errors_counted: usize,
@@ -183,15 +190,21 @@ impl Checker<'_> {
 
     /// Checks one frame from the controller, whenever it arrives.
     fn check_frame(&mut self, frame: &CanFrame) {
-        self.frames_digest.frame(frame);
-        let message = match Message::parse(frame, NodeId::DEFAULT) {
+        let message = match Message::parse(frame, self.node) {
             Ok((message, _)) => message,
+            Err(error @ (Error::OtherNode { .. } | Error::UnknownId { .. })) => {
+                let _ = error;
+                self.report.foreign_frames += 1;
+                return;
+            }
             Err(error) => {
+                self.frames_digest.frame(frame);
                 self.report.undecodable_frames += 1;
                 self.fail(format!("undecodable frame: {error}"));
                 return;
             }
         };
+        self.frames_digest.frame(frame);
         match message {
             Message::JointCommand(command) => {
                 if !command.held() && !command.limited() {
@@ -353,8 +366,22 @@ impl Checker<'_> {
 /// every period whatever the controller answers, and every frame the
 /// controller sends is checked as it arrives. Answers are matched to samples
 /// in order; a sample the controller must refuse (its alive counters jumped
-/// past the tolerated loss after a pause) expects no answer.
+/// past the tolerated loss after a pause) expects no answer. The
+/// controller is node 1's; [`run_at`] runs against another node.
 pub fn run(
+    scenario: &Scenario,
+    target: &mut dyn Target,
+    log: Option<&mut FrameLog>,
+    progress: Progress<'_>,
+) -> Result<Report, TransportError> {
+    run_at(NodeId::DEFAULT, scenario, target, log, progress)
+}
+
+/// [`run`] against the controller at `node`, on a bus that other nodes may
+/// share: the exoskeleton and the host send to `node`, only `node`'s frames
+/// are checked, every other node's is counted as foreign and left alone.
+pub fn run_at(
+    node: NodeId,
     scenario: &Scenario,
     target: &mut dyn Target,
     mut log: Option<&mut FrameLog>,
@@ -363,11 +390,13 @@ pub fn run(
     let wall = Instant::now();
     let mut checker = Checker {
         scenario,
+        node,
         report: Report {
             scenario: scenario.name.clone(),
             target: target.name().to_string(),
             seed: scenario.seed,
             samples: scenario.samples(),
+            node: node.get(),
             ..Report::default()
         },
         squared_error_sum: 0.0,
@@ -377,8 +406,8 @@ pub fn run(
         frames_digest: FrameDigest::new(),
         outstanding: std::collections::VecDeque::new(),
     };
-    let mut exoskeleton = Exoskeleton::new();
-    let mut host = Encoder::new(NodeId::DEFAULT);
+    let mut exoskeleton = Exoskeleton::for_node(node);
+    let mut host = Encoder::new(node);
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
     let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
     let mut lost = 0usize;

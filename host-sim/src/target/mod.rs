@@ -7,12 +7,16 @@
 //! * [`logged::Logged`]: any target, with every frame it passes written to
 //!   a candump log; [`faulty::Faulty`]: any target behind the frame faults
 //!   of a fault plan.
+//! * [`shared::SharedBus`]: several nodes on one bus, each hearing the
+//!   others; [`canopen::CanOpenNode`]: a CANopen node to put beside them.
 
 pub mod bus;
+pub mod canopen;
 pub mod faulty;
 pub mod inproc;
 pub mod logged;
 pub mod qemu;
+pub mod shared;
 
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
