@@ -230,7 +230,7 @@ impl Rig {
         Rig {
             host: handctl_core::wire::Encoder::new(config.node),
             controller: handctl_core::controller::Controller::new(config),
-            exoskeleton: handctl_host_sim::exoskeleton::Exoskeleton::new(),
+            exoskeleton: handctl_host_sim::exoskeleton::Exoskeleton::for_node(config.node),
             now_ms: 0,
         }
     }

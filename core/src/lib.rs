@@ -49,6 +49,8 @@
 //!   board stores.
 //! * [`controller`]: the state machine: `step(now, incoming, outbox)` and
 //!   `poll_at(now)`, the next instant it needs to run.
+//! * [`settings`]: the settings a user changes over the bus, with their
+//!   keys, ranges and units, stored with the calibration.
 //! * [`cost`]: the stage meter the firmware drives with its cycle counter,
 //!   reported on the bus (`docs/performance.md`).
 //! * From `handctl-wire`: [`frame`], [`time`], [`e2e`], [`wire`], [`slcan`],
@@ -68,6 +70,7 @@ pub mod acquisition;
 pub mod calibration;
 pub mod controller;
 pub mod cost;
+pub mod settings;
 
 #[cfg(feature = "models")]
 pub use handctl_models::{

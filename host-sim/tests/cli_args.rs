@@ -44,7 +44,7 @@ fn the_vocabulary_holds_every_subcommand_and_flag() {
             .map(|sub| sub.flags.iter().map(|f| f.name.clone()).collect())
             .unwrap_or_default()
     };
-    assert_eq!(subcommands().len(), 12);
+    assert_eq!(subcommands().len(), 13);
     assert!(flags_of("plan").contains(&"--eval".to_string()));
     assert!(flags_of("posture").contains(&"--r".to_string()));
     assert!(flags_of("sim").contains(&"--faults".to_string()));

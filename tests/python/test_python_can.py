@@ -142,3 +142,40 @@ def test_two_python_can_clients_share_the_bus_and_sigterm_ends_the_server(db, ha
         assert "served 2 client(s)" in process.stderr.read()
     finally:
         process.kill()
+
+
+def test_python_can_reads_writes_and_saves_settings(db, device):
+    """python-can and cantools as the host tool: SettingRequests built from
+    the DBC, each answered by one SettingResponse; a write outside its range
+    refused with the reason and the value kept; a save acknowledged."""
+    bus = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{device}", bitrate=500000)
+    response_id = id_of(db, "SettingResponse")
+    counter = [0]
+
+    def ask(op, key, value=0):
+        frame_id, data = encode(db, "SettingRequest", counter[0] % 16, SettingRequest_Op=op, SettingRequest_Key=key, SettingRequest_Value=value)
+        counter[0] += 1
+        bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        answers = receive_until(bus, lambda ms: any(m.arbitration_id == response_id for m in ms))
+        message = [m for m in answers if m.arbitration_id == response_id][0]
+        assert message.data[0] == e2e_crc(db, response_id, bytes(message.data))
+        return db.decode_message(response_id, message.data)
+
+    try:
+        answer = ask("read", 0x10)
+        assert (answer["SettingResponse_Status"], answer["SettingResponse_Value"]) == ("ok", 60)
+        answer = ask("write", 0x10, 250)
+        assert (answer["SettingResponse_Status"], answer["SettingResponse_Effect"]) == ("ok", "now")
+        assert answer["SettingResponse_Value"] == 250
+        answer = ask("write", 0x10, 5)
+        assert (answer["SettingResponse_Status"], answer["SettingResponse_Value"]) == ("out-of-range", 250)
+        answer = ask("write", 0x01, 4)
+        assert answer["SettingResponse_Effect"] == "next-boot"
+        answer = ask("write", 0x7E, 1)
+        assert answer["SettingResponse_Status"] == "unknown-key"
+        answer = ask("save", 0)
+        assert (answer["SettingResponse_Op"], answer["SettingResponse_Status"]) == ("save", "ok")
+        answer = ask("next", 0x00)
+        assert (answer["SettingResponse_Key"], answer["SettingResponse_Value"]) == (0x01, 4)
+    finally:
+        bus.shutdown()

@@ -43,12 +43,13 @@ fn documented_filter_ids(doc: &str) -> BTreeSet<u16> {
 fn the_documented_acceptance_filters_are_the_catalogues() {
     let doc = read("docs/architecture.md");
     assert_eq!(documented_filter_ids(&doc), received_ids());
-    // The four mask filters the document proposes pass exactly these.
+    // The five mask filters the document proposes pass exactly these.
     let filters = [
         (0x011, 0x7F7),
         (0x021, 0x7E7),
         (0x101, 0x7E7),
         (0x121, 0x7F7),
+        (0x131, 0x7FF),
     ];
     for (id, mask) in filters {
         assert!(doc.contains(&format!("`0x{id:03X}` with mask `0x{mask:03X}`")));
@@ -224,4 +225,34 @@ fn the_documented_bit_timings_are_the_boards() {
         rows += 1;
     }
     assert_eq!(rows, 4);
+}
+
+/// docs/protocol.md's table of the messages at node 1 is the catalogue's:
+/// every kind's identifier and data ID, once.
+#[test]
+fn the_documented_identifiers_are_the_catalogues() {
+    let doc = read("docs/protocol.md");
+    let table = doc
+        .split("### The messages at node 1")
+        .nth(1)
+        .expect("the identifier table");
+    let hex = |cell: &str| {
+        u16::from_str_radix(cell.trim().trim_matches('`').trim_start_matches("0x"), 16)
+    };
+    let documented: BTreeSet<(u16, u16)> = table
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .map(|row| {
+            let cells: Vec<&str> = row.split('|').collect();
+            (hex(cells[1]).unwrap(), hex(cells[7]).unwrap())
+        })
+        .collect();
+    let node = handctl_core::wire::NodeId::DEFAULT;
+    let catalogue: BTreeSet<(u16, u16)> = MessageKind::ALL
+        .iter()
+        .map(|kind| (kind.can_id(node), kind.data_id(node)))
+        .collect();
+    assert_eq!(documented, catalogue);
 }

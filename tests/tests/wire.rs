@@ -13,6 +13,9 @@ use handctl_core::wire::{
     PotSamples, ProfileCommand, SolvedJoints, Status, UnknownSet,
 };
 use handctl_core::wire::{CostAction, CostRequest, Footprint, StageCostReport, StageTotalReport};
+use handctl_core::wire::{
+    SettingEffect, SettingOp, SettingRequest, SettingResponse, SettingStatus,
+};
 use handctl_tests::sealed;
 use proptest::prelude::*;
 
@@ -199,6 +202,24 @@ fn any_message() -> impl Strategy<Value = Message> {
                     volar,
                 })
             }),
+        (0u8..5, any::<u8>(), any::<i32>()).prop_map(|(op, key, value)| {
+            Message::SettingRequest(SettingRequest {
+                op: SettingOp::from_code(op).unwrap(),
+                key,
+                value,
+            })
+        }),
+        (0u8..5, 0u8..5, 0u8..3, any::<u8>(), any::<i32>()).prop_map(
+            |(status, op, effect, key, value)| {
+                Message::SettingResponse(SettingResponse {
+                    status: SettingStatus::from_code(status).unwrap(),
+                    op: SettingOp::from_code(op).unwrap(),
+                    effect: SettingEffect::from_code(effect).unwrap(),
+                    key,
+                    value,
+                })
+            }
+        ),
         (0usize..4, any::<i16>(), any::<i16>(), any::<u16>()).prop_map(|(o, x, a, e)| {
             Message::PlanResult(PlanResult {
                 outcome: [

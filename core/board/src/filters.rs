@@ -11,10 +11,10 @@
 //! filters are the same blocks taken over the kinds' codes, the node's bits
 //! kept in every mask: for the catalogue's
 //! [`MessageKind::TO_CONTROLLER`](handctl_wire::MessageKind::TO_CONTROLLER)
-//! at node 1 that is four filters: `0x011` mask `0x7F7` (mode and grasp
+//! at node 1 that is five filters: `0x011` mask `0x7F7` (mode and grasp
 //! commands), `0x021` mask `0x7E7` (the four potentiometer groups), `0x101`
-//! mask `0x7E7` (four commands) and `0x121` mask `0x7F7` (plan and cost
-//! requests).
+//! mask `0x7E7` (four commands), `0x121` mask `0x7F7` (plan and cost
+//! requests) and `0x131` mask `0x7FF` (setting requests).
 
 use handctl_wire::{MessageKind, NodeId};
 
@@ -147,7 +147,7 @@ mod tests {
         for node in NodeId::ALL {
             let mut out = [MaskFilter { id: 0, mask: 0 }; 14];
             let n = controller_filters(node, &mut out).unwrap();
-            assert_eq!(n, 4, "node {node}");
+            assert_eq!(n, 5, "node {node}");
             for id in 0..=0x7FFu16 {
                 let passes = out[..n].iter().any(|f| f.passes(id));
                 assert_eq!(
@@ -160,23 +160,24 @@ mod tests {
     }
 
     #[test]
-    fn node_1_needs_four_filters() {
-        let mut out = [MaskFilter { id: 0, mask: 0 }; 4];
+    fn node_1_needs_five_filters() {
+        let mut out = [MaskFilter { id: 0, mask: 0 }; 5];
         let n = controller_filters(NodeId::DEFAULT, &mut out).unwrap();
         let expected = [
             (0x011, 0x7F7),
             (0x021, 0x7E7),
             (0x101, 0x7E7),
             (0x121, 0x7F7),
+            (0x131, 0x7FF),
         ];
         assert_eq!(n, expected.len());
         for (filter, (id, mask)) in out.iter().zip(expected) {
             assert_eq!((filter.id, filter.mask), (id, mask));
         }
-        let mut three = [MaskFilter { id: 0, mask: 0 }; 3];
+        let mut four = [MaskFilter { id: 0, mask: 0 }; 4];
         assert_eq!(
-            controller_filters(NodeId::DEFAULT, &mut three),
-            Err(FilterError::Full { capacity: 3 })
+            controller_filters(NodeId::DEFAULT, &mut four),
+            Err(FilterError::Full { capacity: 4 })
         );
     }
 

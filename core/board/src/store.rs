@@ -118,8 +118,12 @@ where
 {
     type Error = StoreError<F::Error>;
 
+    /// Reads the newest item whatever its length: a shorter one (a version
+    /// 1 record, 122 bytes, written by firmware before the settings) fills
+    /// the front of `out`, the rest erased (`0xFF`), and the record's own
+    /// version says how to read it.
     fn load(&mut self, out: &mut [u8; RECORD_LEN]) -> Result<bool, Self::Error> {
-        let found = embassy_futures::block_on(fetch_item::<u8, [u8; RECORD_LEN], _>(
+        let found = embassy_futures::block_on(fetch_item::<u8, &[u8], _>(
             &mut self.flash,
             self.range.clone(),
             &mut NoCache::new(),
@@ -128,8 +132,12 @@ where
         ))
         .map_err(StoreError::of)?;
         match found {
-            Some(record) => {
-                *out = record;
+            Some(item) => {
+                out.fill(0xFF);
+                let len = item.len().min(RECORD_LEN);
+                if let (Some(to), Some(from)) = (out.get_mut(..len), item.get(..len)) {
+                    to.copy_from_slice(from);
+                }
                 Ok(true)
             }
             None => Ok(false),
@@ -221,7 +229,7 @@ mod tests {
         let mut calibration = Calibration::NOMINAL;
         calibration.channels[0] =
             ChannelCalibration::new(2000 + u16::from(k), 4_800_000, false).unwrap();
-        CalibrationRecord { calibration }.emit()
+        CalibrationRecord::calibration_only(calibration).emit()
     }
 
     fn store(flash: Flash) -> FlashStore<Flash> {
@@ -303,6 +311,45 @@ mod tests {
     fn the_power_cuts_include_a_page_erase() {
         a_power_cut_at_any_byte_leaves_the_old_record_or_the_new();
         assert!(ERASED.load(core::sync::atomic::Ordering::Relaxed));
+    }
+
+    /// A version 1 record, as firmware before the settings stored it (an
+    /// item of 122 bytes), reads back as its calibration with the default
+    /// settings; the next save writes version 2 over it.
+    #[test]
+    fn a_version_1_item_is_migrated() {
+        let mut flash = Flash::new(WriteCountCheck::Twice, None, true);
+        let mut calibration = Calibration::NOMINAL;
+        calibration.channels[2] = ChannelCalibration::new(2100, 4_700_000, true).unwrap();
+        let mut v1 = [0u8; 122];
+        v1[..6].copy_from_slice(b"HCAL\x01\x00");
+        for (chunk, channel) in v1[6..118].chunks_exact_mut(7).zip(&calibration.channels) {
+            chunk[..2].copy_from_slice(&channel.offset_counts().to_le_bytes());
+            chunk[2..6].copy_from_slice(&channel.gain_q16().to_le_bytes());
+            chunk[6] = u8::from(channel.inverted());
+        }
+        let crc = handctl_core::acquisition::crc32(&v1[..118]);
+        v1[118..].copy_from_slice(&crc.to_le_bytes());
+        let mut buffer = [0u8; 256];
+        embassy_futures::block_on(store_item::<u8, [u8; 122], _>(
+            &mut flash,
+            Flash::FULL_FLASH_RANGE,
+            &mut NoCache::new(),
+            &mut buffer,
+            &CALIBRATION_KEY,
+            &v1,
+        ))
+        .unwrap();
+        let mut s = store(flash);
+        let mut out = [0; RECORD_LEN];
+        assert_eq!(s.load(&mut out), Ok(true));
+        assert_eq!(
+            CalibrationRecord::parse(&out),
+            Ok(CalibrationRecord::calibration_only(calibration))
+        );
+        s.save(&record(1)).unwrap();
+        assert_eq!(s.load(&mut out), Ok(true));
+        assert_eq!(out, record(1));
     }
 
     /// Pages overwritten with noise: an error or nothing, never a record

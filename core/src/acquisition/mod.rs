@@ -20,7 +20,7 @@ pub mod store;
 pub mod two_pose;
 
 pub use plausibility::{ChannelFault, PlausibilityLimits, PlausibilityMonitor};
-pub use record::{CalibrationRecord, RECORD_LEN, RecordError};
+pub use record::{CalibrationRecord, RECORD_LEN, RecordError, crc32};
 #[cfg(feature = "models")]
 pub use smoothing::{AlphaBeta, Smoother};
 pub use store::{CalibrationStore, RamStore};

@@ -1,27 +1,42 @@
-//! The calibration record: what survives a restart.
+//! The record a board keeps: the calibration and the settings, what
+//! survives a restart.
 //!
-//! Layout (little-endian), [`RECORD_LEN`] = 122 bytes:
+//! Layout of version 2 (little-endian), [`RECORD_LEN`] bytes:
 //!
 //! | offset | bytes | content |
 //! |---|---|---|
 //! | 0 | 4 | magic `HCAL` |
-//! | 4 | 2 | format version, 1 |
+//! | 4 | 2 | format version, 2 |
 //! | 6 | 16 x 7 | per channel: offset (u16), gain Q16.16 (i32), flags (u8: bit 0 inverted) |
-//! | 118 | 4 | CRC-32 (IEEE 802.3, reflected, init and xorout 0xFFFFFFFF) of bytes 0..118 |
+//! | 118 | 1 | `n`, the settings that follow (at most [`settings::COUNT`]) |
+//! | 119 | 5 `n` | per setting: its key (u8) and value (i32) |
+//! | 119 + 5 `n` | 4 | CRC-32 (IEEE 802.3, reflected, init and xorout 0xFFFFFFFF) of every byte before it |
+//!
+//! the rest up to [`RECORD_LEN`] unused (`0xFF`). Every setting is written,
+//! each by its key, so a record carries its own meaning: a firmware that
+//! reads a key it does not know (a newer firmware's) skips it, one that
+//! misses a key it knows (an older firmware's record) uses its default. A version 1 record (the calibration alone, its CRC at 118, as
+//! firmware before the settings wrote it) reads as that calibration with the
+//! default settings, and the next save writes version 2.
 //!
 //! A flash page or an EEPROM holds it as is; [`CalibrationRecord::parse`]
-//! refuses a record with another magic, an unknown version, a bad CRC or a
-//! channel that [`ChannelCalibration::new`] refuses.
+//! refuses a record with another magic, an unknown version, a bad CRC, a
+//! channel that [`ChannelCalibration::new`] refuses or a setting outside
+//! its range.
 
 use crate::calibration::{Calibration, ChannelCalibration};
+use crate::settings::{self, Settings};
 use crate::wire::CHANNELS;
 
-/// Length of the byte image.
-pub const RECORD_LEN: usize = 4 + 2 + CHANNELS * 7 + 4;
+/// Bytes of the calibration, after the magic and the version.
+const CALIBRATION_END: usize = 6 + CHANNELS * 7;
+/// Length of the byte image: room for every setting.
+pub const RECORD_LEN: usize = CALIBRATION_END + 1 + 5 * settings::COUNT + 4;
 /// The format version written.
-pub const RECORD_VERSION: u16 = 1;
+pub const RECORD_VERSION: u16 = 2;
 const MAGIC: [u8; 4] = *b"HCAL";
-const CRC_AT: usize = RECORD_LEN - 4;
+/// Where version 1 kept its CRC.
+const V1_CRC_AT: usize = CALIBRATION_END;
 
 /// Why a record was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,6 +60,12 @@ pub enum RecordError {
         /// The channel.
         channel: u8,
     },
+    /// A setting's value is outside its range, or more settings than a
+    /// record holds.
+    InvalidSetting {
+        /// The setting's key.
+        key: u8,
+    },
 }
 
 impl core::fmt::Display for RecordError {
@@ -62,6 +83,9 @@ impl core::fmt::Display for RecordError {
             }
             RecordError::InvalidChannel { channel } => {
                 write!(f, "calibration record channel {channel} is invalid")
+            }
+            RecordError::InvalidSetting { key } => {
+                write!(f, "calibration record setting {key:#04x} is invalid")
             }
         }
     }
@@ -86,60 +110,103 @@ pub fn crc32(bytes: &[u8]) -> u32 {
     !crc
 }
 
-/// A calibration with its version, ready to store.
+/// A calibration and the settings, ready to store.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CalibrationRecord {
     /// The calibration.
     pub calibration: Calibration,
+    /// The settings.
+    pub settings: Settings,
+}
+
+/// The CRC stored at `at` in `bytes` (zero when out of bounds).
+fn stored_crc(bytes: &[u8], at: usize) -> u32 {
+    bytes
+        .get(at..at + 4)
+        .and_then(|t| <[u8; 4]>::try_from(t).ok())
+        .map_or(0, u32::from_le_bytes)
 }
 
 impl CalibrationRecord {
-    /// The byte image.
+    /// The calibration with the default settings.
+    pub fn calibration_only(calibration: Calibration) -> Self {
+        CalibrationRecord {
+            calibration,
+            settings: Settings::defaults(),
+        }
+    }
+
+    /// The byte image (version 2).
+    #[inline(never)]
     pub fn emit(&self) -> [u8; RECORD_LEN] {
-        let mut out = [0u8; RECORD_LEN];
-        let (head, rest) = out.split_at_mut(6);
-        head.copy_from_slice(&[
-            MAGIC[0],
-            MAGIC[1],
-            MAGIC[2],
-            MAGIC[3],
-            RECORD_VERSION.to_le_bytes()[0],
-            RECORD_VERSION.to_le_bytes()[1],
-        ]);
-        for (chunk, channel) in rest.chunks_exact_mut(7).zip(&self.calibration.channels) {
+        let mut out = [0xFFu8; RECORD_LEN];
+        let [v0, v1] = RECORD_VERSION.to_le_bytes();
+        let [m0, m1, m2, m3] = MAGIC;
+        let mut at = 0;
+        let put = |out: &mut [u8; RECORD_LEN], at: &mut usize, bytes: &[u8]| {
+            if let Some(slot) = out.get_mut(*at..*at + bytes.len()) {
+                slot.copy_from_slice(bytes);
+            }
+            *at += bytes.len();
+        };
+        put(&mut out, &mut at, &[m0, m1, m2, m3, v0, v1]);
+        for channel in &self.calibration.channels {
             let [o0, o1] = channel.offset_counts().to_le_bytes();
             let [g0, g1, g2, g3] = channel.gain_q16().to_le_bytes();
-            chunk.copy_from_slice(&[o0, o1, g0, g1, g2, g3, u8::from(channel.inverted())]);
+            put(
+                &mut out,
+                &mut at,
+                &[o0, o1, g0, g1, g2, g3, u8::from(channel.inverted())],
+            );
         }
-        let crc = crc32(out.get(..CRC_AT).unwrap_or(&[]));
-        if let Some(tail) = out.get_mut(CRC_AT..) {
-            tail.copy_from_slice(&crc.to_le_bytes());
+        put(&mut out, &mut at, &[settings::COUNT as u8]);
+        for info in &settings::TABLE {
+            let [b0, b1, b2, b3] = self.settings.get(info.key).unwrap_or(0).to_le_bytes();
+            put(&mut out, &mut at, &[info.key, b0, b1, b2, b3]);
         }
+        let crc = crc32(out.get(..at).unwrap_or(&[]));
+        put(&mut out, &mut at, &crc.to_le_bytes());
         out
     }
 
-    /// Checks and decodes a byte image.
+    /// Checks and decodes a byte image (version 2, or version 1 with the
+    /// default settings).
     pub fn parse(bytes: &[u8; RECORD_LEN]) -> Result<Self, RecordError> {
+        let mut record = Self::calibration_only(Calibration::NOMINAL);
+        record.parse_into(bytes)?;
+        Ok(record)
+    }
+
+    /// [`CalibrationRecord::parse`] in place: `self`'s settings are the
+    /// base for those the record does not hold (all of them in version 1),
+    /// so a board passes the settings of the configuration it starts from;
+    /// on an error `self` may be changed in part.
+    #[inline(never)]
+    pub fn parse_into(&mut self, bytes: &[u8; RECORD_LEN]) -> Result<(), RecordError> {
         let [m0, m1, m2, m3, v0, v1, ..] = *bytes;
         if [m0, m1, m2, m3] != MAGIC {
             return Err(RecordError::BadMagic);
         }
         let version = u16::from_le_bytes([v0, v1]);
-        if version != RECORD_VERSION {
-            return Err(RecordError::UnsupportedVersion { version });
-        }
-        let computed = crc32(bytes.get(..CRC_AT).unwrap_or(&[]));
-        let stored = bytes
-            .get(CRC_AT..)
-            .and_then(|t| <[u8; 4]>::try_from(t).ok())
-            .map_or(0, u32::from_le_bytes);
+        let crc_at = match version {
+            1 => V1_CRC_AT,
+            2 => {
+                let n = usize::from(bytes.get(CALIBRATION_END).copied().unwrap_or(0));
+                if n > settings::COUNT {
+                    return Err(RecordError::InvalidSetting { key: 0xFF });
+                }
+                CALIBRATION_END + 1 + 5 * n
+            }
+            _ => return Err(RecordError::UnsupportedVersion { version }),
+        };
+        let computed = crc32(bytes.get(..crc_at).unwrap_or(&[]));
+        let stored = stored_crc(bytes, crc_at);
         if computed != stored {
             return Err(RecordError::BadCrc { computed, stored });
         }
-        let mut calibration = Calibration::NOMINAL;
-        let body = bytes.get(6..CRC_AT).unwrap_or(&[]);
+        let body = bytes.get(6..CALIBRATION_END).unwrap_or(&[]);
         for ((channel, slot), chunk) in (0u8..)
-            .zip(calibration.channels.iter_mut())
+            .zip(self.calibration.channels.iter_mut())
             .zip(body.chunks_exact(7))
         {
             let [o0, o1, g0, g1, g2, g3, flags] =
@@ -154,7 +221,20 @@ impl CalibrationRecord {
             )
             .map_err(|_| RecordError::InvalidChannel { channel })?;
         }
-        Ok(CalibrationRecord { calibration })
+        let settings = &mut self.settings;
+        let entries = bytes.get(CALIBRATION_END + 1..crc_at).unwrap_or(&[]);
+        if version == 2 {
+            for entry in entries.chunks_exact(5) {
+                let [key, b0, b1, b2, b3] = <[u8; 5]>::try_from(entry)
+                    .map_err(|_| RecordError::InvalidSetting { key: 0xFF })?;
+                match settings.set(key, i32::from_le_bytes([b0, b1, b2, b3])) {
+                    // A newer firmware's setting: not this one's business.
+                    Ok(()) | Err(crate::wire::SettingStatus::UnknownKey) => {}
+                    Err(_) => return Err(RecordError::InvalidSetting { key }),
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -171,10 +251,17 @@ mod tests {
     fn a_record_round_trips_and_corruption_is_caught() {
         let mut calibration = Calibration::NOMINAL;
         calibration.channels[3] = ChannelCalibration::new(1000, 5_000_000, true).unwrap();
-        let record = CalibrationRecord { calibration };
+        let mut settings = Settings::defaults();
+        settings.set(0x01, 3).unwrap();
+        settings.set(0x11, 40).unwrap();
+        let record = CalibrationRecord {
+            calibration,
+            settings,
+        };
         let bytes = record.emit();
         assert_eq!(CalibrationRecord::parse(&bytes), Ok(record));
-        for i in 0..RECORD_LEN {
+        let used = CALIBRATION_END + 1 + settings::COUNT * 5 + 4;
+        for i in 0..used {
             let mut corrupted = bytes;
             corrupted[i] ^= 0x04;
             assert!(
@@ -185,6 +272,60 @@ mod tests {
         assert_eq!(
             CalibrationRecord::parse(&[0xFF; RECORD_LEN]),
             Err(RecordError::BadMagic)
+        );
+    }
+
+    /// Version 1, as the firmware before the settings wrote it: the
+    /// calibration, its CRC at 118, erased flash after.
+    fn version_1(calibration: &Calibration) -> [u8; RECORD_LEN] {
+        let mut bytes = [0xFF; RECORD_LEN];
+        bytes[..6].copy_from_slice(b"HCAL\x01\x00");
+        for (chunk, channel) in bytes[6..118].chunks_exact_mut(7).zip(&calibration.channels) {
+            chunk[..2].copy_from_slice(&channel.offset_counts().to_le_bytes());
+            chunk[2..6].copy_from_slice(&channel.gain_q16().to_le_bytes());
+            chunk[6] = u8::from(channel.inverted());
+        }
+        let crc = crc32(&bytes[..118]);
+        bytes[118..122].copy_from_slice(&crc.to_le_bytes());
+        bytes
+    }
+
+    #[test]
+    fn a_version_1_record_is_its_calibration_with_the_default_settings() {
+        let mut calibration = Calibration::NOMINAL;
+        calibration.channels[7] = ChannelCalibration::new(1234, 4_000_000, false).unwrap();
+        let old = version_1(&calibration);
+        assert_eq!(
+            CalibrationRecord::parse(&old),
+            Ok(CalibrationRecord::calibration_only(calibration))
+        );
+        let mut corrupted = old;
+        corrupted[50] ^= 1;
+        assert!(CalibrationRecord::parse(&corrupted).is_err());
+    }
+
+    #[test]
+    fn a_newer_firmware_s_setting_is_skipped_and_a_bad_value_refused() {
+        let record = CalibrationRecord::calibration_only(Calibration::NOMINAL);
+        let reseal = |entries: &[[u8; 5]]| {
+            let mut bytes = record.emit();
+            bytes[CALIBRATION_END] = entries.len() as u8;
+            let mut at = CALIBRATION_END + 1;
+            for entry in entries {
+                bytes[at..at + 5].copy_from_slice(entry);
+                at += 5;
+            }
+            let crc = crc32(&bytes[..at]);
+            bytes[at..at + 4].copy_from_slice(&crc.to_le_bytes());
+            bytes
+        };
+        let unknown = reseal(&[[0x7E, 1, 0, 0, 0], [0x11, 50, 0, 0, 0]]);
+        let parsed = CalibrationRecord::parse(&unknown).unwrap();
+        assert_eq!(parsed.settings.get(0x11), Some(50));
+        let bad = reseal(&[[0x11, 0, 0, 0, 0]]);
+        assert_eq!(
+            CalibrationRecord::parse(&bad),
+            Err(RecordError::InvalidSetting { key: 0x11 })
         );
     }
 }

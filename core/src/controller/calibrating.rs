@@ -22,6 +22,7 @@ impl Controller {
             CalibrationAction::Save => {
                 self.pending_save = Some(CalibrationRecord {
                     calibration: self.config.calibration,
+                    settings: self.settings,
                 });
             }
             CalibrationAction::RestoreNominal => {

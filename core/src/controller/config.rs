@@ -21,6 +21,9 @@ pub struct ControllerConfig {
     /// The controller's node on the bus: every identifier it sends and
     /// accepts derives from it (`handctl_wire::node`).
     pub node: NodeId,
+    /// The bus's bit rate in kbit/s, as the board set it: a setting the
+    /// controller reports and stores, not one it uses.
+    pub bitrate_kbit: u16,
     /// Per-channel gain, offset and sign.
     pub calibration: Calibration,
     /// Longest gap between complete samples before the input is stale.
@@ -75,13 +78,19 @@ pub struct Boot {
 }
 
 impl Default for ControllerConfig {
-    /// Node 1, 50 Hz input: 60 ms (three periods) timeout, 20 ms hold and profile
-    /// periods, 10 Hz heartbeat, two lost frames tolerated, nominal
+    /// Node 1 at 500 kbit/s, 50 Hz input: 60 ms (three periods) timeout,
+    /// 20 ms hold and profile periods, 10 Hz heartbeat, two lost frames
+    /// tolerated, nominal
     /// calibration, the case-study hand of seed 000 for profiles, the
     /// average adult hand for tracking, Table I's hand for plans.
+    ///
+    /// Always inlined: a board's start then builds its configuration in
+    /// place, with no 1.2 KiB temporary on the stack.
+    #[inline(always)]
     fn default() -> Self {
         ControllerConfig {
             node: NodeId::DEFAULT,
+            bitrate_kbit: 500,
             calibration: Calibration::NOMINAL,
             input_timeout: Duration::from_millis(60),
             hold_period: Duration::from_millis(20),

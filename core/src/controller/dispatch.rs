@@ -58,6 +58,7 @@ impl Controller {
                 Message::GraspCommand(command) => self.grasp_command(&command, outbox),
                 Message::PlanRequest(request) => self.plan_grasp(&request, outbox),
                 Message::CostRequest(request) => self.cost_request(&request, outbox),
+                Message::SettingRequest(request) => self.setting_request(&request, outbox),
                 // Another node's output: not addressed to this controller.
                 Message::JointCommand(_)
                 | Message::Status(_)
@@ -71,7 +72,8 @@ impl Controller {
                 | Message::GraspClass(_)
                 | Message::StageCostReport(_)
                 | Message::StageTotalReport(_)
-                | Message::Footprint(_) => {
+                | Message::Footprint(_)
+                | Message::SettingResponse(_) => {
                     self.statistics.frames_ignored = self.statistics.frames_ignored.wrapping_add(1);
                 }
             },

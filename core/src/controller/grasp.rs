@@ -145,6 +145,22 @@ impl GraspSession {
         }
     }
 
+    /// True from a grasp command until the grasp is released or fails: the
+    /// readings captured, the initial grasp solved or the object tracked.
+    pub fn busy(&self) -> bool {
+        self.capture.is_some() || self.solving.is_some() || self.tracker.is_some()
+    }
+
+    /// A new hand for the grasps to come, keeping the heights and box the
+    /// host gave (not while [`GraspSession::busy`]).
+    pub fn reconfigure(&mut self, config: GraspConfig) {
+        if !self.busy() {
+            self.config = config;
+            self.smoother = Smoother::new(config.smoothing);
+            self.last = None;
+        }
+    }
+
     /// True while an object is tracked.
     pub fn tracking(&self) -> bool {
         self.tracker.is_some()

@@ -61,6 +61,7 @@
 mod assembler;
 mod calibrating;
 mod config;
+mod configuring;
 mod dispatch;
 mod exoskeleton;
 mod faults;
@@ -94,6 +95,7 @@ use crate::calibration::Calibration;
 use crate::cost::Meter;
 use crate::e2e::Supervision;
 use crate::posture::{JointAngle, Posture};
+use crate::settings::Settings;
 use crate::time::Instant;
 use crate::wire::{CHANNELS, Decoder, Encoder, FaultFlags, Mode};
 use mode::ModeState;
@@ -148,6 +150,13 @@ pub struct Controller {
     channel_faults: [Option<ChannelFault>; CHANNELS],
     last_good: [Option<JointAngle>; CHANNELS],
     pending_save: Option<CalibrationRecord>,
+    /// A `SettingRequest` asked for the pending save: answer it when the
+    /// board reports the store's outcome.
+    save_answer_owed: bool,
+    /// The settings in use and written since.
+    settings: Settings,
+    /// Settings were written that are not applied yet.
+    settings_pending: bool,
     /// The grasp's contact heights, box and tracker (exoskeleton mode).
     #[cfg(feature = "tracking")]
     grasp: Option<GraspSession>,
@@ -211,6 +220,9 @@ impl Controller {
             channel_faults: [None; CHANNELS],
             last_good: [None; CHANNELS],
             pending_save: None,
+            save_answer_owed: false,
+            settings: Settings::of(&config),
+            settings_pending: false,
             statistics: Statistics {
                 frames_received: 0,
                 frames_rejected: 0,
@@ -292,6 +304,9 @@ impl Controller {
     pub fn poll<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
         let call = self.meter.start();
         self.report_overflow(outbox);
+        if self.settings_pending {
+            self.apply_settings();
+        }
         self.timers(now, outbox);
         let ticks = self.meter.elapsed(call);
         self.close_call(ticks);

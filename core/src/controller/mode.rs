@@ -57,6 +57,26 @@ pub(super) struct Profile {
 }
 
 impl ModeState {
+    /// True while a plan is computed, or streamed and not yet closed (its
+    /// hold of the final posture after `duration` is no longer a plan in
+    /// progress); `period` is the profile tick.
+    pub(super) fn planning(&self, period: crate::time::Duration) -> bool {
+        match self {
+            #[cfg(feature = "planner")]
+            ModeState::Profile(profile) => match &profile.plan {
+                PlanState::None => false,
+                PlanState::Planning { .. } => true,
+                PlanState::Streaming { plan, sample } => {
+                    (*sample as f32) * (period.total_micros() as f32 * 1e-6) <= plan.duration
+                }
+            },
+            _ => {
+                let _ = period;
+                false
+            }
+        }
+    }
+
     /// The state `mode` starts in at `now`.
     pub(super) const fn start(mode: Mode, now: Instant) -> Self {
         match mode {

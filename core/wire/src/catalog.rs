@@ -26,7 +26,8 @@ use super::{
     CalibrationCommand, CalibrationResult, CostRequest, E2ePayload, Error, FINGERS, Fault,
     Footprint, GraspBox, GraspClassReport, GraspCommand, GraspHeights, GraspResult, JointCommand,
     ModeCommand, NodeId, ObjectOrientation, ObjectPosition, POT_FRAMES, PlanRequest, PlanResult,
-    PotSamples, ProfileCommand, SolvedJoints, StageCostReport, StageTotalReport, Status,
+    PotSamples, ProfileCommand, SettingRequest, SettingResponse, SolvedJoints, StageCostReport,
+    StageTotalReport, Status,
 };
 
 /// High byte shared by every data ID. Keeping it common means two data IDs
@@ -309,6 +310,8 @@ catalogue! {
     PlanRequest: PlanRequest = 1, 4, ToController;
     /// Ask for the cost table, reset it or probe a stage, pool 1 slot 5 (`0x129`).
     CostRequest: CostRequest = 1, 5, ToController;
+    /// Read, write, list, save or reset a setting, pool 1 slot 6 (`0x131`).
+    SettingRequest: SettingRequest = 1, 6, ToController;
     /// One channel's calibration, pool 1 slot 8 (`0x141`).
     CalibrationResult: CalibrationResult = 1, 8, FromController;
     /// The initial grasp's outcome, pool 1 slot 9 (`0x149`).
@@ -317,6 +320,8 @@ catalogue! {
     PlanResult: PlanResult = 1, 10, FromController;
     /// The recognised grasp, pool 1 slot 11 (`0x159`).
     GraspClass: GraspClassReport = 1, 11, FromController;
+    /// The answer to a setting request, pool 1 slot 12 (`0x161`).
+    SettingResponse: SettingResponse = 1, 12, FromController;
     /// One stage's calls and worst case, pool 1 slot 13 (`0x169`).
     StageCostReport: StageCostReport = 1, 13, FromController;
     /// One stage's total ticks, pool 1 slot 14 (`0x171`).
@@ -444,7 +449,7 @@ mod tests {
         // Node 0, bit 7, pools above 1, an unused slot.
         assert!(!ours(0x000) && !ours(0x008) && !ours(0x100));
         assert!(!ours(0x081) && !ours(0x181) && !ours(0x201));
-        assert!(!ours(0x131));
+        assert!(!ours(0x139));
         assert_eq!(
             (0..0x800u16).filter(|&id| ours(id)).count(),
             MessageKind::COUNT * NodeId::ALL.len()

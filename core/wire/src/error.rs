@@ -42,6 +42,12 @@ pub enum Field {
     Stage,
     /// The action of a cost request.
     CostAction,
+    /// The operation of a setting request or response.
+    SettingOp,
+    /// The status of a setting response.
+    SettingStatus,
+    /// The effect of a setting response.
+    SettingEffect,
 }
 
 /// Why a frame was not accepted. Every variant names the identifier.

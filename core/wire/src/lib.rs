@@ -77,6 +77,7 @@ mod payload;
 mod plan;
 mod pot;
 mod profile;
+mod setting;
 mod stage;
 mod status;
 
@@ -97,6 +98,7 @@ pub use payload::E2ePayload;
 pub use plan::{PLAN_INCLINATION_LIMIT, PlanOutcome, PlanRequest, PlanResult};
 pub use pot::{COUNTS_MAX, PotSamples};
 pub use profile::{PROFILE_DURATION_UNIT_MS, ProfileCommand, ProfileShape};
+pub use setting::{SettingEffect, SettingOp, SettingRequest, SettingResponse, SettingStatus};
 pub use stage::{STAGES, Stage};
 pub use status::Status;
 

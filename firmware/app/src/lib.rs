@@ -28,13 +28,14 @@ use capabilities::{BusEvents, CycleCount, Monotonic, Sleep, Watchdog};
 use embedded_can::nb::Can;
 use handctl_core::CanFrame;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
-use handctl_core::calibration::Calibration;
 use handctl_core::controller::{Boot, Controller, ControllerConfig, Outbox};
-use handctl_core::wire::{Footprint, NodeId};
+use handctl_core::settings::Settings;
+use handctl_core::wire::{Footprint, NodeId, SettingEffect};
 
-/// The controller's node ID on the bus (1 to 7), from `HANDCTL_NODE_ID`
-/// at build time (`HANDCTL_NODE_ID=2 cargo build --release`); node 1
-/// unless set. A build with another value fails here, at compile time.
+/// The controller's node ID on the bus (1 to 7) without a stored setting,
+/// from `HANDCTL_NODE_ID` at build time (`HANDCTL_NODE_ID=2 cargo build
+/// --release`); node 1 unless set. A build with another value fails here,
+/// at compile time.
 pub const NODE: NodeId = node_id(option_env!("HANDCTL_NODE_ID"));
 
 const fn node_id(text: Option<&str>) -> NodeId {
@@ -48,6 +49,35 @@ const fn node_id(text: Option<&str>) -> NodeId {
     match node {
         Some(node) => node,
         None => panic!("HANDCTL_NODE_ID: a node ID from 1 to 7"),
+    }
+}
+
+/// The CAN bit rate in kbit/s without a stored setting, from
+/// `HANDCTL_CAN_BITRATE` (bit/s) at build time: 500 unless set; one of 125,
+/// 250, 500 and 1000, or the build fails here.
+pub const BITRATE_KBIT: u16 = bitrate_kbit(option_env!("HANDCTL_CAN_BITRATE"));
+
+const fn bitrate_kbit(text: Option<&str>) -> u16 {
+    let Some(text) = text else {
+        return 500;
+    };
+    let bytes = text.as_bytes();
+    let mut value: u32 = 0;
+    let mut i = 0;
+    while i < bytes.len() {
+        let digit = bytes[i];
+        if !digit.is_ascii_digit() || value > 10_000_000 {
+            panic!("HANDCTL_CAN_BITRATE: 125000, 250000, 500000 or 1000000");
+        }
+        value = value * 10 + (digit - b'0') as u32;
+        i += 1;
+    }
+    match value {
+        125_000 => 125,
+        250_000 => 250,
+        500_000 => 500,
+        1_000_000 => 1000,
+        _ => panic!("HANDCTL_CAN_BITRATE: 125000, 250000, 500000 or 1000000"),
     }
 }
 
@@ -147,7 +177,9 @@ where
         flush(can, outbox);
         if let Some(record) = controller.take_pending_save() {
             // A failed write leaves the old record; the next save retries.
-            let _ = store.save(&record.emit());
+            let stored = store.save(&record.emit()).is_ok();
+            controller.save_done(stored, outbox);
+            flush(can, outbox);
         }
         if controller.take_footprint_request() {
             let footprint = Footprint {
@@ -213,40 +245,64 @@ fn restart<S: CalibrationStore>(
     *controller = fresh_controller(store, counter, false);
 }
 
-/// The controller at [`NODE`] with the stored calibration, metered by
-/// `counter`: the one construction of the start and of a restart. Without a valid record
-/// in a store that survives power-off, it runs on the nominal calibration
-/// and its heartbeats say `UNCALIBRATED` until a calibration is applied;
-/// after a reset by the watchdog (`watchdog_reset`, from the board's reset
-/// flags) they say `WATCHDOG_RESET` for a second.
+/// The controller with the stored calibration and settings, metered by
+/// `counter`: the one construction of the start and of a restart. Without a
+/// valid record, node [`NODE`] at [`BITRATE_KBIT`] with the default
+/// settings; in a store that survives power-off, the nominal calibration
+/// then, and heartbeats that say `UNCALIBRATED` until a calibration is
+/// applied. After a reset by the watchdog (`watchdog_reset`, from the
+/// board's reset flags) they say `WATCHDOG_RESET` for a second.
 #[inline(never)]
 pub fn fresh_controller<S: CalibrationStore>(
     store: &mut S,
     counter: handctl_core::cost::CycleCounter,
     watchdog_reset: bool,
 ) -> Controller {
-    let stored = stored_calibration(store);
-    let mut controller = Controller::new(ControllerConfig {
+    let mut config = ControllerConfig {
         node: NODE,
-        calibration: stored.unwrap_or(Calibration::NOMINAL),
+        bitrate_kbit: BITRATE_KBIT,
         boot: Boot {
-            uncalibrated: stored.is_none() && store.survives_power_off(),
+            uncalibrated: false,
             watchdog_reset,
         },
         ..ControllerConfig::default()
-    });
+    };
+    if !restore(store, &mut config) {
+        config.boot.uncalibrated = store.survives_power_off();
+    }
+    let mut controller = Controller::new(config);
     controller.set_cycle_counter(counter);
     controller
 }
 
-/// The calibration kept in the store; `None` when the store is empty, its
-/// record is corrupt or it cannot be read (never garbage).
-fn stored_calibration<S: CalibrationStore>(store: &mut S) -> Option<Calibration> {
+/// Every effect: at a start, every stored setting is applied.
+const ALL_EFFECTS: [SettingEffect; 3] = [
+    SettingEffect::Now,
+    SettingEffect::AfterGrasp,
+    SettingEffect::NextBoot,
+];
+
+/// The stored calibration and settings applied to `config`; false, and
+/// `config` unchanged, when the store is empty, its record is corrupt or it
+/// cannot be read (never garbage). The settings the record does not hold
+/// stay `config`'s. Not inlined: its buffer leaves the stack before the
+/// controller is built.
+#[inline(never)]
+pub fn restore<S: CalibrationStore>(store: &mut S, config: &mut ControllerConfig) -> bool {
     let mut bytes = [0u8; RECORD_LEN];
-    match store.load(&mut bytes) {
-        Ok(true) => CalibrationRecord::parse(&bytes).ok().map(|r| r.calibration),
-        _ => None,
+    if !matches!(store.load(&mut bytes), Ok(true)) {
+        return false;
     }
+    let mut record = CalibrationRecord {
+        calibration: config.calibration,
+        settings: Settings::of(config),
+    };
+    if record.parse_into(&bytes).is_err() {
+        return false;
+    }
+    config.calibration = record.calibration;
+    record.settings.apply(config, &ALL_EFFECTS);
+    true
 }
 
 fn flush<P: Can<Frame = CanFrame>, const N: usize>(can: &mut P, outbox: &mut Outbox<N>) {

@@ -213,23 +213,25 @@ impl CalibrationStore for RetainedRam {
     type Error = core::convert::Infallible;
 
     fn load(&mut self, out: &mut [u8; RECORD_LEN]) -> Result<bool, Self::Error> {
-        // SAFETY: the board owns the only `RetainedRam`, so nothing else
-        // accesses the static; a volatile read of plain bytes, whatever they
-        // hold, is what a retained-RAM store is for.
-        *out = unsafe {
-            core::ptr::read_volatile(core::ptr::addr_of!(RETAINED).cast::<[u8; RECORD_LEN]>())
-        };
+        // Byte by byte in a loop: one volatile read of the whole array
+        // would be unrolled into a load and a store per byte.
+        let base = core::ptr::addr_of!(RETAINED).cast::<u8>();
+        for (i, byte) in out.iter_mut().enumerate() {
+            // SAFETY: the board owns the only `RetainedRam`, so nothing else
+            // accesses the static; `i` is below RECORD_LEN, its size; a
+            // volatile read of plain bytes, whatever they hold, is what a
+            // retained-RAM store is for.
+            *byte = unsafe { core::ptr::read_volatile(base.add(i)) };
+        }
         Ok(true)
     }
 
     fn save(&mut self, record: &[u8; RECORD_LEN]) -> Result<(), Self::Error> {
-        // SAFETY: as in `load`.
-        unsafe {
-            core::ptr::write_volatile(
-                core::ptr::addr_of_mut!(RETAINED).cast::<[u8; RECORD_LEN]>(),
-                *record,
-            )
-        };
+        let base = core::ptr::addr_of_mut!(RETAINED).cast::<u8>();
+        for (i, &byte) in record.iter().enumerate() {
+            // SAFETY: as in `load`.
+            unsafe { core::ptr::write_volatile(base.add(i), byte) };
+        }
         Ok(())
     }
 }

@@ -7,10 +7,12 @@
 //! the clock, the sleep, the CAN port and the store ([`board`]), puts them,
 //! the controller with the stored calibration and the outbox in
 //! `cortex_m::singleton!`s, says on the defmt log what it started with,
-//! and runs the loop. The CAN bit rate is fixed at build time:
+//! and runs the loop. The CAN bit rate and the node ID are the stored
+//! settings', or else the build's:
 //! `HANDCTL_CAN_BITRATE=250000 cargo build --release` (125 000, 250 000,
 //! 500 000 or 1 000 000; 500 000 unless set), the node ID with
-//! `HANDCTL_NODE_ID` (1 to 7; 1 unless set).
+//! `HANDCTL_NODE_ID` (1 to 7; 1 unless set): the defaults of a board whose
+//! store holds no settings; the stored ones win (`handctl config`).
 #![no_std]
 #![no_main]
 
@@ -24,30 +26,6 @@ use stm32f4xx_hal::pac;
 use stm32f4xx_hal::prelude::*;
 use stm32f4xx_hal::rcc::Config;
 use stm32f4xx_hal::watchdog::IndependentWatchdog;
-
-/// The CAN bit rate, from `HANDCTL_CAN_BITRATE` at build time.
-const BITRATE: u32 = bitrate(option_env!("HANDCTL_CAN_BITRATE"));
-
-/// The rate `text` names; a build with another fails here, at compile time.
-const fn bitrate(text: Option<&str>) -> u32 {
-    let Some(text) = text else {
-        return 500_000;
-    };
-    let bytes = text.as_bytes();
-    let mut value: u32 = 0;
-    let mut i = 0;
-    while i < bytes.len() {
-        let digit = bytes[i];
-        assert!(digit.is_ascii_digit(), "HANDCTL_CAN_BITRATE: digits only");
-        value = value * 10 + (digit - b'0') as u32;
-        i += 1;
-    }
-    assert!(
-        matches!(value, 125_000 | 250_000 | 500_000 | 1_000_000),
-        "HANDCTL_CAN_BITRATE: 125000, 250000, 500000 or 1000000"
-    );
-    value
-}
 
 /// APB1, bxCAN's clock: 45 MHz, its maximum, which divides into the quanta
 /// of every rate above (docs/board.md shows the timings).
@@ -107,17 +85,25 @@ fn start() -> Option<(
     cp.DCB.enable_trace();
     cp.DWT.enable_cycle_counter();
 
+    let mut store = board::store(dp.FLASH);
+    report_calibration(&mut store);
+    // The stored settings' node and bit rate, or the build's.
+    let mut stored = handctl_core::controller::ControllerConfig {
+        node: handctl_app::NODE,
+        bitrate_kbit: handctl_app::BITRATE_KBIT,
+        ..handctl_core::controller::ControllerConfig::default()
+    };
+    handctl_app::restore(&mut store, &mut stored);
+    let (node, bitrate) = (stored.node, u32::from(stored.bitrate_kbit) * 1000);
     let gpiob = dp.GPIOB.split(&mut rcc);
     let can = dp.CAN1.can((gpiob.pb9, gpiob.pb8), &mut rcc);
-    let can = match board::BxCanPort::new(can, PCLK1_HZ, BITRATE, handctl_app::NODE) {
+    let can = match board::BxCanPort::new(can, PCLK1_HZ, bitrate, node) {
         Ok(can) => can,
         Err(error) => {
             defmt::error!("CAN set-up failed: {}", error);
             return None;
         }
     };
-    let mut store = board::store(dp.FLASH);
-    report_calibration(&mut store);
 
     let board = Nucleo {
         clock: board::Tim2Clock::new(dp.TIM2.counter_us(&mut rcc)),
@@ -129,8 +115,8 @@ fn start() -> Option<(
     let singletons = singletons!(Nucleo = board, by_watchdog);
     defmt::info!(
         "handctl on the NUCLEO-F446RE: node {}, CAN at {} bit/s",
-        handctl_app::NODE.get(),
-        BITRATE
+        node.get(),
+        bitrate
     );
     Some(singletons)
 }

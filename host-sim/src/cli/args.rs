@@ -88,8 +88,8 @@ pub struct TargetArgs {
     pub target: TargetKind,
     /// The controller's node ID on the bus, 1 to 7: the identifiers the
     /// host sends to and expects from (docs/protocol.md). In process, the
-    /// controller's own; the firmware's is its build's (`HANDCTL_NODE_ID`,
-    /// 1 by default).
+    /// controller's own; the firmware's is its stored setting, or its
+    /// build's (`HANDCTL_NODE_ID`, 1 by default).
     #[arg(long, value_parser = node_id, default_value = "1")]
     pub node: handctl_core::wire::NodeId,
     #[command(flatten)]

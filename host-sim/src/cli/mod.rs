@@ -14,6 +14,7 @@ mod args;
 mod bench;
 mod calibrate;
 mod circles;
+mod config;
 mod dbc;
 mod plan;
 mod posture;
@@ -70,6 +71,9 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Write the DBC file of a node (can/handctl.dbc is node 1's).
     Dbc(dbc::DbcArgs),
+    /// Read, write and save a controller's settings over the bus (node ID,
+    /// bit rate, timeouts, limits, the tracking hand).
+    Config(config::ConfigArgs),
 }
 
 /// Parses a command line (its first word is the program's name) as the
@@ -97,6 +101,7 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::Replay(args) => replay::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Dbc(args) => dbc::run(args),
+        Command::Config(args) => config::run(args),
     }
 }
 

@@ -50,8 +50,11 @@ pub mod budget {
     pub const SURROGATE: u64 = 200;
     /// Planning one grasp (posture and trajectory), over all its slices.
     pub const PLANNING: u64 = 5_000_000;
-    /// Flash: text and read-only data (and the vector table).
-    pub const FLASH: u64 = 128 * 1024;
+    /// Flash: text and read-only data (and the vector table). 128 KiB
+    /// until the settings over the bus (11 KiB); the board the firmware
+    /// ships for has 256 KiB of program flash ([`F446_FLASH`]), of which
+    /// this keeps three fifths for the emulated build.
+    pub const FLASH: u64 = 160 * 1024;
     /// Statically allocated RAM.
     pub const STATIC_RAM: u64 = 16 * 1024;
     /// The stack's high-water mark.

@@ -10,8 +10,11 @@
 //! * [`replay`]: a candump log fed to a controller; [`bench`](mod@bench): every run on
 //!   the firmware in QEMU, metered.
 //! * [`recognize`]: a contact web recognised (no controller).
+//! * [`config`](mod@config): a controller's settings over the bus, and as a
+//!   TOML file.
 
 pub mod bench;
+pub mod config;
 pub mod faults;
 pub mod grasp;
 pub mod plan;

@@ -250,8 +250,10 @@ impl Checker<'_> {
             | Message::GraspClass(_)
             | Message::StageCostReport(_)
             | Message::StageTotalReport(_)
+            | Message::SettingResponse(_)
             | Message::Footprint(_) => {}
             Message::PotSamples(_)
+            | Message::SettingRequest(_)
             | Message::ModeCommand(_)
             | Message::ProfileCommand(_)
             | Message::CalibrationCommand(_)

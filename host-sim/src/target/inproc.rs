@@ -3,6 +3,7 @@
 use super::Target;
 use crate::transport::{TransportError, virtual_bus};
 use embedded_can::nb::Can;
+use handctl_core::acquisition::{CalibrationStore, RamStore};
 use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
 use handctl_core::{CanFrame, Instant};
 use std::time::Duration;
@@ -16,6 +17,20 @@ pub struct InProcess {
     device: virtual_bus::Endpoint,
     controller: Controller,
     outbox: Outbox<RECOMMENDED_OUTBOX>,
+    store: RamStore,
+}
+
+/// What a board's loop does after each call: the record a save asked for
+/// written to `store`, and the save answered.
+pub fn serve_save<const N: usize>(
+    controller: &mut Controller,
+    store: &mut RamStore,
+    outbox: &mut Outbox<N>,
+) {
+    if let Some(record) = controller.take_pending_save() {
+        let stored = store.save(&record.emit()).is_ok();
+        controller.save_done(stored, outbox);
+    }
 }
 
 impl InProcess {
@@ -27,11 +42,18 @@ impl InProcess {
             device,
             controller: Controller::new(config),
             outbox: Outbox::new(),
+            store: RamStore::new(),
         }
+    }
+
+    /// The controller's store (a RAM one, as the emulated board's).
+    pub fn store(&self) -> &RamStore {
+        &self.store
     }
 
     /// The outbox onto the bus, as the firmware's loop flushes it.
     fn flush(&mut self) -> Result<(), TransportError> {
+        serve_save(&mut self.controller, &mut self.store, &mut self.outbox);
         for frame in self.outbox.as_slice() {
             self.device.transmit(frame).map_err(nb_error)?;
         }

@@ -117,6 +117,8 @@ pub fn serve_controller(
     let started = Instant::now();
     let mut controller = Controller::new(options.config);
     let mut outbox: Outbox<RECOMMENDED_OUTBOX> = Outbox::new();
+    // The settings' and the calibration's saves, kept while it serves.
+    let mut store = handctl_core::acquisition::RamStore::new();
     let mut counters = ServeCounters::default();
     let mut clients: Vec<Client> = Vec::new();
     let mut flushed = Instant::now();
@@ -191,6 +193,7 @@ pub fn serve_controller(
                     // firmware's loop does: a burst does not overflow the
                     // outbox.
                     controller.receive(now, &frame, &mut outbox);
+                    crate::target::inproc::serve_save(&mut controller, &mut store, &mut outbox);
                     take_outbox(&mut outbox, &mut bus, &mut counters, log.as_deref_mut());
                 }
             }

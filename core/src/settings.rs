@@ -1,0 +1,484 @@
+//! The settings a user changes over the bus without reflashing, and the
+//! store keeps with the calibration.
+//!
+//! Each setting is an `i32` in a stated unit, with a key (one byte, the
+//! wire's), a range and when a new value takes effect ([`SettingEffect`]):
+//!
+//! | keys | setting | unit | range | takes effect |
+//! |---|---|---|---|---|
+//! | `0x01` | node ID | | 1-7 | next boot |
+//! | `0x02` | CAN bit rate | kbit/s | 125, 250, 500, 1000 | next boot |
+//! | `0x03` | counter steps tolerated between two frames of a stream | | 1-8 | next boot |
+//! | `0x10` | input timeout | ms | 20-2000 | now |
+//! | `0x11` | hold period | ms | 10-1000 | now |
+//! | `0x12` | heartbeat period | ms | 10-10000 | now |
+//! | `0x20` | plausibility: rail margin | counts | 0-512 | now |
+//! | `0x21` | plausibility: samples on one code before a channel is stuck | | 2-5000 | now |
+//! | `0x22`-`0x24` | the way back: velocity, acceleration, jerk | deg/s, deg/s², deg/s³ | 1-10⁴, 1-10⁶, 1-10⁸ | now |
+//! | `0x30 + c` | channel c's lowest plausible angle | mdeg | -180000-180000, below the highest | now |
+//! | `0x40 + c` | channel c's highest plausible angle | mdeg | -180000-180000, above the lowest | now |
+//! | `0x80 + 8f + i` | tracking hand, finger f (thumb, index, middle): base x, y, z (µm, ±300000), base rotation γ (mdeg, ±180000), phalanx lengths 1-3 (µm, 1000-150000), fingertip radius (µm, 1000-30000) | | | after the grasp |
+//!
+//! "Now" is at once, unless a grasp is tracked or a plan is computed or
+//! streamed: then, as for the hand, when it ends (never in the middle of
+//! one). "Next boot" settings are read from the store at start: save them.
+//!
+//! [`Settings::of`] reads a configuration into settings, and
+//! [`Settings::apply`] writes into a configuration only the settings that
+//! differ from what it holds, so the defaults change nothing, to the bit
+//! (the `f32` fields are not all whole micrometres).
+
+use crate::controller::ControllerConfig;
+use crate::posture::JointAngle;
+use crate::time::Duration;
+use crate::wire::{CHANNELS, NodeId, SettingEffect, SettingStatus};
+
+/// Fingers of the tracking hand that are settings (thumb, index, middle).
+const HAND_FINGERS: usize = 3;
+/// Settings per finger of the tracking hand.
+const PER_FINGER: usize = 8;
+
+/// Number of settings.
+pub const COUNT: usize = 11 + 2 * CHANNELS + HAND_FINGERS * PER_FINGER;
+
+/// The rates the bit-rate setting takes, in kbit/s.
+pub const BITRATES_KBIT: [i32; 4] = [125, 250, 500, 1000];
+
+/// One setting's key, range and effect.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SettingInfo {
+    /// The key on the wire.
+    pub key: u8,
+    /// The smallest value.
+    pub min: i32,
+    /// The largest value.
+    pub max: i32,
+    /// When a new value takes effect.
+    pub effect: SettingEffect,
+}
+
+const fn info(key: u8, min: i32, max: i32, effect: SettingEffect) -> SettingInfo {
+    SettingInfo {
+        key,
+        min,
+        max,
+        effect,
+    }
+}
+
+/// Every setting, by key.
+#[allow(
+    clippy::indexing_slicing,
+    reason = "evaluated at compile time: an index out of range fails the build"
+)]
+pub const TABLE: [SettingInfo; COUNT] = {
+    use SettingEffect::{AfterGrasp, NextBoot, Now};
+    let mut table = [info(0, 0, 0, Now); COUNT];
+    let scalars = [
+        info(0x01, 1, 7, NextBoot),
+        info(0x02, 125, 1000, NextBoot),
+        info(0x03, 1, 8, NextBoot),
+        info(0x10, 20, 2000, Now),
+        info(0x11, 10, 1000, Now),
+        info(0x12, 10, 10_000, Now),
+        info(0x20, 0, 512, Now),
+        info(0x21, 2, 5000, Now),
+        info(0x22, 1, 10_000, Now),
+        info(0x23, 1, 1_000_000, Now),
+        info(0x24, 1, 100_000_000, Now),
+    ];
+    let mut i = 0;
+    while i < scalars.len() {
+        table[i] = scalars[i];
+        i += 1;
+    }
+    let mut channel = 0;
+    while channel < CHANNELS {
+        table[i] = info(0x30 + channel as u8, -180_000, 180_000, Now);
+        table[i + 1] = info(0x40 + channel as u8, -180_000, 180_000, Now);
+        i += 2;
+        channel += 1;
+    }
+    let mut finger = 0;
+    while finger < HAND_FINGERS {
+        let base = 0x80 + (finger * PER_FINGER) as u8;
+        let ranges = [
+            (-300_000, 300_000),
+            (-300_000, 300_000),
+            (-300_000, 300_000),
+            (-180_000, 180_000),
+            (1_000, 150_000),
+            (1_000, 150_000),
+            (1_000, 150_000),
+            (1_000, 30_000),
+        ];
+        let mut field = 0;
+        while field < PER_FINGER {
+            let (min, max) = ranges[field];
+            table[i] = info(base + field as u8, min, max, AfterGrasp);
+            i += 1;
+            field += 1;
+        }
+        finger += 1;
+    }
+    table
+};
+
+/// The position of `key` in [`TABLE`].
+fn index_of(key: u8) -> Option<usize> {
+    TABLE.iter().position(|info| info.key == key)
+}
+
+/// The setting with `key`, if any.
+pub fn setting_info(key: u8) -> Option<&'static SettingInfo> {
+    TABLE.iter().find(|info| info.key == key)
+}
+
+/// The first setting whose key is above `key`.
+pub fn next_key(key: Option<u8>) -> Option<u8> {
+    TABLE
+        .iter()
+        .map(|info| info.key)
+        .filter(|&k| key.is_none_or(|after| k > after))
+        .min()
+}
+
+/// Every setting's value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Settings {
+    values: [i32; COUNT],
+}
+
+/// Whole units of `scale` in `value` (`f32` to the nearest, saturating).
+fn fixed(value: f32, scale: f32) -> i32 {
+    let scaled = value * scale;
+    let rounded = if scaled >= 0.0 {
+        scaled + 0.5
+    } else {
+        scaled - 0.5
+    };
+    rounded as i32
+}
+
+/// Milliseconds of a duration, saturating.
+fn millis(duration: Duration) -> i32 {
+    i32::try_from(duration.total_micros() / 1000).unwrap_or(i32::MAX)
+}
+
+/// Millidegrees per radian.
+#[cfg(feature = "tracking")]
+const MDEG_PER_RAD: f32 = 180_000.0 / core::f32::consts::PI;
+
+impl Settings {
+    /// The settings `config` holds.
+    #[inline(never)]
+    pub fn of(config: &ControllerConfig) -> Self {
+        let mut values = [0; COUNT];
+        for (slot, info) in values.iter_mut().zip(&TABLE) {
+            *slot = held(config, info.key);
+        }
+        Settings { values }
+    }
+
+    /// The defaults: those of [`ControllerConfig::default`].
+    #[inline(never)]
+    pub fn defaults() -> Self {
+        Self::of(&ControllerConfig::default())
+    }
+
+    /// The value of `key`, if it is a setting.
+    #[inline(never)]
+    pub fn get(&self, key: u8) -> Option<i32> {
+        index_of(key).and_then(|i| self.values.get(i).copied())
+    }
+
+    /// Sets `key` to `value` if it is in range and consistent with the
+    /// others; otherwise nothing changes and the status says why.
+    #[inline(never)]
+    pub fn set(&mut self, key: u8, value: i32) -> Result<(), SettingStatus> {
+        let index = index_of(key).ok_or(SettingStatus::UnknownKey)?;
+        let info = TABLE.get(index).ok_or(SettingStatus::UnknownKey)?;
+        if value < info.min || value > info.max {
+            return Err(SettingStatus::OutOfRange);
+        }
+        if key == 0x02 && !BITRATES_KBIT.contains(&value) {
+            return Err(SettingStatus::OutOfRange);
+        }
+        let partner = match key {
+            0x30..=0x3F => self.get(key + 0x10).map(|high| value < high),
+            0x40..=0x4F => self.get(key - 0x10).map(|low| low < value),
+            _ => None,
+        };
+        if partner == Some(false) {
+            return Err(SettingStatus::Inconsistent);
+        }
+        if let Some(slot) = self.values.get_mut(index) {
+            *slot = value;
+        }
+        Ok(())
+    }
+
+    /// The node ID.
+    pub fn node(&self) -> NodeId {
+        self.get(0x01)
+            .and_then(|n| u8::try_from(n).ok())
+            .and_then(NodeId::new)
+            .unwrap_or(NodeId::DEFAULT)
+    }
+
+    /// The CAN bit rate, bit/s.
+    pub fn bitrate(&self) -> u32 {
+        self.get(0x02)
+            .and_then(|k| u32::try_from(k).ok())
+            .map_or(500_000, |k| k * 1000)
+    }
+
+    /// True when some setting of `effect` differs between `self` and
+    /// `other`.
+    pub fn differ(&self, other: &Settings, effect: SettingEffect) -> bool {
+        TABLE
+            .iter()
+            .zip(self.values.iter().zip(&other.values))
+            .any(|(info, (a, b))| info.effect == effect && a != b)
+    }
+
+    /// Writes into `config` the settings of the given effects that differ
+    /// from what it holds (so applying the settings `config` holds changes
+    /// nothing).
+    #[inline(never)]
+    pub fn apply(&self, config: &mut ControllerConfig, effects: &[SettingEffect]) {
+        for (info, &value) in TABLE.iter().zip(&self.values) {
+            if effects.contains(&info.effect) && value != held(config, info.key) {
+                apply_one(config, info.key, value);
+            }
+        }
+    }
+}
+
+/// The value of setting `key` that `config` holds (0 for no setting, and
+/// for the tracking hand without the `tracking` feature).
+fn held(config: &ControllerConfig, key: u8) -> i32 {
+    match key {
+        0x01 => i32::from(config.node.get()),
+        0x02 => i32::from(config.bitrate_kbit),
+        0x03 => i32::from(config.max_counter_delta),
+        0x10 => millis(config.input_timeout),
+        0x11 => millis(config.hold_period),
+        0x12 => millis(config.heartbeat_period),
+        0x20 => i32::from(config.limits.rail_margin),
+        0x21 => i32::from(config.limits.stuck_samples),
+        0x22 => fixed(config.return_limits.max_velocity, 1.0),
+        0x23 => fixed(config.return_limits.max_acceleration, 1.0),
+        0x24 => fixed(config.return_limits.max_jerk, 1.0),
+        0x30..=0x3F => config
+            .limits
+            .joint_range
+            .get(usize::from(key - 0x30))
+            .map_or(0, |range| range.0.millidegrees()),
+        0x40..=0x4F => config
+            .limits
+            .joint_range
+            .get(usize::from(key - 0x40))
+            .map_or(0, |range| range.1.millidegrees()),
+        #[cfg(feature = "tracking")]
+        0x80..=0x97 => {
+            let offset = usize::from(key - 0x80);
+            let Some(finger) = config
+                .grasp
+                .as_ref()
+                .and_then(|grasp| grasp.fingers.get(offset / PER_FINGER))
+            else {
+                return 0;
+            };
+            let [l1, l2, l3] = finger.lengths;
+            match offset % PER_FINGER {
+                0 => fixed(finger.base.x, 1000.0),
+                1 => fixed(finger.base.y, 1000.0),
+                2 => fixed(finger.base.z, 1000.0),
+                3 => fixed(finger.gamma, MDEG_PER_RAD),
+                4 => fixed(l1, 1000.0),
+                5 => fixed(l2, 1000.0),
+                6 => fixed(l3, 1000.0),
+                _ => fixed(finger.fingertip_radius, 1000.0),
+            }
+        }
+        _ => 0,
+    }
+}
+
+/// Writes one in-range setting into `config`.
+#[inline(never)]
+fn apply_one(config: &mut ControllerConfig, key: u8, value: i32) {
+    let ms = |v: i32| Duration::from_millis(u64::try_from(v).unwrap_or(0));
+    let small = |v: i32| u16::try_from(v).unwrap_or(0);
+    match key {
+        0x01 => {
+            if let Some(node) = u8::try_from(value).ok().and_then(NodeId::new) {
+                config.node = node;
+            }
+        }
+        0x02 => config.bitrate_kbit = u16::try_from(value).unwrap_or(500),
+        0x03 => config.max_counter_delta = u8::try_from(value).unwrap_or(1),
+        0x10 => config.input_timeout = ms(value),
+        0x11 => config.hold_period = ms(value),
+        0x12 => config.heartbeat_period = ms(value),
+        0x20 => config.limits.rail_margin = small(value),
+        0x21 => config.limits.stuck_samples = small(value),
+        0x22 => config.return_limits.max_velocity = value as f32,
+        0x23 => config.return_limits.max_acceleration = value as f32,
+        0x24 => config.return_limits.max_jerk = value as f32,
+        0x30..=0x3F => {
+            if let Some(range) = config.limits.joint_range.get_mut(usize::from(key - 0x30)) {
+                range.0 = JointAngle::from_millidegrees(value);
+            }
+        }
+        0x40..=0x4F => {
+            if let Some(range) = config.limits.joint_range.get_mut(usize::from(key - 0x40)) {
+                range.1 = JointAngle::from_millidegrees(value);
+            }
+        }
+        #[cfg(feature = "tracking")]
+        0x80..=0x97 => {
+            let offset = usize::from(key - 0x80);
+            let Some(finger) = config
+                .grasp
+                .as_mut()
+                .and_then(|grasp| grasp.fingers.get_mut(offset / PER_FINGER))
+            else {
+                return;
+            };
+            let mm = value as f32 / 1000.0;
+            match offset % PER_FINGER {
+                0 => finger.base.x = mm,
+                1 => finger.base.y = mm,
+                2 => finger.base.z = mm,
+                3 => finger.gamma = value as f32 / MDEG_PER_RAD,
+                4 => finger.lengths[0] = mm,
+                5 => finger.lengths[1] = mm,
+                6 => finger.lengths[2] = mm,
+                _ => finger.fingertip_radius = mm,
+            }
+        }
+        _ => {}
+    }
+}
+
+/// A setting's name, its index (channel or finger) where it has one, and
+/// its unit: for tools and documents (not linked by the firmware).
+pub fn describe(key: u8) -> Option<(&'static str, Option<u8>, &'static str)> {
+    const FINGER_FIELDS: [(&str, &str); PER_FINGER] = [
+        ("hand-base-x", "um"),
+        ("hand-base-y", "um"),
+        ("hand-base-z", "um"),
+        ("hand-base-gamma", "mdeg"),
+        ("hand-length-1", "um"),
+        ("hand-length-2", "um"),
+        ("hand-length-3", "um"),
+        ("hand-tip-radius", "um"),
+    ];
+    Some(match key {
+        0x01 => ("node-id", None, ""),
+        0x02 => ("bitrate", None, "kbit/s"),
+        0x03 => ("max-counter-delta", None, ""),
+        0x10 => ("input-timeout", None, "ms"),
+        0x11 => ("hold-period", None, "ms"),
+        0x12 => ("heartbeat-period", None, "ms"),
+        0x20 => ("rail-margin", None, "counts"),
+        0x21 => ("stuck-samples", None, ""),
+        0x22 => ("return-velocity", None, "deg/s"),
+        0x23 => ("return-acceleration", None, "deg/s2"),
+        0x24 => ("return-jerk", None, "deg/s3"),
+        0x30..=0x3F => ("joint-min", Some(key - 0x30), "mdeg"),
+        0x40..=0x4F => ("joint-max", Some(key - 0x40), "mdeg"),
+        0x80..=0x97 => {
+            let offset = usize::from(key - 0x80);
+            let (name, unit) = FINGER_FIELDS.get(offset % PER_FINGER)?;
+            (name, Some((offset / PER_FINGER) as u8), unit)
+        }
+        _ => return None,
+    })
+}
+
+/// The key of a setting by its name and index, as [`describe`] gives them.
+pub fn key_of(name: &str, index: Option<u8>) -> Option<u8> {
+    TABLE
+        .iter()
+        .map(|info| info.key)
+        .find(|&key| describe(key).is_some_and(|(n, i, _)| n == name && i == index))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_key_is_described_once_and_found_by_its_name() {
+        for info in TABLE {
+            let (name, index, _) = describe(info.key).unwrap();
+            assert_eq!(key_of(name, index), Some(info.key));
+            assert!(info.min < info.max);
+        }
+        let mut keys = TABLE.map(|info| info.key);
+        keys.sort_unstable();
+        assert!(keys.windows(2).all(|w| w[0] != w[1]));
+        assert_eq!(next_key(None), Some(0x01));
+        assert_eq!(next_key(Some(0x97)), None);
+    }
+
+    #[test]
+    fn the_defaults_are_the_default_configuration_and_change_nothing() {
+        let defaults = Settings::defaults();
+        for info in TABLE {
+            let value = defaults.get(info.key).unwrap();
+            assert!(
+                (info.min..=info.max).contains(&value),
+                "{:?} default {value}",
+                describe(info.key)
+            );
+        }
+        let mut config = ControllerConfig::default();
+        defaults.apply(
+            &mut config,
+            &[
+                SettingEffect::Now,
+                SettingEffect::AfterGrasp,
+                SettingEffect::NextBoot,
+            ],
+        );
+        assert_eq!(config, ControllerConfig::default());
+    }
+
+    #[test]
+    fn a_write_is_checked_and_applied() {
+        let mut settings = Settings::defaults();
+        assert_eq!(settings.set(0x10, 5), Err(SettingStatus::OutOfRange));
+        assert_eq!(settings.set(0x02, 300), Err(SettingStatus::OutOfRange));
+        assert_eq!(settings.set(0x05, 1), Err(SettingStatus::UnknownKey));
+        // Channel 1's range is -45 to 135 degrees: a floor at 140 is above it.
+        assert_eq!(
+            settings.set(0x31, 140_000),
+            Err(SettingStatus::Inconsistent)
+        );
+        assert_eq!(settings, Settings::defaults());
+        settings.set(0x10, 120).unwrap();
+        settings.set(0x31, -30_000).unwrap();
+        settings.set(0x01, 4).unwrap();
+        settings.set(0x02, 250).unwrap();
+        let mut config = ControllerConfig::default();
+        settings.apply(&mut config, &[SettingEffect::Now]);
+        assert_eq!(config.input_timeout, Duration::from_millis(120));
+        assert_eq!(
+            config.limits.joint_range[1].0,
+            JointAngle::from_millidegrees(-30_000)
+        );
+        assert_eq!(
+            config.node,
+            NodeId::DEFAULT,
+            "the node waits for the next boot"
+        );
+        settings.apply(&mut config, &[SettingEffect::NextBoot]);
+        assert_eq!(config.node, NodeId::new(4).unwrap());
+        assert_eq!(settings.bitrate(), 250_000);
+        assert_eq!(Settings::of(&config), settings);
+    }
+}
