@@ -18,6 +18,7 @@
 //! | `0x30 + c` | channel c's lowest plausible angle | mdeg | -180000-180000, below the highest | now |
 //! | `0x40 + c` | channel c's highest plausible angle | mdeg | -180000-180000, above the lowest | now |
 //! | `0x80 + 8f + i` | tracking hand, finger f (thumb, index, middle): base x, y, z (µm, ±300000), base rotation γ (mdeg, ±180000), phalanx lengths 1-3 (µm, 1000-150000), fingertip radius (µm, 1000-30000) | | | after the grasp |
+//! | `0xA0`-`0xB2` | the planner's hand (Table I): `a0` (µm, 1000-200000), `a1`-`a3` (µm, 1000-150000), `t0`-`t3` (µm, 0-50000), each finger's MCP offset along and across the palm (µm, ±100000), the MCP limit (mdeg, 1000-135000), its extension (mdeg, 0-45000), the PIP limit (mdeg, 1000-135000) | | | after the plan |
 //!
 //! "Now" is at once, unless a grasp is tracked or a plan is computed or
 //! streamed: then, as for the hand, when it ends (never in the middle of
@@ -38,8 +39,11 @@ const HAND_FINGERS: usize = 3;
 /// Settings per finger of the tracking hand.
 const PER_FINGER: usize = 8;
 
+/// Settings of the planner's hand (Table I's fields).
+const PLANNER_FIELDS: usize = 19;
+
 /// Number of settings.
-pub const COUNT: usize = 11 + 2 * CHANNELS + HAND_FINGERS * PER_FINGER;
+pub const COUNT: usize = 11 + 2 * CHANNELS + HAND_FINGERS * PER_FINGER + PLANNER_FIELDS;
 
 /// The rates the bit-rate setting takes, in kbit/s.
 pub const BITRATES_KBIT: [i32; 4] = [125, 250, 500, 1000];
@@ -121,6 +125,37 @@ pub const TABLE: [SettingInfo; COUNT] = {
         }
         finger += 1;
     }
+    // The planner's hand: a0, a1-a3, t0-t3 (um), the MCP offsets along
+    // and across the palm (um), the MCP limit and extension and the PIP
+    // limit (mdeg).
+    let planner = [
+        (1_000, 200_000),
+        (1_000, 150_000),
+        (1_000, 150_000),
+        (1_000, 150_000),
+        (0, 50_000),
+        (0, 50_000),
+        (0, 50_000),
+        (0, 50_000),
+        (-100_000, 100_000),
+        (-100_000, 100_000),
+        (-100_000, 100_000),
+        (-100_000, 100_000),
+        (-100_000, 100_000),
+        (-100_000, 100_000),
+        (-100_000, 100_000),
+        (-100_000, 100_000),
+        (1_000, 135_000),
+        (0, 45_000),
+        (1_000, 135_000),
+    ];
+    let mut field = 0;
+    while field < PLANNER_FIELDS {
+        let (min, max) = planner[field];
+        table[i] = info(0xA0 + field as u8, min, max, AfterGrasp);
+        i += 1;
+        field += 1;
+    }
     table
 };
 
@@ -166,7 +201,7 @@ fn millis(duration: Duration) -> i32 {
 }
 
 /// Millidegrees per radian.
-#[cfg(feature = "tracking")]
+#[cfg(any(feature = "tracking", feature = "planner"))]
 const MDEG_PER_RAD: f32 = 180_000.0 / core::f32::consts::PI;
 
 impl Settings {
@@ -302,8 +337,32 @@ fn held(config: &ControllerConfig, key: u8) -> i32 {
                 _ => fixed(finger.fingertip_radius, 1000.0),
             }
         }
+        #[cfg(feature = "planner")]
+        0xA0..=0xB2 => config.planner.map_or(0, |planner| {
+            let mut hand = planner.hand;
+            planner_slot(&mut hand, key - 0xA0).map_or(0, |(value, scale)| fixed(*value, scale))
+        }),
         _ => 0,
     }
+}
+
+/// Field `field` (0 to 18, in the table's order) of the planner's hand and
+/// its unit's scale from the model's (mm to um, radians to mdeg).
+#[cfg(feature = "planner")]
+fn planner_slot(hand: &mut crate::planner::PlannerHand<f32>, field: u8) -> Option<(&mut f32, f32)> {
+    const UM: f32 = 1000.0;
+    let field = usize::from(field);
+    Some(match field {
+        0 => (&mut hand.palm, UM),
+        1..=3 => (hand.links.get_mut(field - 1)?, UM),
+        4..=7 => (hand.thickness.get_mut(field - 4)?, UM),
+        8..=11 => (hand.mcp_offsets.get_mut(field - 8)?.get_mut(0)?, UM),
+        12..=15 => (hand.mcp_offsets.get_mut(field - 12)?.get_mut(1)?, UM),
+        16 => (&mut hand.mcp_limit, MDEG_PER_RAD),
+        17 => (&mut hand.mcp_extension, MDEG_PER_RAD),
+        18 => (&mut hand.pip_limit, MDEG_PER_RAD),
+        _ => return None,
+    })
 }
 
 /// Writes one in-range setting into `config`.
@@ -359,6 +418,16 @@ fn apply_one(config: &mut ControllerConfig, key: u8, value: i32) {
                 _ => finger.fingertip_radius = mm,
             }
         }
+        #[cfg(feature = "planner")]
+        0xA0..=0xB2 => {
+            if let Some((slot, scale)) = config
+                .planner
+                .as_mut()
+                .and_then(|planner| planner_slot(&mut planner.hand, key - 0xA0))
+            {
+                *slot = value as f32 / scale;
+            }
+        }
         _ => {}
     }
 }
@@ -395,6 +464,14 @@ pub fn describe(key: u8) -> Option<(&'static str, Option<u8>, &'static str)> {
             let (name, unit) = FINGER_FIELDS.get(offset % PER_FINGER)?;
             (name, Some((offset / PER_FINGER) as u8), unit)
         }
+        0xA0 => ("planner-palm", None, "um"),
+        0xA1..=0xA3 => ("planner-link", Some(key - 0xA1), "um"),
+        0xA4..=0xA7 => ("planner-thickness", Some(key - 0xA4), "um"),
+        0xA8..=0xAB => ("planner-mcp-along", Some(key - 0xA8), "um"),
+        0xAC..=0xAF => ("planner-mcp-across", Some(key - 0xAC), "um"),
+        0xB0 => ("planner-mcp-limit", None, "mdeg"),
+        0xB1 => ("planner-mcp-extension", None, "mdeg"),
+        0xB2 => ("planner-pip-limit", None, "mdeg"),
         _ => return None,
     })
 }
@@ -422,7 +499,7 @@ mod tests {
         keys.sort_unstable();
         assert!(keys.windows(2).all(|w| w[0] != w[1]));
         assert_eq!(next_key(None), Some(0x01));
-        assert_eq!(next_key(Some(0x97)), None);
+        assert_eq!(next_key(Some(0xB2)), None);
     }
 
     #[test]

@@ -84,6 +84,17 @@ fn a_write_is_checked_and_applied_at_once() {
     );
     assert_eq!(ask(&mut rig, SettingOp::Read, 0x10, 0).value, 200);
 
+    // The planner's hand (Table I's a1, 45 mm) between plans: at once.
+    let answer = ask(&mut rig, SettingOp::Write, 0xA1, 50_000);
+    assert_eq!(
+        (answer.status, answer.effect),
+        (SettingStatus::Ok, SettingEffect::Now)
+    );
+    let hand = rig.controller.config().planner.unwrap().hand;
+    assert!((hand.links[0] - 50.0).abs() <= 1e-6 * 50.0_f32.abs());
+    let answer = ask(&mut rig, SettingOp::Write, 0xB0, 200_000);
+    assert_eq!(answer.status, SettingStatus::OutOfRange);
+
     // The node ID waits for the next boot: the controller answers on node 1.
     let answer = ask(&mut rig, SettingOp::Write, 0x01, 2);
     assert_eq!(answer.effect, SettingEffect::NextBoot);
@@ -291,4 +302,20 @@ fn the_firmware_keeps_its_settings_across_a_reset_and_moves_to_its_new_node() {
         old.request(SettingOp::Read, 0x01, 0),
         Err(ConfigError::NoAnswer { .. })
     ));
+}
+
+/// A restart in place is a new controller: whatever the old one held.
+#[test]
+fn a_restart_in_place_is_a_new_controller() {
+    let mut rig = Rig::new(ControllerConfig::default());
+    ask(&mut rig, SettingOp::Write, 0x10, 300);
+    rig.sample([2048; 16]);
+    rig.sample([2100; 16]);
+    let config = ControllerConfig {
+        node: NodeId::new(6).unwrap(),
+        ..ControllerConfig::default()
+    };
+    rig.controller.restart(config);
+    let fresh = handctl_core::controller::Controller::new(config);
+    assert_eq!(format!("{:?}", rig.controller), format!("{fresh:?}"));
 }

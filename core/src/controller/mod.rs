@@ -183,30 +183,34 @@ pub struct Controller {
 /// second's at the default 10 Hz.
 const WATCHDOG_HEARTBEATS: u8 = 10;
 
-impl Controller {
-    /// A controller in `config.initial_mode` with no measured posture.
-    pub fn new(config: ControllerConfig) -> Self {
-        Controller {
+/// A fresh controller's fields from `config`, written once:
+/// [`Controller::new`] builds the struct from them ([`struct_of`]) and
+/// [`Controller::restart`] assigns them in place ([`assigned_to`]), so that
+/// a restart needs no second `Controller` (7.7 KiB) on the stack. A field
+/// missing here fails `new`'s build.
+macro_rules! fresh_fields {
+    ($config:ident, $make:ident!($($target:tt)*)) => {
+        $make! { ($($target)*) $config;
             #[cfg(feature = "tracking")]
-            grasp: config.grasp.map(GraspSession::new),
+            grasp: $config.grasp.map(GraspSession::new),
             tracking_failures_reported: false,
-            pot_supervision: Supervision::new(config.supervision),
+            pot_supervision: Supervision::new($config.supervision),
             input_invalid: false,
             bus_off: false,
             meter: Meter::new(),
             period_ticks: 0,
             period_ends: None,
             footprint_requested: false,
-            uncalibrated: config.boot.uncalibrated,
-            watchdog_heartbeats: if config.boot.watchdog_reset {
+            uncalibrated: $config.boot.uncalibrated,
+            watchdog_heartbeats: if $config.boot.watchdog_reset {
                 WATCHDOG_HEARTBEATS
             } else {
                 0
             },
-            config,
-            mode: ModeState::start(config.initial_mode, Instant::ZERO),
-            decoder: Decoder::new(config.node, config.max_counter_delta),
-            encoder: Encoder::new_const(config.node),
+            config: $config,
+            mode: ModeState::start($config.initial_mode, Instant::ZERO),
+            decoder: Decoder::new($config.node, $config.max_counter_delta),
+            encoder: Encoder::new_const($config.node),
             assembler: SampleAssembler::new(),
             measured: None,
             next_heartbeat_at: None,
@@ -221,7 +225,7 @@ impl Controller {
             last_good: [None; CHANNELS],
             pending_save: None,
             save_answer_owed: false,
-            settings: Settings::of(&config),
+            settings: Settings::of(&$config),
             settings_pending: false,
             statistics: Statistics {
                 frames_received: 0,
@@ -233,6 +237,37 @@ impl Controller {
                 frames_untrusted: 0,
             },
         }
+    };
+}
+
+/// The struct of [`fresh_fields`].
+macro_rules! struct_of {
+    (() $config:ident; $($(#[$attr:meta])* $field:ident : $value:expr),* $(,)?) => {
+        Controller { $($(#[$attr])* $field: $value,)* }
+    };
+}
+
+/// [`fresh_fields`] assigned to `target`'s fields, one by one.
+macro_rules! assigned_to {
+    (($target:expr) $config:ident; $($(#[$attr:meta])* $field:ident : $value:expr),* $(,)?) => {
+        $($(#[$attr])* {
+            $target.$field = $value;
+        })*
+    };
+}
+
+impl Controller {
+    /// A controller in `config.initial_mode` with no measured posture.
+    pub fn new(config: ControllerConfig) -> Self {
+        fresh_fields!(config, struct_of!())
+    }
+
+    /// Starts afresh with `config`, in place: what `*self =
+    /// Controller::new(config)` does (the cycle counter too is the
+    /// default's again), without a second controller on the stack.
+    #[inline(never)]
+    pub fn restart(&mut self, config: ControllerConfig) {
+        fresh_fields!(config, assigned_to!(self));
     }
 
     /// The current mode.

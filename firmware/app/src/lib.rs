@@ -232,9 +232,10 @@ where
     clock.now()
 }
 
-/// A fresh controller with the stored calibration, in place. Not inlined,
-/// so that its temporaries (a `ControllerConfig` and more, about 2 KiB)
-/// leave the stack at once.
+/// The controller started afresh with the stored calibration and settings,
+/// in place ([`Controller::restart`]: no second controller on the stack).
+/// Not inlined, so that its temporaries (a `ControllerConfig` and the
+/// record, about 3 KiB) leave the stack at once.
 #[inline(never)]
 fn restart<S: CalibrationStore>(
     controller: &mut Controller,
@@ -242,7 +243,8 @@ fn restart<S: CalibrationStore>(
     counter: handctl_core::cost::CycleCounter,
 ) {
     // A restart on the emulated board's new clock is no reset of the chip.
-    *controller = fresh_controller(store, counter, false);
+    controller.restart(boot_config(store, false));
+    controller.set_cycle_counter(counter);
 }
 
 /// The controller with the stored calibration and settings, metered by
@@ -258,6 +260,15 @@ pub fn fresh_controller<S: CalibrationStore>(
     counter: handctl_core::cost::CycleCounter,
     watchdog_reset: bool,
 ) -> Controller {
+    let mut controller = Controller::new(boot_config(store, watchdog_reset));
+    controller.set_cycle_counter(counter);
+    controller
+}
+
+/// The configuration of a start: the build's node and bit rate and the
+/// defaults, with the stored calibration and settings applied.
+#[inline(never)]
+fn boot_config<S: CalibrationStore>(store: &mut S, watchdog_reset: bool) -> ControllerConfig {
     let mut config = ControllerConfig {
         node: NODE,
         bitrate_kbit: BITRATE_KBIT,
@@ -270,9 +281,7 @@ pub fn fresh_controller<S: CalibrationStore>(
     if !restore(store, &mut config) {
         config.boot.uncalibrated = store.survives_power_off();
     }
-    let mut controller = Controller::new(config);
-    controller.set_cycle_counter(counter);
-    controller
+    config
 }
 
 /// Every effect: at a start, every stored setting is applied.

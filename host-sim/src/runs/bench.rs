@@ -51,9 +51,9 @@ pub mod budget {
     /// Planning one grasp (posture and trajectory), over all its slices.
     pub const PLANNING: u64 = 5_000_000;
     /// Flash: text and read-only data (and the vector table). 128 KiB
-    /// until the settings over the bus (11 KiB); the board the firmware
+    /// until the settings over the bus (6 KiB); the board the firmware
     /// ships for has 256 KiB of program flash ([`F446_FLASH`]), of which
-    /// this keeps three fifths for the emulated build.
+    /// this keeps five eighths for the emulated build.
     pub const FLASH: u64 = 160 * 1024;
     /// Statically allocated RAM.
     pub const STATIC_RAM: u64 = 16 * 1024;
