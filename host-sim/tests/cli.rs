@@ -452,3 +452,57 @@ fn calibrate_needs_a_controller_on_a_bus() {
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("socketcan:IFACE"));
 }
+
+/// `config` against a controller behind an SLCAN device (`handctl serve`,
+/// one controller for every connection): a write checked and refused with
+/// its reason, a read, the whole set as TOML that `load` takes back, a
+/// save acknowledged.
+#[test]
+fn config_reads_writes_loads_and_saves_over_slcan() {
+    /// The server, killed however the test ends.
+    struct Server(std::process::Child);
+    impl Drop for Server {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let (server, address) = serve(&[]);
+    let _server = Server(server);
+    let target = format!("slcan:{address}");
+    let config = |args: &[&str]| {
+        let mut line = vec!["config", "--target", target.as_str()];
+        line.extend_from_slice(args);
+        handctl(&line)
+    };
+    let text = |output: &Output| String::from_utf8_lossy(&output.stdout).to_string();
+    let set = config(&["set", "input-timeout=150", "hold-period=5"]);
+    assert_eq!(set.status.code(), Some(1), "one write refused");
+    assert!(text(&set).contains("input-timeout = 150"), "{}", text(&set));
+    let refused = String::from_utf8_lossy(&set.stderr);
+    assert!(
+        refused.contains("hold-period: refused, out-of-range (still 20)"),
+        "{refused}"
+    );
+    let get = config(&["get", "input-timeout", "joint-min[5]"]);
+    assert!(get.status.success());
+    assert_eq!(text(&get), "input-timeout = 150\njoint-min[5] = -45000\n");
+    let all = config(&["get"]);
+    assert!(all.status.success());
+    let file = scratch("settings.toml");
+    std::fs::write(
+        &file,
+        text(&all).replace("input-timeout = 150", "input-timeout = 90"),
+    )
+    .unwrap();
+    let load = config(&["load", file.to_str().unwrap(), "--save"]);
+    let _ = std::fs::remove_file(&file);
+    assert!(
+        load.status.success(),
+        "{}",
+        String::from_utf8_lossy(&load.stderr)
+    );
+    assert!(text(&load).contains("input-timeout = 90") && text(&load).ends_with("saved\n"));
+    let unknown = config(&["get", "no-such-setting"]);
+    assert_eq!(unknown.status.code(), Some(2));
+}

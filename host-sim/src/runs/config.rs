@@ -23,9 +23,11 @@ use std::time::Duration;
 
 /// How long a controller may take to answer, on a target with a clock of
 /// its own (a board on a bus); in virtual time it answers in the step.
-const ANSWER_WAIT: Duration = Duration::from_secs(2);
+const ANSWER_WAIT: Duration = Duration::from_millis(500);
 /// Virtual time between two requests (one control period).
 const STEP: Duration = Duration::from_millis(20);
+/// Times a request is sent before the controller counts as silent.
+const ATTEMPTS: usize = 3;
 
 /// A host asking one controller for its settings.
 pub struct SettingsClient<'a> {
@@ -73,27 +75,46 @@ impl<'a> SettingsClient<'a> {
         self.at
     }
 
-    /// One request and its answer.
+    /// One request and its answer. A request not answered is sent again,
+    /// with the stream's next alive counter, up to [`ATTEMPTS`] times: the
+    /// controller drops a frame whose counter repeats the last it took (a
+    /// second run of a tool starts its counters at zero again) or jumps too
+    /// far, and a bus may lose a frame. Every operation is idempotent, so
+    /// a repeat does no harm.
     pub fn request(
         &mut self,
         op: SettingOp,
         key: u8,
         value: i32,
     ) -> Result<SettingResponse, ConfigError> {
-        let frame = self
-            .encoder
-            .encode(&SettingRequest { op, key, value }.into());
-        self.at += STEP;
-        self.target.advance(self.at)?;
-        self.target.send(&frame)?;
-        // In virtual time the answer comes with the next step or two (a
-        // save waits for the store); on a wall clock, within ANSWER_WAIT.
+        for _ in 0..ATTEMPTS {
+            let frame = self
+                .encoder
+                .encode(&SettingRequest { op, key, value }.into());
+            self.at += STEP;
+            self.target.advance(self.at)?;
+            self.target.send(&frame)?;
+            if let Some(answer) = self.answer(op)? {
+                return Ok(answer);
+            }
+        }
+        Err(ConfigError::NoAnswer {
+            node: self.node,
+            op,
+            key,
+        })
+    }
+
+    /// The answer to `op`, if it comes: in virtual time with the next step
+    /// or two (a save waits for the store), on a wall clock within
+    /// [`ANSWER_WAIT`].
+    fn answer(&mut self, op: SettingOp) -> Result<Option<SettingResponse>, ConfigError> {
         let wait = if self.target.response_timeout().is_zero() {
             Duration::ZERO
         } else {
             ANSWER_WAIT
         };
-        for _ in 0..4 {
+        for _ in 0..2 {
             self.at += STEP;
             self.target.advance(self.at)?;
             let deadline = std::time::Instant::now() + wait;
@@ -105,15 +126,11 @@ impl<'a> SettingsClient<'a> {
                 if let Ok((Message::SettingResponse(answer), _)) = Message::parse(&frame, self.node)
                     && answer.op == op
                 {
-                    return Ok(answer);
+                    return Ok(Some(answer));
                 }
             }
         }
-        Err(ConfigError::NoAnswer {
-            node: self.node,
-            op,
-            key,
-        })
+        Ok(None)
     }
 
     /// Every setting the controller lists, by key, in key order.
