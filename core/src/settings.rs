@@ -18,6 +18,8 @@
 //! | `0x30 + c` | channel c's lowest plausible angle | mdeg | -180000-180000, below the highest | now |
 //! | `0x40 + c` | channel c's highest plausible angle | mdeg | -180000-180000, above the lowest | now |
 //! | `0x80 + 8f + i` | tracking hand, finger f (thumb, index, middle): base x, y, z (µm, ±300000), base rotation γ (mdeg, ±180000), phalanx lengths 1-3 (µm, 1000-150000), fingertip radius (µm, 1000-30000) | | | after the grasp |
+//! | `0xC0 + 8f + i` | the wrap-model hand of profile mode, finger f (thumb, index, middle, ring): `t0`-`t3` (µm, 0-50000), `L1`-`L3` (µm, 1000-150000), each finger one eq. 8/9 can close | | | next boot |
+//! | `0xE0`-`0xE3` | the wrap-model hand's rest radius (µm, 10000-2000000) and MCP, PIP, DIP onset delays (ms, 0-5000) | | | next boot |
 //! | `0xA0`-`0xB2` | the planner's hand (Table I): `a0` (µm, 1000-200000), `a1`-`a3` (µm, 1000-150000), `t0`-`t3` (µm, 0-50000), each finger's MCP offset along and across the palm (µm, ±100000), the MCP limit (mdeg, 1000-135000), its extension (mdeg, 0-45000), the PIP limit (mdeg, 1000-135000) | | | after the plan |
 //!
 //! "Now" is at once, unless a grasp is tracked or a plan is computed or
@@ -41,9 +43,20 @@ const PER_FINGER: usize = 8;
 
 /// Settings of the planner's hand (Table I's fields).
 const PLANNER_FIELDS: usize = 19;
+/// Fingers of the wrap-model hand (thumb, index, middle, ring).
+const WRAP_FINGERS: usize = 4;
+/// Settings per finger of the wrap-model hand: `t0`-`t3`, `L1`-`L3`.
+const WRAP_PER_FINGER: usize = 7;
+/// The wrap-model hand's rest radius and three onset delays.
+const WRAP_HAND_FIELDS: usize = 4;
 
 /// Number of settings.
-pub const COUNT: usize = 11 + 2 * CHANNELS + HAND_FINGERS * PER_FINGER + PLANNER_FIELDS;
+pub const COUNT: usize = 11
+    + 2 * CHANNELS
+    + HAND_FINGERS * PER_FINGER
+    + PLANNER_FIELDS
+    + WRAP_FINGERS * WRAP_PER_FINGER
+    + WRAP_HAND_FIELDS;
 
 /// The rates the bit-rate setting takes, in kbit/s.
 pub const BITRATES_KBIT: [i32; 4] = [125, 250, 500, 1000];
@@ -156,6 +169,30 @@ pub const TABLE: [SettingInfo; COUNT] = {
         i += 1;
         field += 1;
     }
+    // The wrap-model hand of profile mode (seed 000): per finger t0-t3
+    // (um, 0-50000) and L1-L3 (um, 1000-150000); the rest radius (um) and
+    // the MCP, PIP and DIP onset delays (ms). Read at start: a profile's
+    // motion never changes hand in its middle.
+    let mut finger = 0;
+    while finger < WRAP_FINGERS {
+        let base = 0xC0 + (finger * PER_FINGER) as u8;
+        let mut field = 0;
+        while field < WRAP_PER_FINGER {
+            let (min, max) = if field < 4 {
+                (0, 50_000)
+            } else {
+                (1_000, 150_000)
+            };
+            table[i] = info(base + field as u8, min, max, NextBoot);
+            i += 1;
+            field += 1;
+        }
+        finger += 1;
+    }
+    table[i] = info(0xE0, 10_000, 2_000_000, NextBoot);
+    table[i + 1] = info(0xE1, 0, 5_000, NextBoot);
+    table[i + 2] = info(0xE2, 0, 5_000, NextBoot);
+    table[i + 3] = info(0xE3, 0, 5_000, NextBoot);
     table
 };
 
@@ -231,6 +268,19 @@ impl Settings {
     /// others; otherwise nothing changes and the status says why.
     #[inline(never)]
     pub fn set(&mut self, key: u8, value: i32) -> Result<(), SettingStatus> {
+        let before = self.get(key).ok_or(SettingStatus::UnknownKey)?;
+        self.set_in_range(key, value)?;
+        if !self.consistent() {
+            self.set_in_range(key, before)?;
+            return Err(SettingStatus::Inconsistent);
+        }
+        Ok(())
+    }
+
+    /// Sets `key` to `value` if it is in its range, whatever the others:
+    /// a record's settings are read one by one and checked as a whole
+    /// ([`Settings::consistent`]) at the end.
+    pub fn set_in_range(&mut self, key: u8, value: i32) -> Result<(), SettingStatus> {
         let index = index_of(key).ok_or(SettingStatus::UnknownKey)?;
         let info = TABLE.get(index).ok_or(SettingStatus::UnknownKey)?;
         if value < info.min || value > info.max {
@@ -239,18 +289,45 @@ impl Settings {
         if key == 0x02 && !BITRATES_KBIT.contains(&value) {
             return Err(SettingStatus::OutOfRange);
         }
-        let partner = match key {
-            0x30..=0x3F => self.get(key + 0x10).map(|high| value < high),
-            0x40..=0x4F => self.get(key - 0x10).map(|low| low < value),
-            _ => None,
-        };
-        if partner == Some(false) {
-            return Err(SettingStatus::Inconsistent);
-        }
         if let Some(slot) = self.values.get_mut(index) {
             *slot = value;
         }
         Ok(())
+    }
+
+    /// True when the settings agree with each other: each channel's lowest
+    /// angle below its highest, each finger of the wrap-model hand one the
+    /// model takes (eq. 8 and 9 need lengths and thicknesses it can close).
+    pub fn consistent(&self) -> bool {
+        let ranges = (0..CHANNELS as u8).all(|c| {
+            matches!((self.get(0x30 + c), self.get(0x40 + c)), (Some(low), Some(high)) if low < high)
+        });
+        ranges && (0..WRAP_FINGERS as u8).all(|f| self.wrap_finger(f).is_some())
+    }
+
+    /// Finger `finger` of the wrap-model hand from the settings, if the
+    /// model takes it (`None` without the `profile` feature: nothing to
+    /// check).
+    #[cfg(feature = "profile")]
+    fn wrap_finger(&self, finger: u8) -> Option<crate::joint_model::WrapFinger<f32>> {
+        use crate::joint_model::{Bend, Phalanges, WrapFinger};
+        let base = 0xC0 + finger * PER_FINGER as u8;
+        let um = |i: u8| self.get(base + i).map(|v| v as f32 / 1000.0);
+        let phalanges = Phalanges {
+            thickness: [um(0)?, um(1)?, um(2)?, um(3)?],
+            length: [um(4)?, um(5)?, um(6)?],
+        };
+        let bend = if finger == 0 {
+            Bend::Mirrored
+        } else {
+            Bend::Flexion
+        };
+        WrapFinger::new(phalanges, bend).ok()
+    }
+
+    #[cfg(not(feature = "profile"))]
+    fn wrap_finger(&self, _finger: u8) -> Option<()> {
+        Some(())
     }
 
     /// The node ID.
@@ -287,11 +364,28 @@ impl Settings {
                 apply_one(config, info.key, value);
             }
         }
+        // A wrap-model finger is built from its seven settings at once.
+        #[cfg(feature = "profile")]
+        if effects.contains(&SettingEffect::NextBoot)
+            && let Some(hand) = config.hand.as_mut()
+        {
+            for (f, slot) in (0u8..).zip(hand.fingers.iter_mut()) {
+                let base = 0xC0 + f * PER_FINGER as u8;
+                let moved = (0..WRAP_PER_FINGER as u8)
+                    .any(|i| self.get(base + i) != Some(held_wrap(slot, i)));
+                if moved && let Some(finger) = self.wrap_finger(f) {
+                    *slot = finger;
+                }
+            }
+        }
     }
 }
 
-/// The value of setting `key` that `config` holds (0 for no setting, and
-/// for the tracking hand without the `tracking` feature).
+/// The value of setting `key` that `config` holds. A model the
+/// configuration does not have (`None`) holds its built-in hand's values,
+/// a model the build leaves out the lowest of each range: in range, and
+/// consistent, so that a record of such a controller reads back (0 for no
+/// setting).
 fn held(config: &ControllerConfig, key: u8) -> i32 {
     match key {
         0x01 => i32::from(config.node.get()),
@@ -316,33 +410,64 @@ fn held(config: &ControllerConfig, key: u8) -> i32 {
             .get(usize::from(key - 0x40))
             .map_or(0, |range| range.1.millidegrees()),
         #[cfg(feature = "tracking")]
-        0x80..=0x97 => {
-            let offset = usize::from(key - 0x80);
-            let Some(finger) = config
-                .grasp
-                .as_ref()
-                .and_then(|grasp| grasp.fingers.get(offset / PER_FINGER))
-            else {
-                return 0;
-            };
-            let [l1, l2, l3] = finger.lengths;
-            match offset % PER_FINGER {
-                0 => fixed(finger.base.x, 1000.0),
-                1 => fixed(finger.base.y, 1000.0),
-                2 => fixed(finger.base.z, 1000.0),
-                3 => fixed(finger.gamma, MDEG_PER_RAD),
-                4 => fixed(l1, 1000.0),
-                5 => fixed(l2, 1000.0),
-                6 => fixed(l3, 1000.0),
-                _ => fixed(finger.fingertip_radius, 1000.0),
-            }
-        }
+        0x80..=0x97 => match &config.grasp {
+            Some(grasp) => held_tracking(grasp, key),
+            None => held_tracking(&crate::controller::GraspConfig::average_adult(), key),
+        },
         #[cfg(feature = "planner")]
-        0xA0..=0xB2 => config.planner.map_or(0, |planner| {
-            let mut hand = planner.hand;
+        0xA0..=0xB2 => {
+            let mut hand = config
+                .planner
+                .map_or_else(crate::planner::PlannerHand::table_i, |planner| planner.hand);
             planner_slot(&mut hand, key - 0xA0).map_or(0, |(value, scale)| fixed(*value, scale))
-        }),
-        _ => 0,
+        }
+        #[cfg(feature = "profile")]
+        0xC0..=0xE3 => match &config.hand {
+            Some(hand) => held_wrap_hand(hand, key),
+            None => crate::joint_model::WrapHandModel::case_study().map_or_else(
+                |_| setting_info(key).map_or(0, |info| info.min),
+                |hand| held_wrap_hand(&hand, key),
+            ),
+        },
+        _ => setting_info(key).map_or(0, |info| info.min),
+    }
+}
+
+/// Setting `key` (`0x80`-`0x97`) of the tracking hand.
+#[cfg(feature = "tracking")]
+fn held_tracking(grasp: &crate::controller::GraspConfig, key: u8) -> i32 {
+    let offset = usize::from(key.wrapping_sub(0x80));
+    let Some(finger) = grasp.fingers.get(offset / PER_FINGER) else {
+        return 0;
+    };
+    let [l1, l2, l3] = finger.lengths;
+    match offset % PER_FINGER {
+        0 => fixed(finger.base.x, 1000.0),
+        1 => fixed(finger.base.y, 1000.0),
+        2 => fixed(finger.base.z, 1000.0),
+        3 => fixed(finger.gamma, MDEG_PER_RAD),
+        4 => fixed(l1, 1000.0),
+        5 => fixed(l2, 1000.0),
+        6 => fixed(l3, 1000.0),
+        _ => fixed(finger.fingertip_radius, 1000.0),
+    }
+}
+
+/// Setting `key` (`0xC0`-`0xE3`) of the wrap-model hand.
+#[cfg(feature = "profile")]
+fn held_wrap_hand(hand: &crate::joint_model::WrapHandModel<f32>, key: u8) -> i32 {
+    match key {
+        0xE0 => fixed(hand.r_rest, 1000.0),
+        0xE1..=0xE3 => hand
+            .delays
+            .get(usize::from(key - 0xE1))
+            .map_or(0, |d| millis(*d)),
+        _ => {
+            let offset = usize::from(key.wrapping_sub(0xC0));
+            hand.fingers
+                .get(offset / PER_FINGER)
+                .map_or(0, |finger| held_wrap(finger, (offset % PER_FINGER) as u8))
+        }
     }
 }
 
@@ -365,7 +490,21 @@ fn planner_slot(hand: &mut crate::planner::PlannerHand<f32>, field: u8) -> Optio
     })
 }
 
-/// Writes one in-range setting into `config`.
+/// Field `field` (t0-t3, L1-L3) of a wrap-model finger, in um.
+#[cfg(feature = "profile")]
+fn held_wrap(finger: &crate::joint_model::WrapFinger<f32>, field: u8) -> i32 {
+    let p = finger.phalanges();
+    let field = usize::from(field);
+    let mm = if field < 4 {
+        p.thickness.get(field)
+    } else {
+        p.length.get(field - 4)
+    };
+    mm.map_or(0, |v| fixed(*v, 1000.0))
+}
+
+/// Writes one in-range setting into `config` (a wrap-model finger's are
+/// written whole by [`Settings::apply`]).
 #[inline(never)]
 fn apply_one(config: &mut ControllerConfig, key: u8, value: i32) {
     let ms = |v: i32| Duration::from_millis(u64::try_from(v).unwrap_or(0));
@@ -416,6 +555,22 @@ fn apply_one(config: &mut ControllerConfig, key: u8, value: i32) {
                 5 => finger.lengths[1] = mm,
                 6 => finger.lengths[2] = mm,
                 _ => finger.fingertip_radius = mm,
+            }
+        }
+        #[cfg(feature = "profile")]
+        0xE0 => {
+            if let Some(hand) = config.hand.as_mut() {
+                hand.r_rest = value as f32 / 1000.0;
+            }
+        }
+        #[cfg(feature = "profile")]
+        0xE1..=0xE3 => {
+            if let Some(delay) = config
+                .hand
+                .as_mut()
+                .and_then(|hand| hand.delays.get_mut(usize::from(key - 0xE1)))
+            {
+                *delay = Duration::from_millis(u64::try_from(value).unwrap_or(0));
             }
         }
         #[cfg(feature = "planner")]
@@ -472,6 +627,22 @@ pub fn describe(key: u8) -> Option<(&'static str, Option<u8>, &'static str)> {
         0xB0 => ("planner-mcp-limit", None, "mdeg"),
         0xB1 => ("planner-mcp-extension", None, "mdeg"),
         0xB2 => ("planner-pip-limit", None, "mdeg"),
+        0xC0..=0xDF => {
+            const WRAP: [&str; WRAP_PER_FINGER] = [
+                "wrap-thickness-0",
+                "wrap-thickness-1",
+                "wrap-thickness-2",
+                "wrap-thickness-3",
+                "wrap-length-1",
+                "wrap-length-2",
+                "wrap-length-3",
+            ];
+            let offset = usize::from(key - 0xC0);
+            let name = WRAP.get(offset % PER_FINGER)?;
+            (name, Some((offset / PER_FINGER) as u8), "um")
+        }
+        0xE0 => ("wrap-rest-radius", None, "um"),
+        0xE1..=0xE3 => ("wrap-delay", Some(key - 0xE1), "ms"),
         _ => return None,
     })
 }
@@ -499,7 +670,7 @@ mod tests {
         keys.sort_unstable();
         assert!(keys.windows(2).all(|w| w[0] != w[1]));
         assert_eq!(next_key(None), Some(0x01));
-        assert_eq!(next_key(Some(0xB2)), None);
+        assert_eq!(next_key(Some(0xE3)), None);
     }
 
     #[test]

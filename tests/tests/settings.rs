@@ -319,3 +319,58 @@ fn a_restart_in_place_is_a_new_controller() {
     let fresh = handctl_core::controller::Controller::new(config);
     assert_eq!(format!("{:?}", rig.controller), format!("{fresh:?}"));
 }
+
+/// The wrap-model hand (profile mode): a finger written one field at a
+/// time, each write taken exactly when eq. 8 still has a valid interval of
+/// radii for the finger it makes (the model's own check, `WrapFinger::new`),
+/// applied whole at the next boot.
+#[test]
+fn the_wrap_model_hand_is_checked_finger_by_finger() {
+    use handctl_core::joint_model::{Bend, Phalanges, WrapFinger};
+    let mut rig = Rig::new(ControllerConfig::default());
+    // The index finger's proximal phalanx, 45.4 mm in the case study.
+    let answer = ask(&mut rig, SettingOp::Write, 0xCC, 50_000);
+    assert_eq!(
+        (answer.status, answer.effect),
+        (SettingStatus::Ok, SettingEffect::NextBoot)
+    );
+    let (mut taken, mut refused) = (0, 0);
+    for key in [0xC8u8, 0xC9, 0xCA, 0xCB, 0xCC, 0xCD, 0xCE] {
+        for value in [0, 1_000, 3_000, 9_000, 20_000, 50_000, 150_000] {
+            let before = *rig.controller.settings();
+            let mut trial = before;
+            let in_range = trial.set_in_range(key, value).is_ok();
+            let um = |k: u8| trial.get(k).unwrap() as f32 / 1000.0;
+            let model = WrapFinger::new(
+                Phalanges {
+                    thickness: [um(0xC8), um(0xC9), um(0xCA), um(0xCB)],
+                    length: [um(0xCC), um(0xCD), um(0xCE)],
+                },
+                Bend::Flexion,
+            );
+            let answer = ask(&mut rig, SettingOp::Write, key, value);
+            let expected = if !in_range {
+                SettingStatus::OutOfRange
+            } else if model.is_ok() {
+                SettingStatus::Ok
+            } else {
+                SettingStatus::Inconsistent
+            };
+            assert_eq!(answer.status, expected, "{key:#04x} = {value}");
+            if expected == SettingStatus::Ok {
+                taken += 1;
+            } else {
+                refused += 1;
+                assert_eq!(*rig.controller.settings(), before);
+            }
+        }
+    }
+    assert!(
+        taken > 10 && refused > 5,
+        "{taken} taken, {refused} refused"
+    );
+    let settings = *rig.controller.settings();
+    let mut config = ControllerConfig::default();
+    settings.apply(&mut config, &[SettingEffect::NextBoot]);
+    assert_eq!(Settings::of(&config), settings);
+}

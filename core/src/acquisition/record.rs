@@ -227,11 +227,17 @@ impl CalibrationRecord {
             for entry in entries.chunks_exact(5) {
                 let [key, b0, b1, b2, b3] = <[u8; 5]>::try_from(entry)
                     .map_err(|_| RecordError::InvalidSetting { key: 0xFF })?;
-                match settings.set(key, i32::from_le_bytes([b0, b1, b2, b3])) {
+                match settings.set_in_range(key, i32::from_le_bytes([b0, b1, b2, b3])) {
                     // A newer firmware's setting: not this one's business.
                     Ok(()) | Err(crate::wire::SettingStatus::UnknownKey) => {}
                     Err(_) => return Err(RecordError::InvalidSetting { key }),
                 }
+            }
+            // Checked as a whole: read one by one, a joint's new range or a
+            // finger's new geometry may pass through a combination that is
+            // not one.
+            if !settings.consistent() {
+                return Err(RecordError::InvalidSetting { key: 0xFF });
             }
         }
         Ok(())
@@ -304,6 +310,20 @@ mod tests {
         assert!(CalibrationRecord::parse(&corrupted).is_err());
     }
 
+    /// A joint's range moved wholly above its old one: the lowest angle
+    /// (written first) is above the old highest until the highest is read.
+    #[test]
+    fn a_record_is_checked_as_a_whole_not_entry_by_entry() {
+        let mut settings = Settings::defaults();
+        settings.set(0x41, 170_000).unwrap();
+        settings.set(0x31, 140_000).unwrap();
+        let record = CalibrationRecord {
+            calibration: Calibration::NOMINAL,
+            settings,
+        };
+        assert_eq!(CalibrationRecord::parse(&record.emit()), Ok(record));
+    }
+
     #[test]
     fn a_newer_firmware_s_setting_is_skipped_and_a_bad_value_refused() {
         let record = CalibrationRecord::calibration_only(Calibration::NOMINAL);
@@ -326,6 +346,13 @@ mod tests {
         assert_eq!(
             CalibrationRecord::parse(&bad),
             Err(RecordError::InvalidSetting { key: 0x11 })
+        );
+        // Channel 1's floor at 140 degrees, above its default ceiling of 135.
+        let [a, b, c, d] = 140_000i32.to_le_bytes();
+        let crossed = reseal(&[[0x31, a, b, c, d]]);
+        assert_eq!(
+            CalibrationRecord::parse(&crossed),
+            Err(RecordError::InvalidSetting { key: 0xFF })
         );
     }
 }

@@ -76,7 +76,7 @@ impl<'a> SettingsClient<'a> {
     }
 
     /// One request and its answer. A request not answered is sent again,
-    /// with the stream's next alive counter, up to [`ATTEMPTS`] times: the
+    /// with the stream's next alive counter, up to three times: the
     /// controller drops a frame whose counter repeats the last it took (a
     /// second run of a tool starts its counters at zero again) or jumps too
     /// far, and a bus may lose a frame. Every operation is idempotent, so
@@ -107,7 +107,7 @@ impl<'a> SettingsClient<'a> {
 
     /// The answer to `op`, if it comes: in virtual time with the next step
     /// or two (a save waits for the store), on a wall clock within
-    /// [`ANSWER_WAIT`].
+    /// half a second.
     fn answer(&mut self, op: SettingOp) -> Result<Option<SettingResponse>, ConfigError> {
         let wait = if self.target.response_timeout().is_zero() {
             Duration::ZERO
