@@ -3,7 +3,7 @@
 
 use handctl_core::circles::configuration::{identity_defect, numerators, residuals};
 use handctl_core::circles::{
-    Circle, Interaction, Interactions, RootKind, RootOptions, Roots, configuration_matrix,
+    Bounded, Circle, Interaction, Interactions, RootKind, RootOptions, Roots, configuration_matrix,
 };
 use handctl_core::joint_model::{Bend, Phalanges, WrapFinger};
 use handctl_core::real::Point;
@@ -197,9 +197,10 @@ proptest! {
             let r = f64::from(*p) + 0.37;
             match kind { 0 => simple.push(r), 1 => double.push(r), _ => poles.push(r) }
         }
-        let num = |r: f64| simple.iter().map(|s| (r - s) / 10.0).product::<f64>()
-            * double.iter().map(|d| ((r - d) / 10.0).powi(2)).product::<f64>();
-        let den = |r: f64| poles.iter().map(|p| (r - p) / 10.0).product::<f64>();
+        let x = Bounded::exact;
+        let num = |r: f64| simple.iter().fold(x(1.0), |acc, s| acc * ((x(r) - *s) / 10.0))
+            * double.iter().fold(x(1.0), |acc, d| acc * ((x(r) - *d) / 10.0).squared());
+        let den = |r: f64| poles.iter().fold(x(1.0), |acc, p| acc * ((x(r) - *p) / 10.0));
         let found = Roots::<16>::of_ratio(&num, &den, 0.0, 100.0, &RootOptions::default()).unwrap();
         let roots = found.roots();
         prop_assert_eq!(roots.len(), simple.len() + double.len(), "{:?}", roots);
@@ -207,7 +208,7 @@ proptest! {
             prop_assert!(roots.iter().any(|r| (r.r - s).abs() < 1e-7 && r.kind == RootKind::Simple), "simple {s}: {roots:?}");
         }
         for d in &double {
-            prop_assert!(roots.iter().any(|r| (r.r - d).abs() < 1e-4 && r.kind == RootKind::Tangential), "double {d}: {roots:?}");
+            prop_assert!(roots.iter().any(|r| (r.r - d).abs() < 1e-7 && r.kind == RootKind::Tangential), "double {d}: {roots:?}");
         }
         prop_assert_eq!(found.poles().len(), poles.len());
         for p in &poles {

@@ -26,7 +26,7 @@ pub fn run(args: CirclesArgs) -> Result<ExitCode> {
     let problem = CircleProblem::load(&args.file)?;
     let report = problem
         .solve(&RootOptions::default())
-        .map_err(|e| anyhow::anyhow!("{}: root search failed: {e:?}", args.file.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: root search failed: {e}", args.file.display()))?;
     if let Some(path) = &args.plot {
         std::fs::write(path, svg::circles_svg(&problem, &report))
             .with_context(|| format!("writing {}", path.display()))?;

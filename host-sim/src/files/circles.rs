@@ -4,10 +4,10 @@
 
 use crate::files::wrap_hand::{WrapHand, WrapHandFinger};
 use crate::files::{self, ConfigError};
-use handctl_core::circles::configuration::numerators;
+use handctl_core::circles::configuration::{bounded_numerators, numerators};
 use handctl_core::circles::{
-    Circle, CircleError, CircleName, Configuration, Interaction, Interactions, RootKind,
-    RootOptions, Roots, configuration_matrix,
+    Bounded, BoundedCircle, Circle, CircleError, CircleName, Configuration, Interaction,
+    Interactions, RootKind, RootOptions, Roots, configuration_matrix,
 };
 use handctl_core::joint_model::Polynomial;
 use serde::{Deserialize, Serialize};
@@ -116,6 +116,24 @@ pub enum CircleSpec {
     },
 }
 
+/// `p(r)` by Horner's rule with its rounding bound (the coefficients and `r`
+/// taken as exact).
+fn horner(p: &Polynomial<f64>, r: f64) -> Bounded {
+    p.coefficients()
+        .iter()
+        .rev()
+        .fold(Bounded::exact(0.0), |acc, &c| acc * r + c)
+}
+
+/// The error bound assumed for a wrap-model fingertip: 64 rounding units of
+/// the finger's length and the tip's coordinates. The model's arccos and
+/// sine/cosine are each within a few units; 64 leaves room for the chain of
+/// three joints, but it is an estimate, not a derived bound.
+fn wrap_tip_error(finger: &WrapHandFinger, x: f64, y: f64) -> f64 {
+    let length: f64 = finger.model.phalanges().length.iter().sum();
+    64.0 * f64::EPSILON * (length + x.abs() + y.abs())
+}
+
 impl CircleSpec {
     /// The circle at radius `r`.
     pub fn at(&self, r: f64) -> Circle<f64> {
@@ -137,6 +155,51 @@ impl CircleSpec {
                 follows_r,
                 offset,
             } => Circle::new(*x, if *follows_r { r + offset + y } else { *y }, *radius),
+        }
+    }
+
+    /// The circle at radius `r`, with bounds on the rounding error of its
+    /// centre and radius.
+    pub fn at_bounded(&self, r: f64) -> BoundedCircle {
+        let radius = Bounded::exact;
+        match self {
+            CircleSpec::Fingertip { radius: t, source } => {
+                let (x, y) = match source {
+                    TipSource::Polynomials { x, y } => (horner(x, r), horner(y, r)),
+                    TipSource::Hand(finger) => match finger.tip(r) {
+                        Ok(p) => {
+                            let e = wrap_tip_error(finger, p.x, p.y);
+                            (Bounded::new(p.x, e), Bounded::new(p.y, e))
+                        }
+                        Err(_) => (Bounded::exact(f64::NAN), Bounded::exact(f64::NAN)),
+                    },
+                };
+                BoundedCircle {
+                    x,
+                    y,
+                    radius: radius(*t),
+                }
+            }
+            CircleSpec::Virtual { offset } => BoundedCircle {
+                x: Bounded::exact(0.0),
+                y: Bounded::exact(r) + *offset,
+                radius: radius(r),
+            },
+            CircleSpec::Object {
+                radius: rho,
+                x,
+                y,
+                follows_r,
+                offset,
+            } => BoundedCircle {
+                x: Bounded::exact(*x),
+                y: if *follows_r {
+                    Bounded::exact(r) + *offset + *y
+                } else {
+                    Bounded::exact(*y)
+                },
+                radius: radius(*rho),
+            },
         }
     }
 }
@@ -171,8 +234,24 @@ pub struct CircleReport {
     pub poles: Vec<f64>,
     /// Of the roots, those where the residual touches zero without crossing.
     pub tangential: Vec<f64>,
+    /// Every root of eq. 3, 4 and 5 with its kind and error bound.
+    pub roots: Vec<RootEntry>,
     /// The search interval.
     pub r_range_mm: [f64; 2],
+}
+
+/// One root in [`CircleReport::roots`].
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RootEntry {
+    /// 3, 4 or 5.
+    pub equation: u8,
+    /// Where, mm.
+    pub r_mm: f64,
+    /// `"simple"` (the residual crosses zero) or `"tangential"` (it touches
+    /// zero within its rounding error).
+    pub kind: &'static str,
+    /// Half-width of the interval around `r_mm` that encloses the root, mm.
+    pub error_mm: f64,
 }
 
 fn label(name: &str) -> Option<CircleName> {
@@ -371,29 +450,58 @@ impl CircleProblem {
         Ok([res.eq3, res.eq4, res.eq5])
     }
 
+    /// The four circles at `r` with their rounding bounds.
+    pub fn bounded_circles_at(&self, r: f64) -> [BoundedCircle; 4] {
+        [
+            self.circles[0].at_bounded(r),
+            self.circles[1].at_bounded(r),
+            self.circles[2].at_bounded(r),
+            self.circles[3].at_bounded(r),
+        ]
+    }
+
+    /// Determinant and numerators of eq. 3-5 at `r` with their rounding
+    /// bounds (NaN where a circle is undefined).
+    pub fn bounded_numerators(&self, r: f64) -> (Bounded, [Bounded; 3]) {
+        let nan = Bounded::exact(f64::NAN);
+        match bounded_numerators(&self.bounded_circles_at(r), &self.interactions) {
+            Ok(n) => (n.determinant, n.n),
+            Err(_) => (nan, [nan; 3]),
+        }
+    }
+
     /// Every root of eq. 3, 4 and 5 in the range.
     pub fn solve(
         &self,
         options: &RootOptions,
     ) -> Result<CircleReport, handctl_core::circles::RootError> {
         let [lo, hi] = self.r_range;
-        let den = |r: f64| self.numerators(r).0;
+        let den = |r: f64| self.bounded_numerators(r).0;
         let mut eqs: [Vec<f64>; 3] = Default::default();
         let mut tangential = Vec::new();
+        let mut entries = Vec::new();
         let mut poles = Vec::new();
-        for (k, out) in eqs.iter_mut().enumerate() {
-            let num = |r: f64| self.numerators(r).1[k];
+        for ((k, out), equation) in eqs.iter_mut().enumerate().zip(3u8..) {
+            let num = |r: f64| self.bounded_numerators(r).1[k];
             let roots = Roots::<64>::of_ratio(&num, &den, lo, hi, options)?;
-            out.extend(roots.roots().iter().map(|root| root.r));
-            tangential.extend(
-                roots
-                    .roots()
-                    .iter()
-                    .filter(|r| r.kind == RootKind::Tangential)
-                    .map(|r| r.r),
-            );
+            for root in roots.roots() {
+                out.push(root.r);
+                if root.kind == RootKind::Tangential {
+                    tangential.push(root.r);
+                }
+                entries.push(RootEntry {
+                    equation,
+                    r_mm: root.r,
+                    kind: match root.kind {
+                        RootKind::Simple => "simple",
+                        RootKind::Tangential => "tangential",
+                    },
+                    error_mm: root.error,
+                });
+            }
             poles = roots.poles().to_vec();
         }
+        tangential.sort_by(f64::total_cmp);
         let [eq3, eq4, eq5] = eqs;
         Ok(CircleReport {
             configuration: self.configuration.name().to_string(),
@@ -402,6 +510,7 @@ impl CircleProblem {
             eq5,
             poles,
             tangential,
+            roots: entries,
             r_range_mm: self.r_range,
         })
     }

@@ -1,5 +1,6 @@
 //! Configuration matrices (eq. 7), residuals (eq. 3-5) and `A F A^T = G`.
 
+use super::bounded::Bounded;
 use super::circle::{Circle, G_INVERSE};
 use crate::real::Real;
 use nalgebra::{Matrix3, Matrix4, Vector4};
@@ -210,6 +211,144 @@ pub fn numerators<T: Real>(
             quadratic(&b, &adj),
             quadratic(&x, &adj) + det,
             quadratic(&y, &adj) + det,
+        ],
+    })
+}
+
+/// A circle whose centre and radius are known to within error bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundedCircle {
+    /// Centre abscissa.
+    pub x: Bounded,
+    /// Centre ordinate.
+    pub y: Bounded,
+    /// Radius.
+    pub radius: Bounded,
+}
+
+impl BoundedCircle {
+    /// A circle given exactly.
+    pub fn exact(circle: &Circle<f64>) -> Self {
+        BoundedCircle {
+            x: Bounded::exact(circle.centre.x),
+            y: Bounded::exact(circle.centre.y),
+            radius: Bounded::exact(circle.radius),
+        }
+    }
+
+    /// The circle's values, without their bounds.
+    pub fn circle(&self) -> Circle<f64> {
+        Circle::new(self.x.value, self.y.value, self.radius.value)
+    }
+
+    fn pedoe_vector(&self) -> [Bounded; 4] {
+        let (x, y, r) = (self.x, self.y, self.radius);
+        [
+            1.0 / r,
+            (x.squared() + y.squared() - r.squared()) / r,
+            x / r,
+            y / r,
+        ]
+    }
+
+    fn pedoe_product(&self, other: &BoundedCircle) -> Bounded {
+        let (dx, dy) = (self.x - other.x, self.y - other.y);
+        (dx.squared() + dy.squared() - self.radius.squared() - other.radius.squared())
+            / (2.0 * self.radius * other.radius)
+    }
+}
+
+/// [`Numerators`] with each value's rounding-error bound (see
+/// [`super::bounded`]), computed in the same pass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundedNumerators {
+    /// `det f`.
+    pub determinant: Bounded,
+    /// Numerators of eq. 3, 4 and 5.
+    pub n: [Bounded; 3],
+}
+
+fn determinant3(m: &[[Bounded; 3]; 3]) -> Bounded {
+    let [[a, b, c], [d, e, f], [g, h, i]] = *m;
+    a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+}
+
+/// Determinant and numerators of eq. 3-5 with rounding bounds: the
+/// configuration matrix from `interactions` (as [`configuration_matrix`]),
+/// its adjugate by cofactors, the determinant by expansion along the first
+/// row. The values agree with [`numerators`] to within the bounds. Never fails
+/// on a singular `f`; a circle with a non-finite or non-positive radius is
+/// [`CircleError::BadCircle`].
+pub fn bounded_numerators(
+    circles: &[BoundedCircle; 4],
+    interactions: &Interactions<f64>,
+) -> Result<BoundedNumerators, CircleError> {
+    check_circles(&circles.map(|c| c.circle()))?;
+    let mut f = [[Bounded::exact(-1.0); 4]; 4];
+    for (i, row) in f.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            if i == j {
+                continue;
+            }
+            let (Some(a), Some(b)) = (circles.get(i), circles.get(j)) else {
+                continue;
+            };
+            *cell = match interactions.get(i, j) {
+                Some(Interaction::ExternalTangent) => Bounded::exact(1.0),
+                Some(Interaction::InternalTangent) => Bounded::exact(-1.0),
+                Some(Interaction::Angle { phi }) => Bounded::rounded(phi.cosine()),
+                Some(Interaction::Geometric) | None => a.pedoe_product(b),
+            };
+        }
+    }
+    let cofactor = |row: usize, column: usize| {
+        let minor: [[Bounded; 3]; 3] = core::array::from_fn(|r| {
+            let r = if r < row { r } else { r + 1 };
+            core::array::from_fn(|c| {
+                let c = if c < column { c } else { c + 1 };
+                f.get(r)
+                    .and_then(|cells| cells.get(c))
+                    .copied()
+                    .unwrap_or(Bounded::exact(0.0))
+            })
+        });
+        let d = determinant3(&minor);
+        if (row + column).is_multiple_of(2) {
+            d
+        } else {
+            -d
+        }
+    };
+    // cofactors[i][j] = C_ij; the adjugate is its transpose.
+    let cofactors: [[Bounded; 4]; 4] =
+        core::array::from_fn(|i| core::array::from_fn(|j| cofactor(i, j)));
+    let zero = Bounded::exact(0.0);
+    let [first_row, ..] = f;
+    let [first_cofactors, ..] = cofactors;
+    let determinant = first_row
+        .iter()
+        .zip(&first_cofactors)
+        .fold(zero, |acc, (&entry, &c)| acc + entry * c);
+    let vectors = circles.map(|c| c.pedoe_vector());
+    let component =
+        |k: usize| -> [Bounded; 4] { vectors.map(|v| v.get(k).copied().unwrap_or(zero)) };
+    // v^T adj(f) v = sum_ij v_i C_ji v_j.
+    let quadratic = |v: [Bounded; 4]| {
+        let mut sum = zero;
+        for (vi, column) in v.iter().zip(0..) {
+            for (vj, row) in v.iter().zip(&cofactors) {
+                let c = row.get(column).copied().unwrap_or(zero);
+                sum = sum + *vi * c * *vj;
+            }
+        }
+        sum
+    };
+    Ok(BoundedNumerators {
+        determinant,
+        n: [
+            quadratic(component(0)),
+            quadratic(component(2)) + determinant,
+            quadratic(component(3)) + determinant,
         ],
     })
 }

@@ -11,15 +11,21 @@
 //! * [`circle`]: the circle, its Pedoe vector, Darboux and Pedoe products.
 //! * [`configuration`]: configuration matrices from pairwise interactions,
 //!   the six named configurations of eq. 7, residuals and the identity.
-//! * [`roots`]: every root of a residual in an interval.
+//! * [`bounded`]: values carried with a bound on their rounding error.
+//! * [`grid`]: the fixed scan grid, a constant fraction of `R` per step.
+//! * [`roots`]: every root of a residual in an interval, with its kind
+//!   (crossing or touching) and an error bound.
 
+pub mod bounded;
 pub mod circle;
 pub mod configuration;
+pub mod grid;
 pub mod roots;
 
+pub use bounded::Bounded;
 pub use circle::{Circle, G_INVERSE, MINKOWSKI_METRIC};
 pub use configuration::{
-    CircleError, CircleName, Configuration, Interaction, Interactions, Numerators, Residuals,
-    configuration_matrix,
+    BoundedCircle, BoundedNumerators, CircleError, CircleName, Configuration, Interaction,
+    Interactions, Numerators, Residuals, configuration_matrix,
 };
 pub use roots::{Root, RootError, RootKind, RootOptions, Roots};
