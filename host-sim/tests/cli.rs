@@ -257,6 +257,42 @@ fn numbers_that_are_not_finite_or_out_of_range_are_errors_naming_them() {
         ]),
         "inf is not a finite number",
     );
+    // An absurd but finite R: the wrap model's flat limit, not an overflow;
+    // the elliptic model refuses an axis beyond its accuracy.
+    let out = handctl(&[
+        "posture",
+        "hands/wrap/case-study.toml",
+        "--finger",
+        "index",
+        "--r",
+        "1e307",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let angles: Vec<f64> = report["angles_deg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_f64().unwrap())
+        .collect();
+    assert!(
+        (angles[0] - 2.525).abs() < 1e-3 && (angles[1] - 6.773).abs() < 1e-3,
+        "{angles:?}"
+    );
+    fails_with(
+        &handctl(&[
+            "posture",
+            "hands/wrap/case-study.toml",
+            "--finger",
+            "index",
+            "--r",
+            "1e307",
+            "--eccentricity",
+            "0.5",
+        ]),
+        "outside the valid interval",
+    );
     fails_with(
         &handctl(&[
             "sim",
@@ -505,4 +541,87 @@ fn config_reads_writes_loads_and_saves_over_slcan() {
     assert!(text(&load).contains("input-timeout = 90") && text(&load).ends_with("saved\n"));
     let unknown = config(&["get", "no-such-setting"]);
     assert_eq!(unknown.status.code(), Some(2));
+}
+
+/// A circle file whose thumb tip moves along x as `x(R) = -26 + k ((R - a)^2 - c)`
+/// beside O2 (centre (-40, -50), radius 10; thumb radius 4): tangent, and the
+/// configuration genuine, where `(R - a)^2 = c`. So `c = 0` plants a double
+/// root at `a`, `c > 0` two simple roots `2 sqrt(c)` apart, `c < 0` a near miss.
+fn planted_circles(name: &str, c: f64, range: [f64; 2]) -> PathBuf {
+    let (k, a) = (0.0625, 30.5);
+    let path = scratch(&format!("{name}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "configuration = \"TIO1O2\"\nr_range_mm = [{:?}, {:?}]\nvirtual_circle_offset_mm = 15.1\n\
+             [fingertips.T]\nradius_mm = 4.0\nx_poly = [{:?}, {:?}, {:?}]\ny_poly = [-50.0]\n\
+             [fingertips.I]\nradius_mm = 4.0\nx_poly = [34.0]\ny_poly = [0.0]\n\
+             [objects.O1]\nradius_mm = 30.0\nx_mm = 0.0\ny_mm = 0.0\nrelative_to = \"origin\"\n\
+             [objects.O2]\nradius_mm = 10.0\nx_mm = -40.0\ny_mm = -50.0\nrelative_to = \"origin\"\n",
+            range[0],
+            range[1],
+            -26.0 + k * (a * a - c),
+            -2.0 * k * a,
+            k
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn circle_roots(path: &Path) -> Vec<serde_json::Value> {
+    let out = handctl(&["circles", path.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{out:?}");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    report["roots"].as_array().unwrap().clone()
+}
+
+#[test]
+fn circles_json_gives_each_root_its_kind_and_bound_at_any_range() {
+    for range in [[1.0, 240.0], [1.0, 1e5]] {
+        let tag = range[1] as u64;
+        // A double root: tangential in each equation, its bound covering 30.5.
+        let roots = circle_roots(&planted_circles(&format!("double-{tag}"), 0.0, range));
+        let near: Vec<_> = roots
+            .iter()
+            .filter(|r| (r["r_mm"].as_f64().unwrap() - 30.5).abs() < 0.01)
+            .collect();
+        assert_eq!(near.len(), 3, "{roots:?}");
+        for root in near {
+            let (r, e) = (
+                root["r_mm"].as_f64().unwrap(),
+                root["error_mm"].as_f64().unwrap(),
+            );
+            assert_eq!(root["kind"], "tangential", "{root}");
+            assert!((r - 30.5).abs() <= e && e < 1e-3, "{root}");
+        }
+        // A pair 2e-3 mm apart: two simple roots in each equation.
+        let roots = circle_roots(&planted_circles(&format!("pair-{tag}"), 1e-6, range));
+        for equation in 3..=5 {
+            let pair: Vec<f64> = roots
+                .iter()
+                .filter(|r| {
+                    r["equation"] == equation && (r["r_mm"].as_f64().unwrap() - 30.5).abs() < 0.01
+                })
+                .map(|r| {
+                    assert_eq!(r["kind"], "simple", "{r}");
+                    assert!(r["error_mm"].as_f64().unwrap() <= 1e-6, "{r}");
+                    r["r_mm"].as_f64().unwrap()
+                })
+                .collect();
+            assert_eq!(pair.len(), 2, "eq. {equation}: {roots:?}");
+            assert!(
+                (pair[0] - 30.499).abs() < 1e-7 && (pair[1] - 30.501).abs() < 1e-7,
+                "{pair:?}"
+            );
+        }
+        // A near miss by 6e-8 mm: no root there.
+        let roots = circle_roots(&planted_circles(&format!("miss-{tag}"), -1e-6, range));
+        assert!(
+            roots
+                .iter()
+                .all(|r| (r["r_mm"].as_f64().unwrap() - 30.5).abs() > 0.01),
+            "{roots:?}"
+        );
+    }
 }

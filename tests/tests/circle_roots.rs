@@ -328,3 +328,46 @@ proptest! {
         prop_assert_eq!(narrow.roots(), &inside[..]);
     }
 }
+
+/// The smallest pair separation that [`Case::pair_is_resolvable`] calls
+/// resolvable (the residual midway at least four times its rounding bound),
+/// over 200 deterministic planted configurations, for docs/circles.md:
+/// `cargo test -p handctl-tests --test circle_roots resolution -- --ignored --nocapture`.
+#[test]
+#[ignore = "prints the resolution figures of docs/circles.md"]
+fn resolution_of_the_planted_configurations() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut separations = Vec::new();
+    for _ in 0..200 {
+        let case = any_case().new_tree(&mut runner).unwrap().current();
+        if !case.residual_follows_g(0) {
+            continue;
+        }
+        let a = 100.37;
+        let (mut lo, mut hi) = (-10.0f64, 0.0f64);
+        for _ in 0..40 {
+            let m = 0.5 * (lo + hi);
+            let d = 10f64.powf(m);
+            let mut pair = case.clone();
+            pair.planted = vec![Planted::Pair(a, d)];
+            if pair.pair_is_resolvable(0, a, d) == Some(true) {
+                hi = m;
+            } else {
+                lo = m;
+            }
+        }
+        separations.push(10f64.powf(hi));
+    }
+    separations.sort_by(f64::total_cmp);
+    let at = |q: f64| separations[((separations.len() - 1) as f64 * q) as usize];
+    println!(
+        "eq. 3, pair at {} mm, {} configurations: resolvable from {:.1e} (smallest), {:.1e} (median), {:.1e} (90th percentile), {:.1e} mm (largest)",
+        100.37,
+        separations.len(),
+        at(0.0),
+        at(0.5),
+        at(0.9),
+        at(1.0)
+    );
+}

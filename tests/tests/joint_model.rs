@@ -46,6 +46,46 @@ fn radius_in(finger: &WrapFinger<f64>, u: f64) -> f64 {
 }
 
 proptest! {
+    /// As `R` grows the angles tend to the flat limit of eq. 8, computed
+    /// here from its own formula (every cosine `(t_a - t_b) / L`): the error
+    /// shrinks like `1/R`, stays below 1e-12 rad from 1e15 mm to `f64::MAX`,
+    /// and `R = inf` gives the limit itself.
+    #[test]
+    fn large_radii_reach_the_flat_limit_without_overflow(
+        phalanges in any_phalanges(), bend in any_bend()
+    ) {
+        let finger = WrapFinger::new(phalanges, bend).unwrap();
+        prop_assume!(finger.interval().max.is_none());
+        let [t0, t1, t2, t3] = phalanges.thickness;
+        let [l1, l2, l3] = phalanges.length;
+        let pi = std::f64::consts::PI;
+        let flexion = [
+            pi / 2.0 - ((t0 - t1) / l1).acos(),
+            pi - ((t1 - t2) / l2).acos() - ((t1 - t0) / l1).acos(),
+            pi - ((t2 - t3) / l3).acos() - ((t2 - t1) / l2).acos(),
+        ];
+        let limit = match bend { Bend::Flexion => flexion, Bend::Mirrored => flexion.map(|a| -a) };
+        let error = |r: f64| {
+            let angles = finger.angles(r).unwrap();
+            angles.iter().zip(&limit).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max)
+        };
+        let scale = t0 + l1 + l2 + l3;
+        let mut previous = f64::INFINITY;
+        for exponent in 4..=308 {
+            let r = 10f64.powi(exponent);
+            let e = error(r);
+            prop_assert!(e <= 10.0 * scale / r + 1e-12, "R = {r}: {e} rad from the limit");
+            if exponent <= 12 {
+                prop_assert!(e <= previous, "R = {r}: {e} after {previous}");
+            }
+            previous = e;
+        }
+        prop_assert!(error(f64::MAX) <= 1e-12);
+        prop_assert!(error(f64::INFINITY) <= 1e-12);
+    }
+}
+
+proptest! {
     #[test]
     fn every_joint_lies_on_its_offset_circle_and_links_keep_their_length(
         phalanges in any_phalanges(), bend in any_bend(), u in 0.0f64..1.0

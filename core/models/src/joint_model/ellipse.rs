@@ -21,6 +21,14 @@
 use super::wrap::{ModelError, Phalanges};
 use crate::real::{Point, Real};
 
+/// The largest semi-axis, as a multiple of the finger's length `L1 + L2 +
+/// L3`. Each joint's ellipse parameter is found to [`PHI_TOLERANCE`], so a
+/// joint is placed to about `a * PHI_TOLERANCE`: at this ratio 1e-7 of the
+/// finger's length. Beyond it the posture would be rounding; a larger axis
+/// is [`ModelError::ROutOfRange`]. (The circular model,
+/// [`super::WrapFinger`], has no such limit.)
+pub const MAX_AXIS_RATIO: f64 = 1e6;
+
 /// Iterations of the root search per joint, at most.
 pub const MAX_ITERATIONS: u32 = 200;
 
@@ -124,11 +132,18 @@ impl<T: Real> EllipticFinger<T> {
 
     /// The posture for semi-axes `a` (along the palm) and `b`.
     pub fn posture(&self, a: T, b: T) -> Result<EllipticPosture<T>, EllipseError> {
-        if !(a.is_finite() && b.is_finite() && a > T::zero() && b > T::zero()) {
+        let length = self
+            .phalanges
+            .length
+            .iter()
+            .fold(T::zero(), |sum, l| sum + *l);
+        let largest = T::of(MAX_AXIS_RATIO) * length;
+        let valid = |axis: T| axis.is_finite() && axis > T::zero() && axis <= largest;
+        if !(valid(a) && valid(b)) {
             return Err(EllipseError::Model(ModelError::ROutOfRange {
-                r: a.to_f64(),
+                r: if valid(a) { b.to_f64() } else { a.to_f64() },
                 min: 0.0,
-                max: f64::INFINITY,
+                max: largest.to_f64(),
             }));
         }
         let [t0, ..] = self.phalanges.thickness;

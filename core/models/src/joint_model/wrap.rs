@@ -26,6 +26,14 @@
 //! thumb's own frame. The fingertip is eq. 10:
 //! `x = sum L_k cos(theta_1 + .. + theta_k)`, `y = sum L_k sin(..)`.
 //!
+//! **The flat limit.** As `R` grows the circles of radius `R + t_k` become
+//! parallel lines `t_k` above a plane, and every `f_k, g_k` tends to
+//! `p / r = (t_a - t_b) / L`: the finger lies on a flat surface with each
+//! joint at its own thickness above it, not straight (the case-study index
+//! finger keeps 2.52, 6.77 and 5.52 degrees). [`WrapFinger::angles`] reaches it
+//! continuously, and from `R = 2^50` to infinity returns it to 1e-13
+//! ([`LARGE_RADIUS`]).
+//!
 //! Cost of one evaluation: 5 arccos (`g_1` is constant), 3 sin/cos pairs,
 //! 8 divisions; coefficients are computed once in [`WrapFinger::new`].
 
@@ -43,6 +51,13 @@ pub struct LinearFractional<T> {
     /// Denominator offset.
     pub s: T,
 }
+
+/// [`WrapFinger::angles`] evaluates its functions at `min(R, LARGE_RADIUS)`.
+/// Past `2^50` every `f_k, g_k` is within `(|q/p| + |s/r|) / 2^50`, about
+/// 1e-13 for a hand in millimetres, of its limit `p / r`, and `pR` can no
+/// longer overflow: any `R` up to infinity gives the flat limit (module
+/// docs) to that precision, for one comparison.
+pub const LARGE_RADIUS: f64 = 1_125_899_906_842_624.0; // 2^50
 
 impl<T: Real> LinearFractional<T> {
     /// The value at `radius`.
@@ -157,7 +172,23 @@ impl core::fmt::Display for ModelError {
             ModelError::InvalidGeometry { what } => write!(f, "invalid geometry: {what}"),
             ModelError::EmptyInterval => write!(f, "no radius R satisfies the wrap constraints"),
             ModelError::ROutOfRange { r, min, max } => {
-                write!(f, "R = {r} is outside the valid interval [{min}, {max}]")
+                // Radii past a million print in scientific notation.
+                let short = |x: f64| x.abs() < 1e6 || !x.is_finite();
+                match (short(*r), short(*max)) {
+                    (true, true) => {
+                        write!(f, "R = {r} is outside the valid interval [{min}, {max}]")
+                    }
+                    (true, false) => {
+                        write!(f, "R = {r} is outside the valid interval [{min}, {max:e}]")
+                    }
+                    (false, true) => {
+                        write!(f, "R = {r:e} is outside the valid interval [{min}, {max}]")
+                    }
+                    (false, false) => write!(
+                        f,
+                        "R = {r:e} is outside the valid interval [{min}, {max:e}]"
+                    ),
+                }
             }
         }
     }
@@ -257,7 +288,9 @@ impl<T: Real> WrapFinger<T> {
     }
 
     /// Where the model is defined. At `min` a finger is as flexed as the
-    /// wrap allows (or `R` reaches 0); as `R` grows it straightens.
+    /// wrap allows (or `R` reaches 0); as `R` grows it opens towards the
+    /// flat limit (see the module docs), which `R = inf` gives when the
+    /// interval is unbounded.
     pub fn interval(&self) -> RInterval<T> {
         self.interval
     }
@@ -277,9 +310,11 @@ impl<T: Real> WrapFinger<T> {
     /// Joint angles (rad) at `radius`, eq. 8 (or eq. 9 for [`Bend::Mirrored`]).
     pub fn angles(&self, radius: T) -> Result<[T; 3], ModelError> {
         self.check(radius)?;
+        let large = T::of(LARGE_RADIUS);
+        let at = if radius > large { large } else { radius };
         let acos = |lf: &LinearFractional<T>| {
             // Inside the interval |arg| <= 1 up to rounding; clamp that away.
-            lf.eval(radius).clamp(-T::one(), T::one()).arc_cosine()
+            lf.eval(at).clamp(-T::one(), T::one()).arc_cosine()
         };
         let [f1, f2, f3] = &self.f;
         let [g2, g3] = &self.g;
