@@ -71,11 +71,14 @@ pub struct FirmwareArgs {
     /// The QEMU binary.
     #[arg(long, default_value = "qemu-system-arm")]
     pub qemu: String,
-    /// Whose clock the firmware runs on: the simulator's virtual time, step
-    /// by step (deterministic), or its own on the wall clock (for latency;
-    /// its frames are not compared).
-    #[arg(long, value_enum, default_value = "virtual")]
-    pub clock: Clock,
+    /// Whose clock the controller runs on: the simulator's virtual time,
+    /// step by step (deterministic), or its own on the wall clock (for
+    /// latency; its frames are not compared). Default: virtual for qemu,
+    /// realtime for socketcan and slcan (a board keeps its own clock;
+    /// `socketcan:IFACE --clock virtual` drives `handctl serve --socketcan
+    /// IFACE --clock virtual` step by step, docs/architecture.md).
+    #[arg(long, value_enum)]
+    pub clock: Option<Clock>,
 }
 
 /// A controller to run against.
@@ -104,13 +107,15 @@ pub struct OutputArgs {
     pub json: bool,
 }
 
-/// Whose clock the emulated firmware runs on.
+/// Whose clock the controller runs on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Clock {
-    /// The simulator's virtual time over the link, one instruction per
-    /// nanosecond for the cost table: every run the same.
+    /// The simulator's virtual time, step by step over the link: every run
+    /// the same (in QEMU, one instruction per nanosecond for the cost
+    /// table).
     Virtual,
-    /// The firmware's own SysTick, the run paced on the host's wall clock.
+    /// The controller's own (the firmware's SysTick, a board's, the
+    /// server's wall clock), the run paced on the host's wall clock.
     #[value(name = "realtime")]
     RealTime,
 }
@@ -122,7 +127,7 @@ impl Default for FirmwareArgs {
         FirmwareArgs {
             elf: None,
             qemu: "qemu-system-arm".into(),
-            clock: Clock::Virtual,
+            clock: None,
         }
     }
 }
@@ -158,9 +163,15 @@ pub fn open_target(
     calibration: Calibration,
     node: handctl_core::wire::NodeId,
 ) -> Result<Box<dyn Target>> {
-    if *kind == TargetKind::Inproc && firmware.clock == Clock::RealTime {
+    if *kind == TargetKind::Inproc && firmware.clock == Some(Clock::RealTime) {
         return Err(usage_error(
             "--clock realtime applies to --target qemu (in process, time is simulated)",
+        ));
+    }
+    if matches!(kind, TargetKind::Slcan(_)) && firmware.clock == Some(Clock::Virtual) {
+        return Err(usage_error(
+            "--clock virtual over slcan:HOST:PORT needs a device that speaks SLCAN's virtual-time \
+             extension: --target qemu, or socketcan:IFACE against `handctl serve --socketcan IFACE --clock virtual`",
         ));
     }
     Ok(match kind {
@@ -173,7 +184,7 @@ pub fn open_target(
             let elf = firmware.elf(quiet)?;
             let options = QemuOptions {
                 program: firmware.qemu.clone(),
-                clock: match firmware.clock {
+                clock: match firmware.clock.unwrap_or(Clock::Virtual) {
                     Clock::Virtual => QemuClock::Virtual,
                     Clock::RealTime => QemuClock::RealTime,
                 },
@@ -192,22 +203,36 @@ pub fn open_target(
                 .with_context(|| format!("opening the channel of {address} at 500 kbit/s"))?;
             Box::new(Bus::new(client, "slcan"))
         }
-        TargetKind::SocketCan(interface) => open_socketcan(interface)?,
+        TargetKind::SocketCan(interface) => {
+            open_socketcan(interface, firmware.clock.unwrap_or(Clock::RealTime))?
+        }
     })
 }
 
 #[cfg(feature = "socketcan")]
-fn open_socketcan(interface: &str) -> Result<Box<dyn Target>> {
+fn open_socketcan(interface: &str, clock: Clock) -> Result<Box<dyn Target>> {
     let port = crate::transport::socketcan::SocketCan::open(interface)?;
-    Ok(Box::new(Bus::new(port, "socketcan")))
+    Ok(match clock {
+        Clock::RealTime => Box::new(Bus::new(port, "socketcan")),
+        Clock::Virtual => Box::new(
+            Bus::virtual_time(port, "socketcan")
+                .with_context(|| format!("taking the clock of the controller on {interface}"))?,
+        ),
+    })
 }
 
+/// Without the `socketcan` feature: the error that says how to get it.
 #[cfg(not(feature = "socketcan"))]
-fn open_socketcan(interface: &str) -> Result<Box<dyn Target>> {
-    anyhow::bail!(
+pub fn without_socketcan(interface: &str) -> anyhow::Error {
+    anyhow::anyhow!(
         "socketcan:{interface}: this handctl was built without SocketCAN \
          (cargo build --release --features socketcan -p handctl-host-sim)"
     )
+}
+
+#[cfg(not(feature = "socketcan"))]
+fn open_socketcan(interface: &str, _clock: Clock) -> Result<Box<dyn Target>> {
+    Err(without_socketcan(interface))
 }
 
 /// The candump log at `path`, if one was asked for.

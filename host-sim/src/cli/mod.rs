@@ -47,7 +47,8 @@ pub struct Cli {
 pub enum Command {
     /// Run a scenario (default: the built-in open-close) and check every joint command.
     Sim(sim::SimArgs),
-    /// Expose the controller as an SLCAN device on a TCP address.
+    /// Expose the controller as an SLCAN device on a TCP address, or as a
+    /// node on a SocketCAN interface.
     Serve(serve::ServeArgs),
     /// Joint angles and positions of one finger of a wrap-model hand at radius R.
     Posture(posture::PostureArgs),

@@ -9,7 +9,12 @@
 //! * [`slcan_server`]: the device for other tools, a controller for any
 //!   number of SLCAN clients at once ([`slcan_server::serve_controller`]).
 //! * `socketcan` (cargo feature `socketcan`): Linux SocketCAN.
+//! * [`can_device`]: the device on a CAN interface, a controller as a node
+//!   on the bus ([`can_device::serve_port`]), on the wall clock or on the
+//!   bus's clock frames ([`bus_clock`]).
 
+pub mod bus_clock;
+pub mod can_device;
 pub mod slcan_server;
 pub mod slcan_tcp;
 #[cfg(feature = "socketcan")]
@@ -45,6 +50,16 @@ pub enum TransportError {
     /// No answer in time.
     #[error("no answer within {0:?}")]
     Timeout(Duration),
+    /// A controller on the bus clock did not finish a step.
+    #[error(
+        "the controller did not finish the step at {at_micros} us within {waited:?}: does it take its clock from the bus (`handctl serve --socketcan IFACE --clock virtual`)?"
+    )]
+    StepUnanswered {
+        /// The step's instant.
+        at_micros: u64,
+        /// How long this side waited.
+        waited: Duration,
+    },
 }
 
 impl embedded_can::Error for TransportError {

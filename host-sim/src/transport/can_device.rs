@@ -1,0 +1,220 @@
+//! `handctl serve --socketcan IFACE`: a [`Controller`] as a node on a CAN
+//! interface, as a board on the bus would be.
+//!
+//! It works over any [`embedded_can::nb::Can`] port (a SocketCAN socket, or
+//! the in-process bus in the tests). Every frame the port delivers goes to
+//! the controller and its answers go out before the next frame is taken,
+//! as the firmware's loop does; the settings' and the calibration's saves
+//! are kept in RAM while it serves.
+//!
+//! Whose clock it runs on ([`DeviceClock`]):
+//!
+//! * [`DeviceClock::Wall`]: the wall clock since the start, the timers run
+//!   every millisecond: a device for any CAN tool (candump, python-can, a
+//!   host on another machine).
+//! * [`DeviceClock::Virtual`]: the simulator's, from the bus's clock frames
+//!   ([`super::bus_clock`]): the frames between a step's begin and end are
+//!   received at its instant, the end runs the timers there, and the step
+//!   is answered once its frames are on the bus. The start frame begins a
+//!   fresh controller at 0 us, as the firmware's application starts afresh
+//!   when the host takes its clock: each run of the simulator is frame for
+//!   frame the in-process one, however many runs the server has seen.
+//!
+//! Clock frames on the wall clock, and frames that belong to no step in
+//! virtual time, are handled like any other frame: the controller ignores
+//! what is not its own.
+
+use super::TransportError;
+use super::bus_clock::ClockFrame;
+use crate::files::candump::FrameLog;
+use handctl_core::acquisition::RamStore;
+use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+use handctl_core::{CanFrame, Instant as CoreInstant};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Whose clock a served controller runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceClock {
+    /// The wall clock since the server started.
+    Wall,
+    /// The simulator's, from the clock frames on the bus.
+    Virtual,
+}
+
+/// How long a frame may wait for the interface to take it before the
+/// server gives up: the interface is down or nothing drains the bus.
+pub const SEND_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// Counters of one [`serve_port`] run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DeviceCounters {
+    /// Frames received, clock frames included.
+    pub frames_in: u64,
+    /// Frames the controller sent.
+    pub frames_out: u64,
+    /// Steps of virtual time answered.
+    pub steps: u64,
+}
+
+/// The controller and where its frames go.
+struct Device<'p, C> {
+    port: &'p mut C,
+    config: ControllerConfig,
+    controller: Controller,
+    outbox: Outbox<RECOMMENDED_OUTBOX>,
+    store: RamStore,
+    counters: DeviceCounters,
+}
+
+impl<C> Device<'_, C>
+where
+    C: embedded_can::nb::Can<Frame = CanFrame, Error = TransportError>,
+{
+    fn transmit(
+        &mut self,
+        frame: &CanFrame,
+        log: Option<&mut FrameLog>,
+    ) -> Result<(), TransportError> {
+        let deadline = Instant::now() + SEND_TIMEOUT;
+        loop {
+            match self.port.transmit(frame) {
+                Ok(_) => break,
+                Err(nb::Error::Other(error)) => return Err(error),
+                Err(nb::Error::WouldBlock) if Instant::now() >= deadline => {
+                    return Err(TransportError::Timeout(SEND_TIMEOUT));
+                }
+                Err(nb::Error::WouldBlock) => std::thread::sleep(Duration::from_micros(200)),
+            }
+        }
+        if let Some(log) = log {
+            log.record(frame);
+        }
+        Ok(())
+    }
+
+    /// The saves served and the outbox onto the bus.
+    fn flush(&mut self, mut log: Option<&mut FrameLog>) -> Result<(), TransportError> {
+        crate::target::inproc::serve_save(&mut self.controller, &mut self.store, &mut self.outbox);
+        let frames: Vec<CanFrame> = self.outbox.as_slice().to_vec();
+        self.outbox.clear();
+        for frame in &frames {
+            self.counters.frames_out += 1;
+            self.transmit(frame, log.as_deref_mut())?;
+        }
+        Ok(())
+    }
+
+    fn receive(
+        &mut self,
+        now: CoreInstant,
+        frame: &CanFrame,
+        log: Option<&mut FrameLog>,
+    ) -> Result<(), TransportError> {
+        self.outbox.clear();
+        self.controller.receive(now, frame, &mut self.outbox);
+        self.flush(log)
+    }
+
+    fn poll(&mut self, now: CoreInstant, log: Option<&mut FrameLog>) -> Result<(), TransportError> {
+        self.outbox.clear();
+        self.controller.poll(now, &mut self.outbox);
+        self.flush(log)
+    }
+}
+
+/// Serves a controller with `config` on `port` until `stop` is set. Every
+/// frame in and out is written to `log` when one is given.
+pub fn serve_port<C>(
+    port: &mut C,
+    config: ControllerConfig,
+    clock: DeviceClock,
+    stop: &Arc<AtomicBool>,
+    mut log: Option<&mut FrameLog>,
+) -> Result<DeviceCounters, TransportError>
+where
+    C: embedded_can::nb::Can<Frame = CanFrame, Error = TransportError>,
+{
+    let started = Instant::now();
+    let wall = || {
+        CoreInstant::from_micros(u64::try_from(started.elapsed().as_micros()).unwrap_or(u64::MAX))
+    };
+    let mut device = Device {
+        port,
+        config,
+        controller: Controller::new(config),
+        outbox: Outbox::new(),
+        store: RamStore::new(),
+        counters: DeviceCounters::default(),
+    };
+    // Virtual time: the step's instant, once the host has taken the clock.
+    let mut step: Option<CoreInstant> = None;
+    let mut virtual_now = CoreInstant::from_micros(0);
+    let mut flushed = Instant::now();
+    let mut polled = Instant::now();
+    while !stop.load(Ordering::Relaxed) {
+        if flushed.elapsed() >= Duration::from_secs(1) {
+            if let Some(log) = log.as_deref_mut() {
+                let _ = log.flush();
+            }
+            flushed = Instant::now();
+        }
+        let frame = match device.port.receive() {
+            Ok(frame) => Some(frame),
+            Err(nb::Error::WouldBlock) => None,
+            Err(nb::Error::Other(error)) => return Err(error),
+        };
+        if let Some(frame) = frame {
+            device.counters.frames_in += 1;
+            if let Some(log) = log.as_deref_mut() {
+                log.record(&frame);
+            }
+            match (clock, ClockFrame::parse(&frame)) {
+                (DeviceClock::Virtual, Some(ClockFrame::Start(_))) => {
+                    // The host takes the clock: the application starts
+                    // afresh on it, as the firmware's does.
+                    device.controller = Controller::new(device.config);
+                    device.store = RamStore::new();
+                    virtual_now = CoreInstant::from_micros(0);
+                    step = None;
+                }
+                (DeviceClock::Virtual, Some(ClockFrame::Begin(at))) => {
+                    if at.total_micros() < virtual_now.total_micros() {
+                        eprintln!(
+                            "handctl: serve: a step at {} us after {} us: time does not go back; ignored",
+                            at.total_micros(),
+                            virtual_now.total_micros()
+                        );
+                    } else {
+                        virtual_now = at;
+                        step = Some(at);
+                    }
+                }
+                (DeviceClock::Virtual, Some(ClockFrame::End(at))) => {
+                    if step == Some(at) {
+                        device.poll(at, log.as_deref_mut())?;
+                        device.counters.steps += 1;
+                        step = None;
+                        device.transmit(&ClockFrame::Done(at).emit(), log.as_deref_mut())?;
+                    }
+                }
+                (DeviceClock::Virtual, Some(ClockFrame::Done(_))) => {}
+                (DeviceClock::Virtual, None) => {
+                    device.receive(virtual_now, &frame, log.as_deref_mut())?
+                }
+                (DeviceClock::Wall, _) => device.receive(wall(), &frame, log.as_deref_mut())?,
+            }
+            continue;
+        }
+        if clock == DeviceClock::Wall && polled.elapsed() >= Duration::from_millis(1) {
+            device.poll(wall(), log.as_deref_mut())?;
+            polled = Instant::now();
+        }
+        std::thread::sleep(Duration::from_micros(100));
+    }
+    if let Some(log) = log {
+        let _ = log.flush();
+    }
+    Ok(device.counters)
+}
