@@ -66,7 +66,8 @@ pub struct Report {
     /// Frames from the controller that did not decode.
     pub undecodable_frames: usize,
     /// Frames of other nodes on a shared bus (another handctl node's, a
-    /// CANopen node's): seen and left alone, neither checked nor digested.
+    /// CANopen node's, any extended identifier's): seen and left alone,
+    /// neither checked nor digested.
     pub foreign_frames: usize,
     /// FNV-1a 64 of every fresh (not held) joint command, finger and four
     /// angles, in order: equal digests mean equal answers to the same
@@ -192,7 +193,14 @@ impl Checker<'_> {
     fn check_frame(&mut self, frame: &CanFrame) {
         let message = match Message::parse(frame, self.node) {
             Ok((message, _)) => message,
-            Err(error @ (Error::OtherNode { .. } | Error::UnknownId { .. })) => {
+            // Another node's identifier, one no handctl node uses, or an
+            // extended one (handctl uses none: a J1939 or CANopen device, a
+            // bus tool's traffic) is foreign.
+            Err(
+                error @ (Error::OtherNode { .. }
+                | Error::UnknownId { .. }
+                | Error::ExtendedId { .. }),
+            ) => {
                 let _ = error;
                 self.report.foreign_frames += 1;
                 return;

@@ -1,0 +1,135 @@
+"""python-can, cantools and can-utils against handctl on the kernel's CAN
+stack: `vcan0` in the CAN lab's guest (scripts/can-lab.sh). Without vcan0
+these are skipped, unless HANDCTL_REQUIRE_SOCKETCAN is set (the lab sets
+it). HANDCTL_BIN is the lab's handctl, built with the socketcan feature."""
+
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import time
+
+import can
+import pytest
+
+from conftest import e2e_crc, encode
+from test_python_can import id_of, joint_ids, pot_frames, receive_until
+
+HAVE_VCAN = pathlib.Path("/sys/class/net/vcan0").exists()
+
+if not HAVE_VCAN:
+    assert "HANDCTL_REQUIRE_SOCKETCAN" not in os.environ, "HANDCTL_REQUIRE_SOCKETCAN is set and there is no vcan0"
+    pytestmark = pytest.mark.skip(reason="no vcan0 (the CAN lab runs these: scripts/can-lab.sh)")
+
+
+def logs():
+    folder = pathlib.Path(os.environ.get("HANDCTL_LAB_LOGS", "/tmp"))
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+class Running:
+    """A process stopped with SIGTERM (then killed) on leaving the block."""
+
+    def __init__(self, args, **kwargs):
+        self.process = subprocess.Popen(args, **kwargs)
+
+    def __enter__(self):
+        return self.process
+
+    def __exit__(self, *exc):
+        self.process.send_signal(signal.SIGTERM)
+        try:
+            self.process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+
+
+def serve(handctl, *extra):
+    process = Running([handctl, "serve", "--socketcan", "vcan0", *extra], stdout=subprocess.PIPE, text=True)
+    banner = process.process.stdout.readline()
+    assert "on SocketCAN vcan0" in banner, banner
+    return process
+
+
+def test_python_can_on_vcan0_gets_joint_frames_for_pot_frames(db, handctl):
+    with serve(handctl):
+        bus = can.Bus(interface="socketcan", channel="vcan0")
+        try:
+            frame_id, data = encode(db, "ModeCommand", 0, ModeCommand_Mode=1)
+            bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+            counts = [2048 + 30 * c for c in range(16)]
+            for frame_id, data in pot_frames(db, 0, counts):
+                bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+            joints = lambda ms: [m for m in ms if m.arbitration_id in joint_ids(db)]
+            received = receive_until(bus, lambda ms: len(joints(ms)) >= 4)
+            for message in joints(received):
+                assert message.data[0] == e2e_crc(db, message.arbitration_id, bytes(message.data))
+                name = db.get_message_by_frame_id(message.arbitration_id).name
+                decoded = db.decode_message(message.arbitration_id, message.data)
+                assert decoded[f"{name}_Held"] == 0
+        finally:
+            bus.shutdown()
+
+
+def run_with_candump(handctl, log, *sim_args):
+    # A receive buffer of 8 MiB (root may force it past rmem_max): a run in
+    # virtual time goes as fast as the guest allows.
+    with Running(["candump", "-L", "-r", "8388608", "vcan0"], stdout=open(log, "w")):
+        time.sleep(0.2)
+        result = subprocess.run(
+            [handctl, "sim", "--target", "socketcan:vcan0", "--json", *sim_args],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        time.sleep(0.2)
+    assert result.returncode in (0, 1), result.stderr
+    return json.loads(result.stdout)
+
+
+def decode_log(db, log):
+    """Every frame of a candump -L log: the handctl ones decoded by cantools
+    with their CRCs checked, the rest (the lab's clock frames) counted."""
+    kinds, others = {}, 0
+    for message in can.CanutilsLogReader(str(log)):
+        if message.is_extended_id:
+            others += 1
+            continue
+        name = db.get_message_by_frame_id(message.arbitration_id).name
+        db.decode_message(message.arbitration_id, message.data)
+        assert message.data[0] == e2e_crc(db, message.arbitration_id, bytes(message.data)), name
+        kinds[name] = kinds.get(name, 0) + 1
+    return kinds, others
+
+
+def test_candump_records_a_virtual_time_run_that_cantools_decodes(db, handctl):
+    log = logs() / "python-virtual.log"
+    with serve(handctl, "--clock", "virtual"):
+        report = run_with_candump(handctl, log, "--clock", "virtual")
+    assert report["passed"], report
+    kinds, clock_frames = decode_log(db, log)
+    assert kinds["PotSamples0"] == report["samples_sent"]
+    assert sum(v for k, v in kinds.items() if k.startswith("JointCommand")) == report["joint_frames"] == 800
+    assert kinds["Status"] == report["heartbeats"]
+    # A start, then a begin, an end and a done for every step.
+    assert clock_frames > 3 * report["samples"]
+
+
+def test_a_wall_clock_run_s_candump_log_decodes_and_replays(db, handctl):
+    log = logs() / "python-wall.log"
+    with serve(handctl):
+        report = run_with_candump(handctl, log)
+    assert report["samples_sent"] == report["samples"]
+    kinds, _ = decode_log(db, log)
+    assert kinds["PotSamples0"] == report["samples_sent"]
+    replayed = subprocess.run([handctl, "replay", str(log), "--json"], capture_output=True, text=True, timeout=120)
+    assert replayed.returncode == 0, replayed.stderr
+    replay = json.loads(replayed.stdout)
+    assert replay["samples_accepted"] == report["samples"], replay
+    assert replay["frames_rejected"] == 0, replay
+    # Every sample answered; on the log's wall-clock timing a late sample
+    # also brings held commands, as it did on the bus.
+    assert replay["joint_frames"] >= 4 * report["samples"], replay
