@@ -184,7 +184,8 @@ impl Case {
 /// simple roots when the residual between them is resolvable, one
 /// tangential root covering both when it is not. Each root lies within its
 /// error bound of the planted value (plus 1e-9 relative for the inputs' own
-/// rounding), and the bounds are tight (at most 1e-5 relative).
+/// rounding), and the bounds are tight (at most 1e-5 relative for a simple
+/// root, 1e-3 for a tangential one).
 fn matches(case: &Case, k: usize, roots: &[Root], features: &[Planted]) -> Result<(), String> {
     let mut rest = roots;
     let close = |root: &Root, r: f64| (root.r - r).abs() <= root.error + 1e-9 * r.abs().max(1.0);
@@ -192,7 +193,14 @@ fn matches(case: &Case, k: usize, roots: &[Root], features: &[Planted]) -> Resul
         let (root, tail) = rest
             .split_first()
             .ok_or(format!("missing {kind:?} root at {r}"))?;
-        if root.kind != kind || !close(root, r) || root.error > 1e-5 * r.abs().max(1.0) {
+        // A simple root's enclosure is the bisection's; a tangential one's
+        // is the stretch where the residual is lost in its rounding, about
+        // sqrt(bound / curvature): wider, but still tight.
+        let tight = match kind {
+            RootKind::Simple => 1e-5,
+            RootKind::Tangential => 1e-3,
+        };
+        if root.kind != kind || !close(root, r) || root.error > tight * r.abs().max(1.0) {
             return Err(format!("{root:?} for a {kind:?} root at {r}"));
         }
         *rest = tail;
