@@ -21,7 +21,7 @@ fn subcommands() -> &'static [vocabulary::Subcommand] {
 }
 
 const RUN: [&str; 3] = ["posture", "circles", "recognize"];
-const WRITES: [&str; 5] = ["--plot", "--log", "--csv", "--figures", "--out"];
+const WRITES: [&str; 6] = ["--plot", "--log", "--csv", "--figures", "--out", "--rerun"];
 
 fuzz_target!(|data: &[u8]| {
     let choices: Vec<u16> = data

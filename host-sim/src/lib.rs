@@ -16,6 +16,7 @@
 //! * [`runs`]: the runs, each an input against a target with its checks.
 //! * [`report`]: drawings, the validation document, and the [`report::RunReport`]
 //!   trait of every run's report.
+//! * `view` (cargo feature `rerun`): recordings for the Rerun viewer.
 //!
 //! * [`cli`]: the `handctl` command line (the binary is its `main`).
 
@@ -27,3 +28,5 @@ pub mod report;
 pub mod runs;
 pub mod target;
 pub mod transport;
+#[cfg(feature = "rerun")]
+pub mod view;

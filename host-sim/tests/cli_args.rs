@@ -33,7 +33,7 @@ fn at_root() {
 }
 
 /// Flags that write files: left out of the command lines that are run.
-const WRITES: [&str; 5] = ["--plot", "--log", "--csv", "--figures", "--out"];
+const WRITES: [&str; 6] = ["--plot", "--log", "--csv", "--figures", "--out", "--rerun"];
 
 #[test]
 fn the_vocabulary_holds_every_subcommand_and_flag() {
@@ -44,11 +44,14 @@ fn the_vocabulary_holds_every_subcommand_and_flag() {
             .map(|sub| sub.flags.iter().map(|f| f.name.clone()).collect())
             .unwrap_or_default()
     };
-    assert_eq!(subcommands().len(), 13);
+    assert_eq!(subcommands().len(), 14);
     assert!(flags_of("plan").contains(&"--eval".to_string()));
     assert!(flags_of("posture").contains(&"--r".to_string()));
     assert!(flags_of("sim").contains(&"--faults".to_string()));
     assert!(flags_of("serve").contains(&"--once".to_string()));
+    assert!(flags_of("serve").contains(&"--socketcan".to_string()));
+    assert!(flags_of("sim").contains(&"--rerun".to_string()));
+    assert!(flags_of("monitor").contains(&"--rerun-connect".to_string()));
 }
 
 proptest! {

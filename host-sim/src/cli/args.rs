@@ -99,6 +99,58 @@ pub struct TargetArgs {
     pub firmware: FirmwareArgs,
 }
 
+/// Where a Rerun recording of the run goes (docs/view.md; the `rerun`
+/// build).
+#[derive(Args, Clone, Debug, Default)]
+pub struct ViewArgs {
+    /// Write a Rerun recording of the run to this .rrd file.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["rerun_spawn", "rerun_connect"])]
+    pub rerun: Option<PathBuf>,
+    /// Stream the run to a Rerun viewer started for it (`rerun` on the PATH).
+    #[arg(long, conflicts_with = "rerun_connect")]
+    pub rerun_spawn: bool,
+    /// Stream the run to a running Rerun viewer, e.g.
+    /// rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long, value_name = "URL")]
+    pub rerun_connect: Option<String>,
+}
+
+impl ViewArgs {
+    /// True when a recording was asked for.
+    pub fn given(&self) -> bool {
+        self.rerun.is_some() || self.rerun_spawn || self.rerun_connect.is_some()
+    }
+
+    /// The recording asked for, or `None`.
+    #[cfg(feature = "rerun")]
+    pub fn open(
+        &self,
+        application: &'static str,
+        node: handctl_core::wire::NodeId,
+    ) -> Result<Option<crate::view::View>> {
+        use crate::view::{Sink, View};
+        let sink = match (&self.rerun, self.rerun_spawn, &self.rerun_connect) {
+            (Some(path), _, _) => Sink::File(path.clone()),
+            (None, true, _) => Sink::Spawn,
+            (None, false, Some(url)) => Sink::Connect(url.clone()),
+            (None, false, None) => return Ok(None),
+        };
+        View::open(&sink, application, node).map(Some)
+    }
+
+    /// Without the `rerun` feature: an error when a recording was asked for.
+    #[cfg(not(feature = "rerun"))]
+    pub fn refuse(&self) -> Result<()> {
+        if self.given() {
+            anyhow::bail!(
+                "--rerun, --rerun-spawn and --rerun-connect need the rerun build \
+                 (cargo build --release -p handctl-host-sim --features rerun)"
+            );
+        }
+        Ok(())
+    }
+}
+
 /// How the report is printed.
 #[derive(Args, Clone, Copy, Debug)]
 pub struct OutputArgs {

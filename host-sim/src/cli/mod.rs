@@ -16,10 +16,12 @@ mod calibrate;
 mod circles;
 mod config;
 mod dbc;
+mod monitor;
 mod plan;
 mod posture;
 mod profile;
 mod recognize;
+mod recording;
 mod replay;
 mod serve;
 mod sim;
@@ -75,6 +77,9 @@ pub enum Command {
     /// Read, write and save a controller's settings over the bus (node ID,
     /// bit rate, timeouts, limits, the tracking hand).
     Config(config::ConfigArgs),
+    /// Watch a bus (SLCAN, SocketCAN) or a candump log in the Rerun viewer:
+    /// every frame decoded into the entities a simulated run logs (docs/view.md).
+    Monitor(monitor::MonitorArgs),
 }
 
 /// Parses a command line (its first word is the program's name) as the
@@ -91,6 +96,7 @@ where
 pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     match command {
         Command::Sim(args) => sim::run(args),
+        Command::Monitor(args) => monitor::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Posture(args) => posture::run(args),
         Command::Circles(args) => circles::run(args),

@@ -2,7 +2,8 @@
 //! the truth), a grasp scenario (the tracked pose against the ground truth),
 //! or a joint scenario with a fault plan (every reaction judged).
 
-use super::args::{self, OutputArgs, TargetArgs, TargetKind};
+use super::args::{self, OutputArgs, TargetArgs, TargetKind, ViewArgs};
+use super::recording;
 use crate::files::faults::FaultPlan;
 use crate::files::grasp::GraspScenario;
 use crate::files::scenario::Scenario;
@@ -36,6 +37,8 @@ pub struct SimArgs {
     /// and check every reaction (in process).
     #[arg(long, conflicts_with_all = ["noise", "unknown", "plot", "loss"])]
     faults: Option<PathBuf>,
+    #[command(flatten)]
+    view: ViewArgs,
 }
 
 /// The flags of grasp scenarios (files with an `[object]` table).
@@ -115,11 +118,18 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
         scenario.frame_loss = loss;
     }
     let mut log = args::open_log(args.log.as_ref())?;
+    let mut recording = recording::open(&args.view, "handctl sim", args.target.node)?;
     let mut target = args.target.open(args.output.json, Calibration::NOMINAL)?;
-    let report = grasp::run::run_scenario(&scenario, target.as_mut(), log.as_mut());
+    let report = recording::run_viewed(&mut recording, target.as_mut(), |target| {
+        grasp::run::run_scenario(&scenario, target, log.as_mut())
+    })?;
     drop(target);
     let report = report?;
     args::close_log(log, args.log.as_ref())?;
+    #[cfg(feature = "rerun")]
+    if let Some(view) = recording.0.as_mut() {
+        crate::view::truth::grasp(view, &scenario, &report)?;
+    }
     if let Some(dir) = &args.grasp.plot {
         for file in grasp_plots::write_all(&report, dir)? {
             eprintln!("handctl: wrote {}", file.display());
@@ -148,10 +158,13 @@ fn run_faults(plan: &Path, args: &SimArgs) -> Result<ExitCode> {
     let scenario = joint_scenario(args)?;
     let plan = FaultPlan::load(plan)?;
     let mut log = args::open_log(args.log.as_ref())?;
+    let mut recording = recording::open(&args.view, "handctl sim", args.target.node)?;
     let mut target = args
         .target
         .open(args.output.json, scenario.hand.calibration())?;
-    let report = faults::run(&scenario, &plan, target.as_mut(), log.as_mut())?;
+    let report = recording::run_viewed(&mut recording, target.as_mut(), |target| {
+        faults::run(&scenario, &plan, target, log.as_mut())
+    })??;
     args::close_log(log, args.log.as_ref())?;
     args::finish(&report, args.output)
 }
@@ -167,6 +180,7 @@ fn run_joints(args: &SimArgs) -> Result<ExitCode> {
             scenario.hand.name
         );
     }
+    let mut recording = recording::open(&args.view, "handctl sim", args.target.node)?;
     let mut target = args.target.open(args.output.json, calibration)?;
     let bar = if args.output.json || target.name() == "inproc" {
         indicatif::ProgressBar::hidden()
@@ -183,16 +197,22 @@ fn run_joints(args: &SimArgs) -> Result<ExitCode> {
         bar.set_position(done as u64);
         !stop.load(Ordering::Relaxed)
     };
-    let report = sim::run_at(
-        args.target.node,
-        &scenario,
-        target.as_mut(),
-        log.as_mut(),
-        &mut progress,
-    );
+    let report = recording::run_viewed(&mut recording, target.as_mut(), |target| {
+        sim::run_at(
+            args.target.node,
+            &scenario,
+            target,
+            log.as_mut(),
+            &mut progress,
+        )
+    })?;
     bar.finish_and_clear();
     drop(target);
     let report = report?;
     args::close_log(log, args.log.as_ref())?;
+    #[cfg(feature = "rerun")]
+    if let Some(view) = recording.0.as_mut() {
+        crate::view::truth::joints(view, &scenario)?;
+    }
     args::finish(&report, args.output)
 }

@@ -17,6 +17,8 @@ pub mod inproc;
 pub mod logged;
 pub mod qemu;
 pub mod shared;
+#[cfg(feature = "rerun")]
+pub mod viewed;
 
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
