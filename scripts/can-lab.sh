@@ -85,7 +85,8 @@ out=$lab/out
 rm -f "$out/command.sh" "$out/console.log"
 {
     echo "cd $(printf %q "$root")"
-    echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp"
+    echo "mkdir -p /run/tmp"
+    echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/run/tmp TMPDIR=/run/tmp"
     echo "export HANDCTL_LAB_OUT=$(printf %q "$out") PYTHONDONTWRITEBYTECODE=1"
     printf 'exec'
     printf ' %q' "$@"

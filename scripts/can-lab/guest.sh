@@ -20,7 +20,7 @@ export HANDCTL_BIN=$PWD/target/can-lab/handctl
 # candump writes to tmpfs: the shared output folder (9p) is too slow for a
 # run in virtual time, whose frames would overflow candump's socket. The
 # logs are copied out at the end.
-export HANDCTL_LAB_LOGS=/tmp/can-lab-logs
+export HANDCTL_LAB_LOGS=$TMPDIR/can-lab-logs
 mkdir -p "$HANDCTL_LAB_LOGS"
 trap 'mkdir -p "$HANDCTL_LAB_OUT/logs" && cp "$HANDCTL_LAB_LOGS"/* "$HANDCTL_LAB_OUT/logs/" 2>/dev/null' EXIT
 "$HANDCTL_BIN" --version
