@@ -67,13 +67,43 @@ if [ ! -f "$lab/kernel/vmlinuz" ]; then
     mv "$lab/kernel/vmlinuz.new" "$lab/kernel/vmlinuz"
 fi
 
-# The initramfs: busybox, the modules, the init.
+# The order the guest loads the modules in: each after the modules its
+# .modinfo says it depends on (the kernel's own list, so that a new kernel
+# package that moves a symbol between modules needs nothing here).
+module_order=()
+load_after_depends() {
+    local module=$1 file seen depends dependency
+    for seen in "${module_order[@]}"; do [ "$seen" = "$module" ] && return 0; done
+    file=$lab/kernel/modules/$module.ko
+    [ -f "$file" ] || file=$lab/kernel/modules/${module//_/-}.ko
+    [ -f "$file" ] || file=$lab/kernel/modules/${module//-/_}.ko
+    [ -f "$file" ] || { echo "can-lab: module $module is not in the kernel package" >&2; exit 125; }
+    depends=$(tr '\0' '\n' < "$file" | grep -a -m 1 '^depends=' | cut -d= -f2 || true)
+    local IFS=,
+    for dependency in $depends; do
+        [ -n "$dependency" ] && load_after_depends "$dependency"
+    done
+    module_order+=("$(basename "$file" .ko)")
+}
+for module in virtio_pci 9pnet_virtio 9p can-raw vcan; do
+    load_after_depends "$module"
+done
+
+# The initramfs: busybox, the modules and their order, the init.
 initramfs=$lab/initramfs.cpio.gz
-if [ ! -f "$initramfs" ] || [ "$root/scripts/can-lab/init" -nt "$initramfs" ]; then
+if [ ! -f "$initramfs" ] || [ "$root/scripts/can-lab/init" -nt "$initramfs" ] \
+    || [ "$root/scripts/can-lab.sh" -nt "$initramfs" ]; then
     staging=$lab/initramfs
     rm -rf "$staging" && mkdir -p "$staging/bin" "$staging/modules"
+    if ! command -v ldd >/dev/null 2>&1 || ldd "$(command -v busybox)" 2>&1 | grep -q '=>'; then
+        echo "can-lab: $(command -v busybox) is not static (apt-get install -y busybox-static)" >&2
+        exit 125
+    fi
     cp "$(command -v busybox)" "$staging/bin/busybox"
-    cp "$lab/kernel/modules/"*.ko "$staging/modules/"
+    for module in "${module_order[@]}"; do
+        cp "$lab/kernel/modules/$module.ko" "$staging/modules/"
+    done
+    printf '%s\n' "${module_order[@]}" > "$staging/modules/order"
     cp "$root/scripts/can-lab/init" "$staging/init"
     chmod +x "$staging/init"
     (cd "$staging" && find . | busybox cpio -o -H newc 2>/dev/null | gzip -1) > "$initramfs.new"

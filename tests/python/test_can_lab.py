@@ -90,19 +90,62 @@ def run_with_candump(handctl, log, *sim_args):
     return json.loads(result.stdout)
 
 
+# The lab's clock frames (host-sim/src/transport/bus_clock.rs): extended
+# identifiers 1FFFFF00 (begin), 01 (end), 02 (done), 03 (start), 04
+# (started); 8 bytes: C1, the step's number, its sending, a 40-bit value.
+CLOCK_IDS = {0x1FFFFF00: "begin", 0x1FFFFF01: "end", 0x1FFFFF02: "done", 0x1FFFFF03: "start", 0x1FFFFF04: "started"}
+
+
+def clock_frame(message):
+    """(kind, number, sending, value) of a clock frame, or None."""
+    kind = CLOCK_IDS.get(message.arbitration_id) if message.is_extended_id else None
+    if kind is None or len(message.data) != 8 or message.data[0] != 0xC1:
+        return None
+    return kind, message.data[1], message.data[2], int.from_bytes(message.data[3:8], "little")
+
+
 def decode_log(db, log):
-    """Every frame of a candump -L log: the handctl ones decoded by cantools
-    with their CRCs checked, the rest (the lab's clock frames) counted."""
-    kinds, others = {}, 0
-    for message in can.CanutilsLogReader(str(log)):
-        if message.is_extended_id:
-            others += 1
-            continue
+    """Every frame of a candump -L log, decoded: the handctl ones by cantools
+    with their CRCs checked, counted by kind, the lab's clock frames read as
+    steps. A step the host sent again (its answer lost, or late) is counted
+    once: the frames of a step are those of its last sending whose begin and
+    end both are in the log, as the controller holds them until the end.
+    Returns the counts of the kinds and of the steps answered."""
+    kinds, steps, answered = {}, {}, set()
+    sending = None  # (number, sending, value) of the open begin, and its frames
+    held = []
+
+    def count(message):
         name = db.get_message_by_frame_id(message.arbitration_id).name
         db.decode_message(message.arbitration_id, message.data)
         assert message.data[0] == e2e_crc(db, message.arbitration_id, bytes(message.data)), name
-        kinds[name] = kinds.get(name, 0) + 1
-    return kinds, others
+        return name
+
+    for message in can.CanutilsLogReader(str(log)):
+        clock = clock_frame(message)
+        if clock is not None:
+            kind, number, sent, value = clock
+            if kind == "begin":
+                sending, held = (number, sent, value), []
+            elif kind == "end":
+                if sending == (number, sent, value):
+                    steps[(number, value)] = held
+                sending, held = None, []
+            elif kind == "done":
+                answered.add((number, value))
+            continue
+        assert not message.is_extended_id, message
+        if sending is not None:
+            held.append(count(message))
+        else:
+            # The controller's answers, and a wall-clock run's frames.
+            name = count(message)
+            kinds[name] = kinds.get(name, 0) + 1
+    for key, names in steps.items():
+        if key in answered:
+            for name in names:
+                kinds[name] = kinds.get(name, 0) + 1
+    return kinds, len(answered)
 
 
 def test_candump_records_a_virtual_time_run_that_cantools_decodes(db, handctl):
@@ -110,12 +153,13 @@ def test_candump_records_a_virtual_time_run_that_cantools_decodes(db, handctl):
     with serve(handctl, "--clock", "virtual"):
         report = run_with_candump(handctl, log, "--clock", "virtual")
     assert report["passed"], report
-    kinds, clock_frames = decode_log(db, log)
+    kinds, steps = decode_log(db, log)
     assert kinds["PotSamples0"] == report["samples_sent"]
     assert sum(v for k, v in kinds.items() if k.startswith("JointCommand")) == report["joint_frames"] == 800
     assert kinds["Status"] == report["heartbeats"]
-    # A start, then a begin, an end and a done for every step.
-    assert clock_frames > 3 * report["samples"]
+    # Two steps at each sample's instant (before its frames and after) and
+    # the last one, every one answered.
+    assert steps == 2 * report["samples"] + 1
 
 
 def test_a_wall_clock_run_s_candump_log_decodes_and_replays(db, handctl):

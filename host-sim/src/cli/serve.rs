@@ -94,6 +94,9 @@ fn serve_socketcan(
         Clock::Virtual => DeviceClock::Virtual,
         Clock::RealTime => DeviceClock::Wall,
     };
+    // As the board's bxCAN does: only the node's own identifiers (and the
+    // clock frames in virtual time) reach the controller.
+    port.accept_controller(config.node, clock == DeviceClock::Virtual)?;
     println!(
         "handctl: node {} on SocketCAN {interface}, {} clock",
         config.node.get(),
@@ -108,8 +111,12 @@ fn serve_socketcan(
         .with_context(|| format!("serving on {interface}"))?;
     args::close_log(log, log_path)?;
     eprintln!(
-        "handctl: served on {interface}: {} frames in, {} frames out, {} steps",
-        counters.frames_in, counters.frames_out, counters.steps
+        "handctl: served on {interface}: {} frames in, {} frames out, {} steps ({} repeated), {} frames outside steps dropped",
+        counters.frames_in,
+        counters.frames_out,
+        counters.steps,
+        counters.repeated,
+        counters.outside_steps
     );
     Ok(ExitCode::SUCCESS)
 }

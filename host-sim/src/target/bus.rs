@@ -14,10 +14,15 @@
 //! ([`crate::transport::bus_clock`]: `handctl serve --socketcan IFACE
 //! --clock virtual` does): each [`Target::advance`] is one step, its frames
 //! received at its instant and answered before the next, so the run is
-//! frame for frame the in-process one on a quiet host or a loaded one.
+//! frame for frame the in-process one on a quiet host or a loaded one. A
+//! start or a step unanswered after [`RETRY_INTERVAL`] is sent again (a
+//! socket on a busy host can drop a clock frame; the controller takes the
+//! repeat as such, [`crate::transport::bus_clock`]), so a lost clock frame
+//! costs a retry, not the run; only a controller silent for
+//! [`STEP_TIMEOUT`] fails it.
 
 use super::Target;
-use crate::transport::bus_clock::ClockFrame;
+use crate::transport::bus_clock::{self, ClockFrame, RunToken, Step};
 use crate::transport::{TransportError, receive_timeout};
 use handctl_core::CanFrame;
 use std::collections::VecDeque;
@@ -31,9 +36,16 @@ pub const RESPONSE_TIMEOUT: Duration = Duration::from_millis(100);
 /// How long a frame may wait for the interface to take it.
 const SEND_TIMEOUT: Duration = Duration::from_millis(100);
 
-/// How long a step of virtual time may take before the controller counts
-/// as gone (only a bound on a hung peer: a slow step changes nothing).
-pub const STEP_TIMEOUT: Duration = Duration::from_secs(10);
+/// How long a start or a step of virtual time may go unanswered, sent
+/// again and again, before the controller counts as gone (only a bound on
+/// a hung or absent peer: a slow step changes nothing).
+pub const STEP_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// How long a start or a step waits for its answer before it is sent
+/// again. A repeat is harmless (the controller answers it without running
+/// anything again), so this only sets how soon a lost clock frame is made
+/// good.
+pub const RETRY_INTERVAL: Duration = Duration::from_millis(250);
 
 /// Whose clock the controller across the bus runs on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,7 +66,14 @@ pub struct Bus<C> {
     pending: Vec<CanFrame>,
     /// Virtual time: the frames the last step produced, not yet taken.
     received: VecDeque<CanFrame>,
+    /// Virtual time: the run's start, until the controller answers it.
+    unstarted: Option<RunToken>,
     step_timeout: Duration,
+    retry_interval: Duration,
+    /// Virtual time: starts and steps sent again.
+    retries: u64,
+    /// Virtual time: the next step's number.
+    next_step: u8,
 }
 
 impl<C> Bus<C>
@@ -71,16 +90,34 @@ where
             clock: BusClock::Wall,
             pending: Vec::new(),
             received: VecDeque::new(),
+            unstarted: None,
             step_timeout: STEP_TIMEOUT,
+            retry_interval: RETRY_INTERVAL,
+            retries: 0,
+            next_step: 0,
         }
     }
 
-    /// How long a step may wait for its answer ([`STEP_TIMEOUT`] unless
-    /// set).
+    /// How long a start or a step may go unanswered ([`STEP_TIMEOUT`]
+    /// unless set).
     #[must_use]
     pub fn with_step_timeout(mut self, timeout: Duration) -> Self {
         self.step_timeout = timeout;
         self
+    }
+
+    /// How long a start or a step waits before it is sent again
+    /// ([`RETRY_INTERVAL`] unless set).
+    #[must_use]
+    pub fn with_retry_interval(mut self, interval: Duration) -> Self {
+        self.retry_interval = interval;
+        self
+    }
+
+    /// Virtual time: how many starts and steps went out again, unanswered
+    /// in time.
+    pub fn retries(&self) -> u64 {
+        self.retries
     }
 
     /// The port back, for another run.
@@ -88,15 +125,15 @@ where
         self.port
     }
 
-    /// The controller across `port` on the simulator's clock: the start
-    /// frame takes the clock and starts the controller afresh.
+    /// The controller across `port` on the simulator's clock. The run's
+    /// start (a fresh [`RunToken`]) goes out with the first step and takes
+    /// the clock: the controller starts afresh.
     pub fn virtual_time(port: C, name: &'static str) -> Result<Self, TransportError> {
-        let mut bus = Bus {
+        Ok(Bus {
             clock: BusClock::Virtual,
+            unstarted: Some(RunToken::fresh()),
             ..Bus::new(port, name)
-        };
-        bus.put(&ClockFrame::Start(handctl_core::Instant::from_micros(0)).emit())?;
-        Ok(bus)
+        })
     }
 
     /// On the bus now, waiting up to 100 ms for the interface to take it.
@@ -114,32 +151,107 @@ where
         }
     }
 
-    /// One step at `at`: its frames, the end, and every frame until the
-    /// controller's answer.
-    fn step(&mut self, at: Duration) -> Result<(), TransportError> {
-        let instant =
-            handctl_core::Instant::from_micros(u64::try_from(at.as_micros()).unwrap_or(u64::MAX));
-        self.put(&ClockFrame::Begin(instant).emit())?;
-        for frame in std::mem::take(&mut self.pending) {
-            self.put(&frame)?;
-        }
-        self.put(&ClockFrame::End(instant).emit())?;
+    /// The run's start, sent until the controller answers it.
+    fn start(&mut self, token: RunToken) -> Result<(), TransportError> {
         let deadline = Instant::now() + self.step_timeout;
         loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            let Some(frame) = receive_timeout(&mut self.port, left)? else {
-                return Err(TransportError::StepUnanswered {
-                    at_micros: instant.total_micros(),
-                    waited: self.step_timeout,
-                });
-            };
-            match ClockFrame::parse(&frame) {
-                Some(ClockFrame::Done(done)) if done == instant => return Ok(()),
-                Some(_) => {}
-                None => self.received.push_back(frame),
+            self.put(&ClockFrame::Start(token).emit())?;
+            match self.await_answer(ClockFrame::Started(token), deadline)? {
+                Answer::Came => return Ok(()),
+                Answer::Retry => self.retries += 1,
+                Answer::TimedOut => {
+                    return Err(TransportError::StartUnanswered {
+                        waited: self.step_timeout,
+                    });
+                }
             }
         }
     }
+
+    /// One step at `at`: its begin, its frames and its end, sent until the
+    /// controller answers, and every frame until its answer.
+    fn step(&mut self, at: Duration) -> Result<(), TransportError> {
+        if let Some(token) = self.unstarted {
+            self.start(token)?;
+            self.unstarted = None;
+        }
+        let instant =
+            handctl_core::Instant::from_micros(u64::try_from(at.as_micros()).unwrap_or(u64::MAX));
+        if instant.total_micros() > bus_clock::MAX_MICROS {
+            return Err(TransportError::PastBusClock {
+                at_micros: instant.total_micros(),
+            });
+        }
+        let mut step = Step {
+            number: self.next_step,
+            sending: 0,
+            at: instant,
+        };
+        self.next_step = self.next_step.wrapping_add(1);
+        let frames = std::mem::take(&mut self.pending);
+        let deadline = Instant::now() + self.step_timeout;
+        loop {
+            self.put(&ClockFrame::Begin(step).emit())?;
+            for frame in &frames {
+                self.put(frame)?;
+            }
+            self.put(&ClockFrame::End(step).emit())?;
+            match self.await_answer(ClockFrame::Done(step), deadline)? {
+                Answer::Came => return Ok(()),
+                Answer::Retry => {
+                    self.retries += 1;
+                    step.sending = step.sending.wrapping_add(1);
+                }
+                Answer::TimedOut => {
+                    return Err(TransportError::StepUnanswered {
+                        at_micros: instant.total_micros(),
+                        waited: self.step_timeout,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Every frame until `answer`, for one retry interval at most (and not
+    /// past `deadline`); the controller's frames are kept for
+    /// [`Target::receive`], clock frames other than `answer` (repeats'
+    /// answers) dropped.
+    fn await_answer(
+        &mut self,
+        answer: ClockFrame,
+        deadline: Instant,
+    ) -> Result<Answer, TransportError> {
+        let retry_at = (Instant::now() + self.retry_interval).min(deadline);
+        loop {
+            let left = retry_at.saturating_duration_since(Instant::now());
+            let Some(frame) = receive_timeout(&mut self.port, left)? else {
+                return Ok(if Instant::now() >= deadline {
+                    Answer::TimedOut
+                } else {
+                    Answer::Retry
+                });
+            };
+            let answered = match (ClockFrame::parse(&frame), answer) {
+                // A step's answer to any of its sendings.
+                (Some(ClockFrame::Done(done)), ClockFrame::Done(step)) => done.same_step(&step),
+                (Some(clock), _) => clock == answer,
+                (None, _) => {
+                    self.received.push_back(frame);
+                    false
+                }
+            };
+            if answered {
+                return Ok(Answer::Came);
+            }
+        }
+    }
+}
+
+/// What came of waiting for a clock frame's answer.
+enum Answer {
+    Came,
+    Retry,
+    TimedOut,
 }
 
 impl<C> Target for Bus<C>

@@ -14,18 +14,25 @@
 //!   host on another machine).
 //! * [`DeviceClock::Virtual`]: the simulator's, from the bus's clock frames
 //!   ([`super::bus_clock`]): the frames between a step's begin and end are
-//!   received at its instant, the end runs the timers there, and the step
-//!   is answered once its frames are on the bus. The start frame begins a
-//!   fresh controller at 0 us, as the firmware's application starts afresh
-//!   when the host takes its clock: each run of the simulator is frame for
-//!   frame the in-process one, however many runs the server has seen.
+//!   held, then received at its instant, the end runs the timers there,
+//!   and the step is answered once its frames are on the bus. A start with
+//!   a token not seen before begins a fresh controller at 0 us, as the
+//!   firmware's application starts afresh when the host takes its clock:
+//!   each run of the simulator is frame for frame the in-process one,
+//!   however many runs the server has seen.
 //!
-//! Clock frames on the wall clock, and frames that belong to no step in
-//! virtual time, are handled like any other frame: the controller ignores
-//! what is not its own.
+//! In virtual time every clock frame may come twice (the host sends again
+//! what went unanswered): a start of the current run resets nothing, a
+//! step already finished is answered again without being run again, and a
+//! step begun again drops the frames of its first, unfinished, begin.
+//! Frames outside any step are dropped and counted: with no instant of
+//! their own, they would make the run depend on when they came.
+//!
+//! Clock frames on the wall clock are handled like any other frame: the
+//! controller ignores what is not its own.
 
 use super::TransportError;
-use super::bus_clock::ClockFrame;
+use super::bus_clock::{ClockFrame, RunToken, Step};
 use crate::files::candump::FrameLog;
 use handctl_core::acquisition::RamStore;
 use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
@@ -54,8 +61,34 @@ pub struct DeviceCounters {
     pub frames_in: u64,
     /// Frames the controller sent.
     pub frames_out: u64,
-    /// Steps of virtual time answered.
+    /// Steps of virtual time run and answered.
     pub steps: u64,
+    /// Starts and steps that came again (the host sent them again, unanswered)
+    /// and were answered without running anything again.
+    pub repeated: u64,
+    /// Frames in virtual time outside any step, dropped.
+    pub outside_steps: u64,
+}
+
+/// The most frames one step of virtual time may hold: a step of the
+/// simulator's has a few dozen; a bus flooding the controller's own
+/// identifiers in a step fails that step (unanswered) rather than growing
+/// the server without bound.
+pub const MAX_STEP_FRAMES: usize = 4096;
+
+/// The state of virtual time at the controller.
+#[derive(Default)]
+struct VirtualClock {
+    /// The run whose start was last seen.
+    run: Option<RunToken>,
+    /// The step begun and not yet ended, and its frames.
+    open: Option<(Step, Vec<CanFrame>)>,
+    /// The open step outgrew [`MAX_STEP_FRAMES`]: it is not answered.
+    overfull: bool,
+    /// The last step finished in this run.
+    finished: Option<Step>,
+    /// A finished step begun again: its frames are the host's repeat.
+    repeating: bool,
 }
 
 /// The controller and where its frames go.
@@ -124,6 +157,90 @@ where
     }
 }
 
+impl<C> Device<'_, C>
+where
+    C: embedded_can::nb::Can<Frame = CanFrame, Error = TransportError>,
+{
+    /// One frame in virtual time: a clock frame moves `time`, any other
+    /// joins the open step.
+    fn virtual_frame(
+        &mut self,
+        time: &mut VirtualClock,
+        frame: &CanFrame,
+        mut log: Option<&mut FrameLog>,
+    ) -> Result<(), TransportError> {
+        match ClockFrame::parse(frame) {
+            Some(ClockFrame::Start(token)) => {
+                if time.run == Some(token) {
+                    self.counters.repeated += 1;
+                } else {
+                    // The host takes the clock: the application starts
+                    // afresh on it, as the firmware's does.
+                    self.controller = Controller::new(self.config);
+                    self.store = RamStore::new();
+                    *time = VirtualClock {
+                        run: Some(token),
+                        ..VirtualClock::default()
+                    };
+                }
+                self.transmit(&ClockFrame::Started(token).emit(), log)?;
+            }
+            Some(ClockFrame::Begin(step)) => {
+                time.open = None;
+                time.overfull = false;
+                time.repeating = false;
+                match time.finished {
+                    Some(finished) if finished.same_step(&step) => time.repeating = true,
+                    Some(finished) if step.at.total_micros() < finished.at.total_micros() => {
+                        eprintln!(
+                            "handctl: serve: a step at {} us after {} us: time does not go back; ignored",
+                            step.at.total_micros(),
+                            finished.at.total_micros()
+                        );
+                    }
+                    _ => time.open = Some((step, Vec::new())),
+                }
+            }
+            Some(ClockFrame::End(step)) => match time.open.take() {
+                Some((begun, frames)) if begun == step && !time.overfull => {
+                    for held in &frames {
+                        self.receive(step.at, held, log.as_deref_mut())?;
+                    }
+                    self.poll(step.at, log.as_deref_mut())?;
+                    self.counters.steps += 1;
+                    time.finished = Some(step);
+                    self.transmit(&ClockFrame::Done(step).emit(), log)?;
+                }
+                Some((begun, _)) if begun == step => eprintln!(
+                    "handctl: serve: the step at {} us held more than {MAX_STEP_FRAMES} frames; not answered",
+                    step.at.total_micros()
+                ),
+                open => {
+                    // An end without its begin (lost) drops what the
+                    // open step held: a new sending of the step follows.
+                    drop(open);
+                    if time
+                        .finished
+                        .is_some_and(|finished| finished.same_step(&step))
+                    {
+                        self.counters.repeated += 1;
+                        time.repeating = false;
+                        self.transmit(&ClockFrame::Done(step).emit(), log)?;
+                    }
+                }
+            },
+            Some(ClockFrame::Done(_) | ClockFrame::Started(_)) => {}
+            None => match time.open.as_mut() {
+                Some((_, frames)) if frames.len() < MAX_STEP_FRAMES => frames.push(*frame),
+                Some(_) => time.overfull = true,
+                None if time.repeating => {}
+                None => self.counters.outside_steps += 1,
+            },
+        }
+        Ok(())
+    }
+}
+
 /// Serves a controller with `config` on `port` until `stop` is set. Every
 /// frame in and out is written to `log` when one is given.
 pub fn serve_port<C>(
@@ -148,9 +265,7 @@ where
         store: RamStore::new(),
         counters: DeviceCounters::default(),
     };
-    // Virtual time: the step's instant, once the host has taken the clock.
-    let mut step: Option<CoreInstant> = None;
-    let mut virtual_now = CoreInstant::from_micros(0);
+    let mut time = VirtualClock::default();
     let mut flushed = Instant::now();
     let mut polled = Instant::now();
     while !stop.load(Ordering::Relaxed) {
@@ -170,40 +285,11 @@ where
             if let Some(log) = log.as_deref_mut() {
                 log.record(&frame);
             }
-            match (clock, ClockFrame::parse(&frame)) {
-                (DeviceClock::Virtual, Some(ClockFrame::Start(_))) => {
-                    // The host takes the clock: the application starts
-                    // afresh on it, as the firmware's does.
-                    device.controller = Controller::new(device.config);
-                    device.store = RamStore::new();
-                    virtual_now = CoreInstant::from_micros(0);
-                    step = None;
+            match clock {
+                DeviceClock::Virtual => {
+                    device.virtual_frame(&mut time, &frame, log.as_deref_mut())?;
                 }
-                (DeviceClock::Virtual, Some(ClockFrame::Begin(at))) => {
-                    if at.total_micros() < virtual_now.total_micros() {
-                        eprintln!(
-                            "handctl: serve: a step at {} us after {} us: time does not go back; ignored",
-                            at.total_micros(),
-                            virtual_now.total_micros()
-                        );
-                    } else {
-                        virtual_now = at;
-                        step = Some(at);
-                    }
-                }
-                (DeviceClock::Virtual, Some(ClockFrame::End(at))) => {
-                    if step == Some(at) {
-                        device.poll(at, log.as_deref_mut())?;
-                        device.counters.steps += 1;
-                        step = None;
-                        device.transmit(&ClockFrame::Done(at).emit(), log.as_deref_mut())?;
-                    }
-                }
-                (DeviceClock::Virtual, Some(ClockFrame::Done(_))) => {}
-                (DeviceClock::Virtual, None) => {
-                    device.receive(virtual_now, &frame, log.as_deref_mut())?
-                }
-                (DeviceClock::Wall, _) => device.receive(wall(), &frame, log.as_deref_mut())?,
+                DeviceClock::Wall => device.receive(wall(), &frame, log.as_deref_mut())?,
             }
             continue;
         }

@@ -60,6 +60,22 @@ pub enum TransportError {
         /// How long this side waited.
         waited: Duration,
     },
+    /// A step's instant is past what the bus's clock frames carry.
+    #[error(
+        "the step at {at_micros} us is past the bus clock's range (2^40 us, 12.7 days of virtual time)"
+    )]
+    PastBusClock {
+        /// The step's instant.
+        at_micros: u64,
+    },
+    /// A controller on the bus clock did not answer the run's start.
+    #[error(
+        "the controller did not answer the start of the run within {waited:?}: does it take its clock from the bus (`handctl serve --socketcan IFACE --clock virtual`)?"
+    )]
+    StartUnanswered {
+        /// How long this side waited, sending it again.
+        waited: Duration,
+    },
 }
 
 impl embedded_can::Error for TransportError {

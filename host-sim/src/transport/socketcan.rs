@@ -6,9 +6,22 @@
 //! ```
 
 use super::TransportError;
+use super::bus_clock;
 use embedded_can::Frame as _;
+use handctl_board::filters::{MaskFilter, controller_filters};
 use handctl_core::CanFrame;
-use socketcan::{CanSocket, Socket};
+use handctl_core::wire::NodeId;
+use socketcan::{CanFilter, CanSocket, Socket, SocketOptions};
+
+/// The receive queue a socket asks for: about 10 000 frames, a second of a
+/// flooded bus at 1 Mbit/s, for a reader that a loaded host stalls.
+/// Granted in full where the process may pass the system's limit
+/// (`SO_RCVBUFFORCE`, root or `CAP_NET_ADMIN`), up to `net.core.rmem_max`
+/// elsewhere.
+pub const RECEIVE_QUEUE_BYTES: usize = 8 << 20;
+
+/// The flags of a raw CAN identifier (linux/can.h): extended frame.
+const CAN_EFF_FLAG: u32 = 0x8000_0000;
 
 /// A raw CAN socket bound to one interface, non-blocking.
 pub struct SocketCan {
@@ -24,7 +37,63 @@ impl SocketCan {
         };
         let socket = CanSocket::open(interface).map_err(io)?;
         socket.set_nonblocking(true).map_err(io)?;
+        enlarge_receive_queue(&socket, RECEIVE_QUEUE_BYTES);
         Ok(SocketCan { socket })
+    }
+
+    /// Lets through, in the kernel, only what the controller at `node`
+    /// accepts: its own identifiers, by the board's acceptance filters
+    /// ([`handctl_board::filters::controller_filters`], the same blocks the
+    /// NUCLEO's bxCAN is given), data or remote, and with `clock_frames`
+    /// the block of the lab's clock frames ([`bus_clock::CLOCK_ID_MASK`]).
+    /// The rest of a busy bus then never reaches the socket's queue.
+    pub fn accept_controller(
+        &self,
+        node: NodeId,
+        clock_frames: bool,
+    ) -> Result<(), TransportError> {
+        let mut standard = [MaskFilter { id: 0, mask: 0 }; 8];
+        let count =
+            controller_filters(node, &mut standard).map_err(|error| TransportError::Io {
+                context: "the controller's acceptance filters".into(),
+                source: std::io::Error::other(error.to_string()),
+            })?;
+        let filters = kernel_filters(standard.get(..count).unwrap_or(&[]), clock_frames);
+        self.socket
+            .set_filters(&filters)
+            .map_err(|source| TransportError::Io {
+                context: "setting the SocketCAN acceptance filters".into(),
+                source,
+            })
+    }
+}
+
+/// The kernel's filters (`CAN_RAW_FILTER`, each passing a frame whose
+/// identifier and flags agree with `id` wherever `mask` is set) for the
+/// standard mask filters `standard` and, with `clock_frames`, the clock
+/// frames' block. The extended-frame flag is in every mask, so a standard
+/// filter passes no extended frame; the remote flag is in none.
+fn kernel_filters(standard: &[MaskFilter], clock_frames: bool) -> Vec<CanFilter> {
+    let mut filters: Vec<CanFilter> = standard
+        .iter()
+        .map(|f| CanFilter::new(u32::from(f.id), u32::from(f.mask) | CAN_EFF_FLAG))
+        .collect();
+    if clock_frames {
+        filters.push(CanFilter::new(
+            bus_clock::BEGIN_ID | CAN_EFF_FLAG,
+            bus_clock::CLOCK_ID_MASK | CAN_EFF_FLAG,
+        ));
+    }
+    filters
+}
+
+/// Asks for a receive queue of `bytes`, forced past the system's limit
+/// where the process may, else up to it; a refusal keeps the default
+/// queue (the run then only loses frames sooner on a stalled host).
+fn enlarge_receive_queue(socket: &CanSocket, bytes: usize) {
+    use nix::sys::socket::{setsockopt, sockopt};
+    if setsockopt(socket, sockopt::RcvBufForce, &bytes).is_err() {
+        let _ = setsockopt(socket, sockopt::RcvBuf, &bytes);
     }
 }
 
