@@ -111,6 +111,17 @@ fn flags_that_do_not_apply_are_usage_errors() {
         &handctl(&["sim", "scenarios/grasp/box-translation.toml", "--loss", "2"]),
         "not a probability",
     );
+    fails_with(
+        &handctl(&[
+            "plan",
+            "plans/inclined.toml",
+            "--target",
+            "inproc",
+            "--rerun",
+            "x.rrd",
+        ]),
+        "not with --target",
+    );
 }
 
 #[test]

@@ -52,6 +52,8 @@ fn the_vocabulary_holds_every_subcommand_and_flag() {
     assert!(flags_of("serve").contains(&"--socketcan".to_string()));
     assert!(flags_of("sim").contains(&"--rerun".to_string()));
     assert!(flags_of("monitor").contains(&"--rerun-connect".to_string()));
+    assert!(flags_of("plan").contains(&"--rerun".to_string()));
+    assert!(flags_of("circles").contains(&"--rerun-spawn".to_string()));
 }
 
 proptest! {

@@ -119,3 +119,142 @@ def test_a_monitor_of_a_run_s_candump_log_is_that_run_s_recording(tmp_path):
     assert set(from_frames) == set(monitor)
     for path, rows in from_frames.items():
         assert sorted(rows, key=key) == sorted(monitor[path], key=key), path
+
+
+def run_json(tmp_path, *args):
+    recording = tmp_path / "out.rrd"
+    result = subprocess.run(
+        [VIEW_BIN, *args, "--json", "--rerun", str(recording)], capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout), entities(recording)
+
+
+PLAN_FINGERS = ("index", "middle", "ring", "little")
+
+
+@pytest.mark.parametrize("plan", ["plans/parallel.toml", "plans/inclined.toml"])
+def test_a_plan_s_recording_closes_each_finger_onto_the_planned_posture(tmp_path, plan):
+    import math
+    import tomllib
+
+    report, recording = run_json(tmp_path, "plan", plan)
+    for path in ("/plan/object", "/plan/object/shape", "/plan/palm"):
+        assert path in recording, path
+    with open(plan, "rb") as f:
+        obj = tomllib.load(f)["object"]
+    beta = math.radians(obj["inclination_deg"])
+    axis = (-math.sin(beta), math.cos(beta), 0.0)
+    centre = (obj["x_mm"], 0.0, obj["z_mm"])
+
+    def from_axis(p):
+        v = [p[i] - centre[i] for i in range(3)]
+        along = sum(v[i] * axis[i] for i in range(3))
+        return math.sqrt(max(0.0, sum(c * c for c in v) - along * along))
+
+    for finger, planned in zip(PLAN_FINGERS, report["fingers"]):
+        assert f"/plan/spirals/{finger}" in recording
+        assert f"/plan/fingers/{finger}/joints" in recording
+        joints = {j: values(recording[f"/plan/joints/{finger}/{j}"]) for j in ("mcp", "pip", "dip")}
+        assert all(len(v) == report["samples"] for v in joints.values())
+        last = report["samples"] - 1
+        # The trajectory ends in the planned posture (DIP = 2/3 PIP all along).
+        for j, angle in zip(("mcp", "pip", "dip"), planned["angles_deg"]):
+            assert joints[j][last] == pytest.approx(angle, abs=1e-6), (finger, j)
+        assert all(abs(joints["dip"][s] - 2 / 3 * joints["pip"][s]) < 1e-6 for s in joints["pip"])
+        # The drawn finger, in 3-D, lies where the planner's sections put it:
+        # its joints' distances from the object's axis are the report's.
+        rows = recording[f"/plan/fingers/{finger}"]
+        final = next(r for r in rows if r["sample"] == last)
+        strip = final["LineStrips3D:strips"][0]
+        for point, distance in zip(strip, planned["distances_mm"]):
+            assert from_axis(point) == pytest.approx(distance, abs=2e-3), finger
+        # The spiral ends at the fingertip of the final posture.
+        spiral = recording[f"/plan/spirals/{finger}"][0]["LineStrips3D:strips"][0]
+        assert math.dist(spiral[-1], strip[-1]) < 0.05, finger
+
+
+def test_a_circle_configuration_s_recording_holds_the_configuration_at_each_root(tmp_path):
+    report, recording = run_json(tmp_path, "circles", "examples/circles/trio.toml")
+    roots = report["roots"]
+    assert roots
+    logged = {row["root"]: row["Scalars:scalars"][0] for row in recording["/circles/root/r_mm"]}
+    assert logged == {k: root["r_mm"] for k, root in enumerate(roots)}
+    for name in ("T", "R", "I", "O"):
+        assert len(recording[f"/circles/configuration/{name}"]) == len(roots), name
+    for equation in (3, 4, 5):
+        samples = recording[f"/circles/residual/eq{equation}"]
+        assert 0 < len(samples) <= 1201
+        # Each simple root of the equation shows as a sign change of the
+        # sampled residual beside it, unless a pole lies within a sample of
+        # it (eq. 5's root at 14.12 mm, 0.08 mm from a pole: both between
+        # two samples, the sign changes twice).
+        series = sorted((row["r_um"], row["Scalars:scalars"][0]) for row in samples)
+        spacing = (report["r_range_mm"][1] - report["r_range_mm"][0]) / 1200
+        checked = 0
+        for root in roots:
+            if root["equation"] != equation or root["kind"] != "simple":
+                continue
+            if any(abs(pole - root["r_mm"]) < 2 * spacing for pole in report["poles"]):
+                continue
+            before = [v for r, v in series if r <= root["r_mm"] * 1000]
+            after = [v for r, v in series if r > root["r_mm"] * 1000]
+            assert before[-1] * after[0] <= 0, (equation, root)
+            checked += 1
+        assert checked > 0, equation
+
+
+def viewer_or_skip():
+    """scripts/view/screenshot.py, where Chromium and Playwright are here."""
+    import pathlib
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "scripts" / "view"))
+    import screenshot as viewer
+
+    if viewer.chromium() is None:
+        assert "HANDCTL_REQUIRE_BROWSER" not in os.environ, "HANDCTL_REQUIRE_BROWSER is set and there is no Chromium"
+        pytest.skip("no Chromium (apt-get install -y chromium)")
+    pytest.importorskip("playwright")
+    return viewer
+
+
+def test_the_web_viewer_shows_the_box_grasp_s_recording_in_headless_chromium(tmp_path):
+    """Rerun's web viewer, served the box grasp's .rrd and handctl's
+    blueprint, in headless Chromium (WebGL on SwiftShader): the page
+    settles showing the tracked box in the 3-D view. The screenshot is
+    kept in out/ (docs/figures/box-grasp-viewer.png is the same command's,
+    scripts/view/screenshot.py)."""
+    import pathlib
+
+    viewer = viewer_or_skip()
+    recording = tmp_path / "box.rrd"
+    blueprint = tmp_path / "handctl.rbl"
+    report = json.loads(viewer.record(VIEW_BIN, "scenarios/grasp/box-translation.toml", recording))
+    # (Its verdict, the tracker's orientation bound, is not this test's.)
+    assert report["steps"] > 0, report
+    viewer.grasp_blueprint(collapse_panels=True).save("handctl sim", blueprint)
+    out = pathlib.Path("out") / "box-grasp-viewer.png"
+    out.parent.mkdir(exist_ok=True)
+    png = viewer.screenshot(recording, blueprint, out, timeout=300, ready=viewer.tracked_box_drawn)
+    assert png.startswith(b"\x89PNG") and viewer.tracked_box_drawn(png)
+
+
+def test_a_run_streamed_with_rerun_connect_shows_in_the_web_viewer(tmp_path):
+    """`handctl sim --rerun-connect URL` streams the box grasp to a running
+    Rerun server (`rerun --serve-web`, which keeps what it was sent for
+    late viewers), and the web viewer reading that server shows the
+    tracked box: the live path, end to end."""
+    viewer = viewer_or_skip()
+    with viewer.Server() as server:
+        result = subprocess.run(
+            [VIEW_BIN, "sim", "scenarios/grasp/box-translation.toml", "--json", "--rerun-connect", server.grpc_url],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+        assert result.returncode in (0, 1), result.stderr
+        assert json.loads(result.stdout)["steps"] > 0
+        viewer.grasp_blueprint(collapse_panels=True).connect_grpc("handctl sim", url=server.grpc_url)
+        png = viewer.capture(server, tmp_path / "live.png", timeout=300, ready=viewer.tracked_box_drawn)
+    assert viewer.tracked_box_drawn(png)

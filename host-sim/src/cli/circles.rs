@@ -1,7 +1,8 @@
 //! `handctl circles FILE`: every root R of eq. 3-5 for a circle
 //! configuration (seed 000).
 
-use super::args::OutputArgs;
+use super::args::{OutputArgs, ViewArgs};
+use super::recording;
 use crate::files::circles::CircleProblem;
 use crate::report::svg;
 use anyhow::{Context, Result};
@@ -20,6 +21,10 @@ pub struct CirclesArgs {
     /// Draw the configuration and each residual over R into this SVG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// The configuration at each root, and the residuals, in the Rerun
+    /// viewer (the rerun build; docs/view.md).
+    #[command(flatten)]
+    view: ViewArgs,
 }
 
 pub fn run(args: CirclesArgs) -> Result<ExitCode> {
@@ -27,6 +32,12 @@ pub fn run(args: CirclesArgs) -> Result<ExitCode> {
     let report = problem
         .solve(&RootOptions::default())
         .map_err(|e| anyhow::anyhow!("{}: root search failed: {e}", args.file.display()))?;
+    let mut recording = recording::open(
+        &args.view,
+        "handctl circles",
+        handctl_core::wire::NodeId::DEFAULT,
+    )?;
+    recording::circles(&mut recording, &problem, &report)?;
     if let Some(path) = &args.plot {
         std::fs::write(path, svg::circles_svg(&problem, &report))
             .with_context(|| format!("writing {}", path.display()))?;

@@ -2,7 +2,8 @@
 //! objective at one point, or the plan requested from a controller and its
 //! stream checked.
 
-use super::args::{self, FirmwareArgs, OutputArgs, TargetKind};
+use super::args::{self, FirmwareArgs, OutputArgs, TargetKind, ViewArgs};
+use super::recording;
 use crate::files::plan::PlanFile;
 use crate::report::plan;
 use crate::runs::plan as plan_run;
@@ -44,10 +45,21 @@ pub struct PlanArgs {
     /// With --target: write every frame, both directions, to this candump log.
     #[arg(long, requires = "target")]
     log: Option<PathBuf>,
+    /// The plan in the Rerun viewer (the rerun build; docs/view.md): the
+    /// object, the spirals, the fingers closing.
+    #[command(flatten)]
+    view: ViewArgs,
 }
 
 pub fn run(args: PlanArgs) -> Result<ExitCode> {
     let plan_file = PlanFile::load(&args.file)?;
+    if args.view.given() && (args.target.is_some() || args.eval.is_some()) {
+        return Err(args::usage_error(
+            "--rerun, --rerun-spawn and --rerun-connect record the plan made here, not with \
+             --target or --eval; for a controller's stream, record the bus (--log, then \
+             `handctl monitor LOG --rerun FILE`)",
+        ));
+    }
     if let Some(kind) = &args.target {
         let mut target = args::open_target(
             kind,
@@ -87,6 +99,12 @@ pub fn run(args: PlanArgs) -> Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", file.display()))?;
     let samples = plan::trajectory(&plan_file, &planned)
         .map_err(|e| anyhow::anyhow!("{}: trajectory: {e}", file.display()))?;
+    let mut recording = recording::open(
+        &args.view,
+        "handctl plan",
+        handctl_core::wire::NodeId::DEFAULT,
+    )?;
+    recording::plan(&mut recording, &plan_file, &planned, &samples)?;
     if let Some(path) = &args.csv {
         std::fs::write(path, plan::csv(&samples))
             .with_context(|| format!("writing {}", path.display()))?;

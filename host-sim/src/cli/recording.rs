@@ -1,5 +1,5 @@
 //! The Rerun recording of a run (`--rerun`, `--rerun-spawn`,
-//! `--rerun-connect`), for `sim` and `monitor`: with the `rerun` feature a
+//! `--rerun-connect`), for `sim`, `monitor`, `plan` and `circles`: with the `rerun` feature a
 //! [`crate::view::View`], without it nothing, and asking for one is an error
 //! that says how to build it.
 
@@ -47,4 +47,38 @@ pub fn run_viewed<R>(
     #[cfg(not(feature = "rerun"))]
     let Recording = recording;
     Ok(run(target))
+}
+
+/// A planned grasp and its trajectory into the recording, when there is one.
+pub fn plan(
+    recording: &mut Recording,
+    file: &crate::files::plan::PlanFile,
+    planned: &handctl_core::planner::GraspPlan<f64>,
+    samples: &[crate::report::plan::Sample],
+) -> Result<()> {
+    #[cfg(feature = "rerun")]
+    if let Some(view) = recording.0.as_mut() {
+        view.plan(file, planned, samples)?;
+        view.flush()?;
+    }
+    #[cfg(not(feature = "rerun"))]
+    let _ = (recording, file, planned, samples);
+    Ok(())
+}
+
+/// A circle configuration at each of its roots into the recording, when
+/// there is one.
+pub fn circles(
+    recording: &mut Recording,
+    problem: &crate::files::circles::CircleProblem,
+    report: &crate::files::circles::CircleReport,
+) -> Result<()> {
+    #[cfg(feature = "rerun")]
+    if let Some(view) = recording.0.as_mut() {
+        view.circles(problem, report)?;
+        view.flush()?;
+    }
+    #[cfg(not(feature = "rerun"))]
+    let _ = (recording, problem, report);
+    Ok(())
 }

@@ -14,6 +14,8 @@
 //! counted by its first potentiometer frame) and `time` (the run's time, s:
 //! virtual time in a simulation, the log's in a monitor).
 
+pub mod circles;
+pub mod plan;
 pub mod truth;
 
 use anyhow::{Context, Result};
@@ -46,6 +48,10 @@ pub struct View {
     sample: i64,
     last_status: Option<(u8, u16)>,
     foreign: u64,
+    /// The tracked pose's last position (mm) and orientation: the two come
+    /// in separate frames, and the viewer takes a transform whole, so each
+    /// is logged with the other's last value.
+    tracked: ([f32; 3], rerun::datatypes::Mat3x3),
 }
 
 /// `[x, y, z]` of a vector, as Rerun takes points.
@@ -77,6 +83,7 @@ impl View {
             sample: 0,
             last_status: None,
             foreign: 0,
+            tracked: ([0.0; 3], rerun::datatypes::Mat3x3::IDENTITY),
         })
     }
 
@@ -203,10 +210,10 @@ impl View {
                 )?;
             }
             Message::ObjectPosition(position) => {
-                let [x, y, z] = position.position_centimm.map(|c| f32::from(c) / 100.0);
+                self.tracked.0 = position.position_centimm.map(|c| f32::from(c) / 100.0);
                 self.rec.log(
                     "hand/object/tracked",
-                    &rerun::Transform3D::update_fields().with_translation([x, y, z]),
+                    &rerun::Transform3D::from_translation_mat3x3(self.tracked.0, self.tracked.1),
                 )?;
                 self.rec.log(
                     "grasp/held",
@@ -217,10 +224,10 @@ impl View {
                 let phi = orientation
                     .angles_centideg
                     .map(|c| (f64::from(c) / 100.0).to_radians());
+                self.tracked.1 = mat3(&handctl_core::grasp::pitch_yaw_roll(phi));
                 self.rec.log(
                     "hand/object/tracked",
-                    &rerun::Transform3D::update_fields()
-                        .with_mat3x3(mat3(&handctl_core::grasp::pitch_yaw_roll(phi))),
+                    &rerun::Transform3D::from_translation_mat3x3(self.tracked.0, self.tracked.1),
                 )?;
                 for (name, angle) in ["pitch", "yaw", "roll"]
                     .iter()

@@ -26,7 +26,8 @@ pub fn joints(view: &mut View, scenario: &Scenario) -> Result<()> {
 }
 
 /// The object's shape (static), its true pose every tracked sample, and
-/// the errors of the tracked pose against it.
+/// the errors of the tracked pose against it, at the sample of the bus
+/// whose answer was tracked.
 pub fn grasp(view: &mut View, scenario: &GraspScenario, report: &GraspReport) -> Result<()> {
     view.object_shape(&scenario.object)?;
     for (sample, step) in report.trajectory.iter().zip(
@@ -36,12 +37,14 @@ pub fn grasp(view: &mut View, scenario: &GraspScenario, report: &GraspReport) ->
             .map(Some)
             .chain(std::iter::repeat(None)),
     ) {
-        let index = (sample.t_s * scenario.rate_hz).round() as i64 + 1;
+        // On the frames' timelines: sample `n` of the bus at `(n - 1) / rate`.
+        let index = sample.sample as i64;
+        let time = sample.sample.saturating_sub(1) as f64 / scenario.rate_hz;
         let (position_error, orientation_error) =
             step.map_or((f64::NAN, f64::NAN), |s| (s.position_mm, s.orientation_deg));
         view.truth_object(
             index,
-            Duration::from_secs_f64(sample.t_s.max(0.0)),
+            Duration::from_secs_f64(time),
             sample.true_position,
             sample.true_angles_deg,
             position_error,

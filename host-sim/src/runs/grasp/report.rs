@@ -21,8 +21,11 @@ pub struct StepError {
 /// One sample of the reported and true trajectories, for plots.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct TrajectorySample {
-    /// Seconds.
+    /// Seconds, from the motion's start.
     pub t_s: f64,
+    /// The exoskeleton sample on the bus it answers (from 1, the
+    /// calibration's samples first): the recordings' `sample` timeline.
+    pub sample: usize,
     /// Estimated position, mm.
     pub position: [f64; 3],
     /// True position, mm.

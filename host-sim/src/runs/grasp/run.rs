@@ -430,6 +430,7 @@ pub fn run(
         let true_angles = handctl_core::grasp::tracking::pitch_yaw_roll_of(&step.state.orientation);
         report.trajectory.push(TrajectorySample {
             t_s: step.t_s,
+            sample: s.samples,
             position: [position.x, position.y, position.z],
             true_position: [
                 step.state.position.x,
