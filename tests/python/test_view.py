@@ -90,8 +90,11 @@ def test_the_default_scenario_s_recording_has_every_entity_and_the_report_s_valu
     assert worst == pytest.approx(report["max_error_deg"], abs=1e-9)
 
 
-def test_the_box_grasp_s_recording_has_the_object_and_the_tracker_s_errors(tmp_path):
-    report, recording, _ = sim(tmp_path, "scenarios/grasp/box-translation.toml")
+@pytest.mark.parametrize("scenario", ["scenarios/grasp/box-translation.toml", "scenarios/grasp/free-cylinder.toml"])
+def test_a_grasp_s_recording_has_the_object_its_contacts_and_the_tracker_s_errors(tmp_path, scenario):
+    import math
+
+    report, recording, _ = sim(tmp_path, scenario)
     for path in ("/hand/object/tracked", "/hand/object/truth", "/hand/object/tracked/shape", "/hand/object/truth/shape"):
         assert path in recording, path
     errors = [row["Scalars:scalars"][0] for row in recording["/grasp/error/position_mm"]]
@@ -100,10 +103,33 @@ def test_the_box_grasp_s_recording_has_the_object_and_the_tracker_s_errors(tmp_p
     orientation = [row["Scalars:scalars"][0] for row in recording["/grasp/error/orientation_deg"]]
     assert max(orientation) == pytest.approx(report["worst_orientation_deg"], abs=1e-9)
     assert len(recording["/grasp/tracked/pitch"]) >= report["steps"]
+    # The tracked shape is drawn at the initial grasp's estimate.
+    (shape,) = recording["/hand/object/tracked/shape"]
+    drawn = shape.get("Cylinders3D:radii") or [2 * h[1] for h in shape["Boxes3D:half_sizes"]]
+    assert drawn[0] == pytest.approx(report["dimension_mm"], abs=0.01)
+    # The true contacts lie on the true surface, one per tracked step...
+    truth = {row["sample"]: row["Points3D:positions"] for row in recording["/hand/object/truth/contacts"]}
+    assert len(truth) == report["steps"]
+    true_dimension = report["true_dimension_mm"]
+    for points in truth.values():
+        for finger, (x, y, z) in enumerate(points):
+            if "Boxes3D:half_sizes" in shape:
+                assert y == pytest.approx(true_dimension / 2 if finger == 0 else -true_dimension / 2, abs=1e-4)
+            else:
+                assert math.hypot(x, y) == pytest.approx(true_dimension, abs=1e-4)
+    # ...and the tracked ones, from the frames alone (the fingertips'
+    # kinematics against the tracked surface), lie near them: in the
+    # object's frame they differ by the tracker's errors, a few tenths of a
+    # millimetre.
+    tracked = {row["sample"]: row["Points3D:positions"] for row in recording["/hand/object/tracked/contacts"]}
+    assert len(tracked) == report["steps"]
+    worst = max(max(math.dist(a, b) for a, b in zip(truth[s], points)) for s, points in tracked.items())
+    assert 0.0 < worst < 1.0
 
 
-def test_a_monitor_of_a_run_s_candump_log_is_that_run_s_recording(tmp_path):
-    _, run, log = sim(tmp_path)
+@pytest.mark.parametrize("scenario", [None, "scenarios/grasp/box-translation.toml"])
+def test_a_monitor_of_a_run_s_candump_log_is_that_run_s_recording(tmp_path, scenario):
+    _, run, log = sim(tmp_path, *([scenario] if scenario else []))
     monitored = tmp_path / "monitor.rrd"
     result = subprocess.run(
         [VIEW_BIN, "monitor", str(log), "--rerun", str(monitored)], capture_output=True, text=True, timeout=120
@@ -112,9 +138,11 @@ def test_a_monitor_of_a_run_s_candump_log_is_that_run_s_recording(tmp_path):
     monitor = entities(monitored)
     # Everything but what only the simulator knows, and the recording's
     # own properties (its start time).
-    only_run = ("/joints/truth", "/hand/truth", "/__properties")
+    only_run = ("/joints/truth", "/hand/truth", "/hand/object/truth", "/grasp/error", "/__properties")
     from_frames = {p: rows for p, rows in run.items() if not p.startswith(only_run)}
     monitor = {p: rows for p, rows in monitor.items() if not p.startswith("/__properties")}
+    if scenario:
+        assert "/hand/object/tracked/contacts" in monitor
     key = lambda row: (row.get("sample") or 0, row.get("time") or 0)
     assert set(from_frames) == set(monitor)
     for path, rows in from_frames.items():

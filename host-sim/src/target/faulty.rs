@@ -317,6 +317,10 @@ impl Target for Faulty<'_> {
         }
     }
 
+    fn sending_at(&mut self, at: Duration) {
+        self.target.sending_at(at);
+    }
+
     fn receive(&mut self, wait: Duration) -> Result<Option<CanFrame>, TransportError> {
         self.target.receive(wait)
     }

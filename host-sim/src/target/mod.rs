@@ -38,6 +38,14 @@ pub trait Target {
     /// there.
     fn advance(&mut self, at: Duration) -> Result<(), TransportError>;
 
+    /// Says that the frames sent next belong to the instant `at`, before
+    /// the run advances the target to it (a run that sends a sample and
+    /// then advances). It runs nothing; a wrapper that stamps frames (a
+    /// recording, [`viewed::Viewed`]) stamps them with it.
+    fn sending_at(&mut self, at: Duration) {
+        let _ = at;
+    }
+
     /// The next frame from the controller, waiting at most `wait`.
     fn receive(&mut self, wait: Duration) -> Result<Option<CanFrame>, TransportError>;
 

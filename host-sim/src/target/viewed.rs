@@ -51,6 +51,11 @@ impl Target for Viewed<'_> {
         self.target.advance(at)
     }
 
+    fn sending_at(&mut self, at: Duration) {
+        self.at = self.at.max(at);
+        self.target.sending_at(at);
+    }
+
     fn receive(&mut self, wait: Duration) -> Result<Option<CanFrame>, TransportError> {
         let frame = self.target.receive(wait)?;
         if let Some(frame) = &frame {

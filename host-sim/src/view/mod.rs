@@ -15,6 +15,7 @@
 //! virtual time in a simulation, the log's in a monitor).
 
 pub mod circles;
+pub mod grasp;
 pub mod plan;
 pub mod truth;
 
@@ -48,10 +49,8 @@ pub struct View {
     sample: i64,
     last_status: Option<(u8, u16)>,
     foreign: u64,
-    /// The tracked pose's last position (mm) and orientation: the two come
-    /// in separate frames, and the viewer takes a transform whole, so each
-    /// is logged with the other's last value.
-    tracked: ([f32; 3], rerun::datatypes::Mat3x3),
+    /// What the frames have told of the grasp.
+    grasp: grasp::GraspOnBus,
 }
 
 /// `[x, y, z]` of a vector, as Rerun takes points.
@@ -83,7 +82,7 @@ impl View {
             sample: 0,
             last_status: None,
             foreign: 0,
-            tracked: ([0.0; 3], rerun::datatypes::Mat3x3::IDENTITY),
+            grasp: grasp::GraspOnBus::default(),
         })
     }
 
@@ -154,6 +153,9 @@ impl View {
                 let finger = usize::from(command.finger());
                 let name = FINGERS.get(finger).copied().unwrap_or("finger");
                 let q = command.decidegrees().map(|d| f64::from(d) / 10.0);
+                if let Some(slot) = self.grasp.measured.get_mut(finger) {
+                    *slot = Some(q);
+                }
                 for (joint, angle) in q.iter().enumerate() {
                     self.rec.log(
                         format!("joints/commanded/{name}/q{joint}"),
@@ -209,36 +211,12 @@ impl View {
                     .with_level(rerun::TextLogLevel::WARN),
                 )?;
             }
-            Message::ObjectPosition(position) => {
-                self.tracked.0 = position.position_centimm.map(|c| f32::from(c) / 100.0);
-                self.rec.log(
-                    "hand/object/tracked",
-                    &rerun::Transform3D::from_translation_mat3x3(self.tracked.0, self.tracked.1),
-                )?;
-                self.rec.log(
-                    "grasp/held",
-                    &rerun::Scalars::single(f64::from(u8::from(position.held))),
-                )?;
-            }
-            Message::ObjectOrientation(orientation) => {
-                let phi = orientation
-                    .angles_centideg
-                    .map(|c| (f64::from(c) / 100.0).to_radians());
-                self.tracked.1 = mat3(&handctl_core::grasp::pitch_yaw_roll(phi));
-                self.rec.log(
-                    "hand/object/tracked",
-                    &rerun::Transform3D::from_translation_mat3x3(self.tracked.0, self.tracked.1),
-                )?;
-                for (name, angle) in ["pitch", "yaw", "roll"]
-                    .iter()
-                    .zip(orientation.angles_centideg)
-                {
-                    self.rec.log(
-                        format!("grasp/tracked/{name}"),
-                        &rerun::Scalars::single(f64::from(angle) / 100.0),
-                    )?;
-                }
-            }
+            Message::GraspCommand(command) => self.grasp_command(&command),
+            Message::GraspBox(size) => self.grasp_box(&size),
+            Message::GraspResult(result) => self.grasp_result(&result)?,
+            Message::ObjectPosition(position) => self.object_position(&position)?,
+            Message::ObjectOrientation(orientation) => self.object_orientation(&orientation)?,
+            Message::SolvedJoints(joints) => self.solved_joints(&joints)?,
             Message::GraspClass(class) => {
                 self.rec.log(
                     "grasp/class",
@@ -272,52 +250,27 @@ impl View {
         Ok(())
     }
 
-    /// The object's shape under its tracked and its true pose (static).
+    /// The object's true shape under its true pose (static; the tracked
+    /// one comes from the frames, at the estimated dimension).
     pub fn object_shape(&self, shape: &crate::files::grasp::Object) -> Result<()> {
         use crate::files::grasp::Object;
-        for (path, color) in [
-            (
-                "hand/object/tracked/shape",
-                rerun::Color::from_unmultiplied_rgba(80, 160, 255, 200),
-            ),
-            (
-                "hand/object/truth/shape",
-                rerun::Color::from_unmultiplied_rgba(255, 255, 255, 60),
-            ),
-        ] {
-            match *shape {
-                Object::Cylinder { radius } => self.rec.log_static(
-                    path,
-                    &rerun::Cylinders3D::from_lengths_and_radii(
-                        [4.0 * radius as f32],
-                        [radius as f32],
-                    )
-                    .with_colors([color]),
-                )?,
-                Object::Sphere { radius } => self.rec.log_static(
-                    path,
-                    &rerun::Ellipsoids3D::from_centers_and_radii(
-                        [[0.0, 0.0, 0.0]],
-                        [radius as f32],
-                    )
-                    .with_colors([color]),
-                )?,
-                Object::Parallelepiped {
-                    length,
-                    width,
-                    height,
-                } => self.rec.log_static(
-                    path,
-                    &rerun::Boxes3D::from_half_sizes([[
-                        length as f32 / 2.0,
-                        width as f32 / 2.0,
-                        height as f32 / 2.0,
-                    ]])
-                    .with_colors([color]),
-                )?,
-            }
-        }
-        Ok(())
+        let drawn = match *shape {
+            Object::Cylinder { radius } => grasp::Drawn::Cylinder { radius },
+            Object::Sphere { radius } => grasp::Drawn::Sphere { radius },
+            Object::Parallelepiped {
+                length,
+                width,
+                height,
+            } => grasp::Drawn::Box {
+                size: [length, width, height],
+            },
+        };
+        self.log_shape(
+            "hand/object/truth/shape",
+            drawn,
+            rerun::Color::from_unmultiplied_rgba(255, 255, 255, 60),
+            true,
+        )
     }
 
     /// The true object pose (position mm, pitch-yaw-roll degrees) at `time`,

@@ -25,11 +25,12 @@ pub fn joints(view: &mut View, scenario: &Scenario) -> Result<()> {
     view.flush()
 }
 
-/// The object's shape (static), its true pose every tracked sample, and
-/// the errors of the tracked pose against it, at the sample of the bus
-/// whose answer was tracked.
+/// The object's shape (static), its true pose and contact points every
+/// tracked sample, and the errors of the tracked pose against it, at the
+/// sample of the bus whose answer was tracked.
 pub fn grasp(view: &mut View, scenario: &GraspScenario, report: &GraspReport) -> Result<()> {
     view.object_shape(&scenario.object)?;
+    let surfaces = crate::runs::grasp::truth::surfaces(&scenario.object);
     for (sample, step) in report.trajectory.iter().zip(
         report
             .per_step
@@ -50,6 +51,12 @@ pub fn grasp(view: &mut View, scenario: &GraspScenario, report: &GraspReport) ->
             position_error,
             orientation_error,
         )?;
+        let contacts: Vec<_> = surfaces
+            .iter()
+            .zip(sample.true_contacts)
+            .map(|(surface, [eta, zeta])| surface.at(eta, zeta).0)
+            .collect();
+        view.truth_contacts(&contacts)?;
     }
     view.flush()
 }

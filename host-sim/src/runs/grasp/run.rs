@@ -149,6 +149,7 @@ impl Session<'_> {
         if let Some(log) = self.log.as_deref_mut() {
             log.record_at(self.at, frame);
         }
+        self.target.sending_at(self.at);
         self.target.send(frame)?;
         Ok(())
     }

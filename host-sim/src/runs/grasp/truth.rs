@@ -11,6 +11,7 @@ use handctl_core::grasp::{ObjectShape, circumcentre};
 use handctl_core::joint_model::{ProfileShape, ShapeProgress};
 use handctl_core::kinematics::FingerGeometry;
 use handctl_core::solver::{LmOptions, solve};
+use handctl_core::wire::GraspShape;
 use nalgebra::{Matrix3, SVector, Vector3};
 
 /// One sample of the truth.
@@ -138,6 +139,29 @@ pub fn place(
     Some(([x[0], x[1], x[2], x[3]], (x[4], x[5]), report.residual))
 }
 
+/// The surface under thumb, index and middle of `object`.
+pub fn surfaces(object: &Object) -> [Surface<f64>; 3] {
+    match *object {
+        Object::Cylinder { radius } => surfaces_of(GraspShape::Cylinder, radius),
+        Object::Sphere { radius } => surfaces_of(GraspShape::Sphere, radius),
+        Object::Parallelepiped { width, .. } => surfaces_of(GraspShape::Parallelepiped, width),
+    }
+}
+
+/// The surfaces under thumb, index and middle of a `shape` whose dimension
+/// (radius, or a box's width across the grasp) is `dimension`, mm: for a
+/// box, the thumb on the face `+y`, index and middle on `-y`.
+pub fn surfaces_of(shape: GraspShape, dimension: f64) -> [Surface<f64>; 3] {
+    match shape {
+        GraspShape::Cylinder => [Surface::Cylinder { radius: dimension }; 3],
+        GraspShape::Sphere => [Surface::Sphere { radius: dimension }; 3],
+        GraspShape::Parallelepiped => core::array::from_fn(|finger| Surface::BoxFace {
+            side: if finger == 0 { 1.0 } else { -1.0 },
+            half_width: dimension / 2.0,
+        }),
+    }
+}
+
 /// The object's frame and the contacts at the start.
 struct Placement {
     position: Vector3<f64>,
@@ -193,31 +217,17 @@ fn placement(
                 };
                 (point, n)
             });
-            let heights = contacts_b.map(|(p, _)| p.z);
-            let (shape, surface) = if sphere {
-                (
-                    ObjectShape::Sphere {
-                        a: heights[0],
-                        b: heights[1],
-                        c: heights[2],
-                    },
-                    Surface::Sphere { radius },
-                )
+            let [a, b, c] = contacts_b.map(|(p, _)| p.z);
+            let shape = if sphere {
+                ObjectShape::Sphere { a, b, c }
             } else {
-                (
-                    ObjectShape::Cylinder {
-                        a: heights[0],
-                        b: heights[1],
-                        c: heights[2],
-                    },
-                    Surface::Cylinder { radius },
-                )
+                ObjectShape::Cylinder { a, b, c }
             };
             Ok(Placement {
                 position: centre,
                 orientation,
                 contacts_b,
-                surfaces: [surface; 3],
+                surfaces: surfaces(&scenario.object),
                 shape,
             })
         }
@@ -249,16 +259,12 @@ fn placement(
                 b: contacts_b[1].0.z + height / 2.0,
                 c: contacts_b[2].0.z + height / 2.0,
             };
-            let surfaces = core::array::from_fn(|i| Surface::BoxFace {
-                side: if i == 0 { 1.0 } else { -1.0 },
-                half_width: width / 2.0,
-            });
             let _ = r_tip;
             Ok(Placement {
                 position: centre,
                 orientation,
                 contacts_b,
-                surfaces,
+                surfaces: surfaces(&scenario.object),
                 shape,
             })
         }
