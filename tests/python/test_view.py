@@ -286,3 +286,55 @@ def test_a_run_streamed_with_rerun_connect_shows_in_the_web_viewer(tmp_path):
         viewer.grasp_blueprint(collapse_panels=True).connect_grpc("handctl sim", url=server.grpc_url)
         png = viewer.capture(server, tmp_path / "live.png", timeout=300, ready=viewer.tracked_box_drawn)
     assert viewer.tracked_box_drawn(png)
+
+
+# The server is stopped before it closes the file, which then has no footer.
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
+def test_rerun_spawn_starts_the_viewer_on_the_path_and_streams_the_run_to_it(tmp_path):
+    """`handctl sim --rerun-spawn` starts the `rerun` program on the PATH and
+    streams the run to it. There is no display here, so the `rerun` found
+    first is a shim that runs Rerun's own program with the arguments the
+    SDK gave it, plus `--save FILE`: the server then writes what it is sent
+    to FILE instead of showing it. That file holds the recording
+    `--rerun FILE` writes, entity for entity and row for row."""
+    import shutil
+    import sys
+    import time
+
+    real = shutil.which("rerun") or str(__import__("pathlib").Path(sys.executable).with_name("rerun"))
+    shim_dir = tmp_path / "bin"
+    shim_dir.mkdir()
+    saved = tmp_path / "spawned.rrd"
+    args = tmp_path / "args"
+    shim = shim_dir / "rerun"
+    # (Its output goes to a file: the server outlives handctl, and would
+    # hold the pipes this test reads handctl's output from.)
+    log = tmp_path / "rerun.log"
+    shim.write_text(f'#!/bin/sh\necho "$@" > {args}\nexec {real} "$@" --save {saved} > {log} 2>&1 < /dev/null\n')
+    shim.chmod(0o755)
+    env = dict(os.environ, PATH=f"{shim_dir}:{os.environ['PATH']}", HOME=str(tmp_path))
+    try:
+        result = subprocess.run(
+            [VIEW_BIN, "sim", "--json", "--rerun-spawn"], capture_output=True, text=True, timeout=300, env=env
+        )
+        assert result.returncode == 0, result.stderr
+        report = json.loads(result.stdout)
+        # The server writes what it was sent as it comes; wait until the
+        # last sample's frames are in (or give up after a minute).
+        deadline = time.monotonic() + 60
+        while True:
+            spawned = entities(saved) if saved.exists() else {}
+            counts = spawned.get("/exoskeleton/counts/15", [])
+            if len(counts) >= report["samples"] or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
+    finally:
+        subprocess.run(["pkill", "-f", str(saved)], capture_output=True)
+    assert "--port" in args.read_text()
+    _, written, _ = sim(tmp_path)
+    own = lambda recording: {p: rows for p, rows in recording.items() if not p.startswith("/__properties")}
+    spawned, written = own(spawned), own(written)
+    key = lambda row: (row.get("sample") or 0, row.get("time") or 0)
+    assert set(spawned) == set(written)
+    for path, rows in written.items():
+        assert sorted(rows, key=key) == sorted(spawned[path], key=key), path
