@@ -459,3 +459,224 @@ proptest! {
         }
     }
 }
+
+/// A xorshift64 stream in `[0, 1)`: the random plans below are the same on
+/// every run.
+fn uniform(state: &mut u64) -> f64 {
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    (*state >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The objective's global minimum by a dense grid: 2 mm and 2 degree steps
+/// over x in [-200, 220] mm and alpha in [-60, 60] degrees (every hand
+/// placement that can reach an object of these plans), then 0.05 mm and
+/// 0.05 degree steps over +-1.5 mm and +-2 degrees around the coarse best.
+fn global_grid_minimum(hand: &PlannerHand<f64>, object: &Cylinder<f64>) -> (f64, f64, f64) {
+    let f = |x: f64, a: f64| objective(hand, object, x, a.to_radians());
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    for i in 0..=210 {
+        for j in 0..=60 {
+            let (x, a) = (-200.0 + 2.0 * f64::from(i), -60.0 + 2.0 * f64::from(j));
+            let v = f(x, a);
+            if v < best.0 {
+                best = (v, x, a);
+            }
+        }
+    }
+    let (_, cx, ca) = best;
+    for i in -30..=30 {
+        for j in -40..=40 {
+            let (x, a) = (cx + 0.05 * f64::from(i), ca + 0.05 * f64::from(j));
+            let v = f(x, a);
+            if v < best.0 {
+                best = (v, x, a);
+            }
+        }
+    }
+    best
+}
+
+/// 100 random plans (seeded): radius 15-50 mm, inclination -30 to 30
+/// degrees, the axis 60-140 mm along the palm and its surface 10-80 mm in
+/// front of it, every fourth 10-25 mm (nearer than the palm's thickness,
+/// so the hand must shift to clear it). The global search's optimum is
+/// within 0.01 mm of the dense grid's minimum (or below it, between the
+/// grid's points), and no joint of its posture lies inside its clearance,
+/// checked in 3D. `fminsearch` from the seed's start misses half of them
+/// (docs/planner.md). `--nocapture` prints the distribution.
+#[test]
+fn the_global_search_finds_the_global_minimum_of_random_plans() {
+    use handctl_core::planner::SearchMethod;
+    let hand = PlannerHand::<f64>::table_i();
+    let options = NelderMeadOptions {
+        x_tolerance: 1e-4,
+        f_tolerance: 1e-4,
+        max_evaluations: 400,
+        max_iterations: 400,
+    };
+    let mut state = 0x1234_5678_9abc_def1u64;
+    let (mut evaluations, mut gaps, mut seed_misses) = (Vec::new(), Vec::new(), 0);
+    for k in 0..100 {
+        let radius = 15.0 + 35.0 * uniform(&mut state);
+        let gap = if k % 4 == 0 {
+            10.0 + 15.0 * uniform(&mut state)
+        } else {
+            10.0 + 70.0 * uniform(&mut state)
+        };
+        let object = Cylinder {
+            radius,
+            x: 60.0 + 80.0 * uniform(&mut state),
+            z: radius + gap,
+            inclination: (-30.0 + 60.0 * uniform(&mut state)).to_radians(),
+        };
+        let (grid, ..) = global_grid_minimum(&hand, &object);
+        let plan = GraspPlan::searched(&hand, &object, &SearchMethod::global(), &options, 1.0)
+            .unwrap_or_else(|e| panic!("plan {k} ({object:?}): {e}"));
+        let above = plan.search.f - grid;
+        assert!(
+            above <= 0.01,
+            "plan {k} ({object:?}): {} vs grid {grid}",
+            plan.search.f
+        );
+        let p = plan.posture;
+        for (i, f) in p.fingers.iter().enumerate() {
+            for (j, point) in joints_3d(&hand, p.x, p.alpha, i, f.angles)
+                .iter()
+                .enumerate()
+            {
+                let depth = object.radius + hand.thickness[j] - axis_distance(&object, *point);
+                assert!(
+                    depth <= 1e-6,
+                    "plan {k}: finger {i} joint {j} {depth} mm inside"
+                );
+            }
+        }
+        let seed = GraspPlan::new(&hand, &object, [0.0, 5.0], &options, 1.0);
+        seed_misses += usize::from(seed.map_or(true, |s| s.search.f > grid + 0.01));
+        evaluations.push(plan.search.evaluations);
+        gaps.push(above);
+    }
+    evaluations.sort_unstable();
+    gaps.sort_by(f64::total_cmp);
+    println!(
+        "100 random plans: optimum - grid minimum (mm) min {:.4} median {:.4} max {:.4}; \
+         evaluations min {} median {} max {}; fminsearch from [0, 5] misses {seed_misses}",
+        gaps[0], gaps[50], gaps[99], evaluations[0], evaluations[50], evaluations[99]
+    );
+    assert!(
+        seed_misses > 0,
+        "the random plans no longer show what the global stage is for"
+    );
+}
+
+/// The plan file's `method`: the global search unless it says
+/// `fminsearch`, which needs a start; each misuse named.
+#[test]
+fn a_plan_file_names_its_search_method() {
+    let text = std::fs::read_to_string(repository_root().join("plans/parallel.toml")).unwrap();
+    assert!(matches!(
+        plan_file("parallel.toml").method,
+        handctl_core::planner::SearchMethod::Fminsearch { start: [0.0, 5.0] }
+    ));
+    let load = |edited: String| {
+        let path = std::env::temp_dir().join(format!(
+            "handctl-method-{}-{:x}.toml",
+            std::process::id(),
+            edited.len()
+        ));
+        std::fs::write(&path, edited).unwrap();
+        let loaded = PlanFile::load(&path);
+        let _ = std::fs::remove_file(&path);
+        loaded
+    };
+    let global = text
+        .replace("method = \"fminsearch\"\n", "")
+        .replace("start = [0.0, 5.0]\n", "");
+    let file = load(global.clone()).unwrap();
+    assert_eq!(file.method, handctl_core::planner::SearchMethod::global());
+    let plan = file.plan().unwrap();
+    assert!(
+        (plan.search.f - 755.9347784865).abs() < 1e-6,
+        "{}",
+        plan.search.f
+    );
+    for (edited, field, says) in [
+        (
+            text.replace("method = \"fminsearch\"\n", ""),
+            "search.start",
+            "takes no start",
+        ),
+        (
+            text.replace("start = [0.0, 5.0]\n", ""),
+            "search.start",
+            "needs a start",
+        ),
+        (
+            text.replace("\"fminsearch\"", "\"simplex\""),
+            "search.method",
+            "\"global\" or \"fminsearch\"",
+        ),
+        (
+            global.replace("[search]\n", "[search]\nstarts = 9\n"),
+            "search.starts",
+            "1 to 4",
+        ),
+        (
+            global.replace("[search]\n", "[search]\nscan_points = 2\n"),
+            "search.scan_points",
+            "3 to 1000",
+        ),
+        (
+            text.replace("[search]\n", "[search]\nstarts = 2\n"),
+            "search.scan_points",
+            "belong to method",
+        ),
+    ] {
+        let message = load(edited).unwrap_err().to_string();
+        assert!(
+            message.contains(field) && message.contains(says),
+            "{message}"
+        );
+    }
+}
+
+/// A `PlanRequest` for an object nearer the palm than the palm's
+/// thickness: the controller's global search plans it (from the aligned
+/// hand over the axis, a joint started inside the object, and there was no
+/// plan), and its stream ends in the host's plan or in an equal optimum
+/// (here two, the hand shifted either way, within 0.01 mm).
+#[test]
+fn the_controller_plans_an_object_nearer_the_palm_than_its_thickness() {
+    use handctl_core::controller::ControllerConfig;
+    use handctl_host_sim::target::inproc::InProcess;
+    let text = std::fs::read_to_string(repository_root().join("plans/parallel.toml")).unwrap();
+    let near = text
+        .replace("method = \"fminsearch\"\n", "")
+        .replace("start = [0.0, 5.0]\n", "")
+        .replace("z_mm = 100.0", "z_mm = 40.0");
+    let path = std::env::temp_dir().join(format!("handctl-near-{}.toml", std::process::id()));
+    std::fs::write(&path, near).unwrap();
+    let file = PlanFile::load(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let report = handctl_host_sim::runs::plan::run(
+        &file,
+        &mut InProcess::new(ControllerConfig::default()),
+        None,
+    )
+    .unwrap();
+    assert!(report.passed, "{report:?}");
+    assert_eq!(report.outcome, "planned");
+    let fminsearch = GraspPlan::new(
+        &file.hand,
+        &file.object,
+        [file.object.x - file.hand.palm, 0.0],
+        &file.options,
+        1.0,
+    );
+    assert!(
+        fminsearch.is_err(),
+        "the aligned start is inside the object"
+    );
+}

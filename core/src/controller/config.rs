@@ -123,7 +123,12 @@ impl Default for ControllerConfig {
 pub struct PlannerConfig {
     /// The hand.
     pub hand: crate::planner::PlannerHand<f32>,
-    /// The posture search.
+    /// How the posture is searched (the global search: a scan of the
+    /// fingers' reach, then Nelder-Mead from its best minima; for
+    /// `Fminsearch` the controller starts each request from the hand
+    /// aligned with the axis, its MCP row over it, whatever `start` says).
+    pub method: crate::planner::SearchMethod<f32>,
+    /// The local searches' tolerances and budget.
     pub search: crate::solver::NelderMeadOptions,
     /// Fingers wrapped per profile tick while planning: the slice of work
     /// that keeps a control period within its budget (one finger's share
@@ -134,13 +139,14 @@ pub struct PlannerConfig {
 
 #[cfg(feature = "planner")]
 impl PlannerConfig {
-    /// Table I's hand, `fminsearch`'s method with tolerances of 0.001 mm
+    /// Table I's hand, the global search, Nelder-Mead with tolerances of 0.001 mm
     /// and 0.001 degree (a tenth of the `PlanResult`'s resolution; `f32`
     /// resolves eq. (1) near 756 mm to 6e-5 mm, so `fminsearch`'s 1e-4 would
     /// spend its last iterations on rounding), two fingers per tick.
     pub fn table_i() -> Self {
         PlannerConfig {
             hand: crate::planner::PlannerHand::table_i(),
+            method: crate::planner::SearchMethod::global(),
             search: crate::solver::NelderMeadOptions {
                 x_tolerance: 1e-3,
                 f_tolerance: 1e-3,

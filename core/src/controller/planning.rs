@@ -74,17 +74,30 @@ impl Controller {
                 z: f32::from(request.z_decimm) * 0.1,
                 inclination: f32::from(request.inclination_twentieth_deg) * 0.05 * degree,
             };
-            // Start with the hand aligned with the axis (alpha = beta) and its
-            // MCP row over it: the MCP of a finger on the palm's midline is at
-            // `x + a0 R_z(beta) x`, whose offset from the axis across it is
-            // `(x - x_o) cos(beta) + a0`.
-            let start = [
-                object.x - planner.hand.palm / object.inclination.cosine(),
-                f32::from(request.inclination_twentieth_deg) * 0.05,
-            ];
+            // `fminsearch` starts with the hand aligned with the axis (alpha
+            // = beta) and its MCP row over it: the MCP of a finger on the
+            // palm's midline is at `x + a0 R_z(beta) x`, whose offset from
+            // the axis across it is `(x - x_o) cos(beta) + a0`.
+            let method = match planner.method {
+                crate::planner::SearchMethod::Fminsearch { .. } => {
+                    crate::planner::SearchMethod::Fminsearch {
+                        start: [
+                            object.x - planner.hand.palm / object.inclination.cosine(),
+                            f32::from(request.inclination_twentieth_deg) * 0.05,
+                        ],
+                    }
+                }
+                global => global,
+            };
             let duration = f32::from(request.duration_quarter_s) * 0.25;
             profile.plan = PlanState::Planning {
-                job: PlanJob::new(&planner.hand, &object, start, &planner.search, duration),
+                job: PlanJob::with_method(
+                    &planner.hand,
+                    &object,
+                    &method,
+                    &planner.search,
+                    duration,
+                ),
                 ticks: 0,
             };
             return;

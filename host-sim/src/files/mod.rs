@@ -159,6 +159,16 @@ where
     })
 }
 
+/// An optional fixed-size array in a file ([`exact`] when present). For
+/// `#[serde(default, deserialize_with = "crate::files::exact_option")]`.
+pub fn exact_option<'de, D, T, const N: usize>(deserializer: D) -> Result<Option<[T; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::Deserialize<'de>,
+{
+    exact(deserializer).map(Some)
+}
+
 /// Rows of a fixed-size table in a file: exactly `R` rows of exactly `C`
 /// elements ([`exact`] for each).
 pub fn exact_rows<'de, D, const R: usize, const C: usize>(

@@ -1,9 +1,10 @@
 //! Grasp-plan files (`plans/*.toml`): the object, the closing duration,
-//! the search's start and tolerances, optionally the hand. The plan's
+//! the search (`method = "global"`, the default, or `"fminsearch"` from a
+//! `start`, the seed's) and its tolerances, optionally the hand. The plan's
 //! report, CSV trajectory and drawings are [`crate::report::plan`].
 
 use crate::files::{self, ConfigError};
-use handctl_core::planner::{Cylinder, GraspPlan, PlanError, PlannerHand};
+use handctl_core::planner::{Cylinder, GraspPlan, PlanError, PlannerHand, SearchMethod};
 use handctl_core::solver::NelderMeadOptions;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -35,8 +36,15 @@ struct ObjectSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SearchSpec {
-    #[serde(deserialize_with = "crate::files::exact")]
-    start: [f64; 2],
+    /// `"global"` (the default) or `"fminsearch"`.
+    method: Option<String>,
+    /// `fminsearch`'s start.
+    #[serde(default, deserialize_with = "crate::files::exact_option")]
+    start: Option<[f64; 2]>,
+    /// The global search's scan points.
+    scan_points: Option<u16>,
+    /// The global search's local searches.
+    starts: Option<u8>,
     x_tolerance: f64,
     f_tolerance: f64,
     max_evaluations: u32,
@@ -68,8 +76,8 @@ pub struct PlanFile {
     pub hand: PlannerHand<f64>,
     /// The object.
     pub object: Cylinder<f64>,
-    /// Search start `[x mm, alpha deg]`.
-    pub start: [f64; 2],
+    /// How the posture is searched.
+    pub method: SearchMethod<f64>,
     /// Search settings.
     pub options: NelderMeadOptions,
 }
@@ -156,15 +164,72 @@ impl PlanFile {
             }
         };
         let s = &file.search;
-        files::check_range(path, "search.start[0]", s.start[0], -500.0, 500.0, "mm (x)")?;
-        files::check_range(
-            path,
-            "search.start[1]",
-            s.start[1],
-            -90.0,
-            90.0,
-            "degrees (alpha)",
-        )?;
+        let method = match s.method.as_deref().unwrap_or("global") {
+            "fminsearch" => {
+                let Some(start) = s.start else {
+                    return Err(ConfigError::invalid(
+                        path,
+                        "search.start",
+                        "method = \"fminsearch\" needs a start [x mm, alpha degrees]",
+                    ));
+                };
+                files::check_range(path, "search.start[0]", start[0], -500.0, 500.0, "mm (x)")?;
+                files::check_range(
+                    path,
+                    "search.start[1]",
+                    start[1],
+                    -90.0,
+                    90.0,
+                    "degrees (alpha)",
+                )?;
+                if s.scan_points.is_some() || s.starts.is_some() {
+                    return Err(ConfigError::invalid(
+                        path,
+                        "search.scan_points",
+                        "scan_points and starts belong to method = \"global\"",
+                    ));
+                }
+                SearchMethod::Fminsearch { start }
+            }
+            "global" => {
+                if s.start.is_some() {
+                    return Err(ConfigError::invalid(
+                        path,
+                        "search.start",
+                        "the global search (the default method) takes no start: add \
+                         method = \"fminsearch\" to search from it, or remove it",
+                    ));
+                }
+                use handctl_core::planner::search::{SCAN_POINTS, STARTS};
+                let scan_points = s.scan_points.unwrap_or(SCAN_POINTS);
+                let starts = s.starts.unwrap_or(STARTS);
+                if !(3..=1000).contains(&scan_points) {
+                    return Err(ConfigError::invalid(
+                        path,
+                        "search.scan_points",
+                        "must be 3 to 1000",
+                    ));
+                }
+                if !(1..=handctl_core::planner::search::MAX_STARTS as u8).contains(&starts) {
+                    return Err(ConfigError::invalid(
+                        path,
+                        "search.starts",
+                        format!("must be 1 to {}", handctl_core::planner::search::MAX_STARTS),
+                    ));
+                }
+                SearchMethod::Global {
+                    scan_points,
+                    starts,
+                }
+            }
+            other => {
+                return Err(ConfigError::invalid(
+                    path,
+                    "search.method",
+                    format!("{other:?}: must be \"global\" or \"fminsearch\""),
+                ));
+            }
+        };
         files::check_range(path, "search.x_tolerance", s.x_tolerance, 1e-12, 100.0, "")?;
         files::check_range(path, "search.f_tolerance", s.f_tolerance, 1e-12, 1e6, "")?;
         if s.max_evaluations == 0 {
@@ -186,7 +251,7 @@ impl PlanFile {
                 z: o.z_mm,
                 inclination: o.inclination_deg.to_radians(),
             },
-            start: s.start,
+            method,
             options: NelderMeadOptions {
                 x_tolerance: s.x_tolerance,
                 f_tolerance: s.f_tolerance,
@@ -198,10 +263,10 @@ impl PlanFile {
 
     /// Plans it.
     pub fn plan(&self) -> Result<GraspPlan<f64>, PlanError> {
-        GraspPlan::new(
+        GraspPlan::searched(
             &self.hand,
             &self.object,
-            self.start,
+            &self.method,
             &self.options,
             self.duration_s,
         )

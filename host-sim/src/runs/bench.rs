@@ -49,7 +49,12 @@ pub mod budget {
     /// The same from the surrogate.
     pub const SURROGATE: u64 = 200;
     /// Planning one grasp (posture and trajectory), over all its slices.
-    pub const PLANNING: u64 = 5_000_000;
+    /// 5 000 000 until the global search (docs/planner.md): its scan and
+    /// second local search cost the inclined plan 8.2 M, where the search
+    /// from one start missed the global minimum of about half of the plans
+    /// and found no posture at all for an object nearer the palm than its
+    /// thickness.
+    pub const PLANNING: u64 = 10_000_000;
     /// Flash: text and read-only data (and the vector table). 128 KiB
     /// until the settings over the bus (6 KiB); the board the firmware
     /// ships for has 256 KiB of program flash ([`F446_FLASH`]), of which

@@ -77,6 +77,11 @@ impl PlanRunReport {
     }
 }
 
+/// How far above the host's optimum (mm of eq. 1) the controller's
+/// placement may lie and still be the same optimum: `f32` resolves eq. (1)
+/// near 500-800 mm to about 1e-4 mm, its placement to 0.01 mm on the wire.
+pub const EQUAL_OPTIMUM_MM: f64 = 0.05;
+
 /// The request for `file` (its object and duration).
 pub fn request_of(file: &PlanFile) -> Option<PlanRequest> {
     let o = &file.object;
@@ -202,8 +207,27 @@ pub fn run(
     report.final_posture_decidegrees = last.to_vec();
     match (&result, &host) {
         (Some(r), Some(plan)) if r.outcome == PlanOutcome::Planned => {
-            let worst = plan
-                .posture
+            // Two basins can tie to within what f32 resolves (a hand shifted
+            // either way along an object near the palm): the controller's
+            // posture is checked against the host's at the controller's
+            // placement when the host's objective there is the optimum's.
+            let (x, alpha_deg) = (report.x_mm, report.alpha_deg);
+            let moved = (x - plan.posture.x).abs() > 0.5
+                || (alpha_deg - plan.posture.alpha.to_degrees()).abs() > 0.5;
+            let reference = match handctl_core::planner::posture(
+                &file.hand,
+                &file.object,
+                x,
+                alpha_deg.to_radians(),
+            ) {
+                Ok(there)
+                    if moved && there.objective <= plan.posture.objective + EQUAL_OPTIMUM_MM =>
+                {
+                    there
+                }
+                _ => plan.posture,
+            };
+            let worst = reference
                 .fingers
                 .iter()
                 .take(3)

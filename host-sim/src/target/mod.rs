@@ -41,7 +41,7 @@ pub trait Target {
     /// Says that the frames sent next belong to the instant `at`, before
     /// the run advances the target to it (a run that sends a sample and
     /// then advances). It runs nothing; a wrapper that stamps frames (a
-    /// recording, [`viewed::Viewed`]) stamps them with it.
+    /// recording with the `rerun` feature) stamps them with it.
     fn sending_at(&mut self, at: Duration) {
         let _ = at;
     }

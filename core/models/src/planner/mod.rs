@@ -13,16 +13,18 @@
 //! missing and a choice was made, is `docs/planner.md`.
 
 pub mod posture;
+pub mod search;
 pub mod trajectory;
 
 pub use posture::{
     Cylinder, FingerPosture, HandPosture, PlannerHand, PostureError, SectionMap, finger_posture,
     objective, optimise, posture,
 };
+pub use search::{PostureSearch, SearchMethod};
 pub use trajectory::{FingerPath, IkError, Spiral, forward_kinematics, inverse_kinematics};
 
 use crate::real::Real;
-use crate::solver::{NelderMead, NelderMeadOptions, NelderMeadReport};
+use crate::solver::{NelderMeadOptions, NelderMeadReport};
 
 /// Why no plan was made.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,8 +78,8 @@ pub struct GraspPlan<T: Real> {
 }
 
 impl<T: Real> GraspPlan<T> {
-    /// Plans a grasp of `object` from the search start `start`
-    /// (`[x mm, alpha degrees]`), closing in `duration` seconds.
+    /// Plans a grasp of `object` by `fminsearch` from the search start
+    /// `start` (`[x mm, alpha degrees]`), closing in `duration` seconds.
     pub fn new(
         hand: &PlannerHand<T>,
         object: &Cylinder<T>,
@@ -85,9 +87,27 @@ impl<T: Real> GraspPlan<T> {
         options: &NelderMeadOptions,
         duration: T,
     ) -> Result<Self, PlanError> {
+        Self::searched(
+            hand,
+            object,
+            &SearchMethod::Fminsearch { start },
+            options,
+            duration,
+        )
+    }
+
+    /// Plans a grasp of `object` by `method`, closing in `duration`
+    /// seconds.
+    pub fn searched(
+        hand: &PlannerHand<T>,
+        object: &Cylinder<T>,
+        method: &SearchMethod<T>,
+        options: &NelderMeadOptions,
+        duration: T,
+    ) -> Result<Self, PlanError> {
         // The job driven to its end: one path for the plan computed at once
         // and the plan spread over control periods.
-        let mut job = PlanJob::new(hand, object, start, options, duration);
+        let mut job = PlanJob::with_method(hand, object, method, options, duration);
         loop {
             if let Some(plan) = job.advance(usize::MAX) {
                 return plan;
@@ -157,7 +177,7 @@ pub struct PlanJob<T: Real> {
     hand: PlannerHand<T>,
     object: Cylinder<T>,
     duration: T,
-    search: NelderMead<T, 2, 3>,
+    search: PostureSearch<T>,
     evaluation: Option<Evaluation<T>>,
     /// The best complete posture seen, and its point: the search's optimum
     /// at the end (a point better than every vertex always joins the
@@ -167,8 +187,8 @@ pub struct PlanJob<T: Real> {
 }
 
 impl<T: Real> PlanJob<T> {
-    /// A plan of `object` from `start` (`[x mm, alpha degrees]`), closing
-    /// in `duration` seconds; no work is done yet.
+    /// A plan of `object` by `fminsearch` from `start` (`[x mm, alpha
+    /// degrees]`), closing in `duration` seconds; no work is done yet.
     pub fn new(
         hand: &PlannerHand<T>,
         object: &Cylinder<T>,
@@ -176,11 +196,29 @@ impl<T: Real> PlanJob<T> {
         options: &NelderMeadOptions,
         duration: T,
     ) -> Self {
+        Self::with_method(
+            hand,
+            object,
+            &SearchMethod::Fminsearch { start },
+            options,
+            duration,
+        )
+    }
+
+    /// A plan of `object` by `method`, closing in `duration` seconds; no
+    /// work is done yet.
+    pub fn with_method(
+        hand: &PlannerHand<T>,
+        object: &Cylinder<T>,
+        method: &SearchMethod<T>,
+        options: &NelderMeadOptions,
+        duration: T,
+    ) -> Self {
         PlanJob {
             hand: *hand,
             object: *object,
             duration,
-            search: NelderMead::new(start, options),
+            search: PostureSearch::new(hand, object, method, options),
             evaluation: None,
             best: None,
             fingers_wrapped: 0,

@@ -112,6 +112,9 @@ enum Phase<T, const N: usize> {
 pub struct NelderMead<T, const N: usize, const M: usize> {
     options: NelderMeadOptions,
     start: [T; N],
+    /// The initial simplex's steps, one per coordinate; `None` for
+    /// `fminsearch`'s 5 % rule.
+    steps: Option<[T; N]>,
     points: [[T; N]; M],
     values: [T; M],
     evaluations: u32,
@@ -132,6 +135,7 @@ impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
         NelderMead {
             options: *options,
             start: x0,
+            steps: None,
             points: [x0; M],
             values: [T::zero(); M],
             evaluations: 0,
@@ -141,6 +145,16 @@ impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
             worst: x0,
             phase: Phase::Start,
             best_seen: None,
+        }
+    }
+
+    /// A search from `x0` whose initial simplex steps coordinate `k` by
+    /// `steps[k]` (instead of `fminsearch`'s 5 % of it, which is 0.00025
+    /// for a coordinate at zero, whatever its scale).
+    pub fn with_steps(x0: [T; N], steps: [T; N], options: &NelderMeadOptions) -> Self {
+        NelderMead {
+            steps: Some(steps),
+            ..Self::new(x0, options)
         }
     }
 
@@ -184,11 +198,14 @@ impl<T: Real, const N: usize, const M: usize> NelderMead<T, N, M> {
     }
 
     /// The initial simplex's vertex `k` (1..M): `x0` with coordinate `k - 1`
-    /// stepped by 5 % (0.00025 when it is zero).
+    /// stepped by its step, or by 5 % (0.00025 when it is zero).
     fn vertex(&self, k: usize) -> [T; N] {
         let mut point = self.start;
+        let step = self.steps.and_then(|s| s.get(k - 1).copied());
         if let Some(c) = point.get_mut(k - 1) {
-            *c = if *c != T::zero() {
+            *c = if let Some(step) = step {
+                *c + step
+            } else if *c != T::zero() {
                 *c * T::of(1.05)
             } else {
                 T::of(0.00025)
