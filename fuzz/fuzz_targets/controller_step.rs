@@ -48,6 +48,7 @@ fuzz_target!(|data: &[u8]| {
         outbox.clear();
         controller.receive(at, &frame, &mut outbox);
         controller.poll(at, &mut outbox);
+        while controller.work(&mut outbox) {}
         assert!(outbox.as_slice().len() <= RECOMMENDED_OUTBOX);
     }
 });

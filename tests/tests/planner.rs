@@ -280,8 +280,9 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     let mode = ModeCommand {
         mode: Mode::Profile,
     };
-    // The plan is computed a slice per 20 ms tick; meanwhile the fingers
-    // keep their commands, so the loop keeps its rate.
+    // The plan is computed in the idle time of the 20 ms periods, a share
+    // of fingers each; meanwhile the fingers keep their commands, so the
+    // loop keeps its rate.
     let mut now = 20;
     let mut out = step(&mut controller, now, &[mode.into(), request.into()]);
     let mut ticks = 0;
@@ -302,8 +303,8 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
         out = step(&mut controller, now, &[]);
     };
     assert!(
-        ticks > 10,
-        "planned in {ticks} ticks: not spread over the loop"
+        (2..=4).contains(&ticks),
+        "planned {ticks} ticks after the request: not spread over periods, or not within five"
     );
     assert_eq!(result.outcome, PlanOutcome::Planned);
     let host_plan = file.plan().unwrap();
@@ -460,6 +461,167 @@ proptest! {
     }
 }
 
+/// The controller's plan is background work: `poll` (the period's step)
+/// does none of it; `work` does a slice of at most `fingers_per_step`
+/// fingers, and a period's share of `fingers_per_period` fingers, then no
+/// more until the next profile tick. The plan is done in as many periods as
+/// its fingers need shares (the same search computed at once, in `f32`),
+/// and it is the plan computed at once.
+#[test]
+fn the_controller_plans_in_the_idle_time_a_share_of_fingers_per_period() {
+    use handctl_core::Instant;
+    use handctl_core::controller::{Controller, ControllerConfig, Outbox, RECOMMENDED_OUTBOX};
+    use handctl_core::planner::PlanJob;
+    use handctl_core::wire::{Encoder, Message, Mode, ModeCommand};
+    use handctl_host_sim::runs::plan as plan_run;
+
+    let config = ControllerConfig::default();
+    let planner = config.planner.unwrap();
+    let file = plan_file("inclined.toml");
+    let request = plan_run::request_of(&file).unwrap();
+    let mut controller = Controller::new(config);
+    let mut host = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
+    let mut outbox = Outbox::<RECOMMENDED_OUTBOX>::new();
+    let mode = ModeCommand {
+        mode: Mode::Profile,
+    };
+    for message in [Message::from(mode), request.into()] {
+        controller.receive(
+            Instant::from_millis(20),
+            &host.encode(&message),
+            &mut outbox,
+        );
+    }
+    controller.poll(Instant::from_millis(20), &mut outbox);
+    assert!(controller.has_work(), "the request waits for the idle time");
+    // The same search in f32, at once: its fingers.
+    let degree = std::f32::consts::PI / 180.0;
+    let object = handctl_core::planner::Cylinder {
+        radius: f32::from(request.radius_decimm) * 0.1,
+        x: f32::from(request.x_decimm) * 0.1,
+        z: f32::from(request.z_decimm) * 0.1,
+        inclination: f32::from(request.inclination_twentieth_deg) * 0.05 * degree,
+    };
+    let mut job = PlanJob::with_method(
+        &planner.hand,
+        &object,
+        &planner.method,
+        &planner.search,
+        1.0,
+    );
+    let at_once = loop {
+        if let Some(plan) = job.advance(usize::MAX) {
+            break plan.unwrap();
+        }
+    };
+    let fingers = job.fingers_wrapped();
+    let share = u32::from(planner.fingers_per_period);
+    let slice = u32::from(planner.fingers_per_step);
+    let periods = fingers.div_ceil(share);
+    let mut result = None;
+    let mut slices = 0;
+    for period in 1..=periods {
+        let mut calls = 0;
+        outbox.clear();
+        while controller.work(&mut outbox) {
+            calls += 1;
+        }
+        calls += 1;
+        slices += calls;
+        if let Some(r) = outbox.as_slice().iter().find_map(|f| {
+            match Message::parse(f, handctl_core::wire::NodeId::DEFAULT)
+                .unwrap()
+                .0
+            {
+                Message::PlanResult(r) => Some(r),
+                _ => None,
+            }
+        }) {
+            assert_eq!(period, periods, "done after {period} periods of {periods}");
+            result = Some(r);
+            break;
+        }
+        assert_eq!(calls, share / slice, "period {period}: {calls} slices");
+        assert!(!controller.has_work(), "the share is spent until the tick");
+        controller.poll(
+            Instant::from_millis(20 + 20 * u64::from(period)),
+            &mut outbox,
+        );
+        assert!(controller.has_work(), "the tick gives a new share");
+    }
+    let result = result.expect("no PlanResult");
+    assert_eq!(
+        i32::from(result.x_centimm),
+        (at_once.posture.x * 100.0).round() as i32
+    );
+    assert_eq!(u32::from(result.evaluations), at_once.search.evaluations);
+    assert_eq!(slices, fingers.div_ceil(slice), "slices of the plan");
+}
+
+/// The controller in process on the 100 random plans of the test below:
+/// every one planned, and the time from each request to its first streamed
+/// sample (the firmware's timeline, bit for bit), against the target of
+/// 100 ms (five profile periods) that `handctl bench target` checks on the
+/// firmware for the shipped plans.
+#[test]
+fn the_controllers_time_to_first_sample_on_random_plans() {
+    use handctl_core::controller::ControllerConfig;
+    use handctl_host_sim::target::inproc::InProcess;
+    let mut state = 0x1234_5678_9abc_def1u64;
+    let mut latencies = Vec::new();
+    let mut other_postures = 0;
+    for k in 0..100 {
+        let (radius, x, z, inclination) = random_object(k, &mut state);
+        let text = format!(
+            "name = \"random {k}\"\nrate_hz = 50.0\nduration_s = 1.0\n\n[object]\n\
+             radius_mm = {radius}\nx_mm = {x}\nz_mm = {z}\ninclination_deg = {inclination}\n\n\
+             [search]\nx_tolerance = 1e-4\nf_tolerance = 1e-4\nmax_evaluations = 400\n"
+        );
+        let path =
+            std::env::temp_dir().join(format!("handctl-random-{}-{k}.toml", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let file = PlanFile::load(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        let report = handctl_host_sim::runs::plan::run(
+            &file,
+            &mut InProcess::new(ControllerConfig::default()),
+            None,
+        )
+        .unwrap();
+        assert_eq!(report.outcome, "planned", "plan {k}: {report:?}");
+        other_postures += usize::from(!report.passed);
+        latencies.push((report.first_sample_s * 1e3).round() as u32);
+    }
+    latencies.sort_unstable();
+    let within = latencies.iter().filter(|&&ms| ms <= 100).count();
+    println!(
+        "100 random plans on the controller: first sample after min {} median {} max {} ms, \
+         {within} within 100 ms; final posture not the host's (a feasibility wall, \
+         docs/planner.md) {other_postures}",
+        latencies[0], latencies[50], latencies[99]
+    );
+    // What holds today (docs/planner.md, "Latency"): the shipped plans
+    // within 100 ms (`handctl bench target`), every random plan within 13
+    // periods; the target of 100 ms for every plan is not met.
+    assert!(latencies[99] <= 260, "{latencies:?}");
+    assert!(within >= 30, "{latencies:?}");
+}
+
+/// The object of random plan `k` (radius, x, z in mm, inclination in
+/// degrees): radius 15-50 mm, 10-80 mm between the object and the palm
+/// (10-25 mm for every fourth plan), inclination -30 to 30 degrees.
+fn random_object(k: usize, state: &mut u64) -> (f64, f64, f64, f64) {
+    let radius = 15.0 + 35.0 * uniform(state);
+    let gap = if k.is_multiple_of(4) {
+        10.0 + 15.0 * uniform(state)
+    } else {
+        10.0 + 70.0 * uniform(state)
+    };
+    let x = 60.0 + 80.0 * uniform(state);
+    let inclination = -30.0 + 60.0 * uniform(state);
+    (radius, x, radius + gap, inclination)
+}
+
 /// A xorshift64 stream in `[0, 1)`: the random plans below are the same on
 /// every run.
 fn uniform(state: &mut u64) -> f64 {
@@ -519,17 +681,12 @@ fn the_global_search_finds_the_global_minimum_of_random_plans() {
     let mut state = 0x1234_5678_9abc_def1u64;
     let (mut evaluations, mut gaps, mut seed_misses) = (Vec::new(), Vec::new(), 0);
     for k in 0..100 {
-        let radius = 15.0 + 35.0 * uniform(&mut state);
-        let gap = if k % 4 == 0 {
-            10.0 + 15.0 * uniform(&mut state)
-        } else {
-            10.0 + 70.0 * uniform(&mut state)
-        };
+        let (radius, x, z, inclination) = random_object(k, &mut state);
         let object = Cylinder {
             radius,
-            x: 60.0 + 80.0 * uniform(&mut state),
-            z: radius + gap,
-            inclination: (-30.0 + 60.0 * uniform(&mut state)).to_radians(),
+            x,
+            z,
+            inclination: inclination.to_radians(),
         };
         let (grid, ..) = global_grid_minimum(&hand, &object);
         let plan = GraspPlan::searched(&hand, &object, &SearchMethod::global(), &options, 1.0)

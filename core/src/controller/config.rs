@@ -31,7 +31,7 @@ pub struct ControllerConfig {
     /// How often the held posture is re-sent while the input is stale.
     pub hold_period: Duration,
     /// The period of [`Mode::Profile`]: one joint command per finger, and
-    /// one slice of a plan in progress, per tick.
+    /// a share of a plan in progress in the idle time, per tick.
     pub profile_period: Duration,
     /// Interval between `Status` frames.
     pub heartbeat_period: Duration,
@@ -130,11 +130,16 @@ pub struct PlannerConfig {
     pub method: crate::planner::SearchMethod<f32>,
     /// The local searches' tolerances and budget.
     pub search: crate::solver::NelderMeadOptions,
-    /// Fingers wrapped per profile tick while planning: the slice of work
-    /// that keeps a control period within its budget (one finger's share
-    /// of eq. (1) costs about 20 000 instructions on the M4F,
-    /// docs/performance.md).
-    pub fingers_per_step: u8,
+    /// Fingers wrapped per call of [`crate::controller::Controller::work`]:
+    /// the slice of background work between two looks at the bus (one
+    /// finger's share of eq. (1) costs about 25 000 instructions on the
+    /// M4F, docs/performance.md).
+    pub fingers_per_step: u16,
+    /// Fingers wrapped per profile period in the loop's idle time: the
+    /// share of a period a plan in progress may take, outside the period's
+    /// step. Counted in fingers, not time, so that every board and the
+    /// in-process controller give the same frames at the same instants.
+    pub fingers_per_period: u16,
 }
 
 #[cfg(feature = "planner")]
@@ -142,7 +147,11 @@ impl PlannerConfig {
     /// Table I's hand, the global search, Nelder-Mead with tolerances of 0.001 mm
     /// and 0.001 degree (a tenth of the `PlanResult`'s resolution; `f32`
     /// resolves eq. (1) near 756 mm to 6e-5 mm, so `fminsearch`'s 1e-4 would
-    /// spend its last iterations on rounding), two fingers per tick.
+    /// spend its last iterations on rounding); two fingers a slice, 96 a
+    /// period: a plan of up to 480 fingers (the shipped plans wrap about
+    /// 360) streams within five periods of its request, and a period's
+    /// share is about 2.3 M instructions, 13 ms of the F446's 20 ms at
+    /// 180 MHz (docs/performance.md).
     pub fn table_i() -> Self {
         PlannerConfig {
             hand: crate::planner::PlannerHand::table_i(),
@@ -153,6 +162,7 @@ impl PlannerConfig {
                 ..crate::solver::NelderMeadOptions::fminsearch(2)
             },
             fingers_per_step: 2,
+            fingers_per_period: 96,
         }
     }
 }

@@ -307,7 +307,8 @@ impl Controller {
     }
 
     /// Handles every frame of `incoming` at `now`, then the timers
-    /// ([`Controller::poll`]).
+    /// ([`Controller::poll`]) and the background work due
+    /// ([`Controller::work`]); the outbox takes what all of it sends.
     pub fn step<const N: usize>(
         &mut self,
         now: Instant,
@@ -318,6 +319,7 @@ impl Controller {
             self.receive(now, frame, outbox);
         }
         self.poll(now, outbox);
+        while self.work(outbox) {}
     }
 
     /// Handles one frame received at `now`.

@@ -1,7 +1,14 @@
 //! Power-grasp plans in [`Mode::Profile`] (seed 001): a `PlanRequest` starts
-//! a [`PlanJob`], advanced one slice per profile tick; its `PlanResult`
-//! goes out when it is done and the plan streams from that tick on, one
-//! sample per tick.
+//! a [`PlanJob`]. The job is background work ([`Controller::work`]): the
+//! loop runs it a slice at a time in the idle time between its steps, each
+//! profile period a share of fingers
+//! ([`crate::controller::PlannerConfig::fingers_per_period`]), and takes the
+//! bus's frames between slices. Its `PlanResult` goes out when it is done,
+//! and the plan streams from the next profile tick on, one sample per tick.
+//!
+//! The share is counted in fingers, not in time, so the same requests give
+//! the same frames on every board and in process; the period's instructions
+//! are metered as [`Stage::PlanningPeriod`](crate::cost::Stage).
 //!
 //! Without the `planner` feature every request is refused.
 
@@ -28,12 +35,16 @@ use crate::wire::Mode;
 pub(super) enum PlanState {
     /// None requested, or the last one ended.
     None,
-    /// Being computed, a slice per profile tick.
+    /// Being computed, in slices in the idle time.
     Planning {
         /// The search and the trajectory.
         job: PlanJob<f32>,
-        /// Ticks of the slices so far.
+        /// Counter ticks of the slices so far.
         ticks: u32,
+        /// Fingers this period may still wrap.
+        share: u16,
+        /// Counter ticks of this period's slices.
+        period_ticks: u32,
     },
     /// Being streamed.
     Streaming {
@@ -57,8 +68,9 @@ fn refused_plan(outcome: PlanOutcome) -> PlanResult {
 
 impl Controller {
     /// Starts planning a power grasp (profile mode): the work is done a
-    /// slice at a time on the profile ticks ([`Controller::plan_slice`]);
-    /// the result is sent and the stream starts when it is done.
+    /// slice at a time in the idle time ([`Controller::work`]), starting
+    /// with a full period's share; the result is sent when it is done and
+    /// the stream starts at the next profile tick.
     pub(super) fn plan_grasp<const N: usize>(
         &mut self,
         request: &PlanRequest,
@@ -99,6 +111,8 @@ impl Controller {
                     duration,
                 ),
                 ticks: 0,
+                share: planner.fingers_per_period,
+                period_ticks: 0,
             };
             return;
         }
@@ -117,27 +131,84 @@ impl Controller {
         }
     }
 
-    /// One slice of the plan in progress: at most
-    /// [`crate::controller::PlannerConfig::fingers_per_step`] fingers
-    /// wrapped. When it is done, the result goes out and the stream starts
-    /// on this tick.
-    pub(super) fn plan_slice<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
+    /// The profile tick's part in a plan being computed: a new period's
+    /// share of fingers.
+    pub(super) fn plan_period(&mut self) {
+        #[cfg(feature = "planner")]
+        if let (
+            ModeState::Profile(Profile {
+                plan: PlanState::Planning { share, .. },
+                ..
+            }),
+            Some(planner),
+        ) = (&mut self.mode, self.config.planner)
+        {
+            *share = planner.fingers_per_period;
+        }
+    }
+
+    /// True while background work is due now: a plan being computed with
+    /// fingers left in this period's share. A loop calls
+    /// [`Controller::work`] until it is false (taking the bus's frames in
+    /// between), then sleeps until [`Controller::poll_at`].
+    pub fn has_work(&self) -> bool {
+        #[cfg(feature = "planner")]
+        if let ModeState::Profile(Profile {
+            plan: PlanState::Planning { share, .. },
+            ..
+        }) = &self.mode
+        {
+            return *share > 0;
+        }
+        false
+    }
+
+    /// One slice of background work, if any is due
+    /// ([`Controller::has_work`]): at most
+    /// [`crate::controller::PlannerConfig::fingers_per_step`] fingers of
+    /// the plan in progress, about 25 000 instructions each on the M4F
+    /// (`planning-slice` in docs/performance.md). When the plan is done its
+    /// result goes out, and it streams from the next profile tick. Returns
+    /// [`Controller::has_work`] after the slice.
+    pub fn work<const N: usize>(&mut self, outbox: &mut Outbox<N>) -> bool {
+        self.plan_slice(outbox);
+        self.has_work()
+    }
+
+    /// One slice of the plan in progress.
+    fn plan_slice<const N: usize>(&mut self, outbox: &mut Outbox<N>) {
         #[cfg(feature = "planner")]
         {
             let Some(planner) = self.config.planner else {
                 return;
             };
             let ModeState::Profile(Profile {
-                plan: PlanState::Planning { job, ticks },
+                plan:
+                    PlanState::Planning {
+                        job,
+                        ticks,
+                        share,
+                        period_ticks,
+                    },
                 ..
             }) = &mut self.mode
             else {
                 return;
             };
+            if *share == 0 {
+                return;
+            }
+            let fingers = planner.fingers_per_step.max(1).min(*share);
             let slice = self.meter.start();
-            let done = job.advance(usize::from(planner.fingers_per_step));
+            let done = job.advance(usize::from(fingers));
             let slice_ticks = self.meter.stop(Stage::PlanningSlice, slice);
             *ticks = ticks.saturating_add(slice_ticks);
+            *period_ticks = period_ticks.saturating_add(slice_ticks);
+            *share -= fingers;
+            if *share == 0 || done.is_some() {
+                self.meter.record(Stage::PlanningPeriod, *period_ticks);
+                *period_ticks = 0;
+            }
             let Some(planned) = done else {
                 return;
             };

@@ -1,6 +1,6 @@
 //! [`Mode::Profile`]: on every profile tick, one joint command per finger
 //! from its radius profile (seed 000), or from the streamed grasp plan;
-//! a plan in progress advances by one slice per tick first.
+//! a plan being computed gets its period's share of background work.
 
 use super::Controller;
 use super::mode::ModeState;
@@ -24,8 +24,8 @@ pub(super) struct ActiveProfile {
 }
 
 impl Controller {
-    /// The profile tick, when it is due: a slice of the plan in progress,
-    /// then the joint commands.
+    /// The profile tick, when it is due: a new period's share for the plan
+    /// being computed ([`Controller::work`]), then the joint commands.
     pub(super) fn profile_timers<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
         let period = self.config.profile_period;
         let ModeState::Profile(profile) = &mut self.mode else {
@@ -39,7 +39,7 @@ impl Controller {
             profile.next_tick_at = now + period;
         }
         self.period_ends = Some(Mode::Profile);
-        self.plan_slice(outbox);
+        self.plan_period();
         self.command_profiles(now, outbox);
     }
 

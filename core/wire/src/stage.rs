@@ -41,10 +41,14 @@ pub enum Stage {
     /// One Levenberg-Marquardt iteration of the tracker: calls are
     /// iterations, the worst is the worst step's ticks per iteration.
     TrackingIteration = 15,
+    /// The planning done in one profile period's idle time (the period's
+    /// share of fingers, [`Stage::PlanningSlice`] by slice): what a plan
+    /// takes of a period outside its step.
+    PlanningPeriod = 16,
 }
 
 /// Number of [`Stage`]s.
-pub const STAGES: usize = 16;
+pub const STAGES: usize = 17;
 
 impl Stage {
     /// Every stage, in code order.
@@ -65,6 +69,7 @@ impl Stage {
         Stage::StepExoskeleton,
         Stage::StepProfile,
         Stage::TrackingIteration,
+        Stage::PlanningPeriod,
     ];
 
     /// The wire code.
@@ -96,6 +101,7 @@ impl Stage {
             Stage::StepExoskeleton => "step-exoskeleton",
             Stage::StepProfile => "step-profile",
             Stage::TrackingIteration => "tracking-iteration",
+            Stage::PlanningPeriod => "planning-period",
         }
     }
 }

@@ -56,6 +56,11 @@ pub trait Sleep {
 pub trait BusEvents {
     /// The oldest event not yet taken, if any.
     fn transport_event(&mut self) -> Option<TransportEvent>;
+
+    /// True when a received frame waits to be taken: the loop stops its
+    /// background work for it. A port whose frames come only at a step's
+    /// start (virtual time) answers false.
+    fn frame_waiting(&mut self) -> bool;
 }
 
 /// A watchdog that resets the processor unless fed in time.

@@ -175,6 +175,13 @@ where
         let now = now(clock, store, controller);
         controller.poll(now, outbox);
         flush(can, outbox);
+        // Background work (a plan being computed) in the idle time, a slice
+        // at a time, until the period's share is done or a frame waits.
+        while controller.has_work() && !can.frame_waiting() {
+            controller.work(outbox);
+            flush(can, outbox);
+        }
+        busy |= controller.has_work();
         if let Some(record) = controller.take_pending_save() {
             // A failed write leaves the old record; the next save retries.
             let stored = store.save(&record.emit()).is_ok();

@@ -432,6 +432,13 @@ impl SlcanUart {
 }
 
 impl BusEvents for SlcanUart {
+    /// A byte from the host on its own clock; never in virtual time, where
+    /// a step's frames are all taken before its end and the host sends
+    /// the next step only after the answer.
+    fn frame_waiting(&mut self) -> bool {
+        self.link.virtual_now().is_none() && self.uart.rx_full()
+    }
+
     fn transport_event(&mut self) -> Option<TransportEvent> {
         let event = self.events.first_mut()?.take()?;
         self.events.rotate_left(1);

@@ -265,6 +265,13 @@ impl BxCanPort {
 }
 
 impl BusEvents for BxCanPort {
+    /// A frame in receive FIFO 0 (`CAN_RF0R.FMP0`), where the acceptance
+    /// filters put the controller's frames.
+    fn frame_waiting(&mut self) -> bool {
+        // SAFETY: a read of a status register.
+        unsafe { (*pac::CAN1::ptr()).rf0r().read().fmp().bits() != 0 }
+    }
+
     fn transport_event(&mut self) -> Option<TransportEvent> {
         self.pump();
         match self.monitor.update(Self::error_state())? {

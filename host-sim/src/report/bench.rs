@@ -32,6 +32,9 @@ impl BenchReport {
                     f.stage, f.calls, f.mean_instructions, f.max_instructions
                 );
             }
+            if let Some(ms) = s.first_sample_ms {
+                let _ = writeln!(out, "\nFirst streamed sample {ms} ms after the request.");
+            }
             if let Some(fp) = s.footprint {
                 let _ = writeln!(
                     out,

@@ -55,6 +55,13 @@ pub mod budget {
     /// and found no posture at all for an object nearer the palm than its
     /// thickness.
     pub const PLANNING: u64 = 10_000_000;
+    /// The planning in one profile period's idle time: 20 ms at the
+    /// F446's 180 MHz are 3.6 M cycles; this leaves the step its 100 000
+    /// and a third of the rest for flash wait states and the bus.
+    pub const PLANNING_PERIOD: u64 = 2_500_000;
+    /// From a plan's request to its first streamed sample, ms: five
+    /// profile periods.
+    pub const FIRST_SAMPLE_MS: u64 = 100;
     /// Flash: text and read-only data (and the vector table). 128 KiB
     /// until the settings over the bus (6 KiB); the board the firmware
     /// ships for has 256 KiB of program flash ([`F446_FLASH`]), of which
@@ -160,6 +167,10 @@ pub struct ScenarioCosts {
     pub stages: Vec<StageFigures>,
     /// Memory after the run.
     pub footprint: Option<FootprintFigures>,
+    /// A plan's time from its request to its first streamed sample, ms of
+    /// the controller's clock (the plan files only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_sample_ms: Option<u64>,
 }
 
 /// The ELF's sizes.
@@ -341,6 +352,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
     let is_plan =
         file.is_some_and(|p| p.parent().and_then(Path::file_name) == Some("plans".as_ref()));
     let mut encoder = Encoder::new(NodeId::DEFAULT);
+    let mut first_sample_ms = None;
     let (name, passed, mut target) = match file {
         None => {
             let scenario = Scenario::builtin()?;
@@ -366,6 +378,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
             let plan = PlanFile::load(path)?;
             let mut target = launch(elf, program)?;
             let report = crate::runs::plan::run(&plan, &mut target, None)?;
+            first_sample_ms = Some((report.first_sample_s * 1e3).round() as u64);
             (format!("plan {}", path.display()), report.passed, target)
         }
     };
@@ -375,6 +388,7 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
         passed,
         stages: stages.into_values().collect(),
         footprint,
+        first_sample_ms,
     })
 }
 
@@ -389,6 +403,7 @@ fn run_profile(elf: &Path, program: &str) -> Result<ScenarioCosts> {
         passed: report.passed,
         stages: stages.into_values().collect(),
         footprint,
+        first_sample_ms: None,
     })
 }
 
@@ -428,6 +443,7 @@ fn run_probes(
         passed: stages.values().any(|f| f.stage == Stage::StepIdle.name()),
         stages: stages.into_values().collect(),
         footprint,
+        first_sample_ms: None,
     };
     let mut probes = Vec::new();
     let mut footprint = None;
@@ -556,6 +572,7 @@ pub fn run(
         (Stage::StepExoskeleton, budget::STEP),
         (Stage::StepProfile, budget::STEP),
         (Stage::Planning, budget::PLANNING),
+        (Stage::PlanningPeriod, budget::PLANNING_PERIOD),
     ] {
         let worst = scenarios
             .iter()
@@ -583,6 +600,18 @@ pub fn run(
                 limit,
             ));
         }
+    }
+    let first_sample = scenarios
+        .iter()
+        .filter_map(|s| s.first_sample_ms.map(|ms| (s, ms)))
+        .max_by_key(|(_, ms)| *ms);
+    if let Some((s, ms)) = first_sample {
+        budgets.push(check(
+            "time to first sample (ms)",
+            ms,
+            &s.scenario,
+            budget::FIRST_SAMPLE_MS,
+        ));
     }
     budgets.push(check("flash (bytes)", size.flash, "ELF", budget::FLASH));
     budgets.push(check(
@@ -622,6 +651,8 @@ pub fn run(
             (Stage::StepExoskeleton.name(), budget::STEP),
             (Stage::StepProfile.name(), budget::STEP),
             (Stage::Planning.name(), budget::PLANNING),
+            (Stage::PlanningPeriod.name(), budget::PLANNING_PERIOD),
+            ("time to first sample (ms)", budget::FIRST_SAMPLE_MS),
             (Stage::JointModel.name(), budget::JOINT_MODEL),
             (Stage::Surrogate.name(), budget::SURROGATE),
             ("stack high-water mark (bytes)", budget::STACK),

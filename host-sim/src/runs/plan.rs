@@ -29,9 +29,13 @@ pub struct PlanRunReport {
     pub host_x_mm: f64,
     /// See `host_x_mm`.
     pub host_alpha_deg: f64,
-    /// Seconds of the controller's clock from the request to the step that
-    /// answered it (the planner runs in slices, a slice a step).
+    /// Seconds of the controller's clock from the start of the run to the
+    /// step that answered the request (the planner runs in the idle time of
+    /// the steps, a share of fingers each).
     pub planning_s: f64,
+    /// Seconds of the controller's clock from the step that took the
+    /// request to the one that streamed its first joint command.
+    pub first_sample_s: f64,
     /// The same on the host's wall clock (not in the JSON, which depends on
     /// the run alone).
     #[serde(skip)]
@@ -55,12 +59,13 @@ impl PlanRunReport {
     /// A few lines for a terminal.
     pub fn summary(&self) -> String {
         let mut out = format!(
-            "plan {} on {}: {} in {:.2} s\nposture        x = {:.2} mm, alpha = {:.2} deg, {} evaluations (host: {:.2} mm, {:.2} deg)\n\
+            "plan {} on {}: {} in {:.2} s, first sample {:.0} ms after the request\nposture        x = {:.2} mm, alpha = {:.2} deg, {} evaluations (host: {:.2} mm, {:.2} deg)\n\
              streamed       {} joint frames; final posture within {:.3} deg of the host's plan\nresult         {}\n",
             self.name,
             self.target,
             self.outcome,
             self.planning_s,
+            self.first_sample_s * 1e3,
             self.x_mm,
             self.alpha_deg,
             self.evaluations,
@@ -147,6 +152,8 @@ pub fn run(
         log.record_at(at, &request_frame);
     }
     target.send(&request_frame)?;
+    // The controller takes the request at the next step.
+    let requested_at = at + period;
     let asked = Instant::now();
     let duration = f64::from(request.duration_quarter_s) * 0.25;
     let mut result = None;
@@ -184,6 +191,9 @@ pub fn run(
                     streamed_from = Some(at);
                 }
                 Message::JointCommand(j) if result.is_some() => {
+                    if report.joint_frames == 0 {
+                        report.first_sample_s = (at - requested_at).as_secs_f64();
+                    }
                     report.joint_frames += 1;
                     if let Some(slot) = last.get_mut(usize::from(j.finger()).wrapping_sub(1)) {
                         *slot = j.decidegrees();

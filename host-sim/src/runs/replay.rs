@@ -131,6 +131,7 @@ pub fn replay(
         while clock + POLL_INTERVAL < at {
             clock = clock + POLL_INTERVAL;
             controller.poll(clock, &mut outbox);
+            while controller.work(&mut outbox) {}
             tally(&mut outbox, clock, &mut report);
         }
         clock = at;
@@ -145,6 +146,7 @@ pub fn replay(
         } else {
             report.frames_skipped += 1;
             controller.poll(at, &mut outbox);
+            while controller.work(&mut outbox) {}
         }
         tally(&mut outbox, at, &mut report);
     }

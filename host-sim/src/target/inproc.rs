@@ -86,7 +86,15 @@ impl Target for InProcess {
         }
         self.outbox.clear();
         self.controller.poll(now, &mut self.outbox);
-        self.flush()
+        self.flush()?;
+        // The period's background work (a plan being computed) in the
+        // step, slice by slice, as the firmware's loop does in the idle time.
+        while self.controller.has_work() {
+            self.outbox.clear();
+            self.controller.work(&mut self.outbox);
+            self.flush()?;
+        }
+        Ok(())
     }
 
     fn receive(&mut self, _wait: Duration) -> Result<Option<CanFrame>, TransportError> {

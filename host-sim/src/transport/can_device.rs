@@ -150,10 +150,22 @@ where
         self.flush(log)
     }
 
-    fn poll(&mut self, now: CoreInstant, log: Option<&mut FrameLog>) -> Result<(), TransportError> {
+    fn poll(
+        &mut self,
+        now: CoreInstant,
+        mut log: Option<&mut FrameLog>,
+    ) -> Result<(), TransportError> {
         self.outbox.clear();
         self.controller.poll(now, &mut self.outbox);
-        self.flush(log)
+        self.flush(log.as_deref_mut())?;
+        // The period's background work, slice by slice, as the firmware's
+        // loop does in the idle time.
+        while self.controller.has_work() {
+            self.outbox.clear();
+            self.controller.work(&mut self.outbox);
+            self.flush(log.as_deref_mut())?;
+        }
+        Ok(())
     }
 }
 

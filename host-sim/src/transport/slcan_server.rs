@@ -201,6 +201,10 @@ pub fn serve_controller(
         let now = CoreInstant::from_micros(started.elapsed().as_micros() as u64);
         controller.poll(now, &mut outbox);
         take_outbox(&mut outbox, &mut bus, &mut counters, log.as_deref_mut());
+        while controller.has_work() {
+            controller.work(&mut outbox);
+            take_outbox(&mut outbox, &mut bus, &mut counters, log.as_deref_mut());
+        }
         for (j, client) in clients.iter_mut().enumerate() {
             if client.link.is_open() {
                 for (from, frame) in &bus {
