@@ -832,8 +832,15 @@ fn the_controller_plans_an_object_nearer_the_palm_than_its_thickness() {
         &file.options,
         1.0,
     );
+    let start = [file.object.x - file.hand.palm, 0.0];
+    assert_eq!(
+        fminsearch.err(),
+        Some(handctl_core::planner::PlanError::InfeasibleStart(start)),
+        "the aligned start is inside the object, and said so"
+    );
+    let words = handctl_core::planner::PlanError::InfeasibleStart(start).to_string();
     assert!(
-        fminsearch.is_err(),
-        "the aligned start is inside the object"
+        words.contains("start") && words.contains("inside the object"),
+        "{words}"
     );
 }

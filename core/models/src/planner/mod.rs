@@ -43,6 +43,11 @@ pub enum PlanError {
     /// alpha at 90 degrees). An object in front of the palm but nearer than
     /// `r_obj + t0` is planned: the hand may shift along `x` to clear it.
     ObjectBehindPalm,
+    /// `fminsearch`'s start (`[x mm, alpha degrees]`) has no posture (a
+    /// joint of the open hand there is inside the object, or a finger
+    /// cannot close clear of it), and no point of the search found one:
+    /// start elsewhere, or use the global search.
+    InfeasibleStart([f64; 2]),
 }
 
 impl core::fmt::Display for PlanError {
@@ -52,6 +57,12 @@ impl core::fmt::Display for PlanError {
             PlanError::Spiral { finger } => write!(
                 f,
                 "finger {finger}'s fingertip path is degenerate (the finger is open at the optimum)"
+            ),
+            PlanError::InfeasibleStart([x, alpha]) => write!(
+                f,
+                "the search's start (x {x} mm, alpha {alpha} degrees) has no posture (a joint \
+                 there is inside the object) and the search found none from it: start \
+                 elsewhere, or use the global search"
             ),
             PlanError::ObjectBehindPalm => write!(
                 f,
@@ -184,6 +195,10 @@ pub struct PlanJob<T: Real> {
     /// simplex, and leaves it only for a better one).
     best: Option<([T; 2], HandPosture<T>)>,
     fingers_wrapped: u32,
+    /// `fminsearch`'s start, until its evaluation finds a posture there.
+    start: Option<[T; 2]>,
+    /// `fminsearch`'s start had no posture.
+    start_infeasible: bool,
 }
 
 impl<T: Real> PlanJob<T> {
@@ -222,6 +237,11 @@ impl<T: Real> PlanJob<T> {
             evaluation: None,
             best: None,
             fingers_wrapped: 0,
+            start: match method {
+                SearchMethod::Fminsearch { start } => Some(*start),
+                SearchMethod::Global { .. } => None,
+            },
+            start_infeasible: false,
         }
     }
 
@@ -306,7 +326,12 @@ impl<T: Real> PlanJob<T> {
                     self.search.tell(value);
                 }
                 // No posture here: the search rejects the point.
-                _ => self.search.tell(T::one() / T::zero()),
+                _ => {
+                    if self.start == Some(evaluation.point) && self.search.evaluations() == 0 {
+                        self.start_infeasible = true;
+                    }
+                    self.search.tell(T::one() / T::zero())
+                }
             }
         }
         if self.search.point().is_none() {
@@ -318,7 +343,14 @@ impl<T: Real> PlanJob<T> {
     fn finish(&self) -> Result<GraspPlan<T>, PlanError> {
         let report = match self.search.report() {
             Some(Ok(report)) => report,
-            _ => return Err(PlanError::Posture(PostureError::NotFinite)),
+            _ => {
+                return Err(match self.start {
+                    Some([x, alpha]) if self.start_infeasible && self.best.is_none() => {
+                        PlanError::InfeasibleStart([x.to_f64(), alpha.to_f64()])
+                    }
+                    _ => PlanError::Posture(PostureError::NotFinite),
+                });
+            }
         };
         let posture = match &self.best {
             Some((point, posture)) if *point == report.x => *posture,
