@@ -281,8 +281,8 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
         mode: Mode::Profile,
     };
     // The plan is computed in the idle time of the 20 ms periods, a share
-    // of fingers each; meanwhile the fingers keep their commands, so the
-    // loop keeps its rate.
+    // of fingers each; meanwhile every tick commands the fingers (the
+    // stream to the best posture so far), so the loop keeps its rate.
     let mut now = 20;
     let mut out = step(&mut controller, now, &[mode.into(), request.into()]);
     let mut ticks = 0;
@@ -297,6 +297,26 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
             out.iter().any(|m| matches!(m, Message::JointCommand(_))),
             "no joint commands while planning"
         );
+        if ticks == 1 {
+            // The first tick after the request streams the plan's first
+            // sample, the open hand, while the search goes on.
+            let joints: Vec<_> = out
+                .iter()
+                .filter_map(|m| match m {
+                    Message::JointCommand(j) => Some(*j),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(
+                joints.iter().map(|j| j.finger()).collect::<Vec<_>>(),
+                [1, 2, 3]
+            );
+            assert!(
+                joints
+                    .iter()
+                    .all(|j| j.decidegrees().iter().all(|a| a.abs() < 20))
+            );
+        }
         ticks += 1;
         assert!(ticks < 1000, "no plan after {ticks} ticks");
         now += 20;
@@ -310,8 +330,8 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     let host_plan = file.plan().unwrap();
     assert!((f64::from(result.x_centimm) / 100.0 - host_plan.posture.x).abs() < 0.1);
     assert!((f64::from(result.alpha_centideg) / 100.0 - 20.0).abs() < 0.1);
-    // The stream: index, middle, ring every 20 ms, open at first, the
-    // optimised posture after the closing second.
+    // The stream goes on: index, middle, ring every 20 ms, the optimised
+    // posture after the closing second.
     let mut last = Vec::new();
     for k in 1..=60u64 {
         let out = step(&mut controller, now + 20 * k, &[]);
@@ -326,13 +346,6 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
             joints.iter().map(|j| j.finger()).collect::<Vec<_>>(),
             [1, 2, 3]
         );
-        if k == 1 {
-            assert!(
-                joints
-                    .iter()
-                    .all(|j| j.decidegrees().iter().all(|a| a.abs() < 20))
-            );
-        }
         last = joints;
     }
     let want = host_plan.posture.fingers[0].angles.map(f64::to_degrees);
@@ -558,11 +571,12 @@ fn the_controller_plans_in_the_idle_time_a_share_of_fingers_per_period() {
     assert_eq!(slices, fingers.div_ceil(slice), "slices of the plan");
 }
 
-/// The controller in process on the 100 random plans of the test below:
-/// every one planned, and the time from each request to its first streamed
-/// sample (the firmware's timeline, bit for bit), against the target of
-/// 100 ms (five profile periods) that `handctl bench target` checks on the
-/// firmware for the shipped plans.
+/// The controller in process on the 100 random plans of the test below
+/// (the firmware's timeline, bit for bit): every one planned, its first
+/// sample streamed within 100 ms (five profile periods) of the request, as
+/// `handctl bench target` checks on the firmware for the shipped plans,
+/// and the stream without a jump where the early samples hand over to the
+/// optimum's spirals.
 #[test]
 fn the_controllers_time_to_first_sample_on_random_plans() {
     use handctl_core::controller::ControllerConfig;
@@ -570,6 +584,7 @@ fn the_controllers_time_to_first_sample_on_random_plans() {
     let mut state = 0x1234_5678_9abc_def1u64;
     let mut latencies = Vec::new();
     let mut other_postures = 0;
+    let mut largest_step = 0.0f64;
     for k in 0..100 {
         let (radius, x, z, inclination) = random_object(k, &mut state);
         let text = format!(
@@ -589,22 +604,32 @@ fn the_controllers_time_to_first_sample_on_random_plans() {
         )
         .unwrap();
         assert_eq!(report.outcome, "planned", "plan {k}: {report:?}");
+        assert!(
+            report.first_sample_s <= 0.1 + 1e-9,
+            "plan {k}: first sample {} s after the request",
+            report.first_sample_s
+        );
+        // The early samples and the handover to the optimum's spirals add
+        // no jump: no joint moves more in a tick than twice what the
+        // spirals of the host's plan do at their fastest (and the wire's
+        // resolution).
+        assert!(
+            report.largest_step_deg <= 2.0 * report.plan_step_deg + 0.5,
+            "plan {k}: a joint moved {} deg in a tick, the spirals at most {}",
+            report.largest_step_deg,
+            report.plan_step_deg
+        );
+        largest_step = largest_step.max(report.largest_step_deg);
         other_postures += usize::from(!report.passed);
         latencies.push((report.first_sample_s * 1e3).round() as u32);
     }
     latencies.sort_unstable();
-    let within = latencies.iter().filter(|&&ms| ms <= 100).count();
     println!(
-        "100 random plans on the controller: first sample after min {} median {} max {} ms, \
-         {within} within 100 ms; final posture not the host's (a feasibility wall, \
-         docs/planner.md) {other_postures}",
+        "100 random plans on the controller: first sample after min {} median {} max {} ms; \
+         at most {largest_step:.2} deg a tick; final posture not the host's (a near tie \
+         across a feasibility wall, docs/planner.md) {other_postures}",
         latencies[0], latencies[50], latencies[99]
     );
-    // What holds today (docs/planner.md, "Latency"): the shipped plans
-    // within 100 ms (`handctl bench target`), every random plan within 13
-    // periods; the target of 100 ms for every plan is not met.
-    assert!(latencies[99] <= 260, "{latencies:?}");
-    assert!(within >= 30, "{latencies:?}");
 }
 
 /// The object of random plan `k` (radius, x, z in mm, inclination in

@@ -147,11 +147,11 @@ impl PlannerConfig {
     /// Table I's hand, the global search, Nelder-Mead with tolerances of 0.001 mm
     /// and 0.001 degree (a tenth of the `PlanResult`'s resolution; `f32`
     /// resolves eq. (1) near 756 mm to 6e-5 mm, so `fminsearch`'s 1e-4 would
-    /// spend its last iterations on rounding); two fingers a slice, 96 a
-    /// period: a plan of up to 480 fingers (the shipped plans wrap about
-    /// 360) streams within five periods of its request, and a period's
-    /// share is about 2.3 M instructions, 13 ms of the F446's 20 ms at
-    /// 180 MHz (docs/performance.md).
+    /// spend its last iterations on rounding); two fingers a slice, 80 a
+    /// period: a period's share is at most about 2 M instructions, 11 ms
+    /// of the F446's 20 ms at 180 MHz, and the shipped plans (about 360
+    /// fingers) are done in five periods (docs/performance.md). The stream
+    /// starts at the first tick after the first share either way.
     pub fn table_i() -> Self {
         PlannerConfig {
             hand: crate::planner::PlannerHand::table_i(),
@@ -162,7 +162,7 @@ impl PlannerConfig {
                 ..crate::solver::NelderMeadOptions::fminsearch(2)
             },
             fingers_per_step: 2,
-            fingers_per_period: 96,
+            fingers_per_period: 80,
         }
     }
 }

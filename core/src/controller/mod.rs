@@ -72,6 +72,8 @@ mod input;
 mod metering;
 mod mode;
 mod outbox;
+#[cfg(feature = "planner")]
+mod plan_stream;
 mod planning;
 #[cfg(feature = "probes")]
 mod probe;

@@ -66,9 +66,7 @@ impl ModeState {
             ModeState::Profile(profile) => match &profile.plan {
                 PlanState::None => false,
                 PlanState::Planning { .. } => true,
-                PlanState::Streaming { plan, sample } => {
-                    (*sample as f32) * (period.total_micros() as f32 * 1e-6) <= plan.duration
-                }
+                PlanState::Streaming(stream) => stream.moving(period.total_micros() as f32 * 1e-6),
             },
             _ => {
                 let _ = period;

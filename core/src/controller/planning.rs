@@ -3,8 +3,17 @@
 //! loop runs it a slice at a time in the idle time between its steps, each
 //! profile period a share of fingers
 //! ([`crate::controller::PlannerConfig::fingers_per_period`]), and takes the
-//! bus's frames between slices. Its `PlanResult` goes out when it is done,
-//! and the plan streams from the next profile tick on, one sample per tick.
+//! bus's frames between slices. Its `PlanResult` goes out when it is done.
+//!
+//! The stream does not wait for it. At the end of each period's share the
+//! stream is pointed at the spirals to the best posture evaluated so far
+//! ([`PlanJob::best_posture`]), and from the first profile tick after the
+//! first share each tick streams a sample of them, on one clock; the
+//! fingers barely leave the open hand meanwhile (the minimum-jerk law's
+//! progress is `10 s^3` at first). When the search is done the stream
+//! follows the optimum's spirals. Each change of plan fades in
+//! ([`PlanStream::follow`]): no jump, and the final posture is the
+//! optimum's.
 //!
 //! The share is counted in fingers, not in time, so the same requests give
 //! the same frames on every board and in process; the period's instructions
@@ -20,6 +29,8 @@ use crate::wire::{MessageKind, PlanOutcome, PlanRequest, PlanResult};
 #[cfg(feature = "planner")]
 use crate::{cost::Stage, posture::JointAngle, real::Real, wire::FINGERS, wire::JointCommand};
 
+#[cfg(feature = "planner")]
+use super::plan_stream::PlanStream;
 #[cfg(feature = "planner")]
 use crate::planner::{GraspPlan, PlanJob};
 #[cfg(doc)]
@@ -45,16 +56,11 @@ pub(super) enum PlanState {
         share: u16,
         /// Counter ticks of this period's slices.
         period_ticks: u32,
+        /// The stream to the best posture so far, once there is one.
+        stream: Option<PlanStream>,
     },
-    /// Being streamed.
-    Streaming {
-        /// The plan.
-        plan: GraspPlan<f32>,
-        /// Profile ticks streamed so far: the stream's clock counts
-        /// periods, so the same request gives the same frames whatever the
-        /// jitter of the loop.
-        sample: u32,
-    },
+    /// Being streamed: the optimum's spirals.
+    Streaming(PlanStream),
 }
 
 fn refused_plan(outcome: PlanOutcome) -> PlanResult {
@@ -113,6 +119,7 @@ impl Controller {
                 ticks: 0,
                 share: planner.fingers_per_period,
                 period_ticks: 0,
+                stream: None,
             };
             return;
         }
@@ -189,6 +196,7 @@ impl Controller {
                         ticks,
                         share,
                         period_ticks,
+                        stream,
                     },
                 ..
             }) = &mut self.mode
@@ -205,14 +213,45 @@ impl Controller {
             *ticks = ticks.saturating_add(slice_ticks);
             *period_ticks = period_ticks.saturating_add(slice_ticks);
             *share -= fingers;
+            let period = self.config.profile_period.total_micros() as f32 * 1e-6;
+            if *share == 0 && done.is_none() {
+                // The period's share is spent: the stream follows the best
+                // posture so far (cost: the spirals, and the angles of the
+                // last sample for the fade).
+                if let Some(posture) = job.best_posture()
+                    && stream.is_none_or(|s| s.plan().posture != *posture)
+                {
+                    let report = crate::solver::NelderMeadReport {
+                        x: [posture.x, posture.alpha],
+                        f: posture.objective,
+                        evaluations: job.evaluations(),
+                        iterations: 0,
+                        stop: crate::solver::StopReason::Converged,
+                    };
+                    if let Ok(plan) =
+                        GraspPlan::from_posture(&planner.hand, *posture, report, job.duration())
+                    {
+                        match stream {
+                            Some(stream) => stream.follow(plan, period),
+                            None => *stream = Some(PlanStream::new(plan)),
+                        }
+                    }
+                }
+            }
             if *share == 0 || done.is_some() {
-                self.meter.record(Stage::PlanningPeriod, *period_ticks);
+                // The slices and the stream's new spirals.
+                let following = self.meter.elapsed(slice).saturating_sub(slice_ticks);
+                self.meter.record(
+                    Stage::PlanningPeriod,
+                    period_ticks.saturating_add(following),
+                );
                 *period_ticks = 0;
             }
             let Some(planned) = done else {
                 return;
             };
             let total = *ticks;
+            let early = *stream;
             self.stop_plan();
             self.meter.record(Stage::Planning, total);
             let plan = match planned {
@@ -239,33 +278,43 @@ impl Controller {
                 evaluations: u16::try_from(plan.search.evaluations).unwrap_or(u16::MAX),
             };
             self.send(&result.into(), outbox);
+            let stream = match early {
+                Some(mut stream) => {
+                    stream.follow(plan, period);
+                    stream
+                }
+                None => PlanStream::new(plan),
+            };
             if let ModeState::Profile(profile) = &mut self.mode {
-                profile.plan = PlanState::Streaming { plan, sample: 0 };
+                profile.plan = PlanState::Streaming(stream);
             }
         }
         #[cfg(not(feature = "planner"))]
         let _ = outbox;
     }
 
-    /// The streamed plan's joint angles now, if a plan is streaming:
-    /// index, middle and ring on the wire's fingers 1-3 as (MCP, 0, PIP,
-    /// DIP); the thumb (not planned) and the little finger (not on the
-    /// wire) are left out. False when no plan streams.
+    /// The streamed plan's joint angles now, if a plan is streaming or
+    /// being computed with a posture found: index, middle and ring on the
+    /// wire's fingers 1-3 as (MCP, 0, PIP, DIP); the thumb (not planned)
+    /// and the little finger (not on the wire) are left out. False when no
+    /// plan streams (the fingers keep their other commands).
     pub(super) fn command_plan<const N: usize>(&mut self, outbox: &mut Outbox<N>) -> bool {
         #[cfg(feature = "planner")]
         {
             let period = self.config.profile_period.total_micros() as f32 * 1e-6;
-            let ModeState::Profile(Profile {
-                plan: PlanState::Streaming { plan, sample },
-                ..
-            }) = &mut self.mode
-            else {
+            let ModeState::Profile(Profile { plan: state, .. }) = &mut self.mode else {
                 return false;
             };
-            let elapsed = *sample as f32 * period;
-            *sample = sample.saturating_add(1);
+            let stream = match state {
+                PlanState::Planning {
+                    stream: Some(stream),
+                    ..
+                }
+                | PlanState::Streaming(stream) => stream,
+                _ => return false,
+            };
             let mark = self.meter.start();
-            let angles = plan.angles_at(elapsed);
+            let angles = stream.sample(period);
             self.meter.stop(Stage::PlanSample, mark);
             let Ok(angles) = angles else {
                 self.stop_plan();

@@ -40,8 +40,16 @@ pub struct PlanRunReport {
     /// the run alone).
     #[serde(skip)]
     pub planning_wall_s: f64,
-    /// Joint commands received while streaming.
+    /// Joint commands of the plan's stream received (from its first
+    /// sample, which may come before the `PlanResult`).
     pub joint_frames: usize,
+    /// The largest change of a streamed joint angle from one sample to the
+    /// next, degrees (the stream's smoothness, the early samples and the
+    /// handover to the optimum's spirals included).
+    pub largest_step_deg: f64,
+    /// The same for the spirals from the open hand to the streamed final
+    /// posture (the controller's optimum), computed on the host, degrees.
+    pub plan_step_deg: f64,
     /// The posture after the closing motion (fingers 1-3, 0.1 degree).
     pub final_posture_decidegrees: Vec<[i16; 4]>,
     /// Largest difference of the final posture from the host's plan, degrees.
@@ -60,7 +68,7 @@ impl PlanRunReport {
     pub fn summary(&self) -> String {
         let mut out = format!(
             "plan {} on {}: {} in {:.2} s, first sample {:.0} ms after the request\nposture        x = {:.2} mm, alpha = {:.2} deg, {} evaluations (host: {:.2} mm, {:.2} deg)\n\
-             streamed       {} joint frames; final posture within {:.3} deg of the host's plan\nresult         {}\n",
+             streamed       {} joint frames, at most {:.2} deg a tick; final posture within {:.3} deg of the host's plan\nresult         {}\n",
             self.name,
             self.target,
             self.outcome,
@@ -72,6 +80,7 @@ impl PlanRunReport {
             self.host_x_mm,
             self.host_alpha_deg,
             self.joint_frames,
+            self.largest_step_deg,
             self.final_error_deg,
             if self.passed { "PASS" } else { "FAIL" }
         );
@@ -165,9 +174,14 @@ pub fn run(
     } else {
         Duration::from_millis(5)
     };
+    let mut previous: Option<[[i16; 4]; 3]> = None;
     loop {
         at += period;
         target.advance(at)?;
+        // The plan's samples: a step whose joint commands are the wire's
+        // fingers 1-3 (index, middle, ring); the other profile commands
+        // are all four fingers.
+        let mut step_joints = Vec::new();
         while let Some(frame) = target.receive(wait)? {
             digest.frame(&frame);
             if let Some(log) = log.as_deref_mut() {
@@ -190,20 +204,35 @@ pub fn run(
                     result = Some(r);
                     streamed_from = Some(at);
                 }
-                Message::JointCommand(j) if result.is_some() => {
-                    if report.joint_frames == 0 {
-                        report.first_sample_s = (at - requested_at).as_secs_f64();
-                    }
-                    report.joint_frames += 1;
-                    if let Some(slot) = last.get_mut(usize::from(j.finger()).wrapping_sub(1)) {
-                        *slot = j.decidegrees();
-                    }
-                }
+                Message::JointCommand(j) => step_joints.push(j),
                 _ => {}
             }
         }
+        let fingers: Vec<u8> = step_joints.iter().map(|j| j.finger()).collect();
+        if fingers == [1, 2, 3] {
+            if report.joint_frames == 0 {
+                report.first_sample_s = (at - requested_at).as_secs_f64();
+            }
+            report.joint_frames += step_joints.len();
+            for j in &step_joints {
+                if let Some(slot) = last.get_mut(usize::from(j.finger()).wrapping_sub(1)) {
+                    *slot = j.decidegrees();
+                }
+            }
+            if let Some(before) = previous {
+                let step = before
+                    .iter()
+                    .flatten()
+                    .zip(last.iter().flatten())
+                    .map(|(a, b)| f64::from((a - b).unsigned_abs()) / 10.0)
+                    .fold(0.0, f64::max);
+                report.largest_step_deg = report.largest_step_deg.max(step);
+            }
+            previous = Some(last);
+        }
         if let Some(from) = streamed_from
             && (at - from).as_secs_f64() > duration + 1.0
+            && (at - requested_at).as_secs_f64() > duration + 1.0
         {
             break;
         }
@@ -255,6 +284,42 @@ pub fn run(
                 report
                     .failures
                     .push(format!("final posture {worst:.3} deg from the host's plan"));
+            }
+            // The spirals to the streamed final posture (the controller's
+            // optimum, to the wire's 0.1 degree) move a joint at most `own`
+            // a tick; the early samples and their handover may add as much
+            // again.
+            let hand = &file.hand;
+            let limits = [hand.mcp_extension, hand.mcp_limit, hand.pip_limit];
+            let paths: Vec<_> = last
+                .iter()
+                .filter_map(|[mcp, _, pip, dip]| {
+                    let end = [*mcp, *pip, *dip].map(|d| (f64::from(d) / 10.0).to_radians());
+                    handctl_core::planner::FingerPath::new(hand.links, limits, end)
+                })
+                .collect();
+            let ticks = (duration / 0.02).ceil() as usize;
+            let own = paths
+                .iter()
+                .flat_map(|path| {
+                    (0..ticks).filter_map(move |k| {
+                        let a = path.at(k as f64 * 0.02, duration).ok()?;
+                        let b = path.at((k + 1) as f64 * 0.02, duration).ok()?;
+                        Some(
+                            a.iter()
+                                .zip(&b)
+                                .map(|(a, b)| (a - b).abs().to_degrees())
+                                .fold(0.0, f64::max),
+                        )
+                    })
+                })
+                .fold(0.0, f64::max);
+            report.plan_step_deg = own;
+            if report.largest_step_deg > 2.0 * own + 0.5 {
+                report.failures.push(format!(
+                    "the stream moved a joint {:.2} deg in one tick (the plan's spirals at most {own:.2})",
+                    report.largest_step_deg
+                ));
             }
             if report.joint_frames < 3 * (duration / 0.02) as usize {
                 report.failures.push(format!(

@@ -256,6 +256,17 @@ impl<T: Real> PlanJob<T> {
         self.fingers_wrapped
     }
 
+    /// The best complete posture evaluated so far, if any: what a stream
+    /// may follow while the search goes on (the optimum's at the end).
+    pub fn best_posture(&self) -> Option<&HandPosture<T>> {
+        self.best.as_ref().map(|(_, posture)| posture)
+    }
+
+    /// The plan's closing time, seconds.
+    pub fn duration(&self) -> T {
+        self.duration
+    }
+
     /// Wraps at most `fingers` fingers (at least one); `Some` once the plan
     /// is finished.
     pub fn advance(&mut self, fingers: usize) -> Option<Result<GraspPlan<T>, PlanError>> {
