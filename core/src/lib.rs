@@ -47,8 +47,9 @@
 //! * [`acquisition`], [`calibration`]: fixed-point potentiometer
 //!   calibration, the two-pose calibrator, plausibility and the record a
 //!   board stores.
-//! * [`controller`]: the state machine: `step(now, incoming, outbox)` and
-//!   `poll_at(now)`, the next instant it needs to run.
+//! * [`controller`]: the state machine: `step(now, incoming, outbox)`,
+//!   `poll_at(now)`, the next instant it needs to run, and `work(outbox)`,
+//!   a slice of the background work due (`has_work()`).
 //! * [`settings`]: the settings a user changes over the bus, with their
 //!   keys, ranges and units, stored with the calibration.
 //! * [`cost`]: the stage meter the firmware drives with its cycle counter,

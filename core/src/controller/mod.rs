@@ -3,6 +3,8 @@
 //!
 //! ```text
 //! step(now, incoming frames, outbox)      poll_at(now) -> next instant
+//! receive(now, frame, outbox)             poll(now, outbox)
+//! has_work() -> bool                      work(outbox) -> more due now
 //! ```
 //!
 //! All state lives in [`Controller`], which the caller owns; time is passed
@@ -10,6 +12,11 @@
 //! sequence with the same instants gives the same output frames, bit for
 //! bit, on every machine. [`Controller::poll_at`] says when the timers are
 //! next due, so a board sleeps until then or until a frame arrives.
+//! Background work (a grasp plan being computed) is not a timer: while
+//! [`Controller::has_work`] is true the loop calls [`Controller::work`], a
+//! slice of bounded cost at a time, between its frames, before it sleeps;
+//! the work due is counted per profile period, not in time, so it too gives
+//! the same frames on every machine ([`Controller::step`] does it all).
 //!
 //! ## Behaviour
 //!
