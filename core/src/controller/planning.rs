@@ -174,9 +174,11 @@ impl Controller {
     /// ([`Controller::has_work`]): at most
     /// [`crate::controller::PlannerConfig::fingers_per_step`] fingers of
     /// the plan in progress, about 25 000 instructions each on the M4F
-    /// (`planning-slice` in docs/performance.md). When the plan is done its
-    /// result goes out, and it streams from the next profile tick. Returns
-    /// [`Controller::has_work`] after the slice.
+    /// (`planning-slice` in docs/performance.md). At the end of a period's
+    /// share the stream is pointed at the best posture so far; when the plan
+    /// is done its result goes out and the stream follows the optimum's
+    /// spirals from the next profile tick. Returns [`Controller::has_work`]
+    /// after the slice.
     pub fn work<const N: usize>(&mut self, outbox: &mut Outbox<N>) -> bool {
         self.plan_slice(outbox);
         self.has_work()
