@@ -40,7 +40,8 @@ pub const STORE_RANGE: core::ops::Range<u32> = 0x4_0000..0x8_0000;
 
 /// The watchdog's period: ten of the controller's 20 ms steps. The longest
 /// step measured on the M4F (docs/performance.md) is a few milliseconds at
-/// 180 MHz.
+/// 180 MHz, and the longest pass of the loop (a step and a period's share
+/// of planning in the idle time, 2.0 M instructions) about 12 ms.
 pub const WATCHDOG_MS: u32 = 200;
 
 /// TIM2 at 1 MHz, free-running over its whole 32-bit range, extended to 64
