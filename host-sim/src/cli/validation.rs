@@ -13,7 +13,8 @@ use std::process::ExitCode;
 /// beside the paper's values.
 #[derive(Args, Debug)]
 pub struct ValidationArgs {
-    /// Also write the figures (tracking-noise.svg) into this directory.
+    /// Also write the figures (tracking-noise.svg, tracking-worst-seed.svg)
+    /// into this directory.
     #[arg(long)]
     figures: Option<PathBuf>,
 }

@@ -22,6 +22,19 @@ pub const SCENARIOS: [&str; 3] = [
 /// Noise levels of the sweep, counts rms.
 pub const NOISE_LEVELS: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0];
 
+/// The run of the per-seed table with the worst orientation.
+struct WorstRun {
+    worst_deg: f64,
+    name: String,
+    seed: u64,
+    /// `(t s, orientation error deg)` per step.
+    curve: Vec<(f64, f64)>,
+}
+
+/// The noise seeds of the per-seed table: the shipped scenarios' own (3, 4
+/// and 5) among ten.
+pub const NOISE_SEEDS: std::ops::RangeInclusive<u64> = 1..=10;
+
 /// Runs `scenario` in process; the plausibility check's stuck test is off
 /// when `noise` is 0 (quantised readings of a still joint never change,
 /// which the check rightly reports).
@@ -173,6 +186,122 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
             ),
         )
         .map_err(named)?;
+    }
+
+    writeln!(out, "\n## Ten noise seeds at 1 LSB, case 1\n")?;
+    writeln!(
+        out,
+        "Each scenario as shipped with its noise seed replaced (`seed`, 1-10; the shipped ones are 3,\n\
+         4 and 5): the reading noise and the hardware's offsets and gains drawn anew. Targets of\n\
+         the tracking issue: position 0.3 mm, orientation 0.5 degree, re-solved joints 0.3 degree,\n\
+         dimension 0.1 mm, worst case over the motion.\n"
+    )?;
+    writeln!(
+        out,
+        "| scenario, noise seed | dimension (mm) | position, worst (rms) (mm) | orientation, worst (rms) (deg) | re-solved joints (deg) | steps held |\n|---|---|---|---|---|---|"
+    )?;
+    // The worst run of the table: its orientation error against time.
+    let mut worst_run: Option<WorstRun> = None;
+    for file in SCENARIOS {
+        let mut scenario = GraspScenario::load(&root.join(file))?;
+        scenario.set_unknown("case-1").map_err(anyhow::Error::msg)?;
+        scenario.noise_counts_rms = 1.0;
+        let mut worst = [0.0f64; 4];
+        for seed in NOISE_SEEDS {
+            scenario.seed = seed;
+            match run_inproc(&scenario) {
+                Ok(r) => {
+                    if worst_run
+                        .as_ref()
+                        .is_none_or(|w| r.worst_orientation_deg > w.worst_deg)
+                    {
+                        let curve = r
+                            .per_step
+                            .iter()
+                            .map(|step| (step.t_s, step.orientation_deg))
+                            .collect();
+                        worst_run = Some(WorstRun {
+                            worst_deg: r.worst_orientation_deg,
+                            name: scenario.name.clone(),
+                            seed,
+                            curve,
+                        });
+                    }
+                    writeln!(
+                        out,
+                        "| {}, seed {seed} | {:.3} | {:.3} ({:.3}) | {:.3} ({:.3}) | {:.3} | {} |",
+                        scenario.name,
+                        r.dimension_error_mm,
+                        r.worst_position_mm,
+                        r.rms_position_mm,
+                        r.worst_orientation_deg,
+                        r.rms_orientation_deg,
+                        r.worst_joints_deg,
+                        r.held_steps
+                    )?;
+                    for (w, v) in worst.iter_mut().zip([
+                        r.dimension_error_mm.abs(),
+                        r.worst_position_mm,
+                        r.worst_orientation_deg,
+                        r.worst_joints_deg,
+                    ]) {
+                        *w = w.max(v);
+                    }
+                }
+                Err(e) => writeln!(
+                    out,
+                    "| {}, seed {seed} | failed: {e} | | | | |",
+                    scenario.name
+                )?,
+            }
+        }
+        writeln!(
+            out,
+            "| **{}, worst of ten** | {:.3} | {:.3} | {:.3} | {:.3} | |",
+            scenario.name, worst[0], worst[1], worst[2], worst[3]
+        )?;
+    }
+    if let Some(WorstRun {
+        worst_deg: worst,
+        name,
+        seed,
+        curve,
+    }) = worst_run
+    {
+        writeln!(
+            out,
+            "\nThe worst run, {name} with seed {seed} ({worst:.3} degrees), its orientation error at\n\
+             every step: `docs/figures/tracking-worst-seed.svg`.\n\n\
+             ![orientation error against time](figures/tracking-worst-seed.svg)"
+        )?;
+        if let Some(dir) = figure.and_then(Path::parent) {
+            let path = dir.join("tracking-worst-seed.svg");
+            let span = [
+                curve.first().map_or(0.0, |p| p.0),
+                curve.last().map_or(0.0, |p| p.0),
+            ];
+            let chart = line_chart(
+                &format!("Orientation error, {name}, seed {seed}, 1 LSB, case 1"),
+                "time (s)",
+                "degrees",
+                &[
+                    Series {
+                        name: "orientation error (deg)",
+                        points: curve,
+                        dashed: false,
+                        colour: 0,
+                    },
+                    Series {
+                        name: "target (0.5 deg)",
+                        points: span.iter().map(|&t| (t, 0.5)).collect(),
+                        dashed: true,
+                        colour: 1,
+                    },
+                ],
+            );
+            std::fs::write(&path, chart)
+                .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+        }
     }
 
     writeln!(out, "\n## Error budget of the orientation\n")?;
