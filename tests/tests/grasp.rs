@@ -285,3 +285,62 @@ fn a_faulty_channel_of_the_three_fingers_holds_the_pose() {
         |m| matches!(m, Message::Fault(f) if f.code == FaultCode::SensorOpenOrShorted && f.detail == 6)
     ));
 }
+
+// The offline floor (host-sim/src/runs/grasp/floor.rs).
+use handctl_host_sim::runs::grasp::floor::compare;
+
+#[test]
+fn the_offline_floor_recovers_the_truth_from_exact_readings() {
+    for name in [
+        "cylinder-rotation.toml",
+        "free-cylinder.toml",
+        "box-translation.toml",
+    ] {
+        let scenario = scenario(name);
+        let c = compare(&scenario, true, true).expect("compared");
+        // Without the prior the truth is the exact minimum; the prior pulls
+        // it a little towards smaller accelerations.
+        let ml = c.maximum_likelihood.expect("asked for");
+        assert!(
+            ml.worst_orientation_deg.abs() <= 1e-3 && ml.worst_position_mm.abs() <= 1e-4,
+            "{name}, maximum likelihood: {ml:?}"
+        );
+        let floor = c.floor;
+        assert!(
+            floor.worst_orientation_deg.abs() <= 0.1 && floor.worst_position_mm.abs() <= 0.01,
+            "{name}, floor: {floor:?}"
+        );
+        // The online tracker behind its reading filter is not exact: the
+        // filter lags the joints' acceleration.
+        assert!(
+            c.online.worst_orientation_deg > 0.1,
+            "{name}: {:?}",
+            c.online
+        );
+    }
+}
+
+#[test]
+fn the_offline_floor_is_below_the_online_tracker_on_the_shipped_scenarios() {
+    for name in [
+        "cylinder-rotation.toml",
+        "free-cylinder.toml",
+        "box-translation.toml",
+    ] {
+        let scenario = scenario(name);
+        let c = compare(&scenario, false, false).expect("compared");
+        println!("{name}: online {:?}, floor {:?}", c.online, c.floor);
+        assert!(
+            c.report.cost < c.report.initial_cost,
+            "{name}: {:?}",
+            c.report
+        );
+        assert!(
+            c.floor.rms_orientation_deg < c.online.rms_orientation_deg
+                && c.floor.worst_position_mm < c.online.worst_position_mm,
+            "{name}: online {:?}, floor {:?}",
+            c.online,
+            c.floor
+        );
+    }
+}

@@ -5,6 +5,7 @@
 
 use crate::files::grasp::GraspScenario;
 use crate::report::svg::{Series, line_chart};
+use crate::runs::grasp::floor::compare;
 use crate::runs::grasp::run::{GraspReport, rotation_error_deg, run_scenario};
 use crate::runs::grasp::truth::ground_truth;
 use crate::target::inproc::InProcess;
@@ -304,10 +305,12 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
         }
     }
 
+    floor_section(&mut out, root)?;
+
     writeln!(out, "\n## Error budget of the orientation\n")?;
     writeln!(
         out,
-        "| scenario | exact joint angles, f32 tracker (deg) | quantised, no noise (deg) | 1 LSB of noise (deg) |\n|---|---|---|---|"
+        "| scenario | exact joint angles, f32 tracker (deg) | quantised, no noise (deg) | 1 LSB of noise (deg) | exact joint angles behind the reading filter (deg) |\n|---|---|---|---|---|"
     )?;
     for file in SCENARIOS {
         let mut scenario = GraspScenario::load(&root.join(file))?;
@@ -323,11 +326,103 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
             |e| format!("failed: {e}"),
             |r| format!("{:.3}", r.worst_orientation_deg),
         );
+        let filtered = compare(&scenario, true, false).map_or_else(
+            |e| format!("failed: {e}"),
+            |c| format!("{:.3}", c.online.worst_orientation_deg),
+        );
         writeln!(
             out,
-            "| {} | {floor} | {quantised} | {noisy} |",
+            "| {} | {floor} | {quantised} | {noisy} | {filtered} |",
             scenario.name
         )?;
     }
+    writeln!(
+        out,
+        "\nThe last column is the controller's tracker fed the exact joint angles through its\n\
+         reading filter (`AlphaBeta::TRACKING`), from the truth at the motion's start: the\n\
+         filter's lag behind the joints' acceleration alone.\n"
+    )?;
     Ok(out)
+}
+
+/// The offline floor beside the online tracker, per scenario and noise
+/// seed ([`crate::runs::grasp::floor`]).
+fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
+    writeln!(out, "\n## The offline floor: the best the readings allow\n")?;
+    writeln!(
+        out,
+        "The same readings as above (the same potentiometers, noise draws and two-pose\n\
+         calibration, by the core's own calibrator), given to two estimators that start from the\n\
+         truth at the last sample before the motion: the controller's online tracker (`f32`,\n\
+         behind its reading filter, one step per sample) and the offline floor, a batch least\n\
+         squares over the whole run at once in `f64` (`host-sim/src/runs/grasp/floor.rs`;\n\
+         docs/kinematics.md has the formulation): every sample's pose, contacts and all twelve\n\
+         joints as unknowns, the tracker's own constraints (1'), (2'), (3') within 1 um, each\n\
+         reading weighted by its noise, and a motion prior on the second differences of pose\n\
+         and joints scaled to the largest the motion has (knowledge of the motion's scale that\n\
+         no online estimator has). It minimises the squared errors of the whole run, so it\n\
+         bounds the rms from below rather than each run's worst: on a seed the online worst\n\
+         can fall below it. The last column is the batch without the prior (the\n\
+         maximum-likelihood estimate of each sample from the readings and the constraints),\n\
+         for each scenario's shipped seed: worse than the online tracker, whose reading\n\
+         filter is a motion prior of its own. Regenerated with this document.\n"
+    )?;
+    writeln!(
+        out,
+        "| scenario, noise seed, from the motion's start | online tracker, worst (rms) (deg) | floor, worst (rms) (deg) | online / floor, worst | without the prior, worst (deg) |\n|---|---|---|---|---|"
+    )?;
+    let (mut below, mut total) = (0, 0);
+    let mut ratios: Vec<f64> = Vec::new();
+    for file in SCENARIOS {
+        let mut scenario = GraspScenario::load(&root.join(file))?;
+        scenario.set_unknown("case-1").map_err(anyhow::Error::msg)?;
+        scenario.noise_counts_rms = 1.0;
+        let shipped = scenario.seed;
+        let mut worst = [0.0f64; 2];
+        for seed in NOISE_SEEDS {
+            scenario.seed = seed;
+            match compare(&scenario, false, seed == shipped) {
+                Ok(c) => {
+                    let ratio = c.online.worst_orientation_deg / c.floor.worst_orientation_deg;
+                    ratios.push(ratio);
+                    total += 1;
+                    below += usize::from(c.floor.worst_orientation_deg <= 0.5);
+                    worst[0] = worst[0].max(c.online.worst_orientation_deg);
+                    worst[1] = worst[1].max(c.floor.worst_orientation_deg);
+                    let ml = c
+                        .maximum_likelihood
+                        .map_or(String::new(), |e| format!("{:.3}", e.worst_orientation_deg));
+                    writeln!(
+                        out,
+                        "| {}, seed {seed}, same start | {:.3} ({:.3}) | {:.3} ({:.3}) | {ratio:.2} | {ml} |",
+                        scenario.name,
+                        c.online.worst_orientation_deg,
+                        c.online.rms_orientation_deg,
+                        c.floor.worst_orientation_deg,
+                        c.floor.rms_orientation_deg,
+                    )?;
+                }
+                Err(e) => writeln!(
+                    out,
+                    "| {}, seed {seed}, same start | failed: {e} | | | |",
+                    scenario.name
+                )?,
+            }
+        }
+        writeln!(
+            out,
+            "| **{}, same start, worst of ten** | {:.3} | {:.3} | | |",
+            scenario.name, worst[0], worst[1]
+        )?;
+    }
+    let (low, high) = ratios
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
+    writeln!(
+        out,
+        "\nThe floor is within 0.5 degree on {below} of the {total} runs, so at 1 LSB the issue's 0.5\n\
+         degree is below what the readings allow on the others; the online tracker's worst\n\
+         orientation is {low:.2}-{high:.2} times the floor's."
+    )?;
+    Ok(())
 }

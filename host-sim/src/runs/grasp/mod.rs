@@ -7,7 +7,10 @@
 //! * [`truth`]: the fingers put on the object, then the Kerr-Roth step
 //!   along the motion.
 //! * [`run`]: the lockstep run; [`report`]: its report.
+//! * [`floor`]: the offline floor, a batch estimate of the whole run from
+//!   the same readings, beside the online tracker.
 
+pub mod floor;
 pub mod report;
 pub mod run;
 pub mod truth;

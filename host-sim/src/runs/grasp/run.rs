@@ -93,7 +93,7 @@ impl Sensors {
 
 /// Joint angles of all 16 channels (degrees) with thumb, index and middle
 /// from the truth and the ring finger resting.
-fn channel_angles(q: &[[f64; 4]; 3]) -> [f64; CHANNELS] {
+pub(crate) fn channel_angles(q: &[[f64; 4]; 3]) -> [f64; CHANNELS] {
     let ring = [30.0, 0.0, 30.0, 20.0];
     core::array::from_fn(|c| {
         let (f, j) = (c / 4, c % 4);
