@@ -147,6 +147,21 @@ fn every_run_in_the_repository_is_answered_alike_by_the_firmware_in_virtual_time
         });
         assert_eq!(report["held_steps"], 0, "{name}");
     }
+    // Under frame loss: samples completed late with a lost group's last
+    // reading, gaps bridged, frames after a counter jump used.
+    let mut lossy =
+        GraspScenario::load(&repository_root().join("scenarios/grasp/box-translation.toml"))
+            .unwrap();
+    lossy.frame_loss = 0.3;
+    let report = both(
+        "grasp-box-translation-loss-30",
+        &elf,
+        Calibration::NOMINAL,
+        &mut |t, log| {
+            serde_json::to_value(grasp::run::run_scenario(&lossy, t, log).unwrap()).unwrap()
+        },
+    );
+    assert!(report["filled_samples"].as_u64().unwrap() > 0, "{report}");
     for path in toml_files("plans") {
         let file = PlanFile::load(&path).unwrap();
         let name = format!("plan-{}", path.file_stem().unwrap().to_string_lossy());

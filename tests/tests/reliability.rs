@@ -188,12 +188,17 @@ impl Random {
 }
 
 #[test]
-fn under_random_loss_every_fresh_command_is_one_whole_verified_sample() {
+fn under_random_loss_every_fresh_command_is_its_finger_s_verified_frame() {
+    use handctl_core::controller::MAX_FILL_AGE;
     for loss in [0.1, 0.3, 0.5] {
         let mut rig = Rig::new(ControllerConfig::default());
         let mut random = Random(0x9E37_79B9_7F4A_7C15);
         let (mut samples, mut complete, mut fresh, mut held, mut commanded) = (0, 0, 0, 0, 0);
-        let mut limited = 0;
+        let (mut limited, mut fillable) = (0, 0);
+        // The sample before, its counts and which of its frames came.
+        let mut before: Option<(u16, [u16; 16], [bool; 4])> = None;
+        // Per group, the sample of its last delivered frame.
+        let mut last_delivered: [Option<u16>; 4] = [None; 4];
         for k in 0..1000u16 {
             // A smooth motion of every channel: each sample's counts differ.
             let counts: [u16; 16] = core::array::from_fn(|c| {
@@ -204,6 +209,25 @@ fn under_random_loss_every_fresh_command_is_one_whole_verified_sample() {
             let out = rig.sample_partial(counts, delivered);
             let whole = delivered.iter().all(|&d| d);
             complete += usize::from(whole);
+            // The samples this step may answer: the one before when it lost
+            // a single frame whose group's last reading is recent enough
+            // (completed by this step's first frame), then this one whole.
+            let mut candidates: Vec<([u16; 16], [bool; 4])> = Vec::new();
+            if delivered.iter().any(|&d| d)
+                && let Some((i, c, d)) = before.take()
+                && d.iter().filter(|&&x| !x).count() == 1
+            {
+                let missing = d.iter().position(|&x| !x).unwrap();
+                let recent = last_delivered[missing]
+                    .is_some_and(|j| (1..=u16::from(MAX_FILL_AGE)).contains(&(i - j)));
+                if recent {
+                    fillable += 1;
+                    candidates.push((c, d));
+                }
+            }
+            if whole {
+                candidates.push((counts, delivered));
+            }
             let fresh_before = fresh;
             for command in out.iter().filter_map(|m| match m {
                 Message::JointCommand(j) => Some(*j),
@@ -213,40 +237,58 @@ fn under_random_loss_every_fresh_command_is_one_whole_verified_sample() {
                     held += 1;
                     continue;
                 }
+                let finger = usize::from(command.finger());
+                // The calibration of the finger's counts in a sample of this
+                // step whose frame of that finger came.
+                let of = |c: &[u16; 16]| {
+                    handctl_core::wire::JointCommand::from_angles(
+                        command.finger(),
+                        false,
+                        core::array::from_fn(|j| {
+                            ControllerConfig::default().calibration.channels[4 * finger + j]
+                                .angle(c[4 * finger + j])
+                        }),
+                    )
+                    .unwrap()
+                };
+                let verified = candidates
+                    .iter()
+                    .filter(|(_, d)| d[finger])
+                    .any(|(c, _)| of(c) == command.with_limited(false));
                 if command.limited() {
-                    // On the way back from a hold: from a whole sample too,
-                    // its values on their limited way to the calibration.
+                    // On the way back from a hold: from a verified sample
+                    // too, its values on their limited way to the
+                    // calibration.
                     assert!(
-                        whole,
-                        "sample {k}: a limited command from an incomplete sample"
+                        candidates.iter().any(|(_, d)| d[finger]),
+                        "sample {k}: a limited command without a verified frame"
                     );
                     limited += 1;
                     continue;
                 }
                 fresh += 1;
                 assert!(
-                    whole,
-                    "sample {k}: a fresh command from an incomplete sample"
+                    verified,
+                    "sample {k}, finger {finger}: a fresh command that is no verified frame's calibration"
                 );
-                let finger = usize::from(command.finger());
-                let expected = handctl_core::wire::JointCommand::from_angles(
-                    command.finger(),
-                    false,
-                    core::array::from_fn(|j| {
-                        ControllerConfig::default().calibration.channels[4 * finger + j]
-                            .angle(counts[4 * finger + j])
-                    }),
-                )
-                .unwrap();
-                assert_eq!(command, expected, "sample {k}, finger {finger}");
             }
             commanded += usize::from(fresh > fresh_before);
+            for (slot, &d) in last_delivered.iter_mut().zip(&delivered) {
+                if d {
+                    *slot = Some(k);
+                }
+            }
+            if !whole && delivered.iter().any(|&d| d) {
+                before = Some((k, counts, delivered));
+            } else if whole {
+                before = None;
+            }
         }
         println!(
-            "loss {:>2.0} %: {samples} samples, {complete} arrived whole, {commanded} commanded ({fresh} fresh commands, each the calibration of its own whole verified sample; {limited} limited on the way back from a hold), {held} held commands",
+            "loss {:>2.0} %: {samples} samples, {complete} arrived whole, {fillable} lost one frame (its group's reading at most {MAX_FILL_AGE} old), {commanded} steps commanded ({fresh} fresh commands, each the calibration of its finger's frame of a verified sample; {limited} limited on the way back from a hold), {held} held commands",
             loss * 100.0,
         );
-        assert!(commanded > 0 && commanded <= complete);
+        assert!(commanded > complete.min(1) && commanded <= complete + fillable);
     }
 }
 
@@ -318,7 +360,8 @@ fn tracking_errors_under_random_frame_loss() {
     use handctl_host_sim::files::grasp::GraspScenario;
     use handctl_host_sim::runs::grasp::run::run_scenario;
     use handctl_host_sim::target::inproc::InProcess;
-    for name in ["cylinder-rotation", "box-translation"] {
+    let mut missing = Vec::new();
+    for name in ["cylinder-rotation", "free-cylinder", "box-translation"] {
         let path = handctl_tests::repository_root().join(format!("scenarios/grasp/{name}.toml"));
         let mut samples = None;
         for loss in [0.0, 0.1, 0.3, 0.5] {
@@ -327,11 +370,13 @@ fn tracking_errors_under_random_frame_loss() {
             let mut target = InProcess::new(ControllerConfig::default());
             let report = run_scenario(&scenario, &mut target, None).unwrap();
             println!(
-                "{name} at {:>2.0} % loss: {} steps tracked, {} samples without a step ({} frames lost), {} held; \
+                "{name} at {:>2.0} % loss: {} steps tracked ({} of them filled from a last reading), {} samples without a step ({} of them with three or four frames delivered; {} frames lost), {} held; \
                  position worst {:.3} rms {:.3} mm, orientation worst {:.3} rms {:.3} deg, re-solved joints worst {:.3} deg",
                 loss * 100.0,
                 report.steps,
+                report.filled_samples,
                 report.untracked_samples,
+                report.untracked_fillable,
                 report.frames_lost,
                 report.held_steps,
                 report.worst_position_mm,
@@ -342,29 +387,51 @@ fn tracking_errors_under_random_frame_loss() {
             );
             assert!(report.steps > 0 && report.rms_orientation_deg.is_finite());
             let row = format!(
-                "| {:.0} % | {} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} |",
+                "| {:.0} % | {} | {} | {} ({}) | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} |",
                 loss * 100.0,
                 report.steps,
+                report.filled_samples,
                 report.untracked_samples,
+                report.untracked_fillable,
                 report.worst_position_mm,
                 report.rms_position_mm,
                 report.worst_orientation_deg,
                 report.rms_orientation_deg,
                 report.worst_joints_deg
             );
-            assert!(
-                doc.contains(&row),
-                "{name}: docs/reliability.md lacks the row {row}"
-            );
-            // Every sample of the motion either made a step or, a frame of
-            // it lost, none.
+            if !doc.contains(&row) {
+                missing.push(format!("{name}: {row}"));
+            }
+            // Every sample of the motion made a step (whole, or one frame
+            // filled) or none.
             let total = *samples.get_or_insert(report.steps);
             assert_eq!(report.steps + report.untracked_samples, total);
             if loss > 0.0 {
-                assert!(report.frames_lost > 0 && report.untracked_samples > 0);
+                assert!(report.frames_lost > 0 && report.filled_samples > 0);
             }
+            // The loss targets that the tracker meets: position within 0.5,
+            // 1 and 2 mm at 10, 30 and 50 %, orientation within 2 and 5
+            // degrees at 30 and 50 % (at 10 % the 1 degree is below what
+            // the tracker reaches without loss).
+            let (position, orientation) = match (loss * 10.0).round() as u32 {
+                1 => (0.5, f64::INFINITY),
+                3 => (1.0, 2.0),
+                5 => (2.0, 5.0),
+                _ => (f64::INFINITY, f64::INFINITY),
+            };
+            assert!(
+                report.worst_position_mm <= position && report.worst_orientation_deg <= orientation,
+                "{name} at {loss}: position {:.3} mm, orientation {:.3} deg",
+                report.worst_position_mm,
+                report.worst_orientation_deg
+            );
         }
     }
+    assert!(
+        missing.is_empty(),
+        "docs/reliability.md lacks the rows:\n{}",
+        missing.join("\n")
+    );
 }
 
 /// Loads a file, answering its error's message.

@@ -15,6 +15,36 @@ fn planted_cylinder() -> (TrackState<f64>, [Surface<f64>; 3]) {
     handctl_tests::grasp::planted_cylinder().tracking_start()
 }
 
+/// The truth one step on: the cylinder turned by `delta` (B's frame), each
+/// finger following it by the Kerr-Roth step.
+fn rolled(
+    truth: &TrackState<f64>,
+    surfaces: &[Surface<f64>; 3],
+    delta: Vector3<f64>,
+) -> TrackState<f64> {
+    let f = fingers();
+    let mut next = *truth;
+    for i in 0..3 {
+        let (q, contact, report) = follow(
+            &f[i],
+            &surfaces[i],
+            truth,
+            i,
+            truth.position,
+            delta,
+            &TRACKING_OPTIONS,
+        )
+        .unwrap();
+        assert!(report.residual < 1e-2, "{report:?}");
+        next.q[i] = q;
+        next.contacts[i] = contact;
+    }
+    next.orientation = handctl_core::grasp::tracking::orthonormalise(
+        &(truth.orientation * handctl_core::grasp::tracking::rotation(delta)),
+    );
+    next
+}
+
 /// Ground truth of `steps` steps rotating the cylinder by `step_rad` about
 /// its axis (B's z), then the tracker over the same joint readings.
 fn rotate_and_track(steps: usize, step_rad: f64, unknown: &UnknownJoints) -> (f64, f64, f64) {
@@ -41,26 +71,7 @@ fn rotate_and_track_noisy(
     let mut predicted = (Vector3::zeros(), Vector3::zeros());
     let (mut worst_position, mut worst_angle, mut worst_joint) = (0.0f64, 0.0f64, 0.0f64);
     for step in 0..steps {
-        let mut next = truth;
-        for i in 0..3 {
-            let (q, contact, report) = follow(
-                &f[i],
-                &surfaces[i],
-                &truth,
-                i,
-                truth.position,
-                delta,
-                &options,
-            )
-            .unwrap();
-            assert!(report.residual < 1e-2, "{report:?}");
-            next.q[i] = q;
-            next.contacts[i] = contact;
-        }
-        next.orientation = handctl_core::grasp::tracking::orthonormalise(
-            &(truth.orientation * handctl_core::grasp::tracking::rotation(delta)),
-        );
-        truth = next;
+        truth = rolled(&truth, &surfaces, delta);
         let readings = truth
             .q
             .map(|q| q.map(|v| v + noise_rad * rng.next_gaussian()));
@@ -184,24 +195,7 @@ fn a_failed_step_holds_the_pose_and_the_next_good_one_recovers() {
     let mut tracker = Tracker::new(f, surfaces, CASE_1, start);
     let mut truth = start;
     for step in 0..6 {
-        let mut next = truth;
-        for i in 0..3 {
-            let (q, contact, _) = follow(
-                &f[i],
-                &surfaces[i],
-                &truth,
-                i,
-                truth.position,
-                delta,
-                &TRACKING_OPTIONS,
-            )
-            .unwrap();
-            next.q[i] = q;
-            next.contacts[i] = contact;
-        }
-        next.orientation = handctl_core::grasp::tracking::orthonormalise(
-            &(truth.orientation * handctl_core::grasp::tracking::rotation(delta)),
-        );
+        let next = rolled(&truth, &surfaces, delta);
         let before = *tracker.state();
         let outcome = match step {
             2 => {
@@ -240,4 +234,84 @@ fn a_failed_step_holds_the_pose_and_the_next_good_one_recovers() {
         let error = (outcome.position - truth.position).norm();
         assert!(error < 1e-2, "step {step}: {error} mm");
     }
+}
+
+/// The controller's tracker (`f32`, one iteration a step) over a cylinder
+/// turning 0.25 degree a sample, fed exact readings with three of every
+/// four samples lost after the first eight: one step across each gap
+/// (`step_after` with the gap, its warm start the motion times the gap)
+/// stays within twice the error of tracking every sample; with one period
+/// `step_after` is `step` bit for bit. (With exact readings the warm start
+/// matters little: under noise it is the reading filter's handling of the
+/// gap that does, `Smoother::update_after`, docs/reliability.md.)
+#[test]
+fn a_gap_is_bridged_from_the_last_motion_times_the_gap() {
+    use handctl_core::grasp::tracking::Tracker;
+    let f = fingers().map(|g| handctl_core::kinematics::FingerGeometry::<f32> {
+        kind: g.kind,
+        base: g.base.map(|x| x as f32),
+        gamma: g.gamma as f32,
+        lengths: g.lengths.map(|x| x as f32),
+        fingertip_radius: g.fingertip_radius as f32,
+    });
+    let (start, surfaces64) = planted_cylinder();
+    let surfaces = surfaces64.map(|s| match s {
+        Surface::Cylinder { radius } => Surface::Cylinder {
+            radius: radius as f32,
+        },
+        other => panic!("{other:?}"),
+    });
+    let to_f32 = |s: &TrackState<f64>| TrackState::<f32> {
+        position: s.position.map(|x| x as f32),
+        orientation: s.orientation.map(|x| x as f32),
+        contacts: s.contacts.map(|c| handctl_core::grasp::tracking::Contact {
+            alpha: c.alpha as f32,
+            beta: c.beta as f32,
+            eta: c.eta as f32,
+            zeta: c.zeta as f32,
+        }),
+        q: s.q.map(|q| q.map(|x| x as f32)),
+    };
+    let delta = Vector3::new(0.0, 0.0, 0.25f64.to_radians());
+    let mut truth = start;
+    let mut truths = Vec::new();
+    for _ in 0..40 {
+        truth = rolled(&truth, &surfaces64, delta);
+        truths.push(truth);
+    }
+    let reading = |s: &TrackState<f64>| s.q.map(|q| q.map(|x| x as f32));
+    let mut every = Tracker::new(f, surfaces, CASE_1, to_f32(&start));
+    let mut same = Tracker::new(f, surfaces, CASE_1, to_f32(&start));
+    let mut gapped = Tracker::new(f, surfaces, CASE_1, to_f32(&start));
+    let mut last = 0usize;
+    let error = |t: &Tracker<f32>, s: &TrackState<f64>| {
+        let r = t.state().orientation.map(f64::from).transpose() * s.orientation;
+        ((r.trace() - 1.0) / 2.0)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    };
+    let (mut worst_every, mut worst_gapped) = (0.0f64, 0.0f64);
+    for (k, s) in truths.iter().enumerate() {
+        let a = every.step(reading(s));
+        let b = same.step_after(reading(s), 1);
+        assert_eq!(a, b, "sample {k}");
+        worst_every = worst_every.max(error(&every, s));
+        // Samples 4k+1 .. 4k+3 lost after the first eight.
+        let lost = k >= 8 && k % 4 != 0;
+        if !lost {
+            let periods = u8::try_from(k + 1 - last).unwrap();
+            let outcome = gapped.step_after(reading(s), periods);
+            assert!(!outcome.held, "sample {k}");
+            last = k + 1;
+            worst_gapped = worst_gapped.max(error(&gapped, s));
+        }
+    }
+    println!(
+        "worst orientation error: every sample {worst_every:.4} deg, every fourth {worst_gapped:.4} deg"
+    );
+    assert!(
+        worst_gapped.abs() <= (2.0 * worst_every).max(0.05),
+        "{worst_gapped} vs {worst_every}"
+    );
 }

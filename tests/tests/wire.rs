@@ -148,12 +148,13 @@ fn any_message() -> impl Strategy<Value = Message> {
                 residual_um: r,
             })
         }),
-        (any::<bool>(), any::<[i16; 3]>()).prop_map(|(held, p)| Message::ObjectPosition(
-            ObjectPosition {
+        (any::<bool>(), 0u8..=7, any::<[i16; 3]>()).prop_map(|(held, filled_age, p)| {
+            Message::ObjectPosition(ObjectPosition {
                 held,
-                position_centimm: p
-            }
-        )),
+                filled_age,
+                position_centimm: p,
+            })
+        }),
         (any::<bool>(), any::<[i16; 3]>()).prop_map(|(held, a)| Message::ObjectOrientation(
             ObjectOrientation {
                 held,

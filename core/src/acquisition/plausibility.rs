@@ -98,6 +98,20 @@ impl PlausibilityMonitor {
         angles: &[JointAngle; CHANNELS],
         limits: &PlausibilityLimits,
     ) -> [Option<ChannelFault>; CHANNELS] {
+        self.check_fresh(counts, angles, limits, &[true; CHANNELS])
+    }
+
+    /// [`PlausibilityMonitor::check`] of a sample some of whose channels
+    /// are not `fresh` (a lost frame's, filled from their last reading):
+    /// those are checked against the rails and the range, but their
+    /// repeated counts do not count towards the stuck test.
+    pub fn check_fresh(
+        &mut self,
+        counts: &[u16; CHANNELS],
+        angles: &[JointAngle; CHANNELS],
+        limits: &PlausibilityLimits,
+        fresh: &[bool; CHANNELS],
+    ) -> [Option<ChannelFault>; CHANNELS] {
         let mut faults = [None; CHANNELS];
         for (i, fault) in faults.iter_mut().enumerate() {
             let (Some(&n), Some(&angle), Some(&(lo, hi)), Some(last), Some(unchanged)) = (
@@ -109,7 +123,10 @@ impl PlausibilityMonitor {
             ) else {
                 continue;
             };
-            *unchanged = if self.seen && n == *last {
+            let fresh = fresh.get(i).copied().unwrap_or(true);
+            *unchanged = if !fresh {
+                *unchanged
+            } else if self.seen && n == *last {
                 unchanged.saturating_add(1)
             } else {
                 0
@@ -169,5 +186,31 @@ mod tests {
             );
             assert_eq!(faults[0], None);
         }
+    }
+
+    #[test]
+    fn a_filled_channel_does_not_count_towards_the_stuck_test() {
+        let limits = PlausibilityLimits {
+            stuck_samples: 3,
+            ..PlausibilityLimits::DEFAULT
+        };
+        let angles = [JointAngle::ZERO; CHANNELS];
+        let counts = [2048u16; CHANNELS];
+        let mut monitor = PlausibilityMonitor::new();
+        monitor.check(&counts, &angles, &limits);
+        // Channels 0-3 repeated as a lost frame's last reading, five times:
+        // not stuck; the fresh ones, as unchanged, are.
+        let fresh: [bool; CHANNELS] = core::array::from_fn(|c| c >= 4);
+        let mut faults = [None; CHANNELS];
+        for _ in 0..5 {
+            faults = monitor.check_fresh(&counts, &angles, &limits, &fresh);
+        }
+        assert_eq!(faults[0], None);
+        assert_eq!(faults[4], Some(ChannelFault::Stuck));
+        // A filled channel at the rail is still reported.
+        let mut railed = counts;
+        railed[1] = 2;
+        let faults = monitor.check_fresh(&railed, &angles, &limits, &fresh);
+        assert_eq!(faults[1], Some(ChannelFault::WiperOpenOrShorted));
     }
 }

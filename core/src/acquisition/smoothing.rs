@@ -80,8 +80,33 @@ impl<T: Real, const N: usize> Smoother<T, N> {
     /// Takes one sample of every channel and returns the estimates.
     /// Non-finite readings leave their channel's estimate unchanged.
     pub fn update(&mut self, reading: [T; N]) -> [T; N] {
+        self.update_after(reading, 1)
+    }
+
+    /// [`Smoother::update`] with the reading `periods` sample periods after
+    /// the last one (samples were lost in between): the prediction runs
+    /// over the whole gap, the reading's weight is what `periods` updates
+    /// would have given it (`1 - (1 - alpha)^periods`: a long gap trusts
+    /// the reading, whose prediction has drifted), and the rate's
+    /// correction is per period. `0` is taken as 1; 1 is
+    /// [`Smoother::update`] exactly.
+    pub fn update_after(&mut self, reading: [T; N], periods: u8) -> [T; N] {
+        // Over a gap of p periods the prediction has drifted as if p
+        // corrections had been missed: the reading is trusted as p steps
+        // of the filter would have trusted it, 1 - (1 - alpha)^p.
+        let p = periods.max(1);
         let alpha = T::of(f64::from(self.gains.alpha));
-        let beta = T::of(f64::from(self.gains.beta));
+        let alpha = if p == 1 {
+            alpha
+        } else {
+            let mut keep = T::one();
+            for _ in 0..p {
+                keep *= T::one() - alpha;
+            }
+            T::one() - keep
+        };
+        let periods = T::of(f64::from(p));
+        let beta = T::of(f64::from(self.gains.beta)) / periods;
         for ((x, v), z) in self.value.iter_mut().zip(&mut self.rate).zip(reading) {
             if !z.is_finite() {
                 continue;
@@ -91,7 +116,7 @@ impl<T: Real, const N: usize> Smoother<T, N> {
                 *v = T::zero();
                 continue;
             }
-            let predicted = *x + *v;
+            let predicted = *x + *v * periods;
             let r = z - predicted;
             *x = predicted + alpha * r;
             *v += beta * r;
@@ -138,6 +163,48 @@ mod tests {
         }
         let vrf = f64::from(AlphaBeta::TRACKING.variance_reduction());
         assert!((sum / n - vrf).abs() < 0.2 * vrf, "{} vs {vrf}", sum / n);
+    }
+
+    #[test]
+    fn a_gap_is_predicted_over_and_its_reading_trusted_as_the_missed_updates_would() {
+        let gains = AlphaBeta::TRACKING;
+        // One period: exactly `update`.
+        let (mut a, mut b) = (
+            Smoother::<f64, 1>::new(gains),
+            Smoother::<f64, 1>::new(gains),
+        );
+        for k in 0..50 {
+            let z = [0.3 * f64::from(k) + f64::from(k % 3)];
+            assert_eq!(a.update(z), b.update_after(z, 1));
+        }
+        // A ramp of 0.5 a period, then three periods lost: the prediction
+        // runs over the gap, so a reading on the ramp leaves no error.
+        let mut ramp = Smoother::<f64, 1>::new(gains);
+        for k in 0..300 {
+            ramp.update([0.5 * f64::from(k)]);
+        }
+        let after = ramp.update_after([0.5 * 302.0], 3)[0];
+        assert!((after - 151.0).abs() <= 1e-9, "{after}");
+        // A step of 1 after a gap of p periods: the estimate moves by
+        // 1 - (1 - alpha)^p of it.
+        for p in [1u8, 2, 5, 40] {
+            let mut still = Smoother::<f64, 1>::new(gains);
+            still.update([0.0]);
+            let moved = still.update_after([1.0], p)[0];
+            let expected = 1.0 - (1.0 - f64::from(gains.alpha)).powi(i32::from(p));
+            assert!(
+                (moved - expected).abs() <= 1e-6,
+                "p {p}: {moved} vs {expected}"
+            );
+        }
+        // Zero periods is one.
+        let (mut a, mut b) = (
+            Smoother::<f32, 1>::new(gains),
+            Smoother::<f32, 1>::new(gains),
+        );
+        a.update([0.0]);
+        b.update([0.0]);
+        assert_eq!(a.update_after([1.0], 0), b.update([1.0]));
     }
 
     #[test]

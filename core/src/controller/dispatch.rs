@@ -32,6 +32,12 @@ fn pot_check(error: &Error, node: NodeId) -> Option<CheckStatus> {
     })
 }
 
+/// The largest counter jump of a potentiometer frame whose data are still
+/// used (while its stream's supervision is valid): half the 4-bit
+/// counter's range, so a jump ahead after lost frames; a larger one may be
+/// an old frame arriving late.
+pub const MAX_USED_JUMP: u8 = 7;
+
 impl Controller {
     pub(super) fn handle<const N: usize>(
         &mut self,
@@ -43,11 +49,15 @@ impl Controller {
         let decode = self.meter.start();
         let decoded = self.decoder.decode(frame);
         self.meter.stop(Stage::Decode, decode);
+        // The potentiometer frame to use, if any: one call site below, so
+        // that its sample's frame (the tracking step's under it) is on the
+        // stack once.
+        let mut pot_frame = None;
         match decoded {
             Ok(decoded) => match decoded.message {
                 Message::PotSamples(samples) => {
                     if self.supervise(now, CheckStatus::Ok, frame, outbox) {
-                        self.accept_pot_frame(now, decoded.counter, &samples, outbox)
+                        pot_frame = Some((samples, decoded.counter));
                     }
                 }
                 Message::ModeCommand(command) => self.select_mode(now, command.mode, outbox),
@@ -78,17 +88,31 @@ impl Controller {
                 }
             },
             Err(error) => {
-                if let Some(status) = pot_check(&error, self.config.node) {
-                    self.supervise(now, status, frame, outbox);
-                }
-                self.reject(&error, outbox);
+                let trusted = pot_check(&error, self.config.node)
+                    .is_some_and(|status| self.supervise(now, status, frame, outbox));
+                // A counter that jumped ahead after lost frames is the
+                // supervision's business: while the stream stays valid the
+                // frame's data are fresh, and used (the jump still reported).
+                let jumped_ahead =
+                    matches!(error, Error::CounterJump { delta, .. } if delta <= MAX_USED_JUMP);
+                pot_frame = match (trusted && jumped_ahead)
+                    .then(|| Message::parse(frame, self.config.node))
+                {
+                    Some(Ok((Message::PotSamples(samples), counter))) => Some((samples, counter)),
+                    _ => None,
+                };
+                self.reject(&error, pot_frame.is_none(), outbox);
             }
+        }
+        if let Some((samples, counter)) = pot_frame {
+            self.accept_pot_frame(now, counter, &samples, outbox);
         }
     }
 
-    /// Counts a frame that failed to decode and reports the first of its
-    /// fault code between two heartbeats; foreign traffic is only counted.
-    fn reject<const N: usize>(&mut self, error: &Error, outbox: &mut Outbox<N>) {
+    /// Counts a frame that failed to decode (`dropped`: its data are not
+    /// used) and reports the first of its fault code between two
+    /// heartbeats; foreign traffic is only counted.
+    fn reject<const N: usize>(&mut self, error: &Error, dropped: bool, outbox: &mut Outbox<N>) {
         let code = match error {
             Error::ExtendedId { .. }
             | Error::RemoteFrame { .. }
@@ -103,7 +127,10 @@ impl Controller {
             Error::OutOfRange { .. } => FaultCode::ValueOutOfRange,
             Error::CounterRepeated { .. } | Error::CounterJump { .. } => FaultCode::SequenceError,
         };
-        self.statistics.frames_rejected = self.statistics.frames_rejected.wrapping_add(1);
+        self.statistics.frames_rejected = self
+            .statistics
+            .frames_rejected
+            .wrapping_add(u32::from(dropped));
         self.reported = self.reported.union(code.flag());
         let code_bit = 1u16 << code.index();
         if self.reported_codes & code_bit == 0 {

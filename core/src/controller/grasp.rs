@@ -246,9 +246,18 @@ impl GraspSession {
     }
 
     /// One sample of the twelve joints (radians) of thumb, index and
-    /// middle; `usable` is false when one of their channels is faulty.
-    pub fn sample(&mut self, angles: [f32; 12], usable: bool, meter: &mut Meter) -> GraspEvent {
-        let smoothed = self.smoother.update(angles);
+    /// middle; `usable` is false when one of their channels is faulty;
+    /// `periods` is the sample periods since the last sample (more than 1
+    /// after lost samples: the reading filter predicts over the gap, and
+    /// the tracking step starts from the motion of that many periods).
+    pub fn sample(
+        &mut self,
+        angles: [f32; 12],
+        usable: bool,
+        periods: u8,
+        meter: &mut Meter,
+    ) -> GraspEvent {
+        let smoothed = self.smoother.update_after(angles, periods);
         if let Some(mut capture) = self.capture.take() {
             if !usable {
                 return GraspEvent::Result(result(GraspOutcome::Refused, 0, 0.0, 0.0));
@@ -282,7 +291,7 @@ impl GraspSession {
             return self.held();
         }
         let step = meter.start();
-        let outcome = tracker.step(as_fingers(smoothed));
+        let outcome = tracker.step_after(as_fingers(smoothed), periods);
         let ticks = meter.stop(Stage::Tracking, step);
         meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
         if outcome.held {
@@ -312,6 +321,7 @@ impl GraspSession {
             class,
             position: ObjectPosition {
                 held: false,
+                filled_age: 0,
                 position_centimm: [state.position.x, state.position.y, state.position.z]
                     .map(|v| to_i16_units(v, CENTIMM)),
             },

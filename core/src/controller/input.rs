@@ -12,10 +12,38 @@ use crate::e2e::{AliveCounter, CheckStatus, SupervisionState};
 use crate::posture::Posture;
 use crate::time::Instant;
 use crate::wire::{
-    CHANNELS, FINGERS, FaultCode, JOINTS_PER_FINGER, JointCommand, MessageKind, Mode, PotSamples,
+    CHANNELS, CHANNELS_PER_POT_FRAME, FINGERS, FaultCode, JOINTS_PER_FINGER, JointCommand,
+    MessageKind, Mode, PotSamples,
 };
 
 impl Controller {
+    /// Sample periods from the last accepted sample to the one of
+    /// `counter`, received at `now`: the alive counter's steps (1 unless
+    /// samples were lost), plus the counter's 16 as often as the time
+    /// since the last sample says it wrapped (a gap of 16 periods or more,
+    /// the input stale). A sample completed late, by the next one's first
+    /// frame, is counted by its counter. At least 1, at most 255.
+    fn periods_since_last_sample(&mut self, now: Instant, counter: AliveCounter) -> u8 {
+        let Some(last) = self.last_sample_counter.replace(counter) else {
+            return 1;
+        };
+        let steps = i64::from(counter.delta_from(last));
+        let elapsed = self
+            .mode
+            .exoskeleton()
+            .and_then(|exoskeleton| exoskeleton.last_sample_at)
+            .map_or(0, |at| (now - at).total_micros());
+        let elapsed = i64::try_from(elapsed).unwrap_or(i64::MAX / 2);
+        let period = i64::try_from(self.config.sample_period.total_micros())
+            .unwrap_or(i64::MAX / 2)
+            .max(1);
+        // Periods by the clock, rounded; the counter's value modulo 16 is
+        // exact, the clock says how many wraps.
+        let by_time = elapsed.saturating_add(period / 2) / period;
+        let wraps = (by_time - steps + 8).div_euclid(16).max(0);
+        u8::try_from((steps + 16 * wraps).clamp(1, 255)).unwrap_or(u8::MAX)
+    }
+
     /// Feeds one check of the potentiometer stream to its E2E state
     /// machine; true when the stream is valid (its frame may be used). On
     /// leaving `Valid` an `input-invalid` fault names the frame that tipped
@@ -53,7 +81,12 @@ impl Controller {
         valid
     }
 
-    /// One potentiometer frame; on the last of a sample, the sample.
+    /// One potentiometer frame; on the last of a sample, the sample; on
+    /// the first of a sample after one that lost a single frame, that
+    /// sample, its lost group filled from its last reading
+    /// ([`SampleAssembler`](super::SampleAssembler)): the group's finger is
+    /// commanded flagged held, its channels are not counted towards the
+    /// stuck test, and the pose frames carry the reading's age.
     pub(super) fn accept_pot_frame<const N: usize>(
         &mut self,
         now: Instant,
@@ -61,9 +94,18 @@ impl Controller {
         samples: &PotSamples,
         outbox: &mut Outbox<N>,
     ) {
-        let Some(counts) = self.assembler.insert(counter, samples) else {
+        let Some(sample) = self.assembler.insert(counter, samples) else {
             return;
         };
+        let counts = sample.counts;
+        let filled = sample.filled;
+        let periods = self.periods_since_last_sample(now, sample.counter);
+        if filled.is_some() {
+            self.statistics.samples_filled = self.statistics.samples_filled.wrapping_add(1);
+        }
+        let fresh: [bool; CHANNELS] = core::array::from_fn(|channel| {
+            filled.is_none_or(|f| usize::from(f.group) != channel / CHANNELS_PER_POT_FRAME)
+        });
         self.period_ends = Some(self.mode()).filter(|&m| m != Mode::Profile);
         if let Some(done) = self.calibrator.feed(&counts, &self.config.jig) {
             self.finish_capture(done, outbox);
@@ -72,10 +114,13 @@ impl Controller {
         let angles = self.config.calibration.posture(&counts).channels();
         let faults = self
             .plausibility
-            .check(&counts, &angles, &self.config.limits);
+            .check_fresh(&counts, &angles, &self.config.limits, &fresh);
         self.meter.stop(Stage::Calibration, calibration);
         let mut used = angles;
-        let mut held = [false; FINGERS];
+        // A filled group is its finger's last reading: held, as a faulty
+        // channel's last good angle is.
+        let mut held: [bool; FINGERS] =
+            core::array::from_fn(|finger| filled.is_some_and(|f| usize::from(f.group) == finger));
         let mut usable = [true; FINGERS];
         let mut onsets = [None; CHANNELS];
         let mut previous_faults = self.channel_faults;
@@ -161,6 +206,6 @@ impl Controller {
         // Thumb, index and middle: tracked only when none of their twelve
         // channels is faulty.
         let tracking_usable = faults.iter().take(12).all(Option::is_none);
-        self.grasp_sample(&posture, tracking_usable, outbox);
+        self.grasp_sample(&posture, tracking_usable, filled, periods, outbox);
     }
 }

@@ -22,8 +22,12 @@
 //!
 //! * **Input**: `PotSamples` frames are decoded with CRC and counter
 //!   supervision, joined into complete 16-channel samples
-//!   ([`SampleAssembler`]), calibrated in fixed point into the measured
-//!   [`Posture`] and checked channel by channel (`input`).
+//!   ([`SampleAssembler`]; a sample that lost one frame is completed with
+//!   that group's last reading when the next sample starts, its finger
+//!   flagged held), calibrated in fixed point into the measured
+//!   [`Posture`] and checked channel by channel (`input`). A frame whose
+//!   counter jumped ahead after lost frames is still used while its
+//!   stream's supervision is valid (`dispatch`).
 //! * **Modes** (`mode`): one state per [`Mode`], replaced whole on a mode
 //!   change. In [`Mode::Exoskeleton`] every complete sample gives four
 //!   `JointCommand` frames (thumb first) with the measured posture, and
@@ -89,7 +93,7 @@ pub mod recovery;
 mod tracking;
 mod transport;
 
-pub use assembler::SampleAssembler;
+pub use assembler::{AssembledSample, FilledGroup, MAX_FILL_AGE, SampleAssembler};
 #[cfg(feature = "planner")]
 pub use config::PlannerConfig;
 pub use config::{Boot, ControllerConfig, SUPERVISION_WINDOW};
@@ -102,7 +106,7 @@ use crate::CanFrame;
 use crate::acquisition::{CalibrationRecord, ChannelFault, PlausibilityMonitor, TwoPoseCalibrator};
 use crate::calibration::Calibration;
 use crate::cost::Meter;
-use crate::e2e::Supervision;
+use crate::e2e::{AliveCounter, Supervision};
 use crate::posture::{JointAngle, Posture};
 use crate::settings::Settings;
 use crate::time::Instant;
@@ -121,8 +125,11 @@ pub struct Statistics {
     pub frames_rejected: u32,
     /// Frames that were not handctl traffic.
     pub frames_ignored: u32,
-    /// Complete samples accepted.
+    /// Complete samples accepted (filled ones included).
     pub samples_accepted: u32,
+    /// Samples that lost one frame and were completed with that group's
+    /// last reading.
+    pub samples_filled: u32,
     /// Frames produced.
     pub frames_sent: u32,
     /// Frames refused by a full outbox.
@@ -141,6 +148,8 @@ pub struct Controller {
     decoder: Decoder,
     encoder: Encoder,
     assembler: SampleAssembler,
+    /// The alive counter of the last sample accepted.
+    last_sample_counter: Option<AliveCounter>,
     measured: Option<Posture>,
     next_heartbeat_at: Option<Instant>,
     /// Fault flags seen since the last heartbeat.
@@ -221,6 +230,7 @@ macro_rules! fresh_fields {
             decoder: Decoder::new($config.node, $config.max_counter_delta),
             encoder: Encoder::new_const($config.node),
             assembler: SampleAssembler::new(),
+            last_sample_counter: None,
             measured: None,
             next_heartbeat_at: None,
             reported: FaultFlags::NONE,
@@ -241,6 +251,7 @@ macro_rules! fresh_fields {
                 frames_rejected: 0,
                 frames_ignored: 0,
                 samples_accepted: 0,
+                samples_filled: 0,
                 frames_sent: 0,
                 frames_dropped: 0,
                 frames_untrusted: 0,

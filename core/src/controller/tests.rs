@@ -96,6 +96,71 @@ fn an_incomplete_sample_commands_nothing() {
 }
 
 #[test]
+fn a_sample_that_lost_one_frame_is_commanded_when_the_next_one_starts() {
+    let mut bench = Bench::new();
+    let first = bench.sample_frames([2100; 16]);
+    assert_eq!(joints(&bench.step(0, &first)).count(), 4);
+    // The second sample loses group 1 (the index finger's frame).
+    let second = bench.sample_frames([2200; 16]);
+    let out = bench.step(20, &[second[0], second[2], second[3]]);
+    assert_eq!(joints(&out).count(), 0, "not before the next sample");
+    // The third sample's first frame completes it: the index held at its
+    // last reading, the others fresh from their own frames.
+    let third = bench.sample_frames([2300; 16]);
+    let out = bench.step(40, &third[..1]);
+    let commands: [Option<JointCommand>; 4] =
+        core::array::from_fn(|f| joints(&out).find(|j| usize::from(j.finger()) == f));
+    let calibration = ControllerConfig::default().calibration;
+    for (finger, command) in commands.iter().enumerate() {
+        let command = command.expect("every finger commanded");
+        let counts = if finger == 1 { 2100 } else { 2200 };
+        let expected = JointCommand::from_angles(
+            finger as u8,
+            finger == 1,
+            core::array::from_fn(|j| calibration.channels[4 * finger + j].angle(counts)),
+        )
+        .unwrap();
+        assert_eq!(command, expected, "finger {finger}");
+    }
+    assert_eq!(bench.controller.statistics().samples_filled, 1);
+    // The rest of the third sample is whole.
+    let out = bench.step(40, &third[1..]);
+    assert!(joints(&out).all(|j| !j.held()));
+    assert_eq!(joints(&out).count(), 4);
+    // Two frames lost: the sample is discarded.
+    let fourth = bench.sample_frames([2400; 16]);
+    bench.step(60, &fourth[..2]);
+    let fifth = bench.sample_frames([2500; 16]);
+    assert_eq!(joints(&bench.step(80, &fifth[..1])).count(), 0);
+    assert_eq!(bench.controller.statistics().samples_filled, 1);
+}
+
+#[test]
+fn a_jump_after_lost_frames_is_used_while_the_stream_is_valid() {
+    let mut bench = Bench::new();
+    for k in 0..3u64 {
+        let frames = bench.sample_frames([2100; 16]);
+        assert_eq!(joints(&bench.step(20 * k, &frames)).count(), 4);
+    }
+    // Four samples lost whole: the next counters jump by 5, beyond the
+    // decoder's window of 3 but within `MAX_USED_JUMP`.
+    for _ in 0..4 {
+        bench.sample_frames([2100; 16]);
+    }
+    let frames = bench.sample_frames([2200; 16]);
+    let out = bench.step(140, &frames);
+    assert!(faults(&out).any(|f| f.code == FaultCode::SequenceError));
+    assert_eq!(joints(&out).filter(|j| !j.held()).count(), 4, "used");
+    // Beyond it: dropped.
+    for _ in 0..8 {
+        bench.sample_frames([2100; 16]);
+    }
+    let frames = bench.sample_frames([2300; 16]);
+    let out = bench.step(340, &frames);
+    assert!(joints(&out).all(|j| j.held()), "not used");
+}
+
+#[test]
 fn stale_input_holds_the_last_measured_posture_and_recovers() {
     let mut bench = Bench::new();
     let mut counts = [2048u16; 16];

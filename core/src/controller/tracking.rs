@@ -64,13 +64,22 @@ impl Controller {
     }
 
     /// One sample of the tracked grasp; `usable` is false when a channel of
-    /// thumb, index or middle is faulty (the pose is then held).
+    /// thumb, index or middle is faulty (the pose is then held);
+    /// `filled_age` is the age of the reading that stood in for a lost
+    /// finger's frame (0: none), reported with the pose; `periods` the
+    /// sample periods since the last sample (1 unless samples were lost).
     pub(super) fn grasp_sample<const N: usize>(
         &mut self,
         posture: &Posture,
         usable: bool,
+        filled: Option<super::FilledGroup>,
+        periods: u8,
         outbox: &mut Outbox<N>,
     ) {
+        // The age of a reading that stood in for one of the tracked fingers.
+        let filled_age = filled
+            .filter(|f| usize::from(f.group) < 3)
+            .map_or(0, |f| f.age);
         #[cfg(feature = "tracking")]
         {
             let Some(grasp) = self.grasp.as_mut() else {
@@ -84,7 +93,7 @@ impl Controller {
                 // Exact in f32 below 2^24 millidegrees.
                 (millideg as f32) * (core::f32::consts::PI / 180_000.0)
             });
-            match grasp.sample(angles, usable, &mut self.meter) {
+            match grasp.sample(angles, usable, periods, &mut self.meter) {
                 GraspEvent::None => {}
                 GraspEvent::Result(result) => {
                     if result.outcome == GraspOutcome::Refused {
@@ -92,11 +101,14 @@ impl Controller {
                     }
                     self.send(&result.into(), outbox);
                 }
-                GraspEvent::Pose(frames) => self.send_pose(&frames, outbox),
+                GraspEvent::Pose(mut frames) => {
+                    frames.position.filled_age = filled_age;
+                    self.send_pose(&frames, outbox);
+                }
             }
         }
         #[cfg(not(feature = "tracking"))]
-        let _ = (posture, usable, outbox);
+        let _ = (posture, usable, filled_age, periods, outbox);
     }
 
     /// The pose frames of one tracked sample; the first held pose of a run

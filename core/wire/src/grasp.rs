@@ -335,28 +335,39 @@ impl GraspResult {
 /// good value is repeated.
 pub const POSE_HELD: u8 = 1;
 
+/// Largest [`ObjectPosition::filled_age`]: three bits.
+pub const FILLED_AGE_MAX: u8 = 7;
+
 /// The tracked object's position `^P O_B` each step.
 ///
-/// Layout: byte 1 bit 4 held; bytes 2-7 x, y, z, i16 LE in 0.01 mm.
+/// Layout: byte 1 bit 4 held, bits 5-7 filled age; bytes 2-7 x, y, z, i16
+/// LE in 0.01 mm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ObjectPosition {
     /// The step did not converge.
     pub held: bool,
+    /// 0: every joint of thumb, index and middle was read in this sample;
+    /// `n`: one finger's frame was lost and its reading from `n` samples
+    /// before stood in (the finger's `JointCommand` is flagged held), at
+    /// most [`FILLED_AGE_MAX`].
+    pub filled_age: u8,
     /// 0.01 mm.
     pub position_centimm: [i16; 3],
 }
 
 impl ObjectPosition {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        payload.check_flags(POSE_HELD)?;
+        let flags = payload.flags();
         Ok(ObjectPosition {
-            held: payload.flags() & POSE_HELD != 0,
+            held: flags & POSE_HELD != 0,
+            filled_age: flags >> 1,
             position_centimm: triple(payload.signals()),
         })
     }
 
     pub(super) fn emit(&self) -> E2ePayload {
-        E2ePayload::with_signals(u8::from(self.held), untriple(self.position_centimm))
+        let flags = u8::from(self.held) | self.filled_age.min(FILLED_AGE_MAX) << 1;
+        E2ePayload::with_signals(flags, untriple(self.position_centimm))
     }
 }
 

@@ -88,9 +88,9 @@ pub use decoder::{Decoded, Decoder, Encoder};
 pub use error::{Error, ErrorKind, Field};
 pub use fault::{Fault, FaultCode, FaultFlags};
 pub use grasp::{
-    GraspAction, GraspBox, GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult,
-    GraspShape, ObjectOrientation, ObjectPosition, POSE_HELD, SolvedJoints, UnknownSet,
-    to_i16_units,
+    FILLED_AGE_MAX, GraspAction, GraspBox, GraspClassReport, GraspCommand, GraspHeights,
+    GraspOutcome, GraspResult, GraspShape, ObjectOrientation, ObjectPosition, POSE_HELD,
+    SolvedJoints, UnknownSet, to_i16_units,
 };
 pub use joint::{JOINT_ANGLE_LIMIT_DECIDEGREES, JointCommand};
 pub use mode::{Mode, ModeCommand};

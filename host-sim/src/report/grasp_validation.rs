@@ -306,6 +306,7 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
     }
 
     floor_section(&mut out, root)?;
+    loss_section(&mut out, root)?;
 
     writeln!(out, "\n## Error budget of the orientation\n")?;
     writeln!(
@@ -343,6 +344,74 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
          filter's lag behind the joints' acceleration alone.\n"
     )?;
     Ok(out)
+}
+
+/// Frame loss levels of the loss table, and the issue's targets there:
+/// orientation (deg) and position (mm).
+/// The first row, without loss, has the no-loss targets.
+pub const LOSS_TARGETS: [(f64, f64, f64); 4] = [
+    (0.0, 0.5, 0.3),
+    (0.1, 1.0, 0.5),
+    (0.3, 2.0, 1.0),
+    (0.5, 5.0, 2.0),
+];
+
+/// Tracking under uniform frame loss over the ten noise seeds.
+fn loss_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
+    writeln!(out, "\n## Tracking under frame loss, ten noise seeds\n")?;
+    writeln!(
+        out,
+        "Each scenario as shipped with its noise seed replaced (1-10), each potentiometer frame lost\n\
+         with the given probability once tracking runs (`handctl sim FILE --loss P`; the loss draws\n\
+         follow the seed). A sample that lost one frame is tracked with that group's last reading\n\
+         (docs/reliability.md). Worst over the ten runs; the last column counts the samples\n\
+         without a step that had three or four of their frames delivered, over the ten runs.\n\
+         The rows without loss are the ten-seed table's worst, with the tracking targets: at 10 %\n\
+         the loss target of 1 degree is below what the cylinders reach without loss.\n"
+    )?;
+    writeln!(
+        out,
+        "| scenario, frame loss | orientation worst (deg) | target | position worst (mm) | target | tracked steps (of them filled) | untracked with three or four frames |\n|---|---|---|---|---|---|---|"
+    )?;
+    for file in SCENARIOS {
+        let mut scenario = GraspScenario::load(&root.join(file))?;
+        scenario.set_unknown("case-1").map_err(anyhow::Error::msg)?;
+        scenario.noise_counts_rms = 1.0;
+        for (loss, orientation_target, position_target) in LOSS_TARGETS {
+            scenario.frame_loss = loss;
+            let (mut orientation, mut position) = (0.0f64, 0.0f64);
+            let (mut steps, mut filled, mut untracked) = (0, 0, 0);
+            let mut failures = Vec::new();
+            for seed in NOISE_SEEDS {
+                scenario.seed = seed;
+                match run_inproc(&scenario) {
+                    Ok(r) => {
+                        orientation = orientation.max(r.worst_orientation_deg);
+                        position = position.max(r.worst_position_mm);
+                        steps += r.steps;
+                        filled += r.filled_samples;
+                        untracked += r.untracked_fillable;
+                    }
+                    Err(e) => failures.push(format!("seed {seed}: {e}")),
+                }
+            }
+            let mark = |value: f64, target: f64| if value <= target { "met" } else { "missed" };
+            writeln!(
+                out,
+                "| {}, {:.0} % loss | {orientation:.3} | {orientation_target} ({}) | {position:.3} | {position_target} ({}) | {steps} ({filled}) | {untracked}{} |",
+                scenario.name,
+                loss * 100.0,
+                mark(orientation, orientation_target),
+                mark(position, position_target),
+                if failures.is_empty() {
+                    String::new()
+                } else {
+                    format!("; failed: {}", failures.join(", "))
+                }
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// The offline floor beside the online tracker, per scenario and noise

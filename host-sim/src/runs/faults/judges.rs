@@ -72,14 +72,38 @@ pub(super) fn check_command(
     let angles = command.decidegrees();
     // The sample this command answers: the oldest completed in this step
     // whose finger is not answered yet.
+    // A sample's finger whose frame was lost is answered held; on the way
+    // back from a hold that answer is held and limited, and the hold's own
+    // repeat of the finger may have come first in the step.
+    let filled_here = |f: &InFlight| f.filled.is_some_and(|(group, _)| group == finger);
     let target = completed.iter().copied().find(|s| {
-        flights
-            .iter()
-            .any(|f| f.sample == *s && !f.answered.get(finger).copied().unwrap_or(true))
+        flights.iter().any(|f| {
+            f.sample == *s
+                && (!f.answered.get(finger).copied().unwrap_or(true)
+                    || (command.held() && command.limited() && filled_here(f)))
+        })
     });
     let truth = target.and_then(|s| flights.iter().find(|f| f.sample == s).map(|f| f.truth));
+    // A sample completed with this finger's last reading: its command is
+    // held at that reading.
+    let filled = target.and_then(|s| {
+        flights
+            .iter()
+            .find(|f| f.sample == s)
+            .and_then(|f| f.filled)
+            .filter(|(group, _)| *group == finger)
+    });
     if command.held() && !command.limited() {
         report.held_commands += 1;
+        // A finger whose frame was lost is held at its last reading (or
+        // repeats its last command): that answers its sample.
+        let truth = filled.map(|(_, reading)| reading).or(truth);
+        if let (Some(s), Some(_)) = (target, filled) {
+            if let Some(flight) = flights.iter_mut().find(|f| f.sample == s) {
+                flight.answered[finger] = true;
+            }
+            answered_now.push(s);
+        }
         for (f, fault) in faults.iter().enumerate() {
             if fault.active(t_s) {
                 tallies[f].held += 1;
@@ -104,6 +128,9 @@ pub(super) fn check_command(
         } else {
             report.fresh_commands += 1;
         }
+        // A filled finger on the way back is limited towards the reading
+        // that stood in for its frame.
+        let truth = filled.map(|(_, reading)| reading).or(truth);
         let (Some(sample), Some(truth)) = (target, truth) else {
             fail(
                 report,

@@ -39,6 +39,7 @@ use crate::files::scenario::Scenario;
 use crate::target::Target;
 use crate::target::faulty::Faulty;
 use crate::transport::TransportError;
+use handctl_core::controller::MAX_FILL_AGE;
 use handctl_core::wire::NodeId;
 use handctl_core::wire::{Encoder, FINGERS, FaultCode, Message, Mode, ModeCommand, POT_FRAMES};
 use judges::{allowed_codes, check_command, judge};
@@ -157,6 +158,9 @@ pub(super) struct InFlight {
     arrived: [bool; POT_FRAMES],
     spoiled: bool,
     answered: [bool; FINGERS],
+    /// Completed with one group's last reading: the group (its finger's
+    /// command is held) and the truth of the sample that reading was.
+    filled: Option<(usize, [f64; 16])>,
 }
 
 /// The sensor faults active at `t_s` on the counts: a stuck channel frozen
@@ -220,6 +224,10 @@ pub fn run(
     let mut flights: Vec<InFlight> = Vec::new();
     // The newest sample delivered per group stream, to see reordering.
     let mut newest: [Option<usize>; POT_FRAMES] = [None; POT_FRAMES];
+    // The sample the controller is joining and its groups so far.
+    let mut assembling: Option<(usize, [bool; POT_FRAMES])> = None;
+    // Per group, the sample of its last intact reading, and its truth.
+    let mut last_intact: [Option<(usize, [f64; 16])>; POT_FRAMES] = [None; POT_FRAMES];
     let mut commands = CommandJudge::new(scenario.tolerance_deg);
     let mut bus = Faulty::new(target, plan, period);
 
@@ -246,33 +254,67 @@ pub fn run(
             arrived: [false; POT_FRAMES],
             spoiled: false,
             answered: [false; FINGERS],
+            filled: None,
         });
         bus.advance(at)?;
         for frame in &frames {
             bus.send(frame)?;
         }
         bus.advance(at)?;
-        // Which samples this step completes, intact and in order.
+        // Which samples this step completes: four frames intact and in
+        // order, or three and, when the next sample's first frame comes,
+        // the fourth group's last reading (at most `MAX_FILL_AGE` old), as
+        // the controller's assembler joins them.
         let mut completed: Vec<usize> = Vec::new();
         for delivery in bus.deliveries() {
             let (sample, group) = (delivery.sample, delivery.group);
             if let Some(log) = log.as_deref_mut() {
                 log.record_at(at, &delivery.frame);
             }
-            let Some(flight) = flights.iter_mut().find(|f| f.sample == sample) else {
+            let Some(index) = flights.iter().position(|f| f.sample == sample) else {
                 continue;
             };
             let in_order = newest[group].is_none_or(|n| n < sample);
+            let first = !flights[index].arrived[group];
             if delivery.corrupted {
-                flight.spoiled = true;
-            } else if flight.arrived[group] {
+                // Refused by the controller: as if lost.
+                flights[index].spoiled = true;
+            } else if !first {
                 // A duplicate: the stream sees the same counter again.
             } else if !in_order {
-                flight.spoiled = true;
+                // Refused too (its counter is behind the stream's).
+                flights[index].spoiled = true;
             } else {
+                // A frame the controller takes: a sample other than the one
+                // being joined completes that one if it lacks a single
+                // group whose last reading is recent enough.
+                if let Some((joining, present)) = assembling
+                    && joining != sample
+                    && present.iter().filter(|&&p| p).count() == POT_FRAMES - 1
+                    && let Some(missing) = present.iter().position(|&p| !p)
+                    && let Some((from, truth)) = last_intact[missing]
+                    && (1..=usize::from(MAX_FILL_AGE)).contains(&(joining - from.min(joining)))
+                    && from < joining
+                    && let Some(flight) = flights.iter_mut().find(|f| f.sample == joining)
+                {
+                    flight.filled = Some((missing, truth));
+                    completed.push(joining);
+                }
+                let flight = &mut flights[index];
                 flight.arrived[group] = true;
-                if !flight.spoiled && flight.arrived.iter().all(|&a| a) {
-                    completed.push(sample);
+                last_intact[group] = Some((sample, flight.truth));
+                let mut present = match assembling {
+                    Some((joining, present)) if joining == sample => present,
+                    _ => [false; POT_FRAMES],
+                };
+                present[group] = true;
+                if present.iter().all(|&p| p) {
+                    assembling = None;
+                    if !flight.spoiled {
+                        completed.push(sample);
+                    }
+                } else {
+                    assembling = Some((sample, present));
                 }
             }
             if !delivery.corrupted {

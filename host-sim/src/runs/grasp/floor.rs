@@ -89,6 +89,9 @@ pub struct Batch<'a> {
     pub options: BatchOptions,
     /// The motion prior, if any.
     pub prior: Option<MotionPrior>,
+    /// The state before the start, for the prior's first second
+    /// difference (a window of a longer run).
+    pub before_start: Option<TrackState<f64>>,
 }
 
 /// How the solve went.
@@ -231,18 +234,29 @@ impl Batch<'_> {
         states: &[TrackState<f64>],
         readings: &[[[f64; 4]; 3]],
     ) -> f64 {
-        let mut sum = 0.0;
-        for k in 0..states.len() {
-            sum += self
-                .group(start, states, readings, Group::Sample(k))
-                .norm_squared();
-            if self.prior.is_some() && k + 1 < states.len() {
-                sum += self
-                    .group(start, states, readings, Group::Prior(k))
-                    .norm_squared();
+        let sum: f64 = self
+            .groups(states.len())
+            .into_iter()
+            .map(|(group, _, _)| self.group(start, states, readings, group).norm_squared())
+            .sum();
+        sum / 2.0
+    }
+
+    /// Every group of rows of `n` samples, with the first and last sample
+    /// it depends on (the start is not an unknown).
+    fn groups(&self, n: usize) -> Vec<(Group, usize, usize)> {
+        let mut groups = Vec::with_capacity(2 * n + 1);
+        if self.prior.is_some() && self.before_start.is_some() && n > 0 {
+            groups.push((Group::PriorAtStart, 0, 0));
+        }
+        for k in 0..n {
+            // Sample k: states k - 1 (or the start) and k.
+            groups.push((Group::Sample(k), k.saturating_sub(1), k));
+            if self.prior.is_some() && k + 1 < n {
+                groups.push((Group::Prior(k), k.saturating_sub(1), k + 1));
             }
         }
-        sum / 2.0
+        groups
     }
 
     /// The residuals of one group of rows.
@@ -264,6 +278,12 @@ impl Batch<'_> {
                     Self::prior_residuals(prior, at(k), at(k + 1), at(k + 2)).as_slice(),
                 ),
                 None => DVector::zeros(0),
+            },
+            Group::PriorAtStart => match (&self.prior, &self.before_start, states.first()) {
+                (Some(prior), Some(before), Some(first)) => DVector::from_column_slice(
+                    Self::prior_residuals(prior, before, start, first).as_slice(),
+                ),
+                _ => DVector::zeros(0),
             },
         }
     }
@@ -338,14 +358,7 @@ impl Batch<'_> {
         let mut band = Band::zeros(STATE * n, 3 * STATE - 1);
         let mut gradient = DVector::zeros(STATE * n);
         let h = 1e-6;
-        let mut groups: Vec<(Group, usize, usize)> = Vec::new();
-        for k in 0..n {
-            // Rows of sample k: states k - 1 (if not the start) and k.
-            groups.push((Group::Sample(k), k.saturating_sub(1), k));
-            if self.prior.is_some() && k + 1 < n {
-                groups.push((Group::Prior(k), k.saturating_sub(1), k + 1));
-            }
-        }
+        let groups = self.groups(n);
         let mut work = states.to_vec();
         for (group, first, last) in groups {
             let r = self.group(start, &work, readings, group);
@@ -388,6 +401,9 @@ enum Group {
     /// The motion prior at sample `k + 1` (between `k` and `k + 2`, sample
     /// `-1` being the start).
     Prior(usize),
+    /// The motion prior at the start, between the state before it and the
+    /// first sample.
+    PriorAtStart,
 }
 
 /// A symmetric positive matrix stored as its lower band.
@@ -648,6 +664,7 @@ pub fn compare(
         surfaces: &truth.surfaces,
         options,
         prior: Some(MotionPrior::of_truth(&with_truth)),
+        before_start: truth.steps.get(first.wrapping_sub(1)).map(|s| s.state),
     };
     let (floor, report) = batch.solve(&start, later, &online);
     let maximum_likelihood = maximum_likelihood.then(|| {

@@ -75,8 +75,16 @@ pub struct GraspReport {
     pub frame_loss: f64,
     /// Potentiometer frames lost.
     pub frames_lost: usize,
-    /// Samples without a tracking step (a frame of theirs lost).
+    /// Samples without a tracking step (two or more of their frames lost,
+    /// or the one lost group's last reading too old to stand in).
     pub untracked_samples: usize,
+    /// Samples that lost one frame, tracked with that group's last reading
+    /// (counted in `steps`).
+    pub filled_samples: usize,
+    /// Of `untracked_samples`, those that had three or four of their
+    /// frames delivered (refused by the controller, or their lost group's
+    /// last reading too old).
+    pub untracked_fillable: usize,
     /// Worst position error, mm.
     pub worst_position_mm: f64,
     /// Worst orientation error, degrees.
@@ -138,10 +146,12 @@ impl GraspReport {
         );
         if self.frame_loss > 0.0 {
             out += &format!(
-                "frame loss     {:.0} %: {} frames lost, {} samples without a step\n",
+                "frame loss     {:.0} %: {} frames lost, {} samples filled from a last reading, {} without a step ({} of them with three or four frames delivered)\n",
                 self.frame_loss * 100.0,
                 self.frames_lost,
-                self.untracked_samples
+                self.filled_samples,
+                self.untracked_samples,
+                self.untracked_fillable
             );
         }
         out += &format!(

@@ -127,18 +127,31 @@ struct Session<'a> {
     frames_lost: usize,
 }
 
-/// What arrived in answer to one sample.
-#[derive(Default)]
-struct Answer {
-    grasp: Option<handctl_core::wire::GraspResult>,
+/// The pose frames of one tracked sample.
+#[derive(Clone, Copy, Default)]
+struct PoseSet {
     position: Option<handctl_core::wire::ObjectPosition>,
     orientation: Option<handctl_core::wire::ObjectOrientation>,
     solved: [Option<handctl_core::wire::SolvedJoints>; 2],
     class: Option<handctl_core::wire::GraspClassReport>,
-    calibrated: usize,
-    joint_commands: usize,
 }
 
+/// What arrived in answer to one sample.
+#[derive(Default)]
+struct Answer {
+    grasp: Option<handctl_core::wire::GraspResult>,
+    /// Complete pose sets, in the order they came: a sample that lost one
+    /// frame is completed (its lost group filled from its last reading) by
+    /// the next sample's first frame, so its pose comes before the next
+    /// sample's own.
+    poses: Vec<PoseSet>,
+    /// The pose set being received.
+    building: PoseSet,
+    calibrated: usize,
+    joint_commands: usize,
+    /// Groups whose frame of this sample was lost, one bit each.
+    lost_groups: u8,
+}
 impl Session<'_> {
     fn send(&mut self, message: &Message) -> Result<(), RunError> {
         let frame = self.host.encode(message);
@@ -157,27 +170,34 @@ impl Session<'_> {
     /// Sends one sample and collects the answer: every frame up to the
     /// last one the sample must produce (`want_pose`: the pose frames too).
     fn sample(&mut self, counts: &[u16; CHANNELS], want_pose: bool) -> Result<Answer, RunError> {
-        for frame in self.exoskeleton.frames(counts) {
+        let mut lost_groups = 0u8;
+        for (group, frame) in self.exoskeleton.frames(counts).into_iter().enumerate() {
             if let Some((p, draws)) = self.loss.as_mut()
                 && draws.next_unit() < *p
             {
                 self.frames_lost += 1;
+                lost_groups |= 1 << group;
                 continue;
             }
             self.put(&frame)?;
         }
         self.target.advance(self.at)?;
         self.samples += 1;
-        let mut answer = Answer::default();
+        let mut answer = Answer {
+            lost_groups,
+            ..Answer::default()
+        };
+        let drain = self.loss.is_some() && self.target.response_timeout().is_zero();
         let wait = self.target.response_timeout().max(Duration::from_millis(1));
         let deadline = std::time::Instant::now() + wait * 5;
         loop {
-            // A fresh pose ends with its GraspClass frame, a held one with
-            // its second SolvedJoints frame.
-            let pose_done = answer.solved[1].is_some_and(|j| j.held || answer.class.is_some());
+            let pose_done = !answer.poses.is_empty();
             let done =
                 answer.joint_commands >= 4 && (!want_pose || pose_done || answer.grasp.is_some());
-            if done {
+            // Under loss a target that answers at once (in process) is
+            // drained: after a lost frame the answer may hold two samples'
+            // frames.
+            if done && !drain {
                 break;
             }
             let remaining = deadline.saturating_duration_since(std::time::Instant::now());
@@ -203,15 +223,28 @@ impl Session<'_> {
             match decoded.message {
                 Message::JointCommand(_) => answer.joint_commands += 1,
                 Message::GraspResult(r) => answer.grasp = Some(r),
-                Message::ObjectPosition(p) => answer.position = Some(p),
-                Message::ObjectOrientation(o) => answer.orientation = Some(o),
+                // A fresh pose ends with its GraspClass frame, a held one with
+                // its second SolvedJoints frame.
+                Message::ObjectPosition(p) => {
+                    answer.building = PoseSet {
+                        position: Some(p),
+                        ..PoseSet::default()
+                    }
+                }
+                Message::ObjectOrientation(o) => answer.building.orientation = Some(o),
                 Message::SolvedJoints(j) => {
-                    if let Some(slot) = answer.solved.get_mut(usize::from(j.half)) {
+                    if let Some(slot) = answer.building.solved.get_mut(usize::from(j.half)) {
                         *slot = Some(j);
+                    }
+                    if j.half == 1 && j.held {
+                        answer.poses.push(core::mem::take(&mut answer.building));
                     }
                 }
                 Message::CalibrationResult(_) => answer.calibrated += 1,
-                Message::GraspClass(c) => answer.class = Some(c),
+                Message::GraspClass(c) => {
+                    answer.building.class = Some(c);
+                    answer.poses.push(core::mem::take(&mut answer.building));
+                }
                 Message::Fault(f) => {
                     let name = f.code.name().to_string();
                     if !self.faults.contains(&name) {
@@ -339,12 +372,24 @@ pub fn run(
     let start = truth.steps.first().map(|t| t.state);
     let mut grasped = false;
     let mut waiting = true;
-    let (mut sum_p, mut sum_o) = (0.0, 0.0);
+    // The last sample that lost a frame but not all four, its number and
+    // whether it lost only one: the controller may complete it when the
+    // next frame arrives.
+    let mut incomplete: Option<(usize, usize, bool)> = None;
+    // Per group, the truth step of its last delivered frame: the age the
+    // pose of a filled sample must carry.
+    let mut last_delivered: [Option<usize>; 4] = [None; 4];
+    let mut expected_age = 0u8;
     for (k, step) in truth.steps.iter().enumerate() {
         let counts = sensors.read(&channel_angles(&step.state.q), noise, &mut rng);
         // The answer to the grasp comes with the last averaged sample.
         let result_due = waiting && k + 1 >= usize::from(scenario.grasp_samples);
         let answer = s.sample(&counts, grasped || result_due)?;
+        for (group, slot) in last_delivered.iter_mut().enumerate() {
+            if answer.lost_groups & (1 << group) == 0 {
+                *slot = Some(k);
+            }
+        }
         if let Some(result) = answer.grasp {
             if result.outcome == GraspOutcome::Solving {
                 // One iteration per sample: the outcome comes later.
@@ -375,12 +420,62 @@ pub fn run(
         if !grasped {
             continue;
         }
-        let (Some(p), Some(o), [Some(j0), Some(j1)]) =
-            (answer.position, answer.orientation, answer.solved)
-        else {
+        let delivered = answer.lost_groups != 0b1111;
+        let whole = answer.lost_groups == 0;
+        let mut poses = answer.poses.into_iter();
+        if delivered {
+            // The sample before, if it lost a frame, was completed by this
+            // one's first frame, or never will be.
+            if let Some((j, sample, single)) = incomplete.take() {
+                let extra = poses.len().saturating_sub(usize::from(whole));
+                let first = if extra > 0 { poses.next() } else { None };
+                match (extra, first) {
+                    (1, Some(pose)) => {
+                        let age = pose.position.map_or(0, |p| p.filled_age);
+                        if age != expected_age {
+                            return Err(RunError::Protocol(format!(
+                                "sample {sample}: filled with a reading {age} samples old, {expected_age} expected"
+                            )));
+                        }
+                        record(&mut report, scenario, &truth.steps[j], &pose, sample);
+                        report.filled_samples += 1;
+                    }
+                    (0, _) => {
+                        report.untracked_samples += 1;
+                        report.untracked_fillable += usize::from(single);
+                    }
+                    _ => {
+                        return Err(RunError::Protocol(format!(
+                            "sample {}: {} pose sets for one incomplete sample",
+                            s.samples, extra
+                        )));
+                    }
+                }
+            }
+            if !whole {
+                incomplete = Some((k, s.samples, answer.lost_groups.count_ones() == 1));
+                // A lost finger of the three tracked ones is reported with
+                // the age of its reading.
+                let lost = answer.lost_groups.trailing_zeros() as usize;
+                expected_age = match last_delivered.get(lost).copied().flatten() {
+                    Some(at) if lost < 3 => u8::try_from(k - at).unwrap_or(u8::MAX),
+                    _ => 0,
+                };
+            }
+        } else {
+            // No frame of this sample came: no step, now or later.
+            report.untracked_samples += 1;
+        }
+        if !whole {
+            continue;
+        }
+        let Some(pose) = poses.next() else {
             if s.loss.is_some() {
-                // A frame of this sample was lost: no step, by design.
+                // Every frame came, but one was refused (its counter jumped
+                // further than the controller uses after many losses on its
+                // stream, or the stream's supervision was not valid).
                 report.untracked_samples += 1;
+                report.untracked_fillable += 1;
                 continue;
             }
             return Err(RunError::Protocol(format!(
@@ -388,63 +483,11 @@ pub fn run(
                 s.samples
             )));
         };
-        let position = Vector3::from(p.position_centimm.map(|v| f64::from(v) / 100.0));
-        let angles = o
-            .angles_centideg
-            .map(|v| (f64::from(v) / 100.0).to_radians());
-        let orientation = pitch_yaw_roll(angles);
-        let solved: Vec<f64> = j0
-            .angles_centideg
-            .iter()
-            .chain(&j1.angles_centideg)
-            .map(|v| f64::from(*v) / 100.0)
-            .collect();
-        let truth_solved: Vec<f64> = scenario
-            .unknown
-            .iter()
-            .map(|&(f, j)| step.state.q[f][j].to_degrees())
-            .collect();
-        let error = StepError {
-            t_s: step.t_s,
-            position_mm: (position - step.state.position).norm(),
-            orientation_deg: rotation_error_deg(&orientation, &step.state.orientation),
-            joints_deg: solved
-                .iter()
-                .zip(&truth_solved)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max),
-            held: p.held,
-        };
-        report.held_steps += usize::from(p.held);
-        if let Some(c) = answer.class {
-            *report
-                .recognised
-                .entry(class_name(c.class).to_string())
-                .or_default() += 1;
-        }
-        report.worst_position_mm = report.worst_position_mm.max(error.position_mm);
-        report.worst_orientation_deg = report.worst_orientation_deg.max(error.orientation_deg);
-        report.worst_joints_deg = report.worst_joints_deg.max(error.joints_deg);
-        sum_p += error.position_mm.powi(2);
-        sum_o += error.orientation_deg.powi(2);
-        report.per_step.push(error);
-        let true_angles = handctl_core::grasp::tracking::pitch_yaw_roll_of(&step.state.orientation);
-        report.trajectory.push(TrajectorySample {
-            t_s: step.t_s,
-            sample: s.samples,
-            position: [position.x, position.y, position.z],
-            true_position: [
-                step.state.position.x,
-                step.state.position.y,
-                step.state.position.z,
-            ],
-            angles_deg: angles.map(f64::to_degrees),
-            true_angles_deg: true_angles.map(f64::to_degrees),
-            solved_deg: core::array::from_fn(|k| solved[k]),
-            true_solved_deg: core::array::from_fn(|k| truth_solved[k]),
-            joints_deg: step.state.q.map(|f| f.map(f64::to_degrees)),
-            true_contacts: step.state.contacts.map(|c| [c.eta, c.zeta]),
-        });
+        record(&mut report, scenario, step, &pose, s.samples);
+    }
+    if let Some((_, _, single)) = incomplete {
+        report.untracked_samples += 1;
+        report.untracked_fillable += usize::from(single);
     }
     if !grasped {
         return Err(RunError::Protocol(
@@ -453,8 +496,10 @@ pub fn run(
     }
     report.steps = report.per_step.len();
     let n = report.steps.max(1) as f64;
-    report.rms_position_mm = (sum_p / n).sqrt();
-    report.rms_orientation_deg = (sum_o / n).sqrt();
+    let mean_square =
+        |f: fn(&StepError) -> f64| report.per_step.iter().map(|e| f(e).powi(2)).sum::<f64>() / n;
+    report.rms_position_mm = mean_square(|e| e.position_mm).sqrt();
+    report.rms_orientation_deg = mean_square(|e| e.orientation_deg).sqrt();
     if let (Some(first), Some(last)) = (start, truth.steps.last()) {
         report.rotation_deg = rotation_error_deg(&first.orientation, &last.state.orientation);
         report.translation_mm = (last.state.position - first.position).norm();
@@ -501,6 +546,76 @@ pub fn run(
     report.misses = misses;
     report.wall_s = wall.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// Compares one sample's pose frames with its truth and adds it to the
+/// report.
+fn record(
+    report: &mut GraspReport,
+    scenario: &GraspScenario,
+    step: &super::truth::TruthStep,
+    pose: &PoseSet,
+    sample: usize,
+) {
+    let (Some(p), Some(o), [Some(j0), Some(j1)]) = (pose.position, pose.orientation, pose.solved)
+    else {
+        return;
+    };
+    let position = Vector3::from(p.position_centimm.map(|v| f64::from(v) / 100.0));
+    let angles = o
+        .angles_centideg
+        .map(|v| (f64::from(v) / 100.0).to_radians());
+    let orientation = pitch_yaw_roll(angles);
+    let solved: Vec<f64> = j0
+        .angles_centideg
+        .iter()
+        .chain(&j1.angles_centideg)
+        .map(|v| f64::from(*v) / 100.0)
+        .collect();
+    let truth_solved: Vec<f64> = scenario
+        .unknown
+        .iter()
+        .map(|&(f, j)| step.state.q[f][j].to_degrees())
+        .collect();
+    let error = StepError {
+        t_s: step.t_s,
+        position_mm: (position - step.state.position).norm(),
+        orientation_deg: rotation_error_deg(&orientation, &step.state.orientation),
+        joints_deg: solved
+            .iter()
+            .zip(&truth_solved)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max),
+        held: p.held,
+    };
+    report.held_steps += usize::from(p.held);
+    if let Some(c) = pose.class {
+        *report
+            .recognised
+            .entry(class_name(c.class).to_string())
+            .or_default() += 1;
+    }
+    report.worst_position_mm = report.worst_position_mm.max(error.position_mm);
+    report.worst_orientation_deg = report.worst_orientation_deg.max(error.orientation_deg);
+    report.worst_joints_deg = report.worst_joints_deg.max(error.joints_deg);
+    report.per_step.push(error);
+    let true_angles = handctl_core::grasp::tracking::pitch_yaw_roll_of(&step.state.orientation);
+    report.trajectory.push(TrajectorySample {
+        t_s: step.t_s,
+        sample,
+        position: [position.x, position.y, position.z],
+        true_position: [
+            step.state.position.x,
+            step.state.position.y,
+            step.state.position.z,
+        ],
+        angles_deg: angles.map(f64::to_degrees),
+        true_angles_deg: true_angles.map(f64::to_degrees),
+        solved_deg: core::array::from_fn(|k| solved[k]),
+        true_solved_deg: core::array::from_fn(|k| truth_solved[k]),
+        joints_deg: step.state.q.map(|f| f.map(f64::to_degrees)),
+        true_contacts: step.state.contacts.map(|c| [c.eta, c.zeta]),
+    });
 }
 
 /// The name of a `GraspClass` frame's class code.

@@ -475,10 +475,21 @@ impl<T: Real> Tracker<T> {
     }
 
     /// One step with new joint readings.
+    pub fn step(&mut self, readings: [[T; 4]; 3]) -> TrackOutcome<T> {
+        self.step_after(readings, 1)
+    }
+
+    /// One step with readings `periods` sample periods after the last
+    /// step's (samples were lost in between; `0` is taken as 1): the warm
+    /// start is the last step's motion times `periods`, and the motion kept
+    /// for the next step's start is this step's divided by `periods`.
     // Not inlined: its solver's frame stays out of its callers'.
     #[inline(never)]
-    pub fn step(&mut self, readings: [[T; 4]; 3]) -> TrackOutcome<T> {
+    pub fn step_after(&mut self, readings: [[T; 4]; 3], periods: u8) -> TrackOutcome<T> {
         let finite = readings.iter().flatten().all(|v| v.is_finite());
+        let periods = T::of(f64::from(periods.max(1)));
+        let options = tracking_options::<T>();
+        let (dp, dt) = self.predicted;
         let result = if finite {
             track(
                 &self.fingers,
@@ -486,8 +497,8 @@ impl<T: Real> Tracker<T> {
                 &self.state,
                 readings,
                 &self.unknown,
-                self.predicted,
-                &tracking_options::<T>(),
+                (dp * periods, dt * periods),
+                &options,
             )
         } else {
             Err(SolveError::NotFinite)
@@ -497,7 +508,7 @@ impl<T: Real> Tracker<T> {
             Ok((state, moved)) => {
                 iterations = moved.report.iterations;
                 self.state = state;
-                self.predicted = (moved.delta_position, moved.delta_theta);
+                self.predicted = (moved.delta_position / periods, moved.delta_theta / periods);
                 self.failures_in_a_row = 0;
                 None
             }
