@@ -18,8 +18,9 @@ use handctl_core::wire::{
 use handctl_host_sim::files::grasp::GraspScenario;
 use handctl_host_sim::files::lms_hand::LmsHandFile;
 use handctl_host_sim::report::grasp_validation::run_inproc;
+use handctl_host_sim::runs::grasp::rolling::slip;
 use handctl_host_sim::runs::grasp::run::GraspReport;
-use handctl_host_sim::runs::grasp::truth::ground_truth;
+use handctl_host_sim::runs::grasp::truth::{ground_truth, kerr_roth_truth};
 use handctl_tests::repository_root;
 
 fn scenario(name: &str) -> GraspScenario {
@@ -80,8 +81,53 @@ fn the_box_translates_20_mm_while_turning_35_degrees() {
 }
 
 #[test]
-fn the_truth_keeps_rolling_contact() {
-    // The ground truth's own consistency: every step's residuals of (1'),
+fn the_rolling_truth_keeps_contact_without_slipping() {
+    // From positions alone, at every Runge-Kutta step: the fingertip on the
+    // surface, and its material point at the contact moving with the
+    // object's.
+    for name in [
+        "cylinder-rotation.toml",
+        "free-cylinder.toml",
+        "box-translation.toml",
+    ] {
+        let report = slip(&scenario(name)).unwrap();
+        println!("{name}: {report:?}");
+        assert!(report.worst_speed_mm_s > 1.0, "{name}: {report:?}");
+        assert!(
+            report.worst_gap_mm.abs() <= 1e-4
+                && report.worst_slip_mm_s.abs() <= 1e-4 * report.worst_speed_mm_s,
+            "{name}: {report:?}"
+        );
+    }
+}
+
+#[test]
+fn the_two_truths_agree() {
+    // The rolling truth and the Kerr-Roth steps of the tracker's own
+    // equations: the same motion, the joints within what the linearised
+    // rolling step's second-order error leaves.
+    for name in [
+        "cylinder-rotation.toml",
+        "free-cylinder.toml",
+        "box-translation.toml",
+    ] {
+        let s = scenario(name);
+        let (rolling, stepped) = (ground_truth(&s).unwrap(), kerr_roth_truth(&s).unwrap());
+        let mut worst = 0.0f64;
+        for (a, b) in rolling.steps.iter().zip(&stepped.steps) {
+            assert!((a.state.position - b.state.position).norm() <= 1e-9);
+            for (qa, qb) in a.state.q.iter().flatten().zip(b.state.q.iter().flatten()) {
+                worst = worst.max((qa - qb).abs().to_degrees());
+            }
+        }
+        println!("{name}: joints within {worst:.4} degree");
+        assert!(worst <= 0.1, "{name}: {worst} degree");
+    }
+}
+
+#[test]
+fn the_kerr_roth_truth_keeps_the_tracker_s_equations() {
+    // The cross-check's own consistency: every step's residuals of (1'),
     // (2') and (3') are second order in the step.
     for name in [
         "cylinder-rotation.toml",
@@ -89,7 +135,7 @@ fn the_truth_keeps_rolling_contact() {
         "box-translation.toml",
     ] {
         let s = scenario(name);
-        let truth = ground_truth(&s).unwrap();
+        let truth = kerr_roth_truth(&s).unwrap();
         for pair in truth.steps.windows(2) {
             let (before, after) = (&pair[0].state, &pair[1].state);
             let delta = nalgebra::Rotation3::from_matrix_unchecked(
@@ -298,16 +344,18 @@ fn the_offline_floor_recovers_the_truth_from_exact_readings() {
     ] {
         let scenario = scenario(name);
         let c = compare(&scenario, true, true).expect("compared");
-        // Without the prior the truth is the exact minimum; the prior pulls
-        // it a little towards smaller accelerations.
+        // Without the prior the batch is left with the linearised rolling
+        // step's own error against the continuous truth (the f32 tracker's
+        // on exact readings is of the same size, docs/validation.md); the
+        // prior pulls it a little towards smaller accelerations.
         let ml = c.maximum_likelihood.expect("asked for");
         assert!(
-            ml.worst_orientation_deg.abs() <= 1e-3 && ml.worst_position_mm.abs() <= 1e-4,
+            ml.worst_orientation_deg.abs() <= 0.1 && ml.worst_position_mm.abs() <= 0.02,
             "{name}, maximum likelihood: {ml:?}"
         );
         let floor = c.floor;
         assert!(
-            floor.worst_orientation_deg.abs() <= 0.1 && floor.worst_position_mm.abs() <= 0.01,
+            floor.worst_orientation_deg.abs() <= 0.15 && floor.worst_position_mm.abs() <= 0.02,
             "{name}, floor: {floor:?}"
         );
         // The online tracker behind its reading filter is not exact: the

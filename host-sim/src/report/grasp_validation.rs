@@ -93,7 +93,8 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
         out,
         "Each scenario (`scenarios/grasp/*.toml`) runs through the controller in process exactly as\n\
          `handctl sim SCENARIO --json` does: the ground truth of the prescribed motion (the\n\
-         Kerr-Roth step), the exoskeleton's own potentiometers (offsets within 150 counts of\n\
+         fingers rolled in continuous time, docs/kinematics.md), the exoskeleton's own\n\
+         potentiometers (offsets within 150 counts of\n\
          nominal, gains within 4 %, three channels wired inverted) read with 12-bit quantisation\n\
          and Gaussian noise, the two-pose calibration over 50 samples per pose, the initial grasp\n\
          averaged over 40 samples while the hand holds still, then one tracking step per 50 Hz\n\

@@ -4,13 +4,15 @@
 //! The scenario files are [`crate::files::grasp`]; the plots and the
 //! validation section are in [`crate::report`].
 //!
-//! * [`truth`]: the fingers put on the object, then the Kerr-Roth step
-//!   along the motion.
+//! * [`truth`]: the fingers put on the object; [`rolling`]: their rolling
+//!   along the motion in continuous time (the truth the runs measure
+//!   against), and the Kerr-Roth step as its cross-check.
 //! * [`run`]: the lockstep run; [`report`]: its report.
 //! * [`floor`]: the offline floor, a batch estimate of the whole run from
 //!   the same readings, beside the online tracker.
 
 pub mod floor;
 pub mod report;
+pub mod rolling;
 pub mod run;
 pub mod truth;

@@ -1,7 +1,10 @@
 //! The ground truth of a grasp scenario: the fingers put on the object by
-//! inverse kinematics, then, step by step along the prescribed motion, the
-//! finger joint motions that keep rolling contact (the paper's Kerr-Roth
-//! step, [`handctl_core::grasp::tracking::follow`]).
+//! inverse kinematics, then, along the prescribed motion, the finger joint
+//! motions that keep rolling contact: [`ground_truth`] rolls them in
+//! continuous time from the geometry alone ([`super::rolling`]);
+//! [`kerr_roth_truth`] steps them by the paper's Kerr-Roth step
+//! ([`handctl_core::grasp::tracking::follow`]), the tracker's own
+//! equations, and is kept as a cross-check.
 
 use crate::files::grasp::{GraspScenario, Object};
 use handctl_core::grasp::tracking::{
@@ -271,9 +274,25 @@ fn placement(
     }
 }
 
-/// Builds the truth of `scenario`: the hold, then the motion, one step per
-/// sample.
+/// The truth of `scenario` that the runs measure against: the fingers
+/// rolled on the object in continuous time, independently of the
+/// tracker's equations ([`super::rolling::rolling_truth`]).
 pub fn ground_truth(scenario: &GraspScenario) -> Result<Truth, TruthError> {
+    super::rolling::rolling_truth(scenario)
+}
+
+/// The fingers, the surfaces under them, the partial knowledge sent with
+/// the grasp command, and the state at the start.
+pub type InitialGrasp = (
+    [FingerGeometry<f64>; 3],
+    [Surface<f64>; 3],
+    ObjectShape<f64>,
+    TrackState<f64>,
+);
+
+/// [`InitialGrasp`]: the object placed from the nominal fingertips, each
+/// finger put on it by inverse kinematics.
+pub fn initial_grasp(scenario: &GraspScenario) -> Result<InitialGrasp, TruthError> {
     let hand = &scenario.hand.hand;
     let fingers = [hand.fingers[0], hand.fingers[1], hand.fingers[2]];
     let p = placement(scenario, &fingers)?;
@@ -315,13 +334,23 @@ pub fn ground_truth(scenario: &GraspScenario) -> Result<Truth, TruthError> {
             zeta,
         };
     }
-    let mut state = TrackState {
+    let start = TrackState {
         position: p.position,
         orientation: p.orientation,
         contacts,
         q,
     };
-    let start = state;
+    Ok((fingers, p.surfaces, p.shape, start))
+}
+
+/// The truth of `scenario` by the paper's Kerr-Roth step
+/// ([`handctl_core::grasp::tracking::follow`], the tracker's own
+/// linearised rolling (A3)), one step per sample: the generator the runs
+/// used first, kept as a cross-check of [`ground_truth`]
+/// (`tests/tests/grasp.rs` compares the two).
+pub fn kerr_roth_truth(scenario: &GraspScenario) -> Result<Truth, TruthError> {
+    let (fingers, surfaces, shape, start) = initial_grasp(scenario)?;
+    let mut state = start;
     let period = 1.0 / scenario.rate_hz;
     let motion = &scenario.motion;
     let axis = Vector3::from(motion.axis);
@@ -335,7 +364,7 @@ pub fn ground_truth(scenario: &GraspScenario) -> Result<Truth, TruthError> {
             let delta = axis * (motion.angle * (now - progress));
             let position = start.position + translation * now;
             let mut next = state;
-            for (i, (finger, surface)) in fingers.iter().zip(&p.surfaces).enumerate() {
+            for (i, (finger, surface)) in fingers.iter().zip(&surfaces).enumerate() {
                 let (qi, contact, report) = follow(
                     finger,
                     surface,
@@ -369,8 +398,8 @@ pub fn ground_truth(scenario: &GraspScenario) -> Result<Truth, TruthError> {
     }
     Ok(Truth {
         fingers,
-        surfaces: p.surfaces,
-        shape: p.shape,
+        surfaces,
+        shape,
         steps,
     })
 }
