@@ -1,11 +1,12 @@
 //! The power-grasp planner (seed 001): the posture's optimum against a
 //! dense grid search, the alignment with an inclined object, the posture's
-//! clearances checked in 3D, the spirals' end points and monotony, DIP =
-//! 2/3 PIP, and inverse kinematics against forward kinematics.
+//! and the closings' clearances (every phalanx's capsule) checked in 3D,
+//! the spirals' end points and monotony, DIP = 2/3 PIP, and inverse
+//! kinematics against forward kinematics.
 
 use handctl_core::planner::{
-    Cylinder, GraspPlan, IkError, PlannerHand, forward_kinematics, inverse_kinematics, objective,
-    posture,
+    Cylinder, FingerPath, GraspPlan, IkError, PlannerHand, forward_kinematics, inverse_kinematics,
+    objective, posture,
 };
 use handctl_core::solver::{NelderMeadOptions, StopReason};
 use handctl_host_sim::files::plan::PlanFile;
@@ -125,6 +126,76 @@ fn axis_distance(object: &Cylinder<f64>, p: [f64; 3]) -> f64 {
     (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()
 }
 
+/// The component of `p - O` perpendicular to the object's axis.
+fn off_axis(object: &Cylinder<f64>, p: [f64; 3]) -> [f64; 3] {
+    let (sb, cb) = object.inclination.sin_cos();
+    let d = [-sb, cb, 0.0];
+    let v = [p[0] - object.x, p[1], p[2] - object.z];
+    let along = v[0] * d[0] + v[1] * d[1];
+    [v[0] - along * d[0], v[1] - along * d[1], v[2]]
+}
+
+/// How deep each capsule of the finger is inside its clearance, in 3D:
+/// the palm behind the finger (thickness `t0`, from the CMC's line across
+/// the palm to the MCP), the proximal, medial and distal phalanges
+/// (`t1..t3`, joint to joint); below zero when clear. The segment's points
+/// off the axis are `w_a + s (w_b - w_a)`, `s` in `[0, 1]`: the nearest is
+/// the clamped foot of the perpendicular.
+fn capsule_depths(
+    hand: &PlannerHand<f64>,
+    object: &Cylinder<f64>,
+    x: f64,
+    alpha: f64,
+    finger: usize,
+    angles: [f64; 3],
+) -> [f64; 4] {
+    let joints = joints_3d(hand, x, alpha, finger, angles);
+    let (s, c) = alpha.sin_cos();
+    let along = hand.palm + hand.mcp_offsets[finger][0];
+    let palm_end = [joints[0][0] - along * c, joints[0][1] - along * s, 0.0];
+    let ends = [
+        (palm_end, joints[0]),
+        (joints[0], joints[1]),
+        (joints[1], joints[2]),
+        (joints[2], joints[3]),
+    ];
+    let mut depths = [0.0; 4];
+    for (k, (a, b)) in ends.into_iter().enumerate() {
+        let (wa, wb) = (off_axis(object, a), off_axis(object, b));
+        let d = [wb[0] - wa[0], wb[1] - wa[1], wb[2] - wa[2]];
+        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let s = if dd > 0.0 {
+            (-(wa[0] * d[0] + wa[1] * d[1] + wa[2] * d[2]) / dd).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let w = [wa[0] + s * d[0], wa[1] + s * d[1], wa[2] + s * d[2]];
+        let distance = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        depths[k] = object.radius + hand.thickness[k] - distance;
+    }
+    depths
+}
+
+/// The deepest capsule of a posture, and where: `(depth, finger, capsule)`.
+fn deepest_capsule(
+    hand: &PlannerHand<f64>,
+    object: &Cylinder<f64>,
+    p: &handctl_core::planner::HandPosture<f64>,
+) -> (f64, usize, usize) {
+    let mut deepest = (f64::NEG_INFINITY, 0, 0);
+    for (i, f) in p.fingers.iter().enumerate() {
+        for (k, depth) in capsule_depths(hand, object, p.x, p.alpha, i, f.angles)
+            .into_iter()
+            .enumerate()
+        {
+            if depth > deepest.0 {
+                deepest = (depth, i, k);
+            }
+        }
+    }
+    deepest
+}
+
 #[test]
 fn no_joint_penetrates_the_object_in_3d() {
     let hand = PlannerHand::<f64>::table_i();
@@ -152,6 +223,11 @@ fn no_joint_penetrates_the_object_in_3d() {
                 }
                 assert!((f.angles[2] - f.angles[1] * 2.0 / 3.0).abs() < 1e-12);
             }
+            let (depth, finger, capsule) = deepest_capsule(&hand, &object, &p);
+            assert!(
+                depth <= 1e-6,
+                "finger {finger} capsule {capsule}: {depth} mm inside at x {x}, alpha {alpha}"
+            );
         }
     }
 }
@@ -161,7 +237,10 @@ fn the_spirals_join_the_open_hand_to_the_posture_monotonically() {
     for name in ["parallel.toml", "inclined.toml"] {
         let file = plan_file(name);
         let plan = file.plan().unwrap();
-        for (finger, path) in plan.posture.fingers.iter().zip(&plan.paths) {
+        let hand = &file.hand;
+        let limits = [hand.mcp_extension, hand.mcp_limit, hand.pip_limit];
+        for finger in &plan.posture.fingers {
+            let path = &FingerPath::new(hand.links, limits, finger.angles).unwrap();
             let start = path.at(0.0, plan.duration).unwrap();
             assert!(start.iter().all(|a| a.abs() < 1e-6), "{start:?}");
             let end = path.at(plan.duration, plan.duration).unwrap();
@@ -241,7 +320,7 @@ proptest! {
 }
 
 /// The controller plans on request in profile mode and streams the
-/// spirals; anywhere else the request is refused.
+/// pre-shape and the closings; anywhere else the request is refused.
 #[test]
 fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     use handctl_core::Instant;
@@ -282,7 +361,8 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
     };
     // The plan is computed in the idle time of the 20 ms periods, a share
     // of fingers each; meanwhile every tick commands the fingers (the
-    // stream to the best posture so far), so the loop keeps its rate.
+    // pre-shape: the MCPs extending, the fingers straight), so the loop
+    // keeps its rate.
     let mut now = 20;
     let mut out = step(&mut controller, now, &[mode.into(), request.into()]);
     let mut ticks = 0;
@@ -297,9 +377,10 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
             out.iter().any(|m| matches!(m, Message::JointCommand(_))),
             "no joint commands while planning"
         );
-        if ticks == 1 {
-            // The first tick after the request streams the plan's first
-            // sample, the open hand, while the search goes on.
+        if ticks >= 1 {
+            // From the first tick after the request the stream pre-shapes
+            // the hand while the search goes on: the MCPs extend (within
+            // the hand's 20 degrees), the other joints straight.
             let joints: Vec<_> = out
                 .iter()
                 .filter_map(|m| match m {
@@ -311,11 +392,10 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
                 joints.iter().map(|j| j.finger()).collect::<Vec<_>>(),
                 [1, 2, 3]
             );
-            assert!(
-                joints
-                    .iter()
-                    .all(|j| j.decidegrees().iter().all(|a| a.abs() < 20))
-            );
+            assert!(joints.iter().all(|j| {
+                let [mcp, abduction, pip, dip] = j.decidegrees();
+                (-200..=0).contains(&mcp) && abduction == 0 && pip == 0 && dip == 0
+            }));
         }
         ticks += 1;
         assert!(ticks < 1000, "no plan after {ticks} ticks");
@@ -323,8 +403,9 @@ fn a_plan_request_is_planned_and_streamed_in_profile_mode() {
         out = step(&mut controller, now, &[]);
     };
     assert!(
-        (2..=4).contains(&ticks),
-        "planned {ticks} ticks after the request: not spread over periods, or not within five"
+        (2..=7).contains(&ticks),
+        "planned {ticks} ticks after the request: not spread over periods, or not within \
+         eight (about 360 finger wraps, 56 a period)"
     );
     assert_eq!(result.outcome, PlanOutcome::Planned);
     let host_plan = file.plan().unwrap();
@@ -447,7 +528,7 @@ proptest! {
     /// 3D (a shallow graze of the PIP between the first-contact scan's
     /// samples used to pass unseen).
     #[test]
-    fn no_reported_posture_has_a_joint_inside_its_clearance(
+    fn no_reported_posture_has_a_phalanx_inside_its_clearance(
         radius in 15.0f64..50.0,
         gap in 10.0f64..80.0,
         object_x in 60.0f64..140.0,
@@ -463,13 +544,14 @@ proptest! {
             inclination: inclination.to_radians(),
         };
         if let Ok(p) = posture(&hand, &object, x, alpha.to_radians()) {
-            for (i, f) in p.fingers.iter().enumerate() {
-                let joints = joints_3d(&hand, x, alpha.to_radians(), i, f.angles);
-                for (j, point) in joints.iter().enumerate() {
-                    let depth = object.radius + hand.thickness[j] - axis_distance(&object, *point);
-                    prop_assert!(depth <= 1e-6, "finger {} joint {}: {} mm inside", i, j, depth);
-                }
-            }
+            let (depth, finger, capsule) = deepest_capsule(&hand, &object, &p);
+            prop_assert!(
+                depth <= 1e-6,
+                "finger {} capsule {} (0 palm .. 3 distal): {} mm inside",
+                finger,
+                capsule,
+                depth
+            );
         }
     }
 }
@@ -575,16 +657,16 @@ fn the_controller_plans_in_the_idle_time_a_share_of_fingers_per_period() {
 /// (the firmware's timeline, bit for bit): every one planned, its first
 /// sample streamed within 100 ms (five profile periods) of the request, as
 /// `handctl bench target` checks on the firmware for the shipped plans,
-/// and the stream without a jump where the early samples hand over to the
-/// optimum's spirals.
+/// no streamed sample striking the object (3D), and the stream without a
+/// jump where the pre-shape hands over to the optimum's closings.
 #[test]
 fn the_controllers_time_to_first_sample_on_random_plans() {
     use handctl_core::controller::ControllerConfig;
     use handctl_host_sim::target::inproc::InProcess;
     let mut state = 0x1234_5678_9abc_def1u64;
-    let mut latencies = Vec::new();
+    let (mut latencies, mut evaluations, mut results) = (Vec::new(), Vec::new(), Vec::new());
     let mut other_postures = 0;
-    let mut largest_step = 0.0f64;
+    let (mut largest_step, mut deepest) = (0.0f64, f64::NEG_INFINITY);
     for k in 0..100 {
         let (radius, x, z, inclination) = random_object(k, &mut state);
         let text = format!(
@@ -609,26 +691,50 @@ fn the_controllers_time_to_first_sample_on_random_plans() {
             "plan {k}: first sample {} s after the request",
             report.first_sample_s
         );
-        // The early samples and the handover to the optimum's spirals add
-        // no jump: no joint moves more in a tick than twice what the
-        // spirals of the host's plan do at their fastest (and the wire's
-        // resolution).
+        // The pre-shape and its handover to the optimum's closings add no
+        // jump: no joint moves more in a tick than twice what the pre-shape
+        // and the closings of the host's plan do at their fastest (and the
+        // wire's resolution).
         assert!(
             report.largest_step_deg <= 2.0 * report.plan_step_deg + 0.5,
-            "plan {k}: a joint moved {} deg in a tick, the spirals at most {}",
+            "plan {k}: a joint moved {} deg in a tick, the plan's paths at most {}",
             report.largest_step_deg,
             report.plan_step_deg
         );
+        // No streamed sample strikes the object (3D, at the controller's
+        // placement, to the wire's resolution), the early ones and the
+        // handover included.
+        assert!(
+            report.deepest_sample_mm <= handctl_host_sim::runs::plan::SAMPLE_CLEARANCE_MM,
+            "plan {k}: streamed sample {:?} {} mm inside",
+            report.deepest_sample_at,
+            report.deepest_sample_mm
+        );
+        deepest = deepest.max(report.deepest_sample_mm);
         largest_step = largest_step.max(report.largest_step_deg);
         other_postures += usize::from(!report.passed);
         latencies.push((report.first_sample_s * 1e3).round() as u32);
+        evaluations.push(report.evaluations);
+        results.push((report.result_s * 1e3).round() as u32);
     }
     latencies.sort_unstable();
+    evaluations.sort_unstable();
+    results.sort_unstable();
     println!(
-        "100 random plans on the controller: first sample after min {} median {} max {} ms; \
-         at most {largest_step:.2} deg a tick; final posture not the host's (a near tie \
-         across a feasibility wall, docs/planner.md) {other_postures}",
-        latencies[0], latencies[50], latencies[99]
+        "100 random plans on the controller: evaluations min {} median {} max {}; \
+         PlanResult after min {} median {} max {} ms; first sample after min {} median {} \
+         max {} ms; at most {largest_step:.2} deg a tick; deepest streamed phalanx {deepest:.3} mm \
+         (3D); final posture not the host's (a near tie across a feasibility wall, \
+         docs/planner.md) {other_postures}",
+        evaluations[0],
+        evaluations[50],
+        evaluations[99],
+        results[0],
+        results[50],
+        results[99],
+        latencies[0],
+        latencies[50],
+        latencies[99]
     );
 }
 
@@ -690,9 +796,11 @@ fn global_grid_minimum(hand: &PlannerHand<f64>, object: &Cylinder<f64>) -> (f64,
 /// front of it, every fourth 10-25 mm (nearer than the palm's thickness,
 /// so the hand must shift to clear it). The global search's optimum is
 /// within 0.01 mm of the dense grid's minimum (or below it, between the
-/// grid's points), and no joint of its posture lies inside its clearance,
-/// checked in 3D. `fminsearch` from the seed's start misses half of them
-/// (docs/planner.md). `--nocapture` prints the distribution.
+/// grid's points), no phalanx of its posture lies inside its clearance,
+/// and each finger's closing (from the open hand and from the pre-shape)
+/// keeps every phalanx clear at 400 instants, checked in 3D. `fminsearch`
+/// from the seed's start misses half of them (docs/planner.md).
+/// `--nocapture` prints the distribution.
 #[test]
 fn the_global_search_finds_the_global_minimum_of_random_plans() {
     use handctl_core::planner::SearchMethod;
@@ -705,6 +813,7 @@ fn the_global_search_finds_the_global_minimum_of_random_plans() {
     };
     let mut state = 0x1234_5678_9abc_def1u64;
     let (mut evaluations, mut gaps, mut seed_misses) = (Vec::new(), Vec::new(), 0);
+    let mut closings = std::collections::BTreeMap::new();
     for k in 0..100 {
         let (radius, x, z, inclination) = random_object(k, &mut state);
         let object = Cylinder {
@@ -722,17 +831,30 @@ fn the_global_search_finds_the_global_minimum_of_random_plans() {
             "plan {k} ({object:?}): {} vs grid {grid}",
             plan.search.f
         );
-        let p = plan.posture;
-        for (i, f) in p.fingers.iter().enumerate() {
-            for (j, point) in joints_3d(&hand, p.x, p.alpha, i, f.angles)
-                .iter()
-                .enumerate()
-            {
-                let depth = object.radius + hand.thickness[j] - axis_distance(&object, *point);
-                assert!(
-                    depth <= 1e-6,
-                    "plan {k}: finger {i} joint {j} {depth} mm inside"
-                );
+        let (depth, finger, capsule) = deepest_capsule(&hand, &object, &plan.posture);
+        assert!(
+            depth <= 1e-6,
+            "plan {k}: finger {finger} capsule {capsule} {depth} mm inside"
+        );
+        // Each finger's closing, from the open hand and from the pre-shape's
+        // full extension, clear of the object at 400 instants (3D).
+        let p = &plan.posture;
+        for (i, path) in plan.paths.iter().enumerate() {
+            *closings.entry(path.approach.name()).or_insert(0usize) += 1;
+            for start in [0.0, -hand.mcp_extension] {
+                let path = path.from_mcp(start);
+                for s in 0..=400 {
+                    let angles = path.at(f64::from(s) / 400.0, 1.0).unwrap();
+                    let depth = capsule_depths(&hand, &object, p.x, p.alpha, i, angles)
+                        .into_iter()
+                        .skip(1)
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    assert!(
+                        depth <= 1e-6,
+                        "plan {k}: finger {i} {} from {start} at {s}/400: {depth} mm inside",
+                        path.approach.name()
+                    );
+                }
             }
         }
         let seed = GraspPlan::new(&hand, &object, [0.0, 5.0], &options, 1.0);
@@ -744,7 +866,8 @@ fn the_global_search_finds_the_global_minimum_of_random_plans() {
     gaps.sort_by(f64::total_cmp);
     println!(
         "100 random plans: optimum - grid minimum (mm) min {:.4} median {:.4} max {:.4}; \
-         evaluations min {} median {} max {}; fminsearch from [0, 5] misses {seed_misses}",
+         evaluations min {} median {} max {}; fminsearch from [0, 5] misses {seed_misses}; \
+         closings {closings:?}",
         gaps[0], gaps[50], gaps[99], evaluations[0], evaluations[50], evaluations[99]
     );
     assert!(
@@ -780,7 +903,7 @@ fn a_plan_file_names_its_search_method() {
     assert_eq!(file.method, handctl_core::planner::SearchMethod::global());
     let plan = file.plan().unwrap();
     assert!(
-        (plan.search.f - 755.9347784865).abs() < 1e-6,
+        (plan.search.f - 756.9616777442).abs() < 1e-6,
         "{}",
         plan.search.f
     );

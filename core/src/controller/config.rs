@@ -132,7 +132,7 @@ pub struct PlannerConfig {
     pub search: crate::solver::NelderMeadOptions,
     /// Fingers wrapped per call of [`crate::controller::Controller::work`]:
     /// the slice of background work between two looks at the bus (one
-    /// finger's share of eq. (1) costs about 25 000 instructions on the
+    /// finger's share of eq. (1) costs about 36 000 instructions on the
     /// M4F, docs/performance.md).
     pub fingers_per_step: u16,
     /// Fingers wrapped per profile period in the loop's idle time: the
@@ -147,11 +147,12 @@ impl PlannerConfig {
     /// Table I's hand, the global search, Nelder-Mead with tolerances of 0.001 mm
     /// and 0.001 degree (a tenth of the `PlanResult`'s resolution; `f32`
     /// resolves eq. (1) near 756 mm to 6e-5 mm, so `fminsearch`'s 1e-4 would
-    /// spend its last iterations on rounding); two fingers a slice, 80 a
-    /// period: a period's share is at most about 2 M instructions, 11 ms
+    /// spend its last iterations on rounding); two fingers a slice, 56 a
+    /// period: a period's share is at most about 2.3 M instructions, 13 ms
     /// of the F446's 20 ms at 180 MHz, and the shipped plans (about 360
-    /// fingers) are done in five periods (docs/performance.md). The stream
-    /// starts at the first tick after the first share either way.
+    /// fingers) are done in seven periods (docs/performance.md). The stream
+    /// (the pre-shape) starts at the first tick after the request either
+    /// way.
     pub fn table_i() -> Self {
         PlannerConfig {
             hand: crate::planner::PlannerHand::table_i(),
@@ -162,7 +163,7 @@ impl PlannerConfig {
                 ..crate::solver::NelderMeadOptions::fminsearch(2)
             },
             fingers_per_step: 2,
-            fingers_per_period: 80,
+            fingers_per_period: 56,
         }
     }
 }

@@ -100,6 +100,8 @@ pub use config::{Boot, ControllerConfig, SUPERVISION_WINDOW};
 #[cfg(feature = "tracking")]
 pub use grasp::{GraspConfig, GraspEvent, GraspSession};
 pub use outbox::{CapacityError, Outbox};
+#[cfg(feature = "planner")]
+pub use plan_stream::PRESHAPE_SAMPLES;
 pub use transport::TransportEvent;
 
 use crate::CanFrame;

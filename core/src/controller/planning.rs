@@ -5,15 +5,11 @@
 //! ([`crate::controller::PlannerConfig::fingers_per_period`]), and takes the
 //! bus's frames between slices. Its `PlanResult` goes out when it is done.
 //!
-//! The stream does not wait for it. At the end of each period's share the
-//! stream is pointed at the spirals to the best posture evaluated so far
-//! ([`PlanJob::best_posture`]), and from the first profile tick after the
-//! first share each tick streams a sample of them, on one clock; the
-//! fingers barely leave the open hand meanwhile (the minimum-jerk law's
-//! progress is `10 s^3` at first). When the search is done the stream
-//! follows the optimum's spirals. Each change of plan fades in
-//! ([`PlanStream::follow`]): no jump, and the final posture is the
-//! optimum's.
+//! The stream does not wait for it: from the first profile tick after the
+//! request the hand pre-shapes, its fingers opening (the MCPs extending),
+//! and when the search is done each finger closes onto the optimum along
+//! the closing the search certified clear of the object
+//! ([`PlanStream`], [`crate::planner::Closing`]).
 //!
 //! The share is counted in fingers, not in time, so the same requests give
 //! the same frames on every board and in process; the period's instructions
@@ -32,7 +28,7 @@ use crate::{cost::Stage, posture::JointAngle, real::Real, wire::FINGERS, wire::J
 #[cfg(feature = "planner")]
 use super::plan_stream::PlanStream;
 #[cfg(feature = "planner")]
-use crate::planner::{GraspPlan, PlanJob};
+use crate::planner::PlanJob;
 #[cfg(doc)]
 use crate::wire::Mode;
 
@@ -56,10 +52,10 @@ pub(super) enum PlanState {
         share: u16,
         /// Counter ticks of this period's slices.
         period_ticks: u32,
-        /// The stream to the best posture so far, once there is one.
-        stream: Option<PlanStream>,
+        /// The pre-shape streamed meanwhile.
+        stream: PlanStream,
     },
-    /// Being streamed: the optimum's spirals.
+    /// Being streamed: the optimum's closings.
     Streaming(PlanStream),
 }
 
@@ -119,7 +115,7 @@ impl Controller {
                 ticks: 0,
                 share: planner.fingers_per_period,
                 period_ticks: 0,
-                stream: None,
+                stream: PlanStream::preshape(planner.hand.mcp_extension),
             };
             return;
         }
@@ -173,12 +169,10 @@ impl Controller {
     /// One slice of background work, if any is due
     /// ([`Controller::has_work`]): at most
     /// [`crate::controller::PlannerConfig::fingers_per_step`] fingers of
-    /// the plan in progress, about 25 000 instructions each on the M4F
-    /// (`planning-slice` in docs/performance.md). At the end of a period's
-    /// share the stream is pointed at the best posture so far; when the plan
-    /// is done its result goes out and the stream follows the optimum's
-    /// spirals from the next profile tick. Returns [`Controller::has_work`]
-    /// after the slice.
+    /// the plan in progress, about 32 000 instructions each on the M4F
+    /// (`planning-slice` in docs/performance.md). When the plan is done its
+    /// result goes out and the stream closes onto the optimum from the next
+    /// profile tick. Returns [`Controller::has_work`] after the slice.
     pub fn work<const N: usize>(&mut self, outbox: &mut Outbox<N>) -> bool {
         self.plan_slice(outbox);
         self.has_work()
@@ -215,45 +209,15 @@ impl Controller {
             *ticks = ticks.saturating_add(slice_ticks);
             *period_ticks = period_ticks.saturating_add(slice_ticks);
             *share -= fingers;
-            let period = self.config.profile_period.total_micros() as f32 * 1e-6;
-            if *share == 0 && done.is_none() {
-                // The period's share is spent: the stream follows the best
-                // posture so far (cost: the spirals, and the angles of the
-                // last sample for the fade).
-                if let Some(posture) = job.best_posture()
-                    && stream.is_none_or(|s| s.plan().posture != *posture)
-                {
-                    let report = crate::solver::NelderMeadReport {
-                        x: [posture.x, posture.alpha],
-                        f: posture.objective,
-                        evaluations: job.evaluations(),
-                        iterations: 0,
-                        stop: crate::solver::StopReason::Converged,
-                    };
-                    if let Ok(plan) =
-                        GraspPlan::from_posture(&planner.hand, *posture, report, job.duration())
-                    {
-                        match stream {
-                            Some(stream) => stream.follow(plan, period),
-                            None => *stream = Some(PlanStream::new(plan)),
-                        }
-                    }
-                }
-            }
             if *share == 0 || done.is_some() {
-                // The slices and the stream's new spirals.
-                let following = self.meter.elapsed(slice).saturating_sub(slice_ticks);
-                self.meter.record(
-                    Stage::PlanningPeriod,
-                    period_ticks.saturating_add(following),
-                );
+                self.meter.record(Stage::PlanningPeriod, *period_ticks);
                 *period_ticks = 0;
             }
             let Some(planned) = done else {
                 return;
             };
             let total = *ticks;
-            let early = *stream;
+            let mut stream = *stream;
             self.stop_plan();
             self.meter.record(Stage::Planning, total);
             let plan = match planned {
@@ -280,13 +244,7 @@ impl Controller {
                 evaluations: u16::try_from(plan.search.evaluations).unwrap_or(u16::MAX),
             };
             self.send(&result.into(), outbox);
-            let stream = match early {
-                Some(mut stream) => {
-                    stream.follow(plan, period);
-                    stream
-                }
-                None => PlanStream::new(plan),
-            };
+            stream.close(plan);
             if let ModeState::Profile(profile) = &mut self.mode {
                 profile.plan = PlanState::Streaming(stream);
             }
@@ -308,11 +266,7 @@ impl Controller {
                 return false;
             };
             let stream = match state {
-                PlanState::Planning {
-                    stream: Some(stream),
-                    ..
-                }
-                | PlanState::Streaming(stream) => stream,
+                PlanState::Planning { stream, .. } | PlanState::Streaming(stream) => stream,
                 _ => return false,
             };
             let mark = self.meter.start();

@@ -58,7 +58,7 @@ pub enum Command {
     Circles(circles::CirclesArgs),
     /// Send radius profiles in profile mode and check every joint command against the wrap model.
     Profile(profile::ProfileArgs),
-    /// Plan a power grasp (seed 001): the posture by Nelder-Mead, spiral fingertip paths, joint angles.
+    /// Plan a power grasp (seed 001): the posture by Nelder-Mead, certified closings, the seed's spirals.
     Plan(plan::PlanArgs),
     /// Recognise a grasp from its contact web (seed 004): virtual fingers, C_eff, class.
     Recognize(recognize::RecognizeArgs),

@@ -13,8 +13,8 @@ use handctl_core::calibration::Calibration;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Plan a power grasp (seed 001): the posture by Nelder-Mead, spiral
-/// fingertip paths, joint angles.
+/// Plan a power grasp (seed 001): the posture by Nelder-Mead, every phalanx
+/// clear of the object, each finger's certified closing, the seed's spirals.
 #[derive(Args, Debug)]
 pub struct PlanArgs {
     /// Plan file (e.g. plans/parallel.toml).
@@ -32,8 +32,8 @@ pub struct PlanArgs {
         conflicts_with_all = ["target", "csv", "plot", "json"]
     )]
     eval: Option<String>,
-    /// Draw the hand, the object and the spirals into this SVG (and the
-    /// joint angles beside it).
+    /// Draw the hand, the object, the closings' fingertip paths and the
+    /// seed's spirals into this SVG (and the joint angles beside it).
     #[arg(long, conflicts_with = "target")]
     plot: Option<PathBuf>,
     /// Send the plan as a PlanRequest to a controller and check what it

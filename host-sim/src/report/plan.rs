@@ -17,9 +17,16 @@ pub struct FingerReport {
     pub angles_deg: [f64; 3],
     /// Distances of MCP, PIP, DIP and fingertip from the axis, mm.
     pub distances_mm: [f64; 4],
-    /// The spiral: `a` (mm), `b` (per radian), start and end radius (mm)
-    /// and angle (degrees).
+    /// How the finger closes from the open hand, clear of the object
+    /// (`proximal-first` or `curl-first`, docs/planner.md).
+    pub closing: &'static str,
+    /// The seed's spiral to the same posture: `a` (mm), `b` (per radian),
+    /// start and end radius (mm) and angle (degrees).
     pub spiral: SpiralReport,
+    /// How deep the seed's spiral would take a phalanx inside its
+    /// clearance of the object on the way, mm, at 400 instants of the
+    /// motion (below zero: clear by that much).
+    pub spiral_depth_mm: f64,
 }
 
 /// A spiral's parameters.
@@ -86,6 +93,28 @@ pub fn trajectory(
         .collect()
 }
 
+/// How deep the phalanges of `finger` at `angles` lie inside their
+/// clearances of the plan's object (mm; below zero when clear), in the
+/// section perpendicular to the axis at the plan's placement.
+fn deepest_phalanx_in_section(
+    file: &PlanFile,
+    plan: &GraspPlan<f64>,
+    finger: &handctl_core::planner::FingerPosture<f64>,
+    angles: [f64; 3],
+) -> f64 {
+    use handctl_core::planner::posture::{SectionMap, chain, segment_distance_squared};
+    let Some(map) = SectionMap::new(&file.object, plan.posture.alpha) else {
+        return f64::NAN;
+    };
+    let section = map.finger(&file.object, finger.mcp);
+    let points = chain(file.hand.links, angles[0], angles[1]).map(|[s, h]| section.point(s, h));
+    points
+        .windows(2)
+        .zip(&file.hand.thickness[1..])
+        .map(|(ends, t)| file.object.radius + t - segment_distance_squared(ends[0], ends[1]).sqrt())
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// The report of a plan.
 pub fn report(
     file: &PlanFile,
@@ -104,10 +133,17 @@ pub fn report(
         .zip(FINGERS)
         .map(|((p, path), name)| {
             let s = path.spiral;
+            let seed = path.with_approach(handctl_core::planner::Approach::Spiral);
+            let spiral_depth_mm = (0..=400)
+                .filter_map(|k| seed.at(f64::from(k) / 400.0, 1.0).ok())
+                .map(|angles| deepest_phalanx_in_section(file, plan, p, angles))
+                .fold(f64::NEG_INFINITY, f64::max);
             FingerReport {
                 name,
                 angles_deg: p.angles.map(f64::to_degrees),
                 distances_mm: p.distances,
+                closing: p.closing.name(),
+                spiral_depth_mm,
                 spiral: SpiralReport {
                     a: s.a,
                     b: s.b,
@@ -154,15 +190,22 @@ impl PlanReport {
         for f in &self.fingers {
             let _ = writeln!(
                 out,
-                "{:7}        MCP {:6.2}  PIP {:6.2}  DIP {:6.2} deg; spiral r {:.1} -> {:.1} mm, theta {:.1} -> {:.1} deg",
+                "{:7}        MCP {:6.2}  PIP {:6.2}  DIP {:6.2} deg; closing {}; the seed's spiral r {:.1} -> {:.1} mm, theta {:.1} -> {:.1} deg, {:.1} mm {} the clearance at worst",
                 f.name,
                 f.angles_deg[0],
                 f.angles_deg[1],
                 f.angles_deg[2],
+                f.closing,
                 f.spiral.r_start_mm,
                 f.spiral.r_end_mm,
                 f.spiral.theta_start_deg,
-                f.spiral.theta_end_deg
+                f.spiral.theta_end_deg,
+                f.spiral_depth_mm.abs(),
+                if f.spiral_depth_mm > 0.0 {
+                    "inside"
+                } else {
+                    "outside"
+                }
             );
         }
         let _ = writeln!(
@@ -197,8 +240,9 @@ pub fn csv(samples: &[Sample]) -> String {
 
 /// Side view in the plane perpendicular to the object's axis (the seed's
 /// Fig. 6-9): the object's section and clearance circles, the palm, each
-/// finger at its final posture and its fingertip's spiral, and the joint
-/// angles over time.
+/// finger at its final posture, its fingertip's path along its closing
+/// (red) and the seed's spiral to the same posture (grey, dashed), and the
+/// joint angles over time.
 pub fn svg(file: &PlanFile, plan: &GraspPlan<f64>) -> String {
     let hand = &file.hand;
     let object = &file.object;
@@ -253,8 +297,22 @@ pub fn svg(file: &PlanFile, plan: &GraspPlan<f64>) -> String {
             .collect();
         let _ = writeln!(
             body,
-            r#"<polyline points="{}" fill="none" stroke="red" stroke-width="0.6" stroke-dasharray="2 1.5"/>"#,
+            r##"<polyline points="{}" fill="none" stroke="#999" stroke-width="0.5" stroke-dasharray="2 1.5"/>"##,
             spiral.join(" ")
+        );
+        // The fingertip along the closing streamed.
+        let closing: Vec<String> = (0..=120)
+            .filter_map(|k| path.at(f64::from(k) / 120.0, 1.0).ok())
+            .map(|a| {
+                let [s, h] = handctl_core::planner::forward_kinematics(hand.links, a[0], a[1]);
+                let (x, z) = map(s, h);
+                format!("{x:.2},{z:.2}")
+            })
+            .collect();
+        let _ = writeln!(
+            body,
+            r#"<polyline points="{}" fill="none" stroke="red" stroke-width="0.6"/>"#,
+            closing.join(" ")
         );
         if i == 0 {
             // The palm: CMC to MCP.
@@ -330,7 +388,7 @@ pub fn angles_svg(samples: &[Sample]) -> String {
         })
         .collect();
     line_chart(
-        "Joint angles along the spirals",
+        "Joint angles along the closings",
         "t (s)",
         "degrees",
         &series,

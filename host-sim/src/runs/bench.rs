@@ -53,8 +53,10 @@ pub mod budget {
     /// second local search cost the inclined plan 8.2 M, where the search
     /// from one start missed the global minimum of about half of the plans
     /// and found no posture at all for an object nearer the palm than its
-    /// thickness.
-    pub const PLANNING: u64 = 10_000_000;
+    /// thickness. 10 000 000 until every phalanx's capsule was kept clear
+    /// of the object and each finger's closing certified clear (13.3 M for
+    /// the parallel plan).
+    pub const PLANNING: u64 = 15_000_000;
     /// The planning in one profile period's idle time: 20 ms at the
     /// F446's 180 MHz are 3.6 M cycles; this leaves the step its 100 000
     /// and a third of the rest for flash wait states and the bus.

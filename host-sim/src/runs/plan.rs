@@ -5,6 +5,7 @@
 use crate::files::plan::PlanFile;
 use crate::target::Target;
 use crate::transport::TransportError;
+use handctl_core::planner::{Cylinder, PlannerHand};
 use handctl_core::wire::NodeId;
 use handctl_core::wire::{Decoder, Encoder, Message, Mode, ModeCommand, PlanOutcome, PlanRequest};
 use serde::Serialize;
@@ -34,6 +35,9 @@ pub struct PlanRunReport {
     /// the steps, a share of fingers each).
     pub planning_s: f64,
     /// Seconds of the controller's clock from the step that took the
+    /// request to the one that answered it.
+    pub result_s: f64,
+    /// Seconds of the controller's clock from the step that took the
     /// request to the one that streamed its first joint command.
     pub first_sample_s: f64,
     /// The same on the host's wall clock (not in the JSON, which depends on
@@ -44,12 +48,20 @@ pub struct PlanRunReport {
     /// sample, which may come before the `PlanResult`).
     pub joint_frames: usize,
     /// The largest change of a streamed joint angle from one sample to the
-    /// next, degrees (the stream's smoothness, the early samples and the
-    /// handover to the optimum's spirals included).
+    /// next, degrees (the stream's smoothness, the pre-shape and its
+    /// handover to the optimum's closings included).
     pub largest_step_deg: f64,
-    /// The same for the spirals from the open hand to the streamed final
-    /// posture (the controller's optimum), computed on the host, degrees.
+    /// The same for the pre-shape and the closings from it to the streamed
+    /// final posture (the controller's optimum), computed on the host,
+    /// degrees.
     pub plan_step_deg: f64,
+    /// The deepest any phalanx of a streamed sample (fingers 1-3, from
+    /// the first streamed sample on) lies inside its clearance of the
+    /// object, mm, checked in 3D at the controller's placement; below zero
+    /// when every sample is clear by that much.
+    pub deepest_sample_mm: f64,
+    /// Which sample and finger that is (0-based sample, wire finger 1-3).
+    pub deepest_sample_at: (usize, u8),
     /// The posture after the closing motion (fingers 1-3, 0.1 degree).
     pub final_posture_decidegrees: Vec<[i16; 4]>,
     /// Largest difference of the final posture from the host's plan, degrees.
@@ -68,7 +80,8 @@ impl PlanRunReport {
     pub fn summary(&self) -> String {
         let mut out = format!(
             "plan {} on {}: {} in {:.2} s, first sample {:.0} ms after the request\nposture        x = {:.2} mm, alpha = {:.2} deg, {} evaluations (host: {:.2} mm, {:.2} deg)\n\
-             streamed       {} joint frames, at most {:.2} deg a tick; final posture within {:.3} deg of the host's plan\nresult         {}\n",
+             streamed       {} joint frames, at most {:.2} deg a tick; final posture within {:.3} deg of the host's plan\n\
+             clearance      every streamed sample's phalanges {:.3} mm {} the object's clearance at worst (3D, sample {}, finger {})\nresult         {}\n",
             self.name,
             self.target,
             self.outcome,
@@ -82,6 +95,14 @@ impl PlanRunReport {
             self.joint_frames,
             self.largest_step_deg,
             self.final_error_deg,
+            self.deepest_sample_mm.abs(),
+            if self.deepest_sample_mm > 0.0 {
+                "inside"
+            } else {
+                "outside"
+            },
+            self.deepest_sample_at.0,
+            self.deepest_sample_at.1,
             if self.passed { "PASS" } else { "FAIL" }
         );
         for f in &self.failures {
@@ -95,6 +116,63 @@ impl PlanRunReport {
 /// placement may lie and still be the same optimum: `f32` resolves eq. (1)
 /// near 500-800 mm to about 1e-4 mm, its placement to 0.01 mm on the wire.
 pub const EQUAL_OPTIMUM_MM: f64 = 0.05;
+
+/// How deep a streamed sample may lie inside a phalanx's clearance, mm:
+/// what the wire's 0.1 degree does to a finger touching the object (each
+/// joint rounded by up to 0.05 degree moves a point of the finger by at
+/// most 0.05 degree times its distance from each joint, under 0.15 mm).
+pub const SAMPLE_CLEARANCE_MM: f64 = 0.15;
+
+/// The deepest phalanx of finger `finger` (0 index) at joint angles
+/// `angles` (MCP, PIP, DIP, radians) with the hand at `placement` (CMC x
+/// mm, alpha radians), in 3D: each phalanx is the segment between its
+/// joints, the proximal, medial and distal with the thickness `t1..t3`,
+/// against the object's axis; mm inside, below zero when clear.
+pub fn deepest_phalanx(
+    hand: &PlannerHand<f64>,
+    object: &Cylinder<f64>,
+    (x, alpha): (f64, f64),
+    finger: usize,
+    angles: [f64; 3],
+) -> f64 {
+    let (s, c) = alpha.sin_cos();
+    let (u, n) = ([c, s, 0.0], [-s, c, 0.0]);
+    let Some([dx, y]) = hand.mcp_offsets.get(finger).copied() else {
+        return f64::NAN;
+    };
+    let along = hand.palm + dx;
+    let mut joint = [x + along * u[0] + y * n[0], along * u[1] + y * n[1], 0.0];
+    let (sb, cb) = object.inclination.sin_cos();
+    let axis = [-sb, cb, 0.0];
+    let off_axis = |p: [f64; 3]| {
+        let v = [p[0] - object.x, p[1], p[2] - object.z];
+        let t = v[0] * axis[0] + v[1] * axis[1];
+        [v[0] - t * axis[0], v[1] - t * axis[1], v[2]]
+    };
+    let mut heading = 0.0;
+    let mut deepest = f64::NEG_INFINITY;
+    for ((link, theta), thickness) in hand.links.iter().zip(angles).zip(&hand.thickness[1..]) {
+        heading += theta;
+        let next = [
+            joint[0] + link * heading.cos() * u[0],
+            joint[1] + link * heading.cos() * u[1],
+            joint[2] + link * heading.sin(),
+        ];
+        let (a, b) = (off_axis(joint), off_axis(next));
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let t = if dd > 0.0 {
+            (-(a[0] * d[0] + a[1] * d[1] + a[2] * d[2]) / dd).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let w = [a[0] + t * d[0], a[1] + t * d[1], a[2] + t * d[2]];
+        let distance = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        deepest = deepest.max(object.radius + thickness - distance);
+        joint = next;
+    }
+    deepest
+}
 
 /// The request for `file` (its object and duration).
 pub fn request_of(file: &PlanFile) -> Option<PlanRequest> {
@@ -175,6 +253,7 @@ pub fn run(
         Duration::from_millis(5)
     };
     let mut previous: Option<[[i16; 4]; 3]> = None;
+    let mut streamed: Vec<[[i16; 4]; 3]> = Vec::new();
     loop {
         at += period;
         target.advance(at)?;
@@ -196,6 +275,7 @@ pub fn run(
             match decoded.message {
                 Message::PlanResult(r) => {
                     report.planning_s = at.as_secs_f64();
+                    report.result_s = at.saturating_sub(requested_at).as_secs_f64();
                     report.planning_wall_s = asked.elapsed().as_secs_f64();
                     report.outcome = format!("{:?}", r.outcome).to_lowercase();
                     report.x_mm = f64::from(r.x_centimm) / 100.0;
@@ -229,6 +309,7 @@ pub fn run(
                 report.largest_step_deg = report.largest_step_deg.max(step);
             }
             previous = Some(last);
+            streamed.push(last);
         }
         if let Some(from) = streamed_from
             && (at - from).as_secs_f64() > duration + 1.0
@@ -244,6 +325,28 @@ pub fn run(
         }
     }
     report.final_posture_decidegrees = last.to_vec();
+    if let Some(r) = &result
+        && r.outcome == PlanOutcome::Planned
+    {
+        let placement = (report.x_mm, report.alpha_deg.to_radians());
+        report.deepest_sample_mm = f64::NEG_INFINITY;
+        for (k, sample) in streamed.iter().enumerate() {
+            for (finger, [mcp, _, pip, dip]) in sample.iter().enumerate() {
+                let angles = [*mcp, *pip, *dip].map(|d| (f64::from(d) / 10.0).to_radians());
+                let depth = deepest_phalanx(&file.hand, &file.object, placement, finger, angles);
+                if depth > report.deepest_sample_mm {
+                    report.deepest_sample_mm = depth;
+                    report.deepest_sample_at = (k, finger as u8 + 1);
+                }
+            }
+        }
+        if report.deepest_sample_mm > SAMPLE_CLEARANCE_MM {
+            report.failures.push(format!(
+                "streamed sample {} puts finger {} {:.3} mm inside the object's clearance",
+                report.deepest_sample_at.0, report.deepest_sample_at.1, report.deepest_sample_mm
+            ));
+        }
+    }
     match (&result, &host) {
         (Some(r), Some(plan)) if r.outcome == PlanOutcome::Planned => {
             // Two basins can tie to within what f32 resolves (a hand shifted
@@ -285,19 +388,27 @@ pub fn run(
                     .failures
                     .push(format!("final posture {worst:.3} deg from the host's plan"));
             }
-            // The spirals to the streamed final posture (the controller's
-            // optimum, to the wire's 0.1 degree) move a joint at most `own`
-            // a tick; the early samples and their handover may add as much
-            // again.
+            // The pre-shape, and the closings to the streamed final posture
+            // (the controller's optimum, to the wire's 0.1 degree, each
+            // finger closing as the reference posture's does, from the
+            // pre-shape's full extension) move a joint at most `own` a
+            // tick; the handover may add as much again.
             let hand = &file.hand;
             let limits = [hand.mcp_extension, hand.mcp_limit, hand.pip_limit];
             let paths: Vec<_> = last
                 .iter()
-                .filter_map(|[mcp, _, pip, dip]| {
+                .zip(&reference.fingers)
+                .filter_map(|([mcp, _, pip, dip], finger)| {
                     let end = [*mcp, *pip, *dip].map(|d| (f64::from(d) / 10.0).to_radians());
+                    let approach = handctl_core::planner::Approach::Closing(finger.closing);
                     handctl_core::planner::FingerPath::new(hand.links, limits, end)
+                        .map(|path| path.with_approach(approach).from_mcp(-hand.mcp_extension))
                 })
                 .collect();
+            // The minimum-jerk law's steepest slope is 15/8.
+            let preshape = (1.875 * hand.mcp_extension
+                / f64::from(handctl_core::controller::PRESHAPE_SAMPLES))
+            .to_degrees();
             let ticks = (duration / 0.02).ceil() as usize;
             let own = paths
                 .iter()
@@ -314,6 +425,7 @@ pub fn run(
                     })
                 })
                 .fold(0.0, f64::max);
+            let own = own.max(preshape);
             report.plan_step_deg = own;
             if report.largest_step_deg > 2.0 * own + 0.5 {
                 report.failures.push(format!(

@@ -17,11 +17,13 @@ pub mod search;
 pub mod trajectory;
 
 pub use posture::{
-    Cylinder, FingerPosture, HandPosture, PlannerHand, PostureError, SectionMap, finger_posture,
-    objective, optimise, posture,
+    Closing, Cylinder, FingerPosture, HandPosture, PlannerHand, PostureError, SectionMap,
+    finger_posture, objective, optimise, posture,
 };
 pub use search::{PostureSearch, SearchMethod};
-pub use trajectory::{FingerPath, IkError, Spiral, forward_kinematics, inverse_kinematics};
+pub use trajectory::{
+    Approach, FingerPath, IkError, Spiral, forward_kinematics, inverse_kinematics,
+};
 
 use crate::real::Real;
 use crate::solver::{NelderMeadOptions, NelderMeadReport};
@@ -143,7 +145,8 @@ impl<T: Real> GraspPlan<T> {
                 )
                 .ok_or(PlanError::Spiral {
                     finger: finger as u8,
-                })?,
+                })?
+                .with_approach(Approach::Closing(p.closing)),
             );
         }
         let [Some(p0), Some(p1), Some(p2), Some(p3)] = paths else {
@@ -285,6 +288,7 @@ impl<T: Real> PlanJob<T> {
                     angles: [T::zero(); 3],
                     distances: [T::zero(); 4],
                     mcp: [T::zero(); 3],
+                    closing: Closing::ProximalFirst,
                 };
                 Evaluation {
                     point,

@@ -125,6 +125,35 @@ pub struct FingerPosture<T> {
     pub distances: [T; 4],
     /// The MCP in the CMC frame.
     pub mcp: [T; 3],
+    /// How the finger closes onto the posture from the open hand, clear of
+    /// the object all the way.
+    pub closing: Closing,
+}
+
+/// How a finger closes from the open hand onto its posture: joints moving
+/// in phases, each certified clear of the object over its whole sweep
+/// (every phalanx's capsule, continuously, not at samples), so a posture
+/// the planner reports can be reached without touching the object first.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Closing {
+    /// The MCP flexes with the finger straight, then the PIP (and the DIP,
+    /// 2/3 of it) flex onto the object.
+    #[default]
+    ProximalFirst,
+    /// The PIP and DIP flex to their limit (a fist), the MCP flexes, then
+    /// the PIP and DIP open onto the object: for a finger that reaches past
+    /// the object's near side, which a straight finger would strike.
+    CurlFirst,
+}
+
+impl Closing {
+    /// Its name in reports and plan files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Closing::ProximalFirst => "proximal-first",
+            Closing::CurlFirst => "curl-first",
+        }
+    }
 }
 
 /// The whole hand at `(x, alpha)`.
@@ -150,6 +179,13 @@ pub enum PostureError {
         /// 0 MCP, 1 PIP, 2 DIP, 3 fingertip.
         joint: u8,
     },
+    /// The posture is clear of the object, but the finger cannot close
+    /// onto it from the open hand without striking the object first (by
+    /// either [`Closing`]).
+    Unreachable {
+        /// Index 0 .. little 3.
+        finger: u8,
+    },
     /// A value is not finite.
     NotFinite,
 }
@@ -165,6 +201,11 @@ impl core::fmt::Display for PostureError {
                 "the {} finger's {} would start inside the object (the hand placed through it)",
                 FINGER_NAMES.get(usize::from(finger)).unwrap_or(&"?"),
                 JOINT_NAMES.get(usize::from(joint)).unwrap_or(&"?")
+            ),
+            PostureError::Unreachable { finger } => write!(
+                f,
+                "the {} finger cannot close onto its posture without striking the object first",
+                FINGER_NAMES.get(usize::from(finger)).unwrap_or(&"?")
             ),
             PostureError::NotFinite => write!(
                 f,
@@ -263,114 +304,170 @@ pub fn chain<T: Real>(links: [T; 3], theta1: T, theta2: T) -> [[T; 2]; 4] {
 /// Samples of the scans that look for the first contact.
 const SCAN: usize = 8;
 
+/// How many times [`first_contact`] may halve a scan's step.
+const MAX_HALVINGS: usize = 24;
+
+/// The squared distance of the segment `[a, b]` from the origin (the
+/// section's centre): the capsule test of a phalanx whose joints are at `a`
+/// and `b`. Exact: the nearer end, or the foot of the perpendicular when it
+/// falls inside (its squared length from the cross product, which does not
+/// cancel when the segment passes near the centre).
+pub fn segment_distance_squared<T: Real>(a: [T; 2], b: [T; 2]) -> T {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let length_squared = d[0] * d[0] + d[1] * d[1];
+    let along = -(a[0] * d[0] + a[1] * d[1]);
+    if along <= T::zero() || length_squared <= T::zero() {
+        a[0] * a[0] + a[1] * a[1]
+    } else if along >= length_squared {
+        b[0] * b[0] + b[1] * b[1]
+    } else {
+        let cross = a[0] * d[1] - a[1] * d[0];
+        cross * cross / length_squared
+    }
+}
+
+/// The first contact of a clearance `g` on `[lo.0, hi]`, given
+/// `lo.1 = g(lo.0) >= 0` (and `g(hi)` when known): the last clear point
+/// before `g` first falls below zero, or `hi` when it never does.
+///
+/// `curvature` bounds `g''` from above. The clearances here are squared
+/// distances of segments from the centre less the squared clearance radius;
+/// a minimum over the segment's points of functions with `g'' <= K` keeps
+/// that bound (its kinks are peaks, never valleys), so on a step `[a, b]`
+/// `g >= min(g(a), g(b)) - K (b - a)^2 / 8`. A step whose bound is at least
+/// `-slack` is clear; any other is halved (left half first), at most
+/// [`MAX_HALVINGS`] times; a step that ends below zero and whose bound is
+/// within `slack` brackets the contact for [`illinois_root`]. So no graze
+/// deeper than `slack` (squared units) passes between two clear samples,
+/// and the contact returned is the first one to that depth. The steps
+/// start from the whole interval and are halved only where the bound
+/// needs it: about 10 evaluations for a sweep that ends in contact, 3 for
+/// one that stays well clear.
+fn first_contact<T: Real>(
+    g: &dyn Fn(T) -> T,
+    lo: (T, T),
+    (hi, g_hi): (T, Option<T>),
+    curvature: T,
+    slack: T,
+    tolerance: T,
+    g_tolerance: T,
+) -> T {
+    let eighth = T::of(0.125);
+    let mut clear = lo;
+    let mut pending = [(hi, g_hi.unwrap_or_else(|| g(hi))); MAX_HALVINGS + 1];
+    let mut count = 1usize;
+    while let Some(&(b, gb)) = pending.get(count.wrapping_sub(1)) {
+        let h = b - clear.0;
+        let bound = curvature * h * h * eighth;
+        let finite = gb.is_finite();
+        if finite && gb >= T::zero() && clear.1.min(gb) - bound >= -slack {
+            clear = (b, gb);
+            count -= 1;
+            continue;
+        }
+        let halved_enough = count > MAX_HALVINGS || h <= tolerance;
+        if !(finite && gb >= T::zero()) && (bound <= slack || halved_enough) {
+            return illinois_root(
+                g,
+                clear,
+                (b, if finite { gb } else { -T::one() }),
+                tolerance,
+                g_tolerance,
+                40,
+            );
+        }
+        if halved_enough {
+            // A graze shallower than the step's resolution: clear.
+            clear = (b, gb);
+            count -= 1;
+            continue;
+        }
+        let middle = (clear.0 + b) * T::of(0.5);
+        if let Some(slot) = pending.get_mut(count) {
+            *slot = (middle, g(middle));
+        }
+        count += 1;
+    }
+    hi
+}
+
 /// One finger wrapped around its section: `(theta1, theta2)`, or the joint
 /// (1 PIP, 2 DIP) that cannot stay outside the object.
 ///
+/// **Capsules.** Each phalanx is the capsule of its link's thickness
+/// around the segment between its joints: the proximal one (`t1`) from the
+/// MCP to the PIP, the medial one (`t2`) to the DIP, the distal one (`t3`)
+/// to the fingertip. A capsule is clear of the object when its segment is
+/// at least `r_obj + t_k` from the axis, which is its distance from the
+/// centre in the section, exactly ([`segment_distance_squared`]); the
+/// joints' own clearances (`r_obj + t1` for the PIP and so on) are the
+/// segments' ends.
+///
 /// The finger closes from open: the MCP flexion `theta1` may grow until the
-/// PIP (or, with the distal links open, the DIP or the fingertip) touches
-/// its clearance circle, the first root of the clearance found by a scan
-/// of [`SCAN`] steps and [`illinois_root`]. For each `theta1`, the PIP
-/// flexion that brings the DIP nearest is the root of the derivative of its
-/// squared distance, a trigonometric polynomial of degree two in the DIP's
-/// heading `phi = theta1 + theta2`:
+/// proximal phalanx touches, the first contact of its clearance
+/// ([`first_contact`]). For each `theta1`, the PIP flexion that brings the
+/// DIP nearest is the root of the derivative of its squared distance, a
+/// trigonometric polynomial of degree two in the DIP's heading
+/// `phi = theta1 + theta2`:
 /// `F(phi) = -c P_x sin(phi) + P_z cos(phi) + a2 (1 - c^2) sin(phi) cos(phi)`
 /// with `P` the PIP in the section (section II.A's map, `c` the shrink);
-/// the DIP stops earlier where it or the fingertip touches. The PIP's and
-/// the DIP's distances together fall as the finger closes, so the MCP stops
-/// at its contact unless their sum rises before it, in which case Brent's
-/// method finds the interior minimum.
-fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T, T), u8> {
+/// the PIP stops earlier where the medial or the distal phalanx first
+/// touches on the way there. The PIP's and the DIP's distances together
+/// fall as the finger closes, so the MCP stops at its contact unless their
+/// sum rises before it, in which case Brent's method finds the interior
+/// minimum.
+fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T, T, Closing), u8> {
     let [a1, a2, a3] = hand.links;
     let [_, t1, t2, t3] = hand.thickness;
     let clear = |t: T| (r + t) * (r + t);
     let (pip_clear, dip_clear, tip_clear) = (clear(t1), clear(t2), clear(t3));
     let c = section.shrink;
     let [x0, z0] = section.origin;
+    let mcp = [x0, z0];
     let third = T::of(1.0 / 3.0);
     let tolerance = T::of(1e-6).max(T::EPSILON * T::of(16.0));
     // Clearances are differences of squared distances (mm^2):
     // a few ulps of their size is as close to zero as they get.
     let g_tolerance = T::EPSILON * T::of(8.0) * tip_clear;
+    // A graze 1e-7 mm deep in f64, 1e-3 mm in f32 (a tenth of what the
+    // wire's 0.01 degree moves a fingertip), or what the precision resolves.
+    let depth = T::of(1e-7).max(T::EPSILON * T::of(1e4));
+    let slack = g_tolerance.max(T::of(2.0) * depth * (r + t3));
     // The DIP's nearest heading enters the objective to second order only.
     let nearest_tolerance = T::of(1e-6).max(T::EPSILON.square_root());
     // The PIP in the section for e1 = (sin, cos) of theta1.
-    let pip_of = |e1: (T, T)| (x0 + c * a1 * e1.1, z0 + a1 * e1.0);
-    // Squared distances of the DIP and the fingertip: one sine and cosine,
-    // e^(i theta2 / 3) and its powers (the PIP turns by 3 thirds, the DIP
-    // by 2 more).
-    let distal = |e1: (T, T), pip: (T, T), theta2: T| {
+    let pip_of = |e1: (T, T)| [x0 + c * a1 * e1.1, z0 + a1 * e1.0];
+    // The DIP and the fingertip: one sine and cosine, e^(i theta2 / 3) and
+    // its powers (the PIP turns by 3 thirds, the DIP by 2 more).
+    let distal = |e1: (T, T), pip: [T; 2], theta2: T| {
         let e = (theta2 * third).sine_cosine();
         let times = |a: (T, T), b: (T, T)| (a.0 * b.1 + a.1 * b.0, a.1 * b.1 - a.0 * b.0);
         let e2 = times(e, e);
         let u2 = times(e1, times(e2, e));
         let u3 = times(u2, e2);
-        let (dx, dz) = (pip.0 + c * a2 * u2.1, pip.1 + a2 * u2.0);
-        let (tx, tz) = (dx + c * a3 * u3.1, dz + a3 * u3.0);
-        (dx * dx + dz * dz, tx * tx + tz * tz)
+        let dip = [pip[0] + c * a2 * u2.1, pip[1] + a2 * u2.0];
+        let tip = [dip[0] + c * a3 * u3.1, dip[1] + a3 * u3.0];
+        (dip, tip)
     };
-    let clearance = |e1: (T, T), pip: (T, T), theta2: T| {
+    let squared = |p: [T; 2]| p[0] * p[0] + p[1] * p[1];
+    // The medial and the distal capsules' clearance.
+    let clearance = |e1: (T, T), pip: [T; 2], theta2: T| {
         let (dip, tip) = distal(e1, pip, theta2);
-        (dip - dip_clear).min(tip - tip_clear)
+        (segment_distance_squared(pip, dip) - dip_clear)
+            .min(segment_distance_squared(dip, tip) - tip_clear)
     };
-    // The first contact of a clearance `g` (non-negative at `lo`) on
-    // `[lo, hi]`: the last feasible point. `curvature` bounds `|g''|`: a
-    // sample that is a local minimum of the scan and lower than the
-    // curvature allows between samples may hide a graze, a dip below zero
-    // between two positive samples; Brent's minimum over its two intervals
-    // then decides, and a negative minimum is the contact's bracket.
-    // Brent's minimum of `g` on `[from.0, to]`; below zero, the contact
-    // between `from` (clear) and it.
-    let graze = |g: &dyn Fn(T) -> T, from: (T, T), to: T| {
-        let (x_min, g_min) = brent_minimum(g, from.0, to, tolerance, 40);
-        (g_min < T::zero())
-            .then(|| illinois_root(g, from, (x_min, g_min), tolerance, g_tolerance, 40))
-    };
-    let first_contact = |g: &dyn Fn(T) -> T, lo: T, g_lo: T, hi: T, curvature: T| {
-        let step = (hi - lo) / T::of(SCAN as f64);
-        let hidden = curvature * step * step * T::of(0.5);
-        let mut before = None;
-        let mut previous = (lo, g_lo);
-        for k in 1..=SCAN {
-            let at = if k == SCAN {
-                hi
-            } else {
-                lo + step * T::of(k as f64)
-            };
-            let value = g(at);
-            if value < T::zero() || !value.is_finite() {
-                return illinois_root(
-                    g,
-                    previous,
-                    (at, value.min(T::zero())),
-                    tolerance,
-                    g_tolerance,
-                    40,
-                );
-            }
-            // A local minimum of the samples (the first one counts when
-            // the scan rises from it): the true one is within a step.
-            let (x_before, g_before) = before.unwrap_or(previous);
-            if previous.1 <= g_before
-                && previous.1 <= value
-                && previous.1 < hidden
-                && let Some(contact) = graze(g, (x_before, g_before), at)
-            {
-                return contact;
-            }
-            before = Some(previous);
-            previous = (at, value);
-        }
-        // Still falling at the end: the minimum may lie in the last step.
-        match before {
-            Some(last_but_one) if previous.1 <= last_but_one.1 && previous.1 < hidden => {
-                graze(g, last_but_one, hi).unwrap_or(hi)
-            }
-            _ => hi,
-        }
-    };
+    let two = T::of(2.0);
+    // Bounds on `|P''|` of a squared distance `|P|^2` along a chain:
+    // `2 (|P| |P''| + |P'|^2)` with the speeds and accelerations of its
+    // points (the section only shrinks them).
+    let curvature =
+        |reach: T, speed: T, acceleration: T| two * (reach * acceleration + speed * speed);
+    let proximal_curvature = curvature(squared(mcp).square_root() + a1, a1, a1);
+    let distal_speed = a2 + a3 * T::of(5.0 / 3.0);
+    let distal_acceleration = a2 + a3 * T::of(25.0 / 9.0);
     // For the MCP flexion theta1: the PIP flexion whose DIP is nearest with
-    // the DIP and the fingertip clear, and the DIP's squared distance;
-    // `None` when no PIP flexion clears them.
+    // the medial and distal phalanges clear on the way from open, and the
+    // DIP's squared distance; `None` when no PIP flexion clears them.
     let distal_wrap = |theta1: T| -> Option<(T, T)> {
         let e1 = theta1.sine_cosine();
         let pip = pip_of(e1);
@@ -380,8 +477,8 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
         let f_and_slope = |theta2: T| {
             let (s, co) = (theta1 + theta2).sine_cosine();
             (
-                -c * pip.0 * s + pip.1 * co + k * s * co,
-                -c * pip.0 * co - pip.1 * s + k * (co * co - s * s),
+                -c * pip[0] * s + pip[1] * co + k * s * co,
+                -c * pip[0] * co - pip[1] * s + k * (co * co - s * s),
             )
         };
         let limit = hand.pip_limit;
@@ -401,23 +498,47 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
             )
         };
         let g_nearest = g(nearest);
+        let g0 = if g_nearest >= T::zero() {
+            T::zero()
+        } else {
+            g(T::zero())
+        };
         let theta2 = if g_nearest >= T::zero() {
             nearest
+        } else if g0 >= T::zero() {
+            // The finger closing meets the near side first.
+            if nearest > T::zero() {
+                // The PIP is fixed: its distance bounds the chain's reach.
+                let reach = squared(pip).square_root() + a2 + a3;
+                first_contact(
+                    &g,
+                    (T::zero(), g0),
+                    (nearest, Some(g_nearest)),
+                    curvature(reach, distal_speed, distal_acceleration),
+                    slack,
+                    tolerance,
+                    g_tolerance,
+                )
+            } else {
+                T::zero()
+            }
         } else {
-            // The DIP's distance rises away from `nearest` on both sides:
-            // the nearer clear point on either side.
-            let side = |end: T| {
-                let step = (end - nearest) / T::of(SCAN as f64);
+            // Open, the distal phalanges are inside: past the object is a
+            // posture only when nothing nearer is clear, the first clear
+            // flexion beyond the DIP's nearest.
+            {
+                let step = (limit - nearest) / T::of(SCAN as f64);
                 let mut previous = (nearest, g_nearest);
+                let mut found = None;
                 for k in 1..=SCAN {
                     let at = if k == SCAN {
-                        end
+                        limit
                     } else {
                         nearest + step * T::of(k as f64)
                     };
                     let value = g(at);
                     if value >= T::zero() {
-                        return Some(illinois_root(
+                        found = Some(illinois_root(
                             &g,
                             (at, value),
                             previous,
@@ -425,44 +546,33 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
                             g_tolerance,
                             40,
                         ));
+                        break;
                     }
                     previous = (at, value);
                 }
-                None
-            };
-            // The finger closing meets the near side first; past the
-            // object is a posture only when nothing nearer is clear.
-            let g0 = g(T::zero());
-            if g0 >= T::zero() {
-                illinois_root(
-                    &g,
-                    (T::zero(), g0),
-                    (nearest, g_nearest),
-                    tolerance,
-                    g_tolerance,
-                    40,
-                )
-            } else {
-                side(limit)?
+                found?
             }
         };
-        Some((theta2, distal(e1, pip, theta2).0))
+        Some((theta2, squared(distal(e1, pip, theta2).0)))
     };
-    let pip_clearance = |theta1: T| {
-        let (x, z) = pip_of(theta1.sine_cosine());
-        x * x + z * z - pip_clear
-    };
-    let g0 = pip_clearance(T::zero());
+    let proximal_clearance =
+        |theta1: T| segment_distance_squared(mcp, pip_of(theta1.sine_cosine())) - pip_clear;
+    let g0 = proximal_clearance(T::zero());
     if !g0.is_finite() || g0 < T::zero() {
         return Err(1);
     }
-    // The MCP closes until the PIP touches. The PIP's squared distance is
-    // `|(x0 + c a1 cos, z0 + a1 sin)|^2`: its second derivative is at most
-    // `2 a1 (a1 (1 + c^2) + c |x0| + |z0|)`.
-    let pip_curvature = T::of(2.0) * a1 * (a1 * (T::one() + c * c) + c * x0.abs() + z0.abs());
-    let contact = first_contact(&pip_clearance, T::zero(), g0, hand.mcp_limit, pip_curvature);
+    // The MCP closes until the proximal phalanx touches.
+    let contact = first_contact(
+        &proximal_clearance,
+        (T::zero(), g0),
+        (hand.mcp_limit, None),
+        proximal_curvature,
+        slack,
+        tolerance,
+        g_tolerance,
+    );
     let total = |theta1: T| match distal_wrap(theta1) {
-        Some((_, dip)) => (pip_clearance(theta1) + pip_clear).square_root() + dip.square_root(),
+        Some((_, dip)) => squared(pip_of(theta1.sine_cosine())).square_root() + dip.square_root(),
         None => T::one() / T::zero(),
     };
     let at_contact = total(contact);
@@ -476,7 +586,77 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
         return Err(2);
     };
     let (theta2, _) = distal_wrap(theta1).ok_or(2u8)?;
-    Ok((theta1, theta2))
+    // The closing: each phase's sweep certified by `first_contact` over the
+    // whole phase (clear when the search reaches the phase's end). The
+    // phase ends at the posture, in contact: a clearance there within
+    // `slack` below zero counts as touching.
+    let reaches = |g: &dyn Fn(T) -> T, from: T, to: T, curvature: T| {
+        let (g_from, g_to) = (g(from), g(to));
+        if !(g_from >= T::zero() && g_to >= -slack) {
+            return false;
+        }
+        let end = (to, Some(g_to.max(T::zero())));
+        first_contact(
+            g,
+            (from, g_from),
+            end,
+            curvature,
+            slack,
+            tolerance,
+            g_tolerance,
+        ) >= to
+    };
+    // The whole finger turning about the MCP: every point within the
+    // open finger's reach, at that speed and acceleration a radian.
+    let reach = a1 + a2 + a3;
+    let turning_curvature = curvature(squared(mcp).square_root() + reach, reach, reach);
+    let whole = |theta1: T, theta2: T| {
+        let e1 = theta1.sine_cosine();
+        proximal_clearance(theta1).min(clearance(e1, pip_of(e1), theta2))
+    };
+    let e1 = theta1.sine_cosine();
+    let pip = pip_of(e1);
+    let flexing_curvature = curvature(
+        squared(pip).square_root() + a2 + a3,
+        distal_speed,
+        distal_acceleration,
+    );
+    let at_posture = |theta2: T| clearance(e1, pip, theta2);
+    // Both closings may start from a pre-shape, the straight finger
+    // extended by up to `mcp_extension`.
+    let extended = -hand.mcp_extension.max(T::zero());
+    let straight = |theta1: T| whole(theta1, T::zero());
+    let proximal_first = reaches(&straight, extended, theta1, turning_curvature)
+        && reaches(&at_posture, T::zero(), theta2, flexing_curvature);
+    if proximal_first {
+        return Ok((theta1, theta2, Closing::ProximalFirst));
+    }
+    let limit = hand.pip_limit;
+    let e0 = T::zero().sine_cosine();
+    let pip0 = pip_of(e0);
+    let open_curvature = curvature(
+        squared(pip0).square_root() + a2 + a3,
+        distal_speed,
+        distal_acceleration,
+    );
+    let curl_first = reaches(&straight, extended, T::zero(), turning_curvature)
+        && reaches(
+            &|t| clearance(e0, pip0, t),
+            T::zero(),
+            limit,
+            open_curvature,
+        )
+        && reaches(&|t| whole(t, limit), T::zero(), theta1, turning_curvature)
+        && reaches(
+            &|u| at_posture(limit - u),
+            T::zero(),
+            limit - theta2,
+            flexing_curvature,
+        );
+    if curl_first {
+        return Ok((theta1, theta2, Closing::CurlFirst));
+    }
+    Err(3)
 }
 
 /// Finger `index` (0 index .. 3 little) of the hand at `(x, alpha)`, with
@@ -510,10 +690,21 @@ pub fn finger_posture<T: Real>(
     ];
     let section = map.finger(object, mcp);
     let d_mcp = section.distance(T::zero(), T::zero());
-    if !d_mcp.is_finite() || d_mcp < r + t0 {
+    // The palm behind the finger, back to the CMC's line across it, is the
+    // capsule of the palm's thickness `t0`; the MCP is its end.
+    let palm = segment_distance_squared(
+        section.point(-along, T::zero()),
+        section.point(T::zero(), T::zero()),
+    );
+    if !(d_mcp.is_finite() && palm.is_finite()) || d_mcp < r + t0 || palm < (r + t0) * (r + t0) {
         return Err(penetrates(0));
     }
-    let (theta1, theta2) = wrap(&section, hand, r).map_err(penetrates)?;
+    let (theta1, theta2, closing) = wrap(&section, hand, r).map_err(|joint| match joint {
+        3 => PostureError::Unreachable {
+            finger: index as u8,
+        },
+        _ => penetrates(joint),
+    })?;
     let [_, pip, dip, tip] = chain(hand.links, theta1, theta2);
     let distances = [
         d_mcp,
@@ -527,6 +718,7 @@ pub fn finger_posture<T: Real>(
             angles: [theta1, theta2, theta2 * T::of(2.0 / 3.0)],
             distances,
             mcp,
+            closing,
         },
         share,
     ))
@@ -547,6 +739,7 @@ pub fn posture<T: Real>(
         angles: [T::zero(); 3],
         distances: [T::zero(); 4],
         mcp: [T::zero(); 3],
+        closing: Closing::ProximalFirst,
     };
     let mut out = HandPosture {
         x,

@@ -24,6 +24,7 @@
 //! fully flexed finger reaches, farther than the open one, or needing an
 //! MCP angle outside its limit is [`IkError`].
 
+use super::posture::Closing;
 use crate::joint_model::{ProfileShape, ShapeProgress};
 use crate::real::Real;
 
@@ -169,15 +170,48 @@ impl<T: Real> Spiral<T> {
     }
 }
 
+/// How a finger's joints move along its path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Approach {
+    /// The seed's: the fingertip on its logarithmic spiral (eq. 8, 9), the
+    /// joints by inverse kinematics, the spiral's angle on a minimum-jerk
+    /// law.
+    Spiral,
+    /// A [`Closing`] whose sweep the posture search certified clear of the
+    /// object: one joint at a time (the DIP with the PIP), each phase on a
+    /// minimum-jerk law over a share of the motion in proportion to its
+    /// travel, so that every phase peaks at the same joint speed,
+    /// `1.875 x` the whole travel over the duration.
+    Closing(Closing),
+}
+
+impl Approach {
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Approach::Spiral => "spiral",
+            Approach::Closing(closing) => closing.name(),
+        }
+    }
+}
+
 /// A finger's path from the open hand to `end` (joint angles).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FingerPath<T> {
-    /// The fingertip's spiral.
+    /// The seed's fingertip spiral to the posture (followed when
+    /// `approach` is [`Approach::Spiral`]).
     pub spiral: Spiral<T>,
     /// The hand's links.
     pub links: [T; 3],
     /// MCP extension and flexion limits, PIP limit (radians).
     pub limits: [T; 3],
+    /// The posture at the end: MCP, PIP, DIP.
+    pub end: [T; 3],
+    /// The MCP angle a closing starts from (0 the open hand, below it a
+    /// pre-shaped, extended one); the spiral always starts open.
+    pub from: T,
+    /// How the joints get there.
+    pub approach: Approach,
 }
 
 impl<T: Real> FingerPath<T> {
@@ -193,18 +227,85 @@ impl<T: Real> FingerPath<T> {
             spiral: Spiral::through(a1 + a2 + a3, quarter, r_end, theta_end)?,
             links,
             limits,
+            end,
+            from: T::zero(),
+            approach: Approach::Spiral,
         })
+    }
+
+    /// The same path followed by `approach`.
+    pub fn with_approach(self, approach: Approach) -> Self {
+        FingerPath { approach, ..self }
+    }
+
+    /// The same closing started with the MCP at `from` radians, the other
+    /// joints straight: a pre-shape's extension (`-mcp_extension` to 0,
+    /// the sweep the posture search certified). [`Closing::ProximalFirst`]
+    /// turns the MCP from there; [`Closing::CurlFirst`] first brings it
+    /// back to the open hand, in a fourth phase.
+    pub fn from_mcp(self, from: T) -> Self {
+        FingerPath { from, ..self }
     }
 
     /// Joint angles at time `t` of a motion lasting `duration` (same unit).
     pub fn at(&self, t: T, duration: T) -> Result<[T; 3], IkError> {
-        let progress = if duration > T::zero() {
-            ProfileShape::MinimumJerk.progress(t / duration)
+        let time = if duration > T::zero() {
+            t / duration
         } else {
             T::one()
         };
-        let [s, h] = self.spiral.point(progress);
+        let [mcp, pip, _] = self.end;
         let [extension, flexion, pip_limit] = self.limits;
-        inverse_kinematics(self.links, [extension, flexion], pip_limit, s, h)
+        let closing = match self.approach {
+            Approach::Spiral => {
+                let [s, h] = self.spiral.point(ProfileShape::MinimumJerk.progress(time));
+                return inverse_kinematics(self.links, [extension, flexion], pip_limit, s, h);
+            }
+            Approach::Closing(closing) => closing,
+        };
+        // The phases: which joint (0 MCP, 1 PIP) moves from where to where,
+        // each over a share of the motion in proportion to its travel (so
+        // every phase peaks at the same joint speed).
+        let zero = T::zero();
+        let phases: [(usize, T, T); 4] = match closing {
+            Closing::ProximalFirst => [
+                (0, self.from, mcp),
+                (1, zero, pip),
+                (0, mcp, mcp),
+                (1, pip, pip),
+            ],
+            Closing::CurlFirst => [
+                (0, self.from, zero),
+                (1, zero, pip_limit),
+                (0, zero, mcp),
+                (1, pip_limit, pip),
+            ],
+        };
+        let travel = phases
+            .iter()
+            .fold(zero, |sum, (_, a, b)| sum + (*b - *a).abs());
+        let mut angles = [self.from, zero];
+        let mut start = zero;
+        for (joint, a, b) in phases {
+            let share = if travel > zero {
+                (b - a).abs() / travel
+            } else {
+                zero
+            };
+            let progress = if share > zero {
+                ProfileShape::MinimumJerk.progress((time - start) / share)
+            } else {
+                T::one()
+            };
+            if let Some(angle) = angles.get_mut(joint) {
+                *angle += (b - a) * progress;
+            }
+            start += share;
+        }
+        let [theta1, theta2] = angles;
+        if !(theta1.is_finite() && theta2.is_finite()) {
+            return Err(IkError::NotFinite);
+        }
+        Ok([theta1, theta2, theta2 * T::of(2.0 / 3.0)])
     }
 }
