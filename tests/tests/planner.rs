@@ -609,7 +609,9 @@ fn the_controller_plans_in_the_idle_time_a_share_of_fingers_per_period() {
             break plan.unwrap();
         }
     };
-    let fingers = job.fingers_wrapped();
+    // The units of work: its finger wraps, then the spirals' checks.
+    let fingers = job.units();
+    assert!(fingers > job.fingers_wrapped());
     let share = u32::from(planner.fingers_per_period);
     let slice = u32::from(planner.fingers_per_step);
     let periods = fingers.div_ceil(share);
@@ -867,7 +869,7 @@ fn the_global_search_finds_the_global_minimum_of_random_plans() {
     println!(
         "100 random plans: optimum - grid minimum (mm) min {:.4} median {:.4} max {:.4}; \
          evaluations min {} median {} max {}; fminsearch from [0, 5] misses {seed_misses}; \
-         closings {closings:?}",
+         paths followed {closings:?}",
         gaps[0], gaps[50], gaps[99], evaluations[0], evaluations[50], evaluations[99]
     );
     assert!(

@@ -130,14 +130,16 @@ pub struct PlannerConfig {
     pub method: crate::planner::SearchMethod<f32>,
     /// The local searches' tolerances and budget.
     pub search: crate::solver::NelderMeadOptions,
-    /// Fingers wrapped per call of [`crate::controller::Controller::work`]:
-    /// the slice of background work between two looks at the bus (one
-    /// finger's share of eq. (1) costs about 36 000 instructions on the
-    /// M4F, docs/performance.md).
+    /// Units of work per call of [`crate::controller::Controller::work`]:
+    /// the slice of background work between two looks at the bus. A unit
+    /// is a finger wrap (one finger's share of eq. (1), about 36 000
+    /// instructions on the M4F, docs/performance.md) or, once the search is
+    /// done, the check of [`crate::planner::SPIRAL_SAMPLES_PER_UNIT`]
+    /// samples of a spiral.
     pub fingers_per_step: u16,
-    /// Fingers wrapped per profile period in the loop's idle time: the
+    /// Units of work per profile period in the loop's idle time: the
     /// share of a period a plan in progress may take, outside the period's
-    /// step. Counted in fingers, not time, so that every board and the
+    /// step. Counted in units, not time, so that every board and the
     /// in-process controller give the same frames at the same instants.
     pub fingers_per_period: u16,
 }

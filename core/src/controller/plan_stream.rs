@@ -11,12 +11,12 @@
 //! tick without waiting for the posture, and nothing streamed depends on a
 //! posture that may still change.
 //!
-//! **Closing, once the plan is done.** From the next tick the stream follows
-//! each finger's certified closing from the MCP angle the pre-shape reached
-//! ([`FingerPath::from_mcp`]), over the plan's duration, on its own clock,
-//! and then holds the final posture: the optimum's. The closing starts at
-//! rest in position where the pre-shape left it; only its velocity may
-//! change there (the pre-shape may still be opening).
+//! **Closing, once the plan is done** and the pre-shape complete. From the
+//! next tick the stream follows each finger's path from the pre-shaped hand
+//! (the plan's paths start there, [`FingerPath::from_mcp`]): the seed's
+//! spiral where every sample of it was checked clear, the certified closing
+//! elsewhere, over the plan's duration, on its own clock, and then holds
+//! the final posture: the optimum's.
 
 use crate::joint_model::{ProfileShape, ShapeProgress};
 use crate::planner::{GraspPlan, IkError};
@@ -24,8 +24,9 @@ use crate::planner::{GraspPlan, IkError};
 #[cfg(doc)]
 use crate::planner::FingerPath;
 
-/// Ticks of the pre-shape's opening (0.3 s at 50 Hz).
-pub const PRESHAPE_SAMPLES: u32 = 15;
+/// Ticks of the pre-shape's opening (0.1 s at 50 Hz): about as long as the
+/// shipped plans' search, so the closing rarely waits for it.
+pub const PRESHAPE_SAMPLES: u32 = 5;
 
 /// Joint angles of the planned fingers, radians: index, middle, ring,
 /// little as (MCP, PIP, DIP).
@@ -68,26 +69,22 @@ impl PlanStream {
         -self.extension * ProfileShape::MinimumJerk.progress(progress)
     }
 
-    /// Closes onto `plan` from the next sample, each finger's closing
-    /// starting from the MCP angle of the last sample streamed.
+    /// Closes onto `plan`, whose paths start from the pre-shaped hand: from
+    /// the next sample, or from the pre-shape's last if it is still
+    /// opening (its last sample is the paths' first).
     pub(super) fn close(&mut self, plan: GraspPlan<f32>) {
-        let from = self.preshape_mcp(self.next.saturating_sub(1));
-        let mut plan = plan;
-        for path in plan.paths.iter_mut() {
-            *path = path.from_mcp(from);
-        }
         self.plan = Some(plan);
-        self.closing_from = self.next;
+        self.closing_from = self.next.max(PRESHAPE_SAMPLES);
     }
 
     /// The next sample's angles, `period` seconds a tick.
     pub(super) fn sample(&mut self, period: f32) -> Result<PlanAngles, IkError> {
         let sample = self.next;
         let angles = match &self.plan {
-            None => [[self.preshape_mcp(sample), 0.0, 0.0]; 4],
-            Some(plan) => {
-                plan.angles_at(sample.saturating_sub(self.closing_from) as f32 * period)?
+            Some(plan) if sample >= self.closing_from => {
+                plan.angles_at((sample - self.closing_from) as f32 * period)?
             }
+            _ => [[self.preshape_mcp(sample), 0.0, 0.0]; 4],
         };
         self.next = sample.saturating_add(1);
         Ok(angles)

@@ -111,7 +111,8 @@ impl Controller {
                     &method,
                     &planner.search,
                     duration,
-                ),
+                )
+                .sampled_every(self.config.profile_period.total_micros() as f32 * 1e-6),
                 ticks: 0,
                 share: planner.fingers_per_period,
                 period_ticks: 0,

@@ -263,12 +263,13 @@ impl PlanFile {
 
     /// Plans it.
     pub fn plan(&self) -> Result<GraspPlan<f64>, PlanError> {
-        GraspPlan::searched(
+        GraspPlan::sampled(
             &self.hand,
             &self.object,
             &self.method,
             &self.options,
             self.duration_s,
+            1.0 / self.rate_hz,
         )
     }
 

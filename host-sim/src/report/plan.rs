@@ -17,9 +17,10 @@ pub struct FingerReport {
     pub angles_deg: [f64; 3],
     /// Distances of MCP, PIP, DIP and fingertip from the axis, mm.
     pub distances_mm: [f64; 4],
-    /// How the finger closes from the open hand, clear of the object
-    /// (`proximal-first` or `curl-first`, docs/planner.md).
-    pub closing: &'static str,
+    /// The path streamed from the pre-shaped hand: `spiral` (the seed's,
+    /// where every sample of it is clear of the object) or the certified
+    /// closing, `proximal-first` or `curl-first` (docs/planner.md).
+    pub approach: &'static str,
     /// The seed's spiral to the same posture: `a` (mm), `b` (per radian),
     /// start and end radius (mm) and angle (degrees).
     pub spiral: SpiralReport,
@@ -142,7 +143,7 @@ pub fn report(
                 name,
                 angles_deg: p.angles.map(f64::to_degrees),
                 distances_mm: p.distances,
-                closing: p.closing.name(),
+                approach: path.approach.name(),
                 spiral_depth_mm,
                 spiral: SpiralReport {
                     a: s.a,
@@ -190,12 +191,12 @@ impl PlanReport {
         for f in &self.fingers {
             let _ = writeln!(
                 out,
-                "{:7}        MCP {:6.2}  PIP {:6.2}  DIP {:6.2} deg; closing {}; the seed's spiral r {:.1} -> {:.1} mm, theta {:.1} -> {:.1} deg, {:.1} mm {} the clearance at worst",
+                "{:7}        MCP {:6.2}  PIP {:6.2}  DIP {:6.2} deg; follows {}; the seed's spiral r {:.1} -> {:.1} mm, theta {:.1} -> {:.1} deg, {:.1} mm {} the clearance at worst",
                 f.name,
                 f.angles_deg[0],
                 f.angles_deg[1],
                 f.angles_deg[2],
-                f.closing,
+                f.approach,
                 f.spiral.r_start_mm,
                 f.spiral.r_end_mm,
                 f.spiral.theta_start_deg,

@@ -388,11 +388,12 @@ pub fn run(
                     .failures
                     .push(format!("final posture {worst:.3} deg from the host's plan"));
             }
-            // The pre-shape, and the closings to the streamed final posture
-            // (the controller's optimum, to the wire's 0.1 degree, each
-            // finger closing as the reference posture's does, from the
-            // pre-shape's full extension) move a joint at most `own` a
-            // tick; the handover may add as much again.
+            // The pre-shape, and the paths to the streamed final posture
+            // (the controller's optimum, to the wire's 0.1 degree, from the
+            // pre-shape's full extension: each finger's spiral, and its
+            // closing as the reference posture's, whichever the controller
+            // follows) move a joint at most `own` a tick; the handover may
+            // add as much again.
             let hand = &file.hand;
             let limits = [hand.mcp_extension, hand.mcp_limit, hand.pip_limit];
             let paths: Vec<_> = last
@@ -400,10 +401,12 @@ pub fn run(
                 .zip(&reference.fingers)
                 .filter_map(|([mcp, _, pip, dip], finger)| {
                     let end = [*mcp, *pip, *dip].map(|d| (f64::from(d) / 10.0).to_radians());
-                    let approach = handctl_core::planner::Approach::Closing(finger.closing);
-                    handctl_core::planner::FingerPath::new(hand.links, limits, end)
-                        .map(|path| path.with_approach(approach).from_mcp(-hand.mcp_extension))
+                    let spiral = handctl_core::planner::FingerPath::new(hand.links, limits, end)?
+                        .from_mcp(-hand.mcp_extension);
+                    let closing = handctl_core::planner::Approach::Closing(finger.closing);
+                    Some([spiral, spiral.with_approach(closing)])
                 })
+                .flatten()
                 .collect();
             // The minimum-jerk law's steepest slope is 15/8.
             let preshape = (1.875 * hand.mcp_extension

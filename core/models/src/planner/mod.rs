@@ -110,7 +110,7 @@ impl<T: Real> GraspPlan<T> {
     }
 
     /// Plans a grasp of `object` by `method`, closing in `duration`
-    /// seconds.
+    /// seconds, streamed every 0.02 s (the controller's profile period).
     pub fn searched(
         hand: &PlannerHand<T>,
         object: &Cylinder<T>,
@@ -118,9 +118,30 @@ impl<T: Real> GraspPlan<T> {
         options: &NelderMeadOptions,
         duration: T,
     ) -> Result<Self, PlanError> {
+        Self::sampled(
+            hand,
+            object,
+            method,
+            options,
+            duration,
+            T::of(PROFILE_PERIOD_S),
+        )
+    }
+
+    /// The same, streamed every `period` seconds: the instants at which
+    /// each finger's spiral is checked ([`PlanJob::sampled_every`]).
+    pub fn sampled(
+        hand: &PlannerHand<T>,
+        object: &Cylinder<T>,
+        method: &SearchMethod<T>,
+        options: &NelderMeadOptions,
+        duration: T,
+        period: T,
+    ) -> Result<Self, PlanError> {
         // The job driven to its end: one path for the plan computed at once
         // and the plan spread over control periods.
-        let mut job = PlanJob::with_method(hand, object, method, options, duration);
+        let mut job =
+            PlanJob::with_method(hand, object, method, options, duration).sampled_every(period);
         loop {
             if let Some(plan) = job.advance(usize::MAX) {
                 return plan;
@@ -146,7 +167,8 @@ impl<T: Real> GraspPlan<T> {
                 .ok_or(PlanError::Spiral {
                     finger: finger as u8,
                 })?
-                .with_approach(Approach::Closing(p.closing)),
+                .with_approach(Approach::Closing(p.closing))
+                .from_mcp(-hand.mcp_extension.max(T::zero())),
             );
         }
         let [Some(p0), Some(p1), Some(p2), Some(p3)] = paths else {
@@ -198,11 +220,37 @@ pub struct PlanJob<T: Real> {
     /// simplex, and leaves it only for a better one).
     best: Option<([T; 2], HandPosture<T>)>,
     fingers_wrapped: u32,
+    /// Units of work done: finger wraps and spiral checks.
+    units: u32,
     /// `fminsearch`'s start, until its evaluation finds a posture there.
     start: Option<[T; 2]>,
     /// `fminsearch`'s start had no posture.
     start_infeasible: bool,
+    /// The stream's sample period, seconds: the instants at which the
+    /// seed's spirals are checked.
+    period: T,
+    /// The plan once the search is done, its spirals being checked.
+    checking: Option<SpiralCheck<T>>,
 }
+
+/// The check of each finger's spiral at the stream's instants, a few
+/// samples a unit of work.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SpiralCheck<T: Real> {
+    plan: GraspPlan<T>,
+    finger: usize,
+    sample: u32,
+    clear: [bool; 4],
+}
+
+/// Spiral samples checked per unit of work (a finger wrap's worth, about
+/// 36 000 instructions on the M4F: an inverse kinematics and a capsule
+/// test each).
+pub const SPIRAL_SAMPLES_PER_UNIT: u32 = 4;
+
+/// The controller's profile period, seconds: the default instants of the
+/// spirals' check.
+const PROFILE_PERIOD_S: f64 = 0.02;
 
 impl<T: Real> PlanJob<T> {
     /// A plan of `object` by `fminsearch` from `start` (`[x mm, alpha
@@ -240,12 +288,22 @@ impl<T: Real> PlanJob<T> {
             evaluation: None,
             best: None,
             fingers_wrapped: 0,
+            units: 0,
             start: match method {
                 SearchMethod::Fminsearch { start } => Some(*start),
                 SearchMethod::Global { .. } => None,
             },
             start_infeasible: false,
+            period: T::of(PROFILE_PERIOD_S),
+            checking: None,
         }
+    }
+
+    /// The same job with the stream sampled every `period` seconds (0.02,
+    /// the controller's profile period, unless set): the seed's spiral is
+    /// followed where every sample of it is clear of the object.
+    pub fn sampled_every(self, period: T) -> Self {
+        PlanJob { period, ..self }
     }
 
     /// Objective evaluations so far.
@@ -259,6 +317,12 @@ impl<T: Real> PlanJob<T> {
         self.fingers_wrapped
     }
 
+    /// Units of work done so far ([`PlanJob::advance`]): the finger
+    /// wraps, then the spirals' checks.
+    pub fn units(&self) -> u32 {
+        self.units
+    }
+
     /// The best complete posture evaluated so far, if any: what a stream
     /// may follow while the search goes on (the optimum's at the end).
     pub fn best_posture(&self) -> Option<&HandPosture<T>> {
@@ -270,17 +334,38 @@ impl<T: Real> PlanJob<T> {
         self.duration
     }
 
-    /// Wraps at most `fingers` fingers (at least one); `Some` once the plan
-    /// is finished.
+    /// Does at most `fingers` units of work (at least one): a finger wrap
+    /// of the search, or, once it is done, [`SPIRAL_SAMPLES_PER_UNIT`]
+    /// samples of the spirals' check; `Some` once the plan is finished.
     pub fn advance(&mut self, fingers: usize) -> Option<Result<GraspPlan<T>, PlanError>> {
         let in_front = self.object.z > self.object.radius;
         if !in_front {
             return Some(Err(PlanError::ObjectBehindPalm));
         }
         let radians = T::of(core::f64::consts::PI / 180.0);
-        for _ in 0..fingers.max(1) {
+        let mut done = 0;
+        while done < fingers.max(1) {
+            if let Some(check) = self.checking.as_mut() {
+                done += 1;
+                self.units = self.units.saturating_add(1);
+                if check_spirals(check, &self.hand, &self.object, self.period) {
+                    return Some(Ok(finish_check(check)));
+                }
+                continue;
+            }
             let Some(point) = self.search.point() else {
-                return Some(self.finish());
+                match self.finish() {
+                    Ok(plan) => {
+                        self.checking = Some(SpiralCheck {
+                            plan,
+                            finger: 0,
+                            sample: 0,
+                            clear: [true; 4],
+                        });
+                        continue;
+                    }
+                    Err(error) => return Some(Err(error)),
+                }
             };
             let mut evaluation = self.evaluation.take().unwrap_or_else(|| {
                 let [x, alpha_deg] = point;
@@ -313,6 +398,8 @@ impl<T: Real> PlanJob<T> {
                 )
             });
             self.fingers_wrapped = self.fingers_wrapped.saturating_add(1);
+            self.units = self.units.saturating_add(1);
+            done += 1;
             match wrapped {
                 Some(Ok((posture, share))) => {
                     if let Some(slot) = evaluation.fingers.get_mut(evaluation.next_finger) {
@@ -349,9 +436,6 @@ impl<T: Real> PlanJob<T> {
                 }
             }
         }
-        if self.search.point().is_none() {
-            return Some(self.finish());
-        }
         None
     }
 
@@ -378,4 +462,77 @@ impl<T: Real> PlanJob<T> {
         };
         GraspPlan::from_posture(&self.hand, posture, report, self.duration)
     }
+}
+
+/// Checks up to [`SPIRAL_SAMPLES_PER_UNIT`] samples of the spirals; true
+/// when every finger's are checked. A spiral sample is clear when the
+/// inverse kinematics reaches it and every phalanx is outside its
+/// clearance ([`posture::phalanx_clearance`]); the samples are the
+/// stream's, `k period` for `k` from 0 to the first at or after the end.
+fn check_spirals<T: Real>(
+    check: &mut SpiralCheck<T>,
+    hand: &PlannerHand<T>,
+    object: &Cylinder<T>,
+    period: T,
+) -> bool {
+    let plan = &check.plan;
+    let Some(map) = SectionMap::new(object, plan.posture.alpha) else {
+        check.clear = [false; 4];
+        return true;
+    };
+    let ticks = (plan.duration / period).to_f64();
+    let last = if period > T::zero() && ticks.is_finite() {
+        let whole = ticks as u32;
+        whole.saturating_add(u32::from(f64::from(whole) < ticks))
+    } else {
+        0
+    };
+    for _ in 0..SPIRAL_SAMPLES_PER_UNIT {
+        let (Some(finger), Some(path)) = (
+            plan.posture.fingers.get(check.finger),
+            plan.paths.get(check.finger),
+        ) else {
+            return true;
+        };
+        let section = map.finger(object, finger.mcp);
+        let spiral = path.with_approach(Approach::Spiral);
+        let t = T::of(f64::from(check.sample)) * period;
+        let clear = spiral.at(t, plan.duration).is_ok_and(|angles| {
+            let (clearance, slack) =
+                posture::phalanx_clearance(&section, hand, object.radius, angles);
+            clearance >= -slack
+        });
+        if let Some(slot) = check.clear.get_mut(check.finger) {
+            *slot &= clear;
+        }
+        if !clear || check.sample >= last {
+            check.finger += 1;
+            check.sample = 0;
+        } else {
+            check.sample += 1;
+        }
+        if check.finger >= check.clear.len() {
+            return true;
+        }
+    }
+    false
+}
+
+/// The checked plan: each finger on its spiral where every sample of it
+/// was clear, on its certified closing elsewhere.
+fn finish_check<T: Real>(check: &SpiralCheck<T>) -> GraspPlan<T> {
+    let mut plan = check.plan;
+    for ((path, finger), clear) in plan
+        .paths
+        .iter_mut()
+        .zip(plan.posture.fingers.iter())
+        .zip(check.clear)
+    {
+        *path = path.with_approach(if clear {
+            Approach::Spiral
+        } else {
+            Approach::Closing(finger.closing)
+        });
+    }
+    plan
 }

@@ -391,6 +391,31 @@ fn first_contact<T: Real>(
     hi
 }
 
+/// The clearance of a finger at joint angles `[theta1, theta2, _]` (DIP =
+/// 2/3 PIP) in `section`: the least over its proximal, medial and distal
+/// capsules of the segment's squared distance from the centre less its
+/// clearance radius `r + t_k` squared (below zero: a phalanx inside), with
+/// the depth that counts as touching (the search's `slack`, 1e-7 mm in
+/// `f64`, 1e-3 mm in `f32`) in the same units. A check at one instant;
+/// the closings are certified over their whole sweep instead.
+pub fn phalanx_clearance<T: Real>(
+    section: &Section<T>,
+    hand: &PlannerHand<T>,
+    r: T,
+    angles: [T; 3],
+) -> (T, T) {
+    let points = chain(hand.links, angles[0], angles[1]).map(|[s, h]| section.point(s, h));
+    let mut least = T::one() / T::zero();
+    for (ends, t) in points.windows(2).zip(hand.thickness.iter().skip(1)) {
+        if let [a, b] = ends {
+            least = least.min(segment_distance_squared(*a, *b) - (r + *t) * (r + *t));
+        }
+    }
+    let [.., t3] = hand.thickness;
+    let depth = T::of(1e-7).max(T::EPSILON * T::of(1e4));
+    (least, T::of(2.0) * depth * (r + t3))
+}
+
 /// One finger wrapped around its section: `(theta1, theta2)`, or the joint
 /// (1 PIP, 2 DIP) that cannot stay outside the object.
 ///

@@ -1,7 +1,8 @@
-//! Fingertip paths (seed 001, section II.B, III): a logarithmic spiral
-//! about each finger's MCP (eq. 8, 9) from the open hand to the optimised
-//! posture, and the joint angles along it by inverse kinematics with
-//! DIP = 2/3 PIP (eq. 10).
+//! Finger paths (seed 001, section II.B, III): a logarithmic spiral about
+//! each finger's MCP (eq. 8, 9) from the open (or pre-shaped) hand to the
+//! optimised posture, the joint angles along it by inverse kinematics with
+//! DIP = 2/3 PIP (eq. 10), and the certified closings followed where the
+//! spiral would strike the object ([`Approach`]).
 //!
 //! In the finger's plane, with the MCP at the origin, `s` along the open
 //! finger and `h` towards the object, the spiral's polar angle `theta` is
@@ -19,7 +20,8 @@
 //! distance from the MCP depends on `theta2` alone,
 //! `|a1 + a2 e^(i theta2) + a3 e^(i 5/3 theta2)|`, decreasing on
 //! `[0, pip_limit]` for the shipped hands (checked); it is solved by
-//! bisection to 1e-7 rad (f64) with a Newton polish, and `theta1` follows
+//! bisection (60 halvings of the PIP's range in `f64`, 30 in `f32`, each
+//! the precision's resolution), and `theta1` follows
 //! in closed form from the target's direction. A point nearer than the
 //! fully flexed finger reaches, farther than the open one, or needing an
 //! MCP angle outside its limit is [`IkError`].
@@ -99,7 +101,10 @@ pub fn inverse_kinematics<T: Real>(
     }
     // reach() decreases with theta2: bisection on [0, pip_limit].
     let (mut lo, mut hi) = (T::zero(), pip_limit);
-    for _ in 0..60 {
+    // Halving the PIP's range to the precision's resolution: 60 steps in
+    // f64, 30 in f32 (2^-30 of 100 degrees is below f32's resolution).
+    let steps = if T::EPSILON > T::of(1e-10) { 30 } else { 60 };
+    for _ in 0..steps {
         let mid = (lo + hi) * T::of(0.5);
         if reach(links, mid).0 > r {
             lo = mid;
@@ -243,8 +248,25 @@ impl<T: Real> FingerPath<T> {
     /// the sweep the posture search certified). [`Closing::ProximalFirst`]
     /// turns the MCP from there; [`Closing::CurlFirst`] first brings it
     /// back to the open hand, in a fourth phase.
+    ///
+    /// The seed's spiral then starts at the extended fingertip: its start
+    /// angle is `90 degrees - from` (`r_start` is still the open finger's
+    /// reach), so the path stays continuous.
     pub fn from_mcp(self, from: T) -> Self {
-        FingerPath { from, ..self }
+        let spiral = self.spiral;
+        let quarter = T::of(core::f64::consts::FRAC_PI_2);
+        let spiral = Spiral::through(
+            spiral.radius(spiral.theta_start),
+            quarter - from,
+            spiral.radius(spiral.theta_end),
+            spiral.theta_end,
+        )
+        .unwrap_or(spiral);
+        FingerPath {
+            from,
+            spiral,
+            ..self
+        }
     }
 
     /// Joint angles at time `t` of a motion lasting `duration` (same unit).
