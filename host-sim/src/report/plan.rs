@@ -342,7 +342,9 @@ pub fn svg(file: &PlanFile, plan: &GraspPlan<f64>) -> String {
         posture.x - 20.0,
         (object.x + object.radius + 40.0).max(mcp_x + reach + 10.0),
     );
-    let (min_z, max_z) = (-30.0, object.z + object.radius + 20.0);
+    // Above the palm: the pre-shaped fingers, extended by `mcp_extension`.
+    let raised = reach * hand.mcp_extension.max(0.0).sin();
+    let (min_z, max_z) = (-30.0 - raised, object.z + object.radius + 20.0);
     let side = format!(
         r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{min_x:.1} {min_z:.1} {:.1} {:.1}" width="480" height="{:.0}" font-family="sans-serif" font-size="5">
 <rect x="{min_x:.1}" y="{min_z:.1}" width="{:.1}" height="{:.1}" fill="white"/>
