@@ -454,8 +454,9 @@ fn wrap<T: Real>(section: &Section<T>, hand: &PlannerHand<T>, r: T) -> Result<(T
     // Clearances are differences of squared distances (mm^2):
     // a few ulps of their size is as close to zero as they get.
     let g_tolerance = T::EPSILON * T::of(8.0) * tip_clear;
-    // A graze 1e-7 mm deep in f64, 1e-3 mm in f32 (a tenth of what the
-    // wire's 0.01 degree moves a fingertip), or what the precision resolves.
+    // A graze 1e-7 mm deep in f64, 1e-3 mm in f32 (a sixteenth of what the
+    // PlanResult's 0.01 degree moves a fingertip), or what the precision
+    // resolves.
     let depth = T::of(1e-7).max(T::EPSILON * T::of(1e4));
     let slack = g_tolerance.max(T::of(2.0) * depth * (r + t3));
     // The DIP's nearest heading enters the objective to second order only.
