@@ -409,21 +409,33 @@ fn tracking_errors_under_random_frame_loss() {
             if loss > 0.0 {
                 assert!(report.frames_lost > 0 && report.filled_samples > 0);
             }
-            // The loss targets that the tracker meets: position within 0.5,
-            // 1 and 2 mm at 10, 30 and 50 %, orientation within 2 and 5
-            // degrees at 30 and 50 % (at 10 % the 1 degree is below what
-            // the tracker reaches without loss).
+            // The loss targets: position within 0.5, 1 and 2 mm at 10, 30
+            // and 50 %, orientation within 1, 2 and 5 degrees, over every
+            // fresh pose. A held pose (a step that did not converge, after
+            // a long gap) repeats the last good one while the object moves
+            // on, and its lag, three bits, cannot say how old it is: held
+            // steps are counted, at most two a run.
             let (position, orientation) = match (loss * 10.0).round() as u32 {
-                1 => (0.5, f64::INFINITY),
+                1 => (0.5, 1.0),
                 3 => (1.0, 2.0),
                 5 => (2.0, 5.0),
                 _ => (f64::INFINITY, f64::INFINITY),
             };
+            let fresh = |f: fn(&handctl_host_sim::runs::grasp::run::StepError) -> f64| {
+                (report.per_step.iter())
+                    .filter(|e| !e.held)
+                    .map(f)
+                    .fold(0.0, f64::max)
+            };
+            let (fresh_position, fresh_orientation) =
+                (fresh(|e| e.position_mm), fresh(|e| e.orientation_deg));
             assert!(
-                report.worst_position_mm <= position && report.worst_orientation_deg <= orientation,
-                "{name} at {loss}: position {:.3} mm, orientation {:.3} deg",
-                report.worst_position_mm,
-                report.worst_orientation_deg
+                fresh_position <= position
+                    && fresh_orientation <= orientation
+                    && report.held_steps <= 2,
+                "{name} at {loss}: position {fresh_position:.3} mm, orientation \
+                 {fresh_orientation:.3} deg over the fresh steps, {} held",
+                report.held_steps
             );
         }
     }

@@ -244,9 +244,12 @@ fn a_failed_step_holds_the_pose_and_the_next_good_one_recovers() {
 /// `step_after` is `step` bit for bit. (With exact readings the warm start
 /// matters little: under noise it is the reading filter's handling of the
 /// gap that does, `Smoother::update_after`, docs/reliability.md.)
-#[test]
-fn a_gap_is_bridged_from_the_last_motion_times_the_gap() {
-    use handctl_core::grasp::tracking::Tracker;
+/// The shipped hand and the planted cylinder in `f32`, as the controller
+/// tracks.
+fn f32_parts() -> (
+    [handctl_core::kinematics::FingerGeometry<f32>; 3],
+    [Surface<f32>; 3],
+) {
     let f = fingers().map(|g| handctl_core::kinematics::FingerGeometry::<f32> {
         kind: g.kind,
         base: g.base.map(|x| x as f32),
@@ -254,14 +257,18 @@ fn a_gap_is_bridged_from_the_last_motion_times_the_gap() {
         lengths: g.lengths.map(|x| x as f32),
         fingertip_radius: g.fingertip_radius as f32,
     });
-    let (start, surfaces64) = planted_cylinder();
+    let (_, surfaces64) = planted_cylinder();
     let surfaces = surfaces64.map(|s| match s {
         Surface::Cylinder { radius } => Surface::Cylinder {
             radius: radius as f32,
         },
         other => panic!("{other:?}"),
     });
-    let to_f32 = |s: &TrackState<f64>| TrackState::<f32> {
+    (f, surfaces)
+}
+
+fn to_f32(s: &TrackState<f64>) -> TrackState<f32> {
+    TrackState::<f32> {
         position: s.position.map(|x| x as f32),
         orientation: s.orientation.map(|x| x as f32),
         contacts: s.contacts.map(|c| handctl_core::grasp::tracking::Contact {
@@ -271,7 +278,73 @@ fn a_gap_is_bridged_from_the_last_motion_times_the_gap() {
             zeta: c.zeta as f32,
         }),
         q: s.q.map(|q| q.map(|x| x as f32)),
-    };
+    }
+}
+
+/// The rotation angle between the tracker's orientation and `truth`'s,
+/// degrees.
+fn orientation_error(
+    tracker: &handctl_core::grasp::tracking::Tracker<f32>,
+    truth: &TrackState<f64>,
+) -> f64 {
+    let r = tracker.state().orientation.map(f64::from).transpose() * truth.orientation;
+    ((r.trace() - 1.0) / 2.0)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+#[test]
+fn a_gap_longer_than_one_iteration_reaches_is_crossed_over_the_next_samples() {
+    use handctl_core::grasp::tracking::Tracker;
+    let (f, surfaces) = f32_parts();
+    let (start, surfaces64) = planted_cylinder();
+    // 0.25 degree a sample, and 15 samples lost after the tenth while the
+    // object turns six times as fast: 22.5 degrees in the gap where the
+    // last motion says 3.75, further than one Newton iteration reaches.
+    let delta = Vector3::new(0.0, 0.0, 0.25f64.to_radians());
+    let mut truth = start;
+    let mut tracker = Tracker::new(f, surfaces, CASE_1, to_f32(&start));
+    let (mut held, mut recovered_at, mut last) = (0, None, 0usize);
+    for k in 0..50usize {
+        let gap = (10..25).contains(&k);
+        for _ in 0..if gap { 6 } else { 1 } {
+            truth = rolled(&truth, &surfaces64, delta);
+        }
+        if gap {
+            continue;
+        }
+        let periods = u8::try_from(k + 1 - last).unwrap_or(u8::MAX);
+        let outcome = tracker.step_after(truth.q.map(|q| q.map(|x| x as f32)), periods);
+        if outcome.held {
+            held += 1;
+            continue;
+        }
+        last = k + 1;
+        if k >= 25 && recovered_at.is_none() {
+            recovered_at = Some(k);
+        }
+    }
+    let recovered_at = recovered_at.expect("the track is found again");
+    println!("held {held}, recovered at sample {recovered_at}");
+    assert!(
+        held >= 1,
+        "the gap was bridged at once: the test needs a longer one"
+    );
+    assert!(recovered_at <= 30, "recovered at {recovered_at}");
+    // The recovery step spans the whole gap, 22.5 degrees: the linearised
+    // rolling (A3)'s error over it stays in the rotation about the axis
+    // (2.7 degrees here), which only the rolling observes.
+    let error = orientation_error(&tracker, &truth);
+    assert!(error.abs() < 4.0, "{error} degrees after the recovery");
+}
+
+#[test]
+fn a_gap_is_bridged_from_the_last_motion_times_the_gap() {
+    use handctl_core::grasp::tracking::Tracker;
+    let (f, surfaces) = f32_parts();
+    let (start, _) = planted_cylinder();
+    let surfaces64 = planted_cylinder().1;
     let delta = Vector3::new(0.0, 0.0, 0.25f64.to_radians());
     let mut truth = start;
     let mut truths = Vec::new();
@@ -284,13 +357,7 @@ fn a_gap_is_bridged_from_the_last_motion_times_the_gap() {
     let mut same = Tracker::new(f, surfaces, CASE_1, to_f32(&start));
     let mut gapped = Tracker::new(f, surfaces, CASE_1, to_f32(&start));
     let mut last = 0usize;
-    let error = |t: &Tracker<f32>, s: &TrackState<f64>| {
-        let r = t.state().orientation.map(f64::from).transpose() * s.orientation;
-        ((r.trace() - 1.0) / 2.0)
-            .clamp(-1.0, 1.0)
-            .acos()
-            .to_degrees()
-    };
+    let error = orientation_error;
     let (mut worst_every, mut worst_gapped) = (0.0f64, 0.0f64);
     for (k, s) in truths.iter().enumerate() {
         let a = every.step(reading(s));

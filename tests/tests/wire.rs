@@ -155,12 +155,13 @@ fn any_message() -> impl Strategy<Value = Message> {
                 position_centimm: p,
             })
         }),
-        (any::<bool>(), any::<[i16; 3]>()).prop_map(|(held, a)| Message::ObjectOrientation(
-            ObjectOrientation {
+        (any::<bool>(), 0u8..=7, any::<[i16; 3]>()).prop_map(|(held, lag, a)| {
+            Message::ObjectOrientation(ObjectOrientation {
                 held,
-                angles_centideg: a
-            }
-        )),
+                lag,
+                angles_centideg: a,
+            })
+        }),
         (any::<bool>(), any::<bool>(), 0u8..2, any::<[i16; 3]>()).prop_map(
             |(held, case2, half, a)| Message::SolvedJoints(SolvedJoints {
                 held,

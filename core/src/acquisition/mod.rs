@@ -9,8 +9,10 @@
 //! * [`store`]: where the record lives across restarts, behind a trait.
 //! * [`plausibility`]: open or shorted wipers, readings outside the joint's
 //!   range, channels stuck on one code.
-//! * [`smoothing`]: an alpha-beta filter over the joint angles for the
-//!   object tracker.
+//! * [`window_fit`]: the object tracker's fixed-lag smoother, a quadratic
+//!   over the last samples read some periods back.
+//! * [`smoothing`]: an alpha-beta filter over the joint angles, the
+//!   tracker's causal estimate where the window's fit is not supported.
 
 pub mod plausibility;
 pub mod record;
@@ -18,6 +20,8 @@ pub mod record;
 pub mod smoothing;
 pub mod store;
 pub mod two_pose;
+#[cfg(feature = "models")]
+pub mod window_fit;
 
 pub use plausibility::{ChannelFault, PlausibilityLimits, PlausibilityMonitor};
 pub use record::{CalibrationRecord, RECORD_LEN, RecordError, crc32};
@@ -25,3 +29,5 @@ pub use record::{CalibrationRecord, RECORD_LEN, RecordError, crc32};
 pub use smoothing::{AlphaBeta, Smoother};
 pub use store::{CalibrationStore, RamStore};
 pub use two_pose::{CalibrationFailure, CaptureDone, Jig, TwoPoseCalibrator};
+#[cfg(feature = "models")]
+pub use window_fit::WindowFit;

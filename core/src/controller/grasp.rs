@@ -10,16 +10,21 @@
 //!    sample with a [`GraspResult`] `Solving` until the outcome (about
 //!    60 000 instructions a sample on the target, where the whole solve in
 //!    one sample was 0.5-0.65 M).
-//! 3. From the next sample on, each sample's joint angles, smoothed by an
-//!    alpha-beta filter ([`Smoother`]), make one tracking step; the
-//!    controller sends [`ObjectPosition`], [`ObjectOrientation`] and the two
-//!    [`SolvedJoints`] frames. A step that does not converge, or a sample
-//!    with a faulty channel among the twelve, repeats the last good pose
-//!    flagged held; the next good step recovers.
+//! 3. From the next sample on, each sample makes one tracking step on the
+//!    joint angles of the sample [`GraspConfig::lag`] periods before it,
+//!    smoothed by the quadratic through the last [`TRACKING_WINDOW`]
+//!    samples ([`WindowFit`]), or on the newest sample's where the fit
+//!    there is not supported (after a long gap); the controller sends
+//!    [`ObjectPosition`], [`ObjectOrientation`] (which carries the lag of
+//!    the sample described) and the two [`SolvedJoints`] frames. A step
+//!    that does not converge, or a sample with a faulty channel among the
+//!    twelve, repeats the last good pose flagged held (the faulty sample
+//!    stays out of the window); the next attempt starts from where the
+//!    failed one got to, and the next good step recovers.
 //!
 //! Arithmetic is `f32`, as on the target's FPU.
 
-use crate::acquisition::{AlphaBeta, Smoother};
+use crate::acquisition::{AlphaBeta, Smoother, WindowFit};
 use crate::cost::{Meter, Stage};
 use crate::grasp::tracking::{CASE_1, CASE_2, TrackState, Tracker, UnknownJoints};
 use crate::grasp::{InitialGraspSolve, ObjectShape, guess_initial_grasp};
@@ -27,7 +32,8 @@ use crate::kinematics::FingerGeometry;
 use crate::solver::LmOptions;
 use crate::wire::{
     GraspAction, GraspBox, GraspClassReport, GraspCommand, GraspHeights, GraspOutcome, GraspResult,
-    GraspShape, ObjectOrientation, ObjectPosition, SolvedJoints, UnknownSet, to_i16_units,
+    GraspShape, ObjectOrientation, ObjectPosition, POSE_LAG_MAX, SolvedJoints, UnknownSet,
+    to_i16_units,
 };
 
 /// The grasp tracker's settings.
@@ -35,19 +41,26 @@ use crate::wire::{
 pub struct GraspConfig {
     /// Thumb, index and middle of the hand (the exoskeleton's isomorph).
     pub fingers: [FingerGeometry<f32>; 3],
-    /// The readings' filter before tracking.
-    pub smoothing: AlphaBeta,
+    /// Sample periods between the newest sample and the one each tracking
+    /// step describes, at most [`POSE_LAG_MAX`] (and half the window): the
+    /// readings are fitted by a quadratic over the last
+    /// [`TRACKING_WINDOW`] samples and the fit is read `lag` periods back.
+    /// Less after a long gap (the newest sample is described, and each
+    /// step describes a sample at least one period after the last one, so
+    /// the lag comes back as samples are lost) and 0 makes the tracker
+    /// causal; more lag, less noise (docs/kinematics.md has the sweep).
+    pub lag: u8,
     /// The initial grasp's solver.
     pub initial: LmOptions,
 }
 
 impl GraspConfig {
-    /// The built-in average adult hand, [`AlphaBeta::TRACKING`], and 60
+    /// The built-in average adult hand, [`TRACKING_LAG`], and 60
     /// iterations for the initial grasp with `f32` tolerances.
     pub fn average_adult() -> Self {
         GraspConfig {
             fingers: crate::kinematics::LmsHand::average_adult().tracking_fingers(),
-            smoothing: AlphaBeta::TRACKING,
+            lag: TRACKING_LAG,
             initial: LmOptions {
                 max_iterations: 60,
                 residual_tolerance: 1e-4,
@@ -103,17 +116,57 @@ struct Solving {
     mean: [f32; 12],
 }
 
+/// Where a grasp is: one at a time, so they share their storage.
+#[derive(Clone, Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "the phases share one storage on purpose; boxing would need a heap"
+)]
+enum Phase {
+    /// No grasp.
+    Idle,
+    /// Averaging the readings for the initial grasp.
+    Capturing(Capture),
+    /// The initial grasp being solved.
+    Solving(Solving),
+    /// The object tracked.
+    Tracking(Tracking),
+}
+
+/// An object being tracked: the tracker and the readings that feed it.
+#[derive(Clone, Debug)]
+struct Tracking {
+    tracker: Tracker<f32>,
+    set: UnknownSet,
+    window: WindowFit<3, 4, TRACKING_WINDOW>,
+    /// The newest sample's estimate where the window's is not supported.
+    causal: Smoother<f32, 12>,
+    /// Periods from the sample the last good step described to the newest.
+    since_described: u16,
+}
+
 /// The grasp state of the controller.
 #[derive(Clone, Debug)]
 pub struct GraspSession {
     config: GraspConfig,
     heights: Option<[f32; 3]>,
     box_dims: Option<[f32; 3]>,
-    capture: Option<Capture>,
-    solving: Option<Solving>,
-    tracker: Option<(Tracker<f32>, UnknownSet)>,
-    smoother: Smoother<f32, 12>,
+    phase: Phase,
+    /// [`GraspConfig::lag`], clamped.
+    lag: u8,
     last: Option<PoseFrames>,
+}
+
+/// Samples in the tracker's reading window (0.62 s at 50 Hz; the window is
+/// 816 bytes, in the tracking phase only).
+pub const TRACKING_WINDOW: usize = 31;
+/// The default [`GraspConfig::lag`]: 7 periods, 0.14 s at 50 Hz.
+pub const TRACKING_LAG: u8 = 7;
+
+/// `lag` clamped to what the frames carry and to the window's middle.
+fn clamped(lag: u8) -> u8 {
+    let middle = u8::try_from(TRACKING_WINDOW / 2).unwrap_or(u8::MAX);
+    lag.min(POSE_LAG_MAX).min(middle)
 }
 
 const CENTIMM: f32 = 0.01;
@@ -137,10 +190,8 @@ impl GraspSession {
             config,
             heights: None,
             box_dims: None,
-            capture: None,
-            solving: None,
-            tracker: None,
-            smoother: Smoother::new(config.smoothing),
+            phase: Phase::Idle,
+            lag: clamped(config.lag),
             last: None,
         }
     }
@@ -148,7 +199,7 @@ impl GraspSession {
     /// True from a grasp command until the grasp is released or fails: the
     /// readings captured, the initial grasp solved or the object tracked.
     pub fn busy(&self) -> bool {
-        self.capture.is_some() || self.solving.is_some() || self.tracker.is_some()
+        !matches!(self.phase, Phase::Idle)
     }
 
     /// A new hand for the grasps to come, keeping the heights and box the
@@ -156,19 +207,34 @@ impl GraspSession {
     pub fn reconfigure(&mut self, config: GraspConfig) {
         if !self.busy() {
             self.config = config;
-            self.smoother = Smoother::new(config.smoothing);
+            self.lag = clamped(config.lag);
             self.last = None;
         }
     }
 
     /// True while an object is tracked.
     pub fn tracking(&self) -> bool {
-        self.tracker.is_some()
+        matches!(self.phase, Phase::Tracking(..))
     }
 
     /// The tracker's state, while tracking.
     pub fn state(&self) -> Option<&TrackState<f32>> {
-        self.tracker.as_ref().map(|(t, _)| t.state())
+        self.tracker().map(Tracker::state)
+    }
+
+    /// The tracker, while tracking: its state, the fingers and the
+    /// surfaces under them (the initial grasp's estimate of the object).
+    pub fn tracker(&self) -> Option<&Tracker<f32>> {
+        match &self.phase {
+            Phase::Tracking(tracking) => Some(&tracking.tracker),
+            _ => None,
+        }
+    }
+
+    /// The lag of the poses this session reports ([`GraspConfig::lag`]
+    /// as clamped).
+    pub fn lag(&self) -> u8 {
+        self.lag
     }
 
     /// Stores the contact heights.
@@ -190,20 +256,15 @@ impl GraspSession {
 
     /// Stops everything (mode change).
     pub fn stop(&mut self) {
-        self.capture = None;
-        self.solving = None;
-        self.tracker = None;
+        self.phase = Phase::Idle;
         self.last = None;
-        self.smoother.reset();
     }
 
     /// Handles a command; a refusal or a release is answered at once.
     pub fn command(&mut self, command: &GraspCommand) -> Option<GraspResult> {
         match command.action {
             GraspAction::Release => {
-                self.capture = None;
-                self.solving = None;
-                self.tracker = None;
+                self.phase = Phase::Idle;
                 self.last = None;
                 Some(result(GraspOutcome::Released, 0, 0.0, 0.0))
             }
@@ -213,10 +274,8 @@ impl GraspSession {
                 if !ready {
                     return Some(result(GraspOutcome::Refused, 0, 0.0, 0.0));
                 }
-                self.tracker = None;
-                self.solving = None;
                 self.last = None;
-                self.capture = Some(Capture {
+                self.phase = Phase::Capturing(Capture {
                     command: *command,
                     sum: [0.0; 12],
                     count: 0,
@@ -247,19 +306,22 @@ impl GraspSession {
 
     /// One sample of the twelve joints (radians) of thumb, index and
     /// middle; `usable` is false when one of their channels is faulty;
-    /// `periods` is the sample periods since the last sample (more than 1
-    /// after lost samples: the reading filter predicts over the gap, and
-    /// the tracking step starts from the motion of that many periods).
+    /// `lost` the finger (0-2) whose frame was lost, its four angles a
+    /// stand-in that the reading window leaves out; `periods` is the sample
+    /// periods since the last sample (more than 1 after lost samples: the
+    /// gap is a gap in the reading window, and the tracking step starts
+    /// from the motion of that many periods).
     pub fn sample(
         &mut self,
         angles: [f32; 12],
         usable: bool,
+        lost: Option<u8>,
         periods: u8,
         meter: &mut Meter,
     ) -> GraspEvent {
-        let smoothed = self.smoother.update_after(angles, periods);
-        if let Some(mut capture) = self.capture.take() {
+        if let Phase::Capturing(capture) = &mut self.phase {
             if !usable {
+                self.phase = Phase::Idle;
                 return GraspEvent::Result(result(GraspOutcome::Refused, 0, 0.0, 0.0));
             }
             for (s, a) in capture.sum.iter_mut().zip(angles) {
@@ -267,36 +329,62 @@ impl GraspSession {
             }
             capture.count = capture.count.saturating_add(1);
             if capture.count < capture.command.samples {
-                self.capture = Some(capture);
                 return GraspEvent::None;
             }
             let n = f32::from(capture.count);
             let mean = capture.sum.map(|s| s / n);
+            let command = capture.command;
+            self.phase = Phase::Idle;
             let initial = meter.start();
-            let result = self.start_initial_grasp(&capture.command, mean);
+            let result = self.start_initial_grasp(&command, mean);
             meter.stop(Stage::InitialGrasp, initial);
             return GraspEvent::Result(result);
         }
-        if self.solving.is_some() {
+        if matches!(self.phase, Phase::Solving(_)) {
             let initial = meter.start();
             let result = self.advance_initial_grasp();
             meter.stop(Stage::InitialGrasp, initial);
             return GraspEvent::Result(result);
         }
-        let Some((tracker, set)) = self.tracker.as_mut() else {
+        let Phase::Tracking(tracking) = &mut self.phase else {
             return GraspEvent::None;
         };
-        let set = *set;
+        let set = tracking.set;
+        tracking.since_described = tracking
+            .since_described
+            .saturating_add(u16::from(periods.max(1)));
         if !usable {
-            return self.held();
+            tracking.window.skip(periods);
+            let since = tracking.since_described;
+            return self.held(since);
         }
+        let present = core::array::from_fn(|f| lost != u8::try_from(f).ok());
+        tracking.window.push(as_fingers(angles), present, periods);
+        let causal = tracking.causal.update_after(angles, periods);
+        // The sample `lag` back, at least one period after the last one
+        // described; the newest where the fit is not supported there.
+        let latest = u8::try_from(tracking.since_described.saturating_sub(1)).unwrap_or(u8::MAX);
+        let lag = self.lag.min(latest);
+        let fit = if lag > 0 {
+            tracking.window.fit_at(lag)
+        } else {
+            None
+        };
+        let (smoothed, lag) = match fit {
+            Some(fit) => (fit, lag),
+            None => (as_fingers(causal), 0),
+        };
+        let periods = u8::try_from(tracking.since_described - u16::from(lag)).unwrap_or(u8::MAX);
         let step = meter.start();
-        let outcome = tracker.step_after(as_fingers(smoothed), periods);
+        let outcome = tracking.tracker.step_after(smoothed, periods);
         let ticks = meter.stop(Stage::Tracking, step);
         meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
         if outcome.held {
-            return self.held();
+            let since = tracking.since_described;
+            return self.held(since);
         }
+        tracking.since_described = u16::from(lag);
+        let tracker = &tracking.tracker;
         let state = *tracker.state();
         let angles = crate::grasp::tracking::pitch_yaw_roll_of(&state.orientation);
         let unknown = unknown_joints(set);
@@ -327,6 +415,7 @@ impl GraspSession {
             },
             orientation: ObjectOrientation {
                 held: false,
+                lag,
                 angles_centideg: angles.map(|v| to_i16_units(v, CENTIDEG_RAD)),
             },
             joints: [
@@ -348,13 +437,16 @@ impl GraspSession {
         GraspEvent::Pose(frames)
     }
 
-    /// The last good pose, flagged held.
-    fn held(&mut self) -> GraspEvent {
+    /// The last good pose, flagged held; its lag is `since`, the periods
+    /// since the sample it describes, at most [`POSE_LAG_MAX`].
+    fn held(&mut self, since: u16) -> GraspEvent {
         match self.last {
             Some(mut frames) => {
                 frames.class = None;
                 frames.position.held = true;
                 frames.orientation.held = true;
+                frames.orientation.lag =
+                    u8::try_from(since.min(u16::from(POSE_LAG_MAX))).unwrap_or(POSE_LAG_MAX);
                 for j in &mut frames.joints {
                     j.held = true;
                 }
@@ -382,7 +474,7 @@ impl GraspSession {
         match InitialGraspSolve::start(&fingers, &q, &shape, &guess, &self.config.initial) {
             Ok(solve) => {
                 let residual = solve.residual() as f32;
-                self.solving = Some(Solving {
+                self.phase = Phase::Solving(Solving {
                     solve,
                     command: *command,
                     shape,
@@ -398,35 +490,35 @@ impl GraspSession {
     /// from it.
     #[inline(never)]
     fn advance_initial_grasp(&mut self) -> GraspResult {
-        let Some(mut solving) = self.solving.take() else {
+        let Phase::Solving(solving) = &mut self.phase else {
             return refused();
         };
         let Some(done) = solving.solve.advance(&self.config.initial) else {
             let (iterations, residual) = (solving.solve.iterations(), solving.solve.residual());
-            self.solving = Some(solving);
             return result(GraspOutcome::Solving, iterations, 0.0, residual as f32);
         };
-        let Solving {
-            command,
-            shape,
-            mean,
-            ..
-        } = solving;
+        let (command, shape, mean) = (solving.command, solving.shape, solving.mean);
+        self.phase = Phase::Idle;
         match done {
             Ok(grasp) => {
                 let q = as_fingers(mean);
                 let (start, surfaces) = grasp.tracking_start(&shape, q);
-                self.tracker = Some((
-                    Tracker::new(
+                let mut window = WindowFit::new();
+                window.hold(as_fingers(mean));
+                let mut causal = Smoother::new(AlphaBeta::TRACKING);
+                causal.update(mean);
+                self.phase = Phase::Tracking(Tracking {
+                    tracker: Tracker::new(
                         self.config.fingers,
                         surfaces,
                         unknown_joints(command.unknown),
                         start,
                     ),
-                    command.unknown,
-                ));
-                self.smoother.reset();
-                self.smoother.update(mean);
+                    set: command.unknown,
+                    window,
+                    causal,
+                    since_described: u16::from(self.lag),
+                });
                 let dimension = grasp.shape_unknowns.first().copied().unwrap_or(0.0);
                 result(
                     GraspOutcome::Grasped,

@@ -77,9 +77,8 @@ impl Controller {
         outbox: &mut Outbox<N>,
     ) {
         // The age of a reading that stood in for one of the tracked fingers.
-        let filled_age = filled
-            .filter(|f| usize::from(f.group) < 3)
-            .map_or(0, |f| f.age);
+        let filled = filled.filter(|f| usize::from(f.group) < 3);
+        let filled_age = filled.map_or(0, |f| f.age);
         #[cfg(feature = "tracking")]
         {
             let Some(grasp) = self.grasp.as_mut() else {
@@ -93,7 +92,8 @@ impl Controller {
                 // Exact in f32 below 2^24 millidegrees.
                 (millideg as f32) * (core::f32::consts::PI / 180_000.0)
             });
-            match grasp.sample(angles, usable, periods, &mut self.meter) {
+            let lost = filled.map(|f| f.group);
+            match grasp.sample(angles, usable, lost, periods, &mut self.meter) {
                 GraspEvent::None => {}
                 GraspEvent::Result(result) => {
                     if result.outcome == GraspOutcome::Refused {
@@ -108,7 +108,7 @@ impl Controller {
             }
         }
         #[cfg(not(feature = "tracking"))]
-        let _ = (posture, usable, filled_age, periods, outbox);
+        let _ = (posture, usable, filled, filled_age, periods, outbox);
     }
 
     /// The pose frames of one tracked sample; the first held pose of a run

@@ -371,29 +371,40 @@ impl ObjectPosition {
     }
 }
 
+/// Largest [`ObjectOrientation::lag`]: three bits.
+pub const POSE_LAG_MAX: u8 = 7;
+
 /// The tracked object's pitch, yaw and roll (section 3.1) each step.
 ///
-/// Layout: byte 1 bit 4 held; bytes 2-7 pitch, yaw, roll, i16 LE in 0.01
-/// degree.
+/// Layout: byte 1 bit 4 held, bits 5-7 lag; bytes 2-7 pitch, yaw, roll,
+/// i16 LE in 0.01 degree.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ObjectOrientation {
     /// The step did not converge.
     pub held: bool,
+    /// The pose frames of a step (this one, [`ObjectPosition`] and the two
+    /// [`SolvedJoints`]) describe the sample `lag` sample periods before
+    /// the one they answer: the tracker's readings are smoothed over a
+    /// window around that sample (docs/kinematics.md), at most
+    /// [`POSE_LAG_MAX`].
+    pub lag: u8,
     /// 0.01 degree.
     pub angles_centideg: [i16; 3],
 }
 
 impl ObjectOrientation {
     pub(super) fn parse(payload: &E2ePayload) -> Result<Self, Error> {
-        payload.check_flags(POSE_HELD)?;
+        let flags = payload.flags();
         Ok(ObjectOrientation {
-            held: payload.flags() & POSE_HELD != 0,
+            held: flags & POSE_HELD != 0,
+            lag: flags >> 1,
             angles_centideg: triple(payload.signals()),
         })
     }
 
     pub(super) fn emit(&self) -> E2ePayload {
-        E2ePayload::with_signals(u8::from(self.held), untriple(self.angles_centideg))
+        let flags = u8::from(self.held) | self.lag.min(POSE_LAG_MAX) << 1;
+        E2ePayload::with_signals(flags, untriple(self.angles_centideg))
     }
 }
 

@@ -90,7 +90,7 @@ pub use fault::{Fault, FaultCode, FaultFlags};
 pub use grasp::{
     FILLED_AGE_MAX, GraspAction, GraspBox, GraspClassReport, GraspCommand, GraspHeights,
     GraspOutcome, GraspResult, GraspShape, ObjectOrientation, ObjectPosition, POSE_HELD,
-    SolvedJoints, UnknownSet, to_i16_units,
+    POSE_LAG_MAX, SolvedJoints, UnknownSet, to_i16_units,
 };
 pub use joint::{JOINT_ANGLE_LIMIT_DECIDEGREES, JointCommand};
 pub use mode::{Mode, ModeCommand};

@@ -312,7 +312,7 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
     writeln!(out, "\n## Error budget of the orientation\n")?;
     writeln!(
         out,
-        "| scenario | exact joint angles, f32 tracker (deg) | quantised, no noise (deg) | 1 LSB of noise (deg) | exact joint angles behind the reading filter (deg) |\n|---|---|---|---|---|"
+        "| scenario | exact joint angles, f32 tracker (deg) | quantised, no noise (deg) | 1 LSB of noise (deg) | exact joint angles through the controller (deg) |\n|---|---|---|---|---|"
     )?;
     for file in SCENARIOS {
         let mut scenario = GraspScenario::load(&root.join(file))?;
@@ -340,9 +340,10 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
     }
     writeln!(
         out,
-        "\nThe last column is the controller's tracker fed the exact joint angles through its\n\
-         reading filter (`AlphaBeta::TRACKING`), from the truth at the motion's start: the\n\
-         filter's lag behind the joints' acceleration alone.\n"
+        "\nThe last column is the controller's grasp session fed the exact joint angles: its\n\
+         initial grasp from the hold's average, then its tracker behind the reading window (the\n\
+         quadratic over 31 samples read 7 periods back): what the window's fit and the initial\n\
+         grasp cost without any sensor.\n"
     )?;
     Ok(out)
 }
@@ -364,15 +365,17 @@ fn loss_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
         out,
         "Each scenario as shipped with its noise seed replaced (1-10), each potentiometer frame lost\n\
          with the given probability once tracking runs (`handctl sim FILE --loss P`; the loss draws\n\
-         follow the seed). A sample that lost one frame is tracked with that group's last reading\n\
-         (docs/reliability.md). Worst over the ten runs; the last column counts the samples\n\
-         without a step that had three or four of their frames delivered, over the ten runs.\n\
-         The rows without loss are the ten-seed table's worst, with the tracking targets: at 10 %\n\
-         the loss target of 1 degree is below what the cylinders reach without loss.\n"
+         follow the seed). A sample that lost one finger's frame is tracked from the other\n\
+         fingers' readings, that finger's joints fitted from its readings around the sample\n\
+         described (docs/reliability.md). Worst over the ten runs, over every pose frame and over\n\
+         the fresh ones (not held: a step that did not converge repeats the last good pose,\n\
+         flagged, while the object moves on); the last column counts the samples without a\n\
+         step that had three or four of their frames delivered, over the ten runs. The rows\n\
+         without loss are the ten-seed table's worst, with the tracking targets.\n"
     )?;
     writeln!(
         out,
-        "| scenario, frame loss | orientation worst (deg) | target | position worst (mm) | target | tracked steps (of them filled) | untracked with three or four frames |\n|---|---|---|---|---|---|---|"
+        "| scenario, frame loss | orientation worst (deg) | target | fresh steps' worst (deg) | position worst (mm) | target | tracked steps (of them filled, held) | untracked with three or four frames |\n|---|---|---|---|---|---|---|---|"
     )?;
     for file in SCENARIOS {
         let mut scenario = GraspScenario::load(&root.join(file))?;
@@ -380,17 +383,21 @@ fn loss_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
         scenario.noise_counts_rms = 1.0;
         for (loss, orientation_target, position_target) in LOSS_TARGETS {
             scenario.frame_loss = loss;
-            let (mut orientation, mut position) = (0.0f64, 0.0f64);
-            let (mut steps, mut filled, mut untracked) = (0, 0, 0);
+            let (mut orientation, mut fresh, mut position) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut steps, mut filled, mut held, mut untracked) = (0, 0, 0, 0);
             let mut failures = Vec::new();
             for seed in NOISE_SEEDS {
                 scenario.seed = seed;
                 match run_inproc(&scenario) {
                     Ok(r) => {
                         orientation = orientation.max(r.worst_orientation_deg);
+                        fresh = (r.per_step.iter())
+                            .filter(|e| !e.held)
+                            .fold(fresh, |worst, e| worst.max(e.orientation_deg));
                         position = position.max(r.worst_position_mm);
                         steps += r.steps;
                         filled += r.filled_samples;
+                        held += r.held_steps;
                         untracked += r.untracked_fillable;
                     }
                     Err(e) => failures.push(format!("seed {seed}: {e}")),
@@ -399,7 +406,7 @@ fn loss_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
             let mark = |value: f64, target: f64| if value <= target { "met" } else { "missed" };
             writeln!(
                 out,
-                "| {}, {:.0} % loss | {orientation:.3} | {orientation_target} ({}) | {position:.3} | {position_target} ({}) | {steps} ({filled}) | {untracked}{} |",
+                "| {}, {:.0} % loss | {orientation:.3} | {orientation_target} ({}) | {fresh:.3} | {position:.3} | {position_target} ({}) | {steps} ({filled}, {held}) | {untracked}{} |",
                 scenario.name,
                 loss * 100.0,
                 mark(orientation, orientation_target),
@@ -422,26 +429,29 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
     writeln!(
         out,
         "The same readings as above (the same potentiometers, noise draws and two-pose\n\
-         calibration, by the core's own calibrator), given to two estimators that start from the\n\
-         truth at the last sample before the motion: the controller's online tracker (`f32`,\n\
-         behind its reading filter, one step per sample) and the offline floor, a batch least\n\
-         squares over the whole run at once in `f64` (`host-sim/src/runs/grasp/floor.rs`;\n\
-         docs/kinematics.md has the formulation): every sample's pose, contacts and all twelve\n\
-         joints as unknowns, the tracker's own constraints (1'), (2'), (3') within 1 um, each\n\
-         reading weighted by its noise, and a motion prior on the second differences of pose\n\
-         and joints scaled to the largest the motion has (knowledge of the motion's scale that\n\
-         no online estimator has). It minimises the squared errors of the whole run, so it\n\
-         bounds the rms from below rather than each run's worst: on a seed the online worst\n\
-         can fall below it. The last column is the batch without the prior (the\n\
-         maximum-likelihood estimate of each sample from the readings and the constraints),\n\
-         for each scenario's shipped seed: worse than the online tracker, whose reading\n\
-         filter is a motion prior of its own. Regenerated with this document.\n"
+         calibration, by the core's own calibrator), given to two estimators: the controller's\n\
+         own grasp session (`f32`: the initial grasp from the hold's average, then one tracking\n\
+         step per sample behind the reading window, `host-sim/src/runs/grasp/floor.rs`\n\
+         `online_run`) and the offline floor, a batch least squares over the whole run at once in\n\
+         `f64` from the session's start (the initial grasp's pose, contacts and object; its\n\
+         error is the same for both): every later sample's pose, contacts and all twelve joints\n\
+         as unknowns, the tracker's own constraints (1'), (2'), (3') within 1 um, each reading\n\
+         weighted by its noise, and a motion prior on the second differences of pose and joints\n\
+         scaled to the largest the motion has (knowledge of the motion's scale that no online\n\
+         estimator has; docs/kinematics.md has the formulation). Both are measured over the\n\
+         samples the session described. The floor minimises the squared errors of the whole\n\
+         run, so it bounds the rms from below rather than each run's worst: on a seed the\n\
+         online worst can fall below it. The issue's test is the last but one column: the\n\
+         online worst within 0.5 degree, or within 10 % of the floor's. The last column is the\n\
+         batch without the prior (the maximum-likelihood estimate of each sample from the\n\
+         readings and the constraints), for each scenario's shipped seed. Regenerated with this\n\
+         document.\n"
     )?;
     writeln!(
         out,
-        "| scenario, noise seed, from the motion's start | online tracker, worst (rms) (deg) | floor, worst (rms) (deg) | online / floor, worst | without the prior, worst (deg) |\n|---|---|---|---|---|"
+        "| scenario, noise seed | online tracker, worst (rms) (deg) | floor, worst (rms) (deg) | online / floor, worst | 0.5 degree or within 10 % of the floor | without the prior, worst (deg) |\n|---|---|---|---|---|---|"
     )?;
-    let (mut below, mut total) = (0, 0);
+    let (mut below, mut total, mut met) = (0, 0, 0);
     let mut ratios: Vec<f64> = Vec::new();
     for file in SCENARIOS {
         let mut scenario = GraspScenario::load(&root.join(file))?;
@@ -457,6 +467,9 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
                     ratios.push(ratio);
                     total += 1;
                     below += usize::from(c.floor.worst_orientation_deg <= 0.5);
+                    let target = c.online.worst_orientation_deg <= 0.5
+                        || c.online.worst_orientation_deg <= 1.1 * c.floor.worst_orientation_deg;
+                    met += usize::from(target);
                     worst[0] = worst[0].max(c.online.worst_orientation_deg);
                     worst[1] = worst[1].max(c.floor.worst_orientation_deg);
                     let ml = c
@@ -464,24 +477,25 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
                         .map_or(String::new(), |e| format!("{:.3}", e.worst_orientation_deg));
                     writeln!(
                         out,
-                        "| {}, seed {seed}, same start | {:.3} ({:.3}) | {:.3} ({:.3}) | {ratio:.2} | {ml} |",
+                        "| {}, seed {seed} | {:.3} ({:.3}) | {:.3} ({:.3}) | {ratio:.2} | {} | {ml} |",
                         scenario.name,
                         c.online.worst_orientation_deg,
                         c.online.rms_orientation_deg,
                         c.floor.worst_orientation_deg,
                         c.floor.rms_orientation_deg,
+                        if target { "met" } else { "missed" },
                     )?;
                 }
                 Err(e) => writeln!(
                     out,
-                    "| {}, seed {seed}, same start | failed: {e} | | | |",
+                    "| {}, seed {seed} | failed: {e} | | | | |",
                     scenario.name
                 )?,
             }
         }
         writeln!(
             out,
-            "| **{}, same start, worst of ten** | {:.3} | {:.3} | | |",
+            "| **{}, worst of ten** | {:.3} | {:.3} | | | |",
             scenario.name, worst[0], worst[1]
         )?;
     }
@@ -492,7 +506,8 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
         out,
         "\nThe floor is within 0.5 degree on {below} of the {total} runs, so at 1 LSB the issue's 0.5\n\
          degree is below what the readings allow on the others; the online tracker's worst\n\
-         orientation is {low:.2}-{high:.2} times the floor's."
+         orientation is {low:.2}-{high:.2} times the floor's, and within 0.5 degree or 10 % of the\n\
+         floor on {met} of the {total}."
     )?;
     Ok(())
 }

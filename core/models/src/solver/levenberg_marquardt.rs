@@ -279,6 +279,11 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
         self.cost.to_f64()
     }
 
+    /// The current point: the best so far.
+    pub fn point(&self) -> &SVector<T, N> {
+        &self.x
+    }
+
     fn report(&self, iterations: u32) -> LmReport {
         LmReport {
             iterations,

@@ -35,12 +35,18 @@ use super::run::{CALIBRATION_SAMPLES, Sensors, channel_angles, rotation_error_de
 use super::truth::{Truth, ground_truth};
 use crate::exoskeleton::operator::SplitMix64;
 use crate::files::grasp::GraspScenario;
-use handctl_core::acquisition::{AlphaBeta, CaptureDone, Jig, Smoother, TwoPoseCalibrator};
+use handctl_core::acquisition::{CaptureDone, Jig, TwoPoseCalibrator};
+use handctl_core::controller::{GraspConfig, GraspEvent, GraspSession};
+use handctl_core::cost::Meter;
+use handctl_core::grasp::ObjectShape;
 use handctl_core::grasp::tracking::{
-    Contact, Surface, TrackState, Tracker, finger_residuals, orthonormalise, rotation,
+    Contact, Surface, TrackState, finger_residuals, orthonormalise, rotation,
 };
 use handctl_core::kinematics::FingerGeometry;
 use handctl_core::wire::CHANNELS;
+use handctl_core::wire::{
+    GraspAction, GraspBox, GraspCommand, GraspHeights, GraspShape, UnknownSet,
+};
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SVector, Vector3};
 
 /// Unknowns of one sample.
@@ -598,17 +604,112 @@ impl MotionPrior {
     }
 }
 
-/// The sample both estimators start from: the last one before the motion
-/// (the controller's initial grasp is solved during the hold).
-pub fn first_sample(scenario: &GraspScenario) -> usize {
-    ((scenario.hold_s * scenario.rate_hz).round() as usize).saturating_sub(1)
+/// The controller's own grasp session on `readings` (one per truth sample,
+/// every sample usable): the initial grasp from the hold's average, then
+/// one tracking step per sample behind the reading window
+/// ([`GraspConfig::average_adult`], lag and all). The sample whose answer
+/// ended the initial grasp, the tracker's state then (its start) and the
+/// surfaces it estimated, and the estimate of every later sample it
+/// described (`(sample, state)`, the lag behind the sample it answered).
+pub struct OnlineRun {
+    /// The sample the initial grasp ended on.
+    pub started_at: usize,
+    /// The tracker's state there.
+    pub start: TrackState<f64>,
+    /// The surfaces under the fingertips, from the initial grasp.
+    pub surfaces: [Surface<f64>; 3],
+    /// `(sample described, estimate)`.
+    pub estimates: Vec<(usize, TrackState<f64>)>,
 }
 
-/// Runs the controller's tracker (`f32`, behind the controller's reading
-/// filter [`AlphaBeta::TRACKING`]) and the batch floor on `scenario`'s
-/// readings (`exact`: the truth's joint angles instead), both from the
-/// truth's state at [`first_sample`], and measures them against the
-/// truth over every later sample. `maximum_likelihood`: also the batch
+/// Runs [`OnlineRun`]'s session on `readings`.
+pub fn online_run(
+    scenario: &GraspScenario,
+    truth: &Truth,
+    readings: &[[[f64; 4]; 3]],
+) -> Result<OnlineRun, String> {
+    let mut session = GraspSession::new(GraspConfig::average_adult());
+    let centimm = |v: f64| (v * 100.0).round() as i16;
+    let shape = match truth.shape {
+        ObjectShape::Cylinder { a, b, c } => {
+            session.set_heights(&GraspHeights {
+                heights_centimm: [a, b, c].map(centimm),
+            });
+            GraspShape::Cylinder
+        }
+        ObjectShape::Sphere { a, b, c } => {
+            session.set_heights(&GraspHeights {
+                heights_centimm: [a, b, c].map(centimm),
+            });
+            GraspShape::Sphere
+        }
+        ObjectShape::Parallelepiped {
+            length,
+            height,
+            e,
+            a,
+            b,
+            c,
+        } => {
+            session.set_box(&GraspBox {
+                length_centimm: centimm(length),
+                height_centimm: centimm(height),
+                thumb_offset_centimm: centimm(e),
+            });
+            session.set_heights(&GraspHeights {
+                heights_centimm: [a, b, c].map(centimm),
+            });
+            GraspShape::Parallelepiped
+        }
+    };
+    let unknown = if scenario.unknown_name == "case-2" {
+        UnknownSet::Case2
+    } else {
+        UnknownSet::Case1
+    };
+    session.command(&GraspCommand {
+        action: GraspAction::Grasp,
+        shape,
+        unknown,
+        nominal_centimm: (scenario.nominal_dimension * 100.0).round() as u16,
+        samples: scenario.grasp_samples,
+    });
+    let mut meter = Meter::new();
+    let mut run: Option<OnlineRun> = None;
+    for (k, r) in readings.iter().enumerate() {
+        let angles: [f32; 12] = core::array::from_fn(|c| r[c / 4][c % 4] as f32);
+        let event = session.sample(angles, true, None, 1, &mut meter);
+        match (&mut run, session.tracker()) {
+            (None, Some(tracker)) => {
+                let (_, surfaces) = tracker.geometry();
+                run = Some(OnlineRun {
+                    started_at: k,
+                    start: to_f64_state(tracker.state()),
+                    surfaces: surfaces.map(to_f64_surface),
+                    estimates: Vec::new(),
+                });
+            }
+            (Some(run), Some(tracker)) => {
+                // The frames say which sample they describe.
+                if let GraspEvent::Pose(frames) = event
+                    && !frames.position.held
+                    && let Some(at) = k.checked_sub(usize::from(frames.orientation.lag))
+                {
+                    run.estimates.push((at, to_f64_state(tracker.state())));
+                }
+            }
+            _ => {}
+        }
+    }
+    run.ok_or_else(|| "the initial grasp did not end".to_string())
+}
+
+/// Runs the controller's grasp session ([`online_run`]: the initial grasp,
+/// then the tracker behind its reading window) and the batch floor on
+/// `scenario`'s readings (`exact`: the truth's joint angles instead), the
+/// floor from the tracker's start (the initial grasp's pose, contacts and
+/// surfaces), and measures both against the truth over every sample after
+/// the start that both estimated. `maximum_likelihood`: also the batch
 /// without the motion prior (about five times slower).
 pub fn compare(
     scenario: &GraspScenario,
@@ -621,104 +722,74 @@ pub fn compare(
     } else {
         calibrated_readings(scenario, &truth)
     };
-    let first = first_sample(scenario);
-    let start = truth.steps.get(first).ok_or("the run is too short")?.state;
-    let mut tracker = Tracker::new(
-        truth.fingers.map(to_f32_finger),
-        truth.surfaces.map(to_f32_surface),
-        scenario.unknown,
-        to_f32_state(&start),
-    );
-    // The controller's filter, started as the controller starts it: at the
-    // mean of the hold's readings.
-    let mut smoother = Smoother::<f32, 12>::new(AlphaBeta::TRACKING);
-    let flat =
-        |r: &[[f64; 4]; 3]| -> [f32; 12] { core::array::from_fn(|c| r[c / 4][c % 4] as f32) };
-    let mut mean = [0.0f32; 12];
-    for r in &readings[..=first] {
-        for (m, v) in mean.iter_mut().zip(flat(r)) {
-            *m += v / (first + 1) as f32;
+    let online = online_run(scenario, &truth, &readings)?;
+    let first = online.started_at;
+    let start = online.start;
+    let later = readings.get(first + 1..).ok_or("the run is too short")?;
+    let truths: Vec<TrackState<f64>> = truth.steps[first + 1..].iter().map(|s| s.state).collect();
+    // The floor's starting guess: the online estimate where there is one.
+    let mut guess: Vec<TrackState<f64>> = vec![start; later.len()];
+    for (at, state) in &online.estimates {
+        if let Some(slot) = at.checked_sub(first + 1).and_then(|i| guess.get_mut(i)) {
+            *slot = *state;
         }
     }
-    smoother.update(mean);
-    let later = &readings[first + 1..];
-    let mut online = Vec::with_capacity(later.len());
-    for r in later {
-        let s = smoother.update(flat(r));
-        tracker.step(core::array::from_fn(|f| {
-            core::array::from_fn(|j| s[4 * f + j])
-        }));
-        online.push(to_f64_state(tracker.state()));
-    }
-    let truths: Vec<TrackState<f64>> = truth.steps[first + 1..].iter().map(|s| s.state).collect();
     let options = BatchOptions {
         // One LSB of quantisation is 1/sqrt(12) LSB rms beside the noise.
         reading_sigma_rad: BatchOptions::default().reading_sigma_rad
             * (scenario.noise_counts_rms.powi(2) + 1.0 / 12.0).sqrt(),
         ..BatchOptions::default()
     };
-    let mut with_truth = vec![start];
+    let mut with_truth = vec![truth.steps[first].state];
     with_truth.extend_from_slice(&truths);
     let batch = Batch {
         fingers: &truth.fingers,
-        surfaces: &truth.surfaces,
+        surfaces: &online.surfaces,
         options,
         prior: Some(MotionPrior::of_truth(&with_truth)),
-        before_start: truth.steps.get(first.wrapping_sub(1)).map(|s| s.state),
+        // Still before the start: the hold.
+        before_start: Some(start),
     };
-    let (floor, report) = batch.solve(&start, later, &online);
+    let (floor, report) = batch.solve(&start, later, &guess);
+    // Both over the samples the online tracker described after the start.
+    let described = |estimates: &[TrackState<f64>]| -> Errors {
+        Errors::of(online.estimates.iter().filter_map(|(at, _)| {
+            let i = at.checked_sub(first + 1)?;
+            Some((estimates.get(i)?, truths.get(i)?))
+        }))
+    };
+    let online_errors = Errors::of(online.estimates.iter().filter_map(|(at, state)| {
+        let i = at.checked_sub(first + 1)?;
+        Some((state, truths.get(i)?))
+    }));
     let maximum_likelihood = maximum_likelihood.then(|| {
         let batch = Batch {
             prior: None,
             ..batch
         };
         let (estimate, _) = batch.solve(&start, later, &floor);
-        Errors::of(estimate.iter().zip(&truths))
+        described(&estimate)
     });
     Ok(FloorComparison {
-        online: Errors::of(online.iter().zip(&truths)),
+        online: online_errors,
         maximum_likelihood,
-        floor: Errors::of(floor.iter().zip(&truths)),
+        floor: described(&floor),
         report,
     })
 }
 
-fn to_f32_finger(f: FingerGeometry<f64>) -> FingerGeometry<f32> {
-    FingerGeometry {
-        kind: f.kind,
-        base: f.base.map(|x| x as f32),
-        gamma: f.gamma as f32,
-        lengths: f.lengths.map(|x| x as f32),
-        fingertip_radius: f.fingertip_radius as f32,
-    }
-}
-
-fn to_f32_surface(s: Surface<f64>) -> Surface<f32> {
+fn to_f64_surface(s: Surface<f32>) -> Surface<f64> {
     match s {
         Surface::Cylinder { radius } => Surface::Cylinder {
-            radius: radius as f32,
+            radius: f64::from(radius),
         },
         Surface::Sphere { radius } => Surface::Sphere {
-            radius: radius as f32,
+            radius: f64::from(radius),
         },
         Surface::BoxFace { side, half_width } => Surface::BoxFace {
-            side: side as f32,
-            half_width: half_width as f32,
+            side: f64::from(side),
+            half_width: f64::from(half_width),
         },
-    }
-}
-
-fn to_f32_state(s: &TrackState<f64>) -> TrackState<f32> {
-    TrackState {
-        position: s.position.map(|x| x as f32),
-        orientation: s.orientation.map(|x| x as f32),
-        contacts: s.contacts.map(|c| Contact {
-            alpha: c.alpha as f32,
-            beta: c.beta as f32,
-            eta: c.eta as f32,
-            zeta: c.zeta as f32,
-        }),
-        q: s.q.map(|f| f.map(|x| x as f32)),
     }
 }
 

@@ -437,7 +437,7 @@ pub fn run(
                                 "sample {sample}: filled with a reading {age} samples old, {expected_age} expected"
                             )));
                         }
-                        record(&mut report, scenario, &truth.steps[j], &pose, sample);
+                        record(&mut report, scenario, &truth.steps, j, &pose, sample);
                         report.filled_samples += 1;
                     }
                     (0, _) => {
@@ -483,7 +483,7 @@ pub fn run(
                 s.samples
             )));
         };
-        record(&mut report, scenario, step, &pose, s.samples);
+        record(&mut report, scenario, &truth.steps, k, &pose, s.samples);
     }
     if let Some((_, _, single)) = incomplete {
         report.untracked_samples += 1;
@@ -548,16 +548,25 @@ pub fn run(
     Ok(report)
 }
 
-/// Compares one sample's pose frames with its truth and adds it to the
+/// Compares the pose frames that answer sample `answered` with the truth of
+/// the sample they describe (their lag before it) and adds them to the
 /// report.
 fn record(
     report: &mut GraspReport,
     scenario: &GraspScenario,
-    step: &super::truth::TruthStep,
+    truth: &[super::truth::TruthStep],
+    answered: usize,
     pose: &PoseSet,
     sample: usize,
 ) {
     let (Some(p), Some(o), [Some(j0), Some(j1)]) = (pose.position, pose.orientation, pose.solved)
+    else {
+        return;
+    };
+    // The pose describes the sample its lag before the one it answers.
+    let Some(step) = answered
+        .checked_sub(usize::from(o.lag))
+        .and_then(|k| truth.get(k))
     else {
         return;
     };

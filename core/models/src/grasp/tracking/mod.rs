@@ -41,7 +41,7 @@
 use crate::kinematics::FingerGeometry;
 use crate::real::Real;
 use crate::solver::arrow::ArrowJacobian;
-use crate::solver::{LmOptions, LmReport, SolveError, solve, solve_with_jacobian};
+use crate::solver::{LmOptions, LmReport, LmSolve, SolveError, solve};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 mod residuals;
@@ -183,6 +183,31 @@ pub fn track<T: Real>(
     predicted: (Vector3<T>, Vector3<T>),
     options: &LmOptions,
 ) -> Result<(TrackState<T>, Step<T>), SolveError> {
+    track_reaching(
+        fingers, surfaces, previous, measured_q, unknown, predicted, options,
+    )
+    .0
+}
+
+/// A step's state and motion, or why it failed.
+pub type StepResult<T> = Result<(TrackState<T>, Step<T>), SolveError>;
+
+/// `(delta O_B, delta theta)`.
+pub type Motion<T> = (Vector3<T>, Vector3<T>);
+
+/// [`track`], and the motion `(delta O_B, delta theta)` its solve reached
+/// (the best point, converged or not): where a step that did not converge
+/// got to, for the next attempt to start from.
+#[allow(clippy::too_many_arguments)]
+pub fn track_reaching<T: Real>(
+    fingers: &[FingerGeometry<T>; 3],
+    surfaces: &[Surface<T>; 3],
+    previous: &TrackState<T>,
+    measured_q: [[T; 4]; 3],
+    unknown: &UnknownJoints,
+    predicted: (Vector3<T>, Vector3<T>),
+    options: &LmOptions,
+) -> (StepResult<T>, Motion<T>) {
     // x: delta O_B (3), delta theta (3), 3 x (alpha, beta, eta, zeta), 6 joints.
     let mut x0 = SVector::<T, 24>::zeros();
     let (dp, dt) = predicted;
@@ -324,23 +349,42 @@ pub fn track<T: Real>(
             },
         )
     };
-    let (x, report) = solve_with_jacobian(&f, &jacobian, x0, options)?;
+    let reached = |x: &SVector<T, 24>| {
+        let (position, delta_theta, _, _) = decode(x);
+        (position - previous.position, delta_theta)
+    };
+    let mut solve = match LmSolve::start(&f, x0, options) {
+        Ok(solve) => solve,
+        Err(error) => return (Err(error), predicted),
+    };
+    let done = loop {
+        if let Some(done) = solve.iterate(&f, &jacobian, options) {
+            break done;
+        }
+    };
+    let (x, report) = match done {
+        Ok(solved) => solved,
+        Err(error) => return (Err(error), reached(solve.point())),
+    };
     let (position, delta_theta, contacts, q) = decode(&x);
     // Exact rotations keep it orthonormal; Gram-Schmidt removes rounding.
     let orientation = orthonormalise(&(previous.orientation * rotation(delta_theta)));
-    Ok((
-        TrackState {
-            position,
-            orientation,
-            contacts,
-            q,
-        },
-        Step {
-            delta_position: position - previous.position,
-            delta_theta,
-            report,
-        },
-    ))
+    (
+        Ok((
+            TrackState {
+                position,
+                orientation,
+                contacts,
+                q,
+            },
+            Step {
+                delta_position: position - previous.position,
+                delta_theta,
+                report,
+            },
+        )),
+        (position - previous.position, delta_theta),
+    )
 }
 
 /// The ground truth of one step of a prescribed object motion: given the
@@ -426,6 +470,9 @@ pub struct Tracker<T: Real> {
     unknown: UnknownJoints,
     state: TrackState<T>,
     predicted: (Vector3<T>, Vector3<T>),
+    /// Where the last failed step's solve got to, from `state`: the next
+    /// attempt's start.
+    reached: Option<(Vector3<T>, Vector3<T>)>,
     failures_in_a_row: u32,
 }
 
@@ -460,6 +507,7 @@ impl<T: Real> Tracker<T> {
             unknown,
             state: initial,
             predicted: (Vector3::zeros(), Vector3::zeros()),
+            reached: None,
             failures_in_a_row: 0,
         }
     }
@@ -490,16 +538,21 @@ impl<T: Real> Tracker<T> {
         let periods = T::of(f64::from(periods.max(1)));
         let options = tracking_options::<T>();
         let (dp, dt) = self.predicted;
+        let start = self.reached.unwrap_or((dp * periods, dt * periods));
         let result = if finite {
-            track(
+            let (result, reached) = track_reaching(
                 &self.fingers,
                 &self.surfaces,
                 &self.state,
                 readings,
                 &self.unknown,
-                (dp * periods, dt * periods),
+                start,
                 &options,
-            )
+            );
+            let (p, t) = reached;
+            let finite = p.iter().chain(t.iter()).all(|v| v.is_finite());
+            self.reached = (result.is_err() && finite).then_some(reached);
+            result
         } else {
             Err(SolveError::NotFinite)
         };

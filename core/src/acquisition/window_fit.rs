@@ -1,0 +1,366 @@
+//! A fixed-lag smoother of the joint readings: per finger, the
+//! least-squares quadratic through its readings of the last `W` samples,
+//! evaluated some sample periods before the newest.
+//!
+//! A causal filter trades lag against noise: [`super::AlphaBeta::TRACKING`]
+//! keeps 0.41 of the noise's standard deviation and lags a constant
+//! acceleration `a` (per period squared) by `21 a`. A quadratic has no lag
+//! for any motion up to constant acceleration, and evaluated inside its
+//! window rather than at its end it keeps less of the noise: the variance
+//! of the fit's value is `v = phi(t)^T M^-1 phi(t)` times the readings'
+//! (`phi(t) = (1, t, t^2)`, `M` the normal matrix of the window), 0.21 at
+//! the middle of 11 samples, 0.11 of 21; for 31 samples and a lag of 7, the
+//! grasp tracker's ([`crate::controller::grasp::TRACKING_WINDOW`]), it is
+//! 0.060, a standard deviation 0.24 times the readings' (at the window's
+//! end, lag 0, it would be 0.26). The price is the lag: what comes out
+//! describes the sample `lag` periods before the newest.
+//!
+//! Samples are placed by their age in sample periods, and each finger's
+//! readings are there or not: a lost sample is a gap in every finger's fit,
+//! a finger whose frame was lost a gap in its own, never a stale value
+//! standing in. A fit is only given where it is supported
+//! ([`WindowFit::fit_at`]): at least [`SUPPORT`] readings of every finger
+//! at or before the instant and as many at or after it, and a noise gain
+//! `v` of at most 1; short of that, the line between the nearest readings
+//! on either side when they are at most [`MAX_BRACKET`] periods apart.
+//! Across a longer gap each joint's interpolation would be on its own, and
+//! the twelve need not be a posture that holds the object: there is no
+//! fit, and the caller estimates the newest sample instead (the grasp
+//! tracker, [`crate::controller::GraspSession`], with an alpha-beta filter).
+//!
+//! Storage: `W x G x C` values, `W` ages and `W x G` flags, held in the
+//! value (no heap); a fit costs about `W (G C + 12 G)` multiply-adds (1 500
+//! for the tracker's 31 x 3 x 4).
+
+/// Readings of a finger a supported fit needs on each side of its instant
+/// (the instant's own counting on both).
+pub const SUPPORT: usize = 3;
+
+/// The longest gap (periods) a reading is interpolated across where the
+/// quadratic is not supported. A line across `g` periods misses a joint
+/// accelerating at `a` per period squared by `a g^2 / 8` at most; 12 keeps
+/// the grasp scenarios' joints within about 0.1 degree (at 50 % frame loss
+/// 6 gives up more samples to the causal estimate than it saves, 20 lets
+/// through gaps that cost several degrees: docs/kinematics.md).
+pub const MAX_BRACKET: u8 = 12;
+
+/// The largest noise gain (variance of the fit's value over a reading's)
+/// a fit is taken with.
+const MAX_NOISE_GAIN: f32 = 1.0;
+
+/// A stored reading's unit: 1e-4 rad (0.0057 degree, an error of 0.0017
+/// degree rms beside the 0.073 degree of a 12-bit count), so that a
+/// reading is an `i16` (within +-3.27 rad; beyond, it is taken as absent).
+pub const UNIT_RAD: f32 = 1e-4;
+
+/// An age no sample has: an empty slot.
+const EMPTY: u8 = u8::MAX;
+
+/// Per group of `C` channels (a finger's joints, at most 8 groups), a
+/// quadratic fit over the last `W` samples.
+#[derive(Clone, Copy, Debug)]
+pub struct WindowFit<const G: usize, const C: usize, const W: usize> {
+    /// Readings in [`UNIT_RAD`].
+    values: [[[i16; C]; G]; W],
+    /// Periods before the newest sample, per slot (saturating at 254);
+    /// [`EMPTY`] is empty.
+    ages: [u8; W],
+    /// Which groups each slot holds, a bit per group.
+    present: [u8; W],
+    next: usize,
+}
+
+impl<const G: usize, const C: usize, const W: usize> Default for WindowFit<G, C, W> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
+    /// An empty window.
+    pub const fn new() -> Self {
+        WindowFit {
+            values: [[[0; C]; G]; W],
+            ages: [EMPTY; W],
+            present: [0; W],
+            next: 0,
+        }
+    }
+
+    /// Forgets every sample.
+    pub fn reset(&mut self) {
+        self.ages = [EMPTY; W];
+        self.present = [0; W];
+        self.next = 0;
+    }
+
+    /// Fills the window with `value` at every age: a hand that held still
+    /// for the window's length (the initial grasp's mean).
+    pub fn hold(&mut self, value: [[f32; C]; G]) {
+        let (stored, present) = Self::stored(&value, [true; G]);
+        for (k, ((slot, age), there)) in (self.values.iter_mut())
+            .zip(&mut self.ages)
+            .zip(&mut self.present)
+            .enumerate()
+        {
+            *slot = stored;
+            *age = u8::try_from(W - 1 - k).unwrap_or(EMPTY - 1).min(EMPTY - 1);
+            *there = present;
+        }
+        self.next = 0;
+    }
+
+    /// A sample `periods` periods after the last one that is not taken (a
+    /// faulty channel): the window ages by the gap, the next sample's
+    /// periods count from this one.
+    pub fn skip(&mut self, periods: u8) {
+        let p = periods.max(1);
+        for age in self.ages.iter_mut().filter(|a| **a != EMPTY) {
+            *age = age.saturating_add(p).min(EMPTY - 1);
+        }
+    }
+
+    /// Takes a sample `periods` periods after the last one (`0` is taken as
+    /// 1), each group's readings (radians) where `present` says so; a
+    /// group with a reading that is not finite or beyond +-3.27 rad is
+    /// taken as absent.
+    pub fn push(&mut self, reading: [[f32; C]; G], present: [bool; G], periods: u8) {
+        self.skip(periods);
+        let slot = self.next % W.max(1);
+        let (stored, there) = Self::stored(&reading, present);
+        if let (Some(values), Some(age), Some(flags)) = (
+            self.values.get_mut(slot),
+            self.ages.get_mut(slot),
+            self.present.get_mut(slot),
+        ) {
+            *values = stored;
+            *age = 0;
+            *flags = there;
+        }
+        self.next = (slot + 1) % W.max(1);
+    }
+
+    /// `reading` in [`UNIT_RAD`], and the bits of the groups present in it.
+    fn stored(reading: &[[f32; C]; G], present: [bool; G]) -> ([[i16; C]; G], u8) {
+        let mut bits = 0u8;
+        let mut stored = [[0i16; C]; G];
+        for (g, ((group, out), there)) in reading.iter().zip(&mut stored).zip(present).enumerate() {
+            let limit = f32::from(i16::MAX);
+            let fits = group.iter().all(|v| (v / UNIT_RAD).abs() <= limit);
+            if !(there && fits) || g >= 8 {
+                continue;
+            }
+            for (o, v) in out.iter_mut().zip(group) {
+                // Within i16 (checked above); `as` rounds towards zero, so
+                // half a unit is added with the value's sign.
+                *o = (v / UNIT_RAD + 0.5f32.copysign(*v)) as i16;
+            }
+            bits |= 1 << g;
+        }
+        (stored, bits)
+    }
+
+    /// The fit `lag` periods before the newest sample (radians), when every
+    /// group's is supported (module documentation).
+    pub fn fit_at(&self, lag: u8) -> Option<[[f32; C]; G]> {
+        let mut out = [[0.0f32; C]; G];
+        // Groups read in the same samples share their weights (every group,
+        // unless a finger's frame was lost in the window).
+        let mut shared: Option<(usize, [f32; W])> = None;
+        for (g, group) in out.iter_mut().enumerate() {
+            let same = |(h, _): &(usize, [f32; W])| {
+                (self.present.iter()).all(|p| Self::holds(*p, g) == Self::holds(*p, *h))
+            };
+            let weights = match shared.filter(same) {
+                Some((_, weights)) => weights,
+                None => {
+                    let weights = self.weights(g, lag)?;
+                    shared = Some((g, weights));
+                    weights
+                }
+            };
+            for ((w, v), present) in weights.iter().zip(&self.values).zip(&self.present) {
+                if let (Some(readings), true) = (v.get(g), Self::holds(*present, g)) {
+                    for (o, x) in group.iter_mut().zip(readings) {
+                        *o += *w * f32::from(*x);
+                    }
+                }
+            }
+            for o in group.iter_mut() {
+                *o *= UNIT_RAD;
+            }
+        }
+        Some(out)
+    }
+
+    fn holds(present: u8, g: usize) -> bool {
+        g < 8 && present & (1 << g) != 0
+    }
+
+    /// Each slot's weight in group `g`'s value `lag` periods before the
+    /// newest sample: `c0 + c1 t + c2 t^2` with `t` the slot's time from
+    /// there (in units of 8 periods, for a well-scaled system) and `c` the
+    /// first column of the inverse normal matrix; else the line of
+    /// [`WindowFit::bracket`]; `None` when neither is supported there.
+    fn weights(&self, g: usize, lag: u8) -> Option<[f32; W]> {
+        let times: [Option<f32>; W] = core::array::from_fn(|k| {
+            let age = *self.ages.get(k)?;
+            let there = self.present.get(k).is_some_and(|p| Self::holds(*p, g));
+            (age != EMPTY && there).then(|| (i32::from(lag) - i32::from(age)) as f32 * 0.125)
+        });
+        let before = times.iter().flatten().filter(|t| **t <= 0.0).count();
+        let after = times.iter().flatten().filter(|t| **t >= 0.0).count();
+        if before < SUPPORT || after < SUPPORT {
+            return Self::bracket(&times);
+        }
+        // Sums of t^0..t^4 over the present samples.
+        let mut s = [0.0f32; 5];
+        for t in times.iter().flatten() {
+            let mut power = 1.0;
+            for slot in &mut s {
+                *slot += power;
+                power *= *t;
+            }
+        }
+        let [s0, s1, s2, s3, s4] = s;
+        // First column of the inverse of [[s0 s1 s2] [s1 s2 s3] [s2 s3 s4]]
+        // by cofactors.
+        let cofactors = [s2 * s4 - s3 * s3, s2 * s3 - s1 * s4, s1 * s3 - s2 * s2];
+        let det3 = s0 * cofactors[0] + s1 * cofactors[1] + s2 * cofactors[2];
+        if det3.is_nan() || det3 <= 0.0 {
+            return Self::bracket(&times);
+        }
+        let [c0, c1, c2] = cofactors.map(|x| x / det3);
+        let weights: [f32; W] = core::array::from_fn(|k| match times.get(k).copied().flatten() {
+            Some(t) => c0 + c1 * t + c2 * t * t,
+            None => 0.0,
+        });
+        let gain = weights.iter().fold(0.0, |sum, w| sum + w * w);
+        if gain.is_finite() && gain <= MAX_NOISE_GAIN {
+            Some(weights)
+        } else {
+            Self::bracket(&times)
+        }
+    }
+
+    /// The line between the nearest readings at or before the instant and
+    /// at or after it, when they are at most [`MAX_BRACKET`] periods apart.
+    fn bracket(times: &[Option<f32>; W]) -> Option<[f32; W]> {
+        let mut before: Option<(usize, f32)> = None;
+        let mut after: Option<(usize, f32)> = None;
+        for (k, t) in times.iter().enumerate() {
+            let Some(t) = *t else { continue };
+            if t <= 0.0 && before.is_none_or(|(_, b)| t > b) {
+                before = Some((k, t));
+            }
+            if t >= 0.0 && after.is_none_or(|(_, a)| t < a) {
+                after = Some((k, t));
+            }
+        }
+        let ((b, tb), (a, ta)) = (before?, after?);
+        let span = ta - tb;
+        if span > f32::from(MAX_BRACKET) * 0.125 {
+            return None;
+        }
+        let mut weights = [0.0f32; W];
+        if span > 0.0 {
+            *weights.get_mut(b)? = ta / span;
+            *weights.get_mut(a)? = -tb / span;
+        } else {
+            *weights.get_mut(b)? = 1.0;
+        }
+        Some(weights)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Half a stored unit, and the `f32` rounding of a fit over 31 samples.
+    const TOLERANCE: f32 = 1e-4;
+
+    fn quadratic(k: f32) -> [[f32; 2]; 1] {
+        [[0.3 + 0.02 * k - 0.0004 * k * k, -1.0 + 0.05 * k]]
+    }
+
+    #[test]
+    fn a_quadratic_comes_out_at_the_lag() {
+        let mut fit = WindowFit::<1, 2, 11>::new();
+        for k in 0..40 {
+            fit.push(quadratic(k as f32), [true], 1);
+        }
+        let out = fit.fit_at(5).expect("a full window supports its middle");
+        for (o, w) in out[0].iter().zip(quadratic(34.0)[0]) {
+            assert!((o - w).abs() < TOLERANCE, "{o} {w}");
+        }
+    }
+
+    #[test]
+    fn gaps_and_absent_groups_are_left_out_of_the_fit() {
+        let mut fit = WindowFit::<2, 2, 11>::new();
+        let mut k = 0;
+        let mut n = 0;
+        while k < 40 {
+            let p = if n % 4 == 3 { 2 } else { 1 };
+            k += p;
+            n += 1;
+            let v = quadratic(k as f32)[0];
+            // The second group is lost every third sample: a wrong value
+            // comes with it, and must not count.
+            let there = n % 3 != 0;
+            let second = if there { v } else { [2.0, 2.0] };
+            fit.push([v, second], [true, there], p as u8);
+        }
+        let out = fit.fit_at(5).expect("supported");
+        let want = quadratic((k - 5) as f32)[0];
+        for group in out {
+            for (o, w) in group.iter().zip(want) {
+                assert!((o - w).abs() < TOLERANCE, "{o} {w}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_noise_gain_is_the_documented_one() {
+        let gain = |lag: u8| {
+            let mut fit = WindowFit::<1, 1, 31>::new();
+            fit.hold([[0.0]]);
+            let weights = fit.weights(0, lag).expect("supported");
+            weights.iter().map(|w| w * w).sum::<f32>()
+        };
+        assert!((gain(7) - 0.0597).abs() < 1e-3, "{}", gain(7));
+        // At the end the quadratic has one reading after it, so it is not
+        // supported: the fit there is that reading alone.
+        assert!((gain(0) - 1.0).abs() < 1e-6, "{}", gain(0));
+    }
+
+    #[test]
+    fn a_short_gap_is_bridged_by_a_line_and_a_long_one_not_at_all() {
+        let mut fit = WindowFit::<1, 1, 31>::new();
+        for _ in 0..31 {
+            fit.push([[0.0]], [true], 1);
+        }
+        fit.push([[1.0]], [true], 10);
+        // 7 periods before the newest: 3 after the last reading before.
+        let bridged = fit.fit_at(7).expect("a 10-period gap is bridged");
+        assert!((bridged[0][0] - 0.3).abs() < TOLERANCE, "{bridged:?}");
+        fit.push([[2.0]], [true], 25);
+        assert!(fit.fit_at(7).is_none());
+    }
+
+    #[test]
+    fn a_held_window_is_its_value_and_an_empty_one_has_no_fit() {
+        let mut fit = WindowFit::<2, 1, 11>::new();
+        assert!(fit.fit_at(5).is_none());
+        fit.hold([[3.0], [-1.5]]);
+        let held = fit.fit_at(5).expect("supported");
+        assert!((held[0][0] - 3.0).abs() < TOLERANCE && (held[1][0] + 1.5).abs() < TOLERANCE);
+        // A reading that is not finite, or beyond what a slot holds, is
+        // absent: the fit is the held value still.
+        fit.push([[3.0], [f32::NAN]], [true, true], 1);
+        fit.push([[3.0], [4.0]], [true, true], 1);
+        let fit = fit.fit_at(5).expect("supported");
+        assert!((fit[1][0] + 1.5).abs() < TOLERANCE, "{fit:?}");
+    }
+}
