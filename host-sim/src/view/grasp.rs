@@ -55,6 +55,10 @@ pub enum Drawn {
     },
 }
 
+/// Samples of measured joints kept for the poses' lag (at most
+/// `POSE_LAG_MAX`, 7).
+const HISTORY: usize = 8;
+
 /// What the frames have told of the grasp so far.
 #[derive(Clone, Debug)]
 pub(super) struct GraspOnBus {
@@ -72,6 +76,11 @@ pub(super) struct GraspOnBus {
     orientation: Matrix3<f64>,
     /// Each finger's last measured joints (degrees).
     pub(super) measured: [Option<[f64; 4]>; 4],
+    /// The measured joints of the last samples, with their sample: a pose
+    /// describes the sample its `Lag` before the one it answers.
+    pub(super) history: [(i64, [Option<[f64; 4]>; 4]); HISTORY],
+    /// The last `ObjectOrientation`'s lag (samples).
+    lag: u8,
     /// The first half of this step's re-solved joints (degrees).
     solved_first: Option<[f64; 3]>,
 }
@@ -85,7 +94,25 @@ impl Default for GraspOnBus {
             position: Vector3::zeros(),
             orientation: Matrix3::identity(),
             measured: [None; 4],
+            history: [(i64::MIN, [None; 4]); HISTORY],
+            lag: 0,
             solved_first: None,
+        }
+    }
+}
+
+impl GraspOnBus {
+    /// Keeps the measured joints as those of `sample` (the newest entry
+    /// when it is that sample's, else the oldest's place).
+    pub(super) fn remember(&mut self, sample: i64) {
+        let measured = self.measured;
+        match self.history.iter_mut().find(|(s, _)| *s == sample) {
+            Some(entry) => entry.1 = measured,
+            None => {
+                if let Some(oldest) = self.history.iter_mut().min_by_key(|(s, _)| *s) {
+                    *oldest = (sample, measured);
+                }
+            }
         }
     }
 }
@@ -213,6 +240,7 @@ impl View {
             .angles_centideg
             .map(|c| (f64::from(c) / 100.0).to_radians());
         self.grasp.orientation = handctl_core::grasp::pitch_yaw_roll(phi);
+        self.grasp.lag = orientation.lag;
         self.log_tracked_pose()?;
         for (name, angle) in ["pitch", "yaw", "roll"]
             .iter()
@@ -242,14 +270,13 @@ impl View {
             UnknownSet::Case1 => CASE_1,
             UnknownSet::Case2 => CASE_2,
         };
-        let mut q: [[f64; 4]; 3] = core::array::from_fn(|f| {
-            self.grasp
-                .measured
-                .get(f)
-                .copied()
-                .flatten()
-                .unwrap_or([0.0; 4])
-        });
+        // The measured joints of the sample the pose describes.
+        let described = self.sample - i64::from(self.grasp.lag);
+        let measured = (self.grasp.history.iter())
+            .find(|(sample, _)| *sample == described)
+            .map_or(self.grasp.measured, |(_, measured)| *measured);
+        let mut q: [[f64; 4]; 3] =
+            core::array::from_fn(|f| measured.get(f).copied().flatten().unwrap_or([0.0; 4]));
         for (&(finger, joint), value) in unknown.iter().zip(first.iter().chain(&angles)) {
             if let Some(slot) = q.get_mut(finger).and_then(|f| f.get_mut(joint)) {
                 *slot = *value;

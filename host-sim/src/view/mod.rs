@@ -156,6 +156,7 @@ impl View {
                 if let Some(slot) = self.grasp.measured.get_mut(finger) {
                     *slot = Some(q);
                 }
+                self.grasp.remember(self.sample);
                 for (joint, angle) in q.iter().enumerate() {
                     self.rec.log(
                         format!("joints/commanded/{name}/q{joint}"),
