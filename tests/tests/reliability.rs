@@ -194,9 +194,13 @@ fn under_random_loss_every_fresh_command_is_its_finger_s_verified_frame() {
         let mut rig = Rig::new(ControllerConfig::default());
         let mut random = Random(0x9E37_79B9_7F4A_7C15);
         let (mut samples, mut complete, mut fresh, mut held, mut commanded) = (0, 0, 0, 0, 0);
-        let (mut limited, mut fillable) = (0, 0);
-        // The sample before, its counts and which of its frames came.
-        let mut before: Option<(u16, [u16; 16], [bool; 4])> = None;
+        let (mut limited, mut fillable, mut refused) = (0, 0, 0);
+        // The samples the controller may still complete from a lost
+        // group's last reading: those since the last step it answered with
+        // at least three of their frames delivered (a whole one among them
+        // when the controller refused one of its frames), their counts and
+        // which frames came.
+        let mut pending: Vec<([u16; 16], [bool; 4])> = Vec::new();
         // Per group, the sample of its last delivered frame.
         let mut last_delivered: [Option<u16>; 4] = [None; 4];
         for k in 0..1000u16 {
@@ -206,25 +210,26 @@ fn under_random_loss_every_fresh_command_is_its_finger_s_verified_frame() {
             });
             let delivered: [bool; 4] = core::array::from_fn(|_| !random.chance(loss));
             samples += 1;
+            let dropped_before = dropped_frames(&rig);
             let out = rig.sample_partial(counts, delivered);
+            let dropped = dropped_frames(&rig) > dropped_before;
+            refused += usize::from(dropped);
             let whole = delivered.iter().all(|&d| d);
             complete += usize::from(whole);
-            // The samples this step may answer: the one before when it lost
-            // a single frame whose group's last reading is recent enough
-            // (completed by this step's first frame), then this one whole.
-            let mut candidates: Vec<([u16; 16], [bool; 4])> = Vec::new();
-            if delivered.iter().any(|&d| d)
-                && let Some((i, c, d)) = before.take()
-                && d.iter().filter(|&&x| !x).count() == 1
+            let missing: Vec<usize> = (0..4).filter(|&g| !delivered[g]).collect();
+            if let [group] = missing[..]
+                && last_delivered[group]
+                    .is_some_and(|j| (1..=u16::from(MAX_FILL_AGE)).contains(&(k - j)))
             {
-                let missing = d.iter().position(|&x| !x).unwrap();
-                let recent = last_delivered[missing]
-                    .is_some_and(|j| (1..=u16::from(MAX_FILL_AGE)).contains(&(i - j)));
-                if recent {
-                    fillable += 1;
-                    candidates.push((c, d));
-                }
+                fillable += 1;
             }
+            // The samples this step may answer: one still pending, completed
+            // by this step's first frame, then this one whole.
+            let mut candidates = if delivered.iter().any(|&d| d) {
+                pending.clone()
+            } else {
+                Vec::new()
+            };
             if whole {
                 candidates.push((counts, delivered));
             }
@@ -278,18 +283,34 @@ fn under_random_loss_every_fresh_command_is_its_finger_s_verified_frame() {
                     *slot = Some(k);
                 }
             }
-            if !whole && delivered.iter().any(|&d| d) {
-                before = Some((k, counts, delivered));
-            } else if whole {
-                before = None;
+            // A frame that came completes or discards the sample pending
+            // (unless the controller refused every frame of this step);
+            // this sample is pending when the controller may hold it with
+            // three of its groups.
+            if delivered.iter().any(|&d| d) {
+                if !dropped {
+                    pending.clear();
+                }
+                let three = delivered.iter().filter(|&&d| d).count() >= 3;
+                if three && (!whole || dropped) {
+                    pending.push((counts, delivered));
+                }
             }
         }
         println!(
-            "loss {:>2.0} %: {samples} samples, {complete} arrived whole, {fillable} lost one frame (its group's reading at most {MAX_FILL_AGE} old), {commanded} steps commanded ({fresh} fresh commands, each the calibration of its finger's frame of a verified sample; {limited} limited on the way back from a hold), {held} held commands",
+            "loss {:>2.0} %: {samples} samples, {complete} arrived whole, {fillable} lost one frame (its group's reading at most {MAX_FILL_AGE} old), {commanded} steps commanded ({fresh} fresh commands, each the calibration of its finger's frame of a verified sample; {limited} limited on the way back from a hold), {held} held commands, {refused} steps with a frame the controller refused",
             loss * 100.0,
         );
         assert!(commanded > complete.min(1) && commanded <= complete + fillable);
     }
+}
+
+/// Frames the controller has dropped so far: rejected (a frame that failed
+/// to decode and was not used) or untrusted (its stream's supervision was
+/// not valid).
+fn dropped_frames(rig: &Rig) -> u32 {
+    let statistics = rig.controller.statistics();
+    statistics.frames_rejected + statistics.frames_untrusted
 }
 
 /// Samples of a still hand, every 20 ms, until `onset`; then `fault` for
@@ -349,10 +370,11 @@ fn the_safe_state_comes_within_three_frame_periods() {
 }
 
 /// The grasp tracker under random loss of potentiometer frames once it
-/// tracks: a sample with a lost frame gets no step (the controller never
-/// steps on an incomplete sample), the next complete one bridges the gap.
-/// The errors against the truth are printed, and each row must be the one
-/// docs/reliability.md shows (the loss is seeded: the run is repeatable).
+/// tracks: a sample that lost one frame is tracked from the three that
+/// came (none of them is left untracked), one that lost more gets no step
+/// and the reading window bridges the gap. The errors against the truth
+/// are printed, and each row must be the one docs/reliability.md shows
+/// (the loss is seeded: the run is repeatable).
 #[test]
 fn tracking_errors_under_random_frame_loss() {
     let doc = std::fs::read_to_string(handctl_tests::repository_root().join("docs/reliability.md"))
@@ -409,6 +431,10 @@ fn tracking_errors_under_random_frame_loss() {
             if loss > 0.0 {
                 assert!(report.frames_lost > 0 && report.filled_samples > 0);
             }
+            assert_eq!(
+                report.untracked_fillable, 0,
+                "{name} at {loss}: samples with three of their four frames left untracked"
+            );
             // The loss targets: position within 0.5, 1 and 2 mm at 10, 30
             // and 50 %, orientation within 1, 2 and 5 degrees, over every
             // fresh pose. A held pose (a step that did not converge, after

@@ -1,11 +1,14 @@
 //! Collects the four `PotSamples` frames of one sample.
 
 use crate::e2e::AliveCounter;
+use crate::time::{Duration, Instant};
 use crate::wire::{CHANNELS, CHANNELS_PER_POT_FRAME, POT_FRAMES, PotSamples};
 
-/// The oldest reading, in samples, that may stand in for a lost group
-/// ([`SampleAssembler::insert`]): three periods, the input timeout's.
-pub const MAX_FILL_AGE: u8 = 3;
+/// The oldest reading, in sample periods, that may stand in for a lost
+/// group ([`SampleAssembler::insert`]): 16 periods, 320 ms at 50 Hz. A
+/// group lost for longer is taken for a stream that is gone: its samples
+/// are discarded and the input goes stale (`input-timeout`, the hold).
+pub const MAX_FILL_AGE: u8 = 16;
 
 /// A sample whose four groups are joined.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,9 +26,34 @@ pub struct AssembledSample {
 pub struct FilledGroup {
     /// The group, `0..4` (channels `4 g .. 4 g + 4`, finger `g`).
     pub group: u8,
-    /// Samples between the reading used and this sample, `1..=`
+    /// Sample periods between the reading used and this sample, `1..=`
     /// [`MAX_FILL_AGE`].
     pub age: u8,
+}
+
+/// The sample periods between two frames of one sender whose alive
+/// counters are `steps` apart (modulo 16) and which arrived `elapsed`
+/// apart: the counter's steps, plus its 16 as often as the clock says it
+/// wrapped. Exact while the arrival times are within 8 periods of the
+/// sender's schedule; saturates at `u32::MAX`.
+pub fn periods_between(steps: u8, elapsed: Duration, period: Duration) -> u32 {
+    let period = period.total_micros().max(1);
+    let by_clock = elapsed.total_micros().saturating_add(period / 2) / period;
+    let steps = u64::from(steps);
+    let wraps = by_clock.saturating_add(8).saturating_sub(steps) / 16;
+    u32::try_from(steps.saturating_add(wraps.saturating_mul(16))).unwrap_or(u32::MAX)
+}
+
+/// True when the clock agrees with the counter: `elapsed`, rounded to
+/// periods, is within one period of [`periods_between`]. A frame whose
+/// counter jumped ahead by `steps` after lost frames passes; an old frame
+/// arriving late (its counter behind, which modulo 16 looks like a jump
+/// ahead) does not.
+pub fn clock_agrees(steps: u8, elapsed: Duration, period: Duration) -> bool {
+    let periods = u64::from(periods_between(steps, elapsed, period));
+    let step = period.total_micros().max(1);
+    let by_clock = elapsed.total_micros().saturating_add(step / 2) / step;
+    by_clock.abs_diff(periods) <= 1
 }
 
 /// Joins the four frames of a sample. The sender gives the four frames of one
@@ -34,16 +62,20 @@ pub struct FilledGroup {
 ///
 /// A sample that has three of its four groups when the next sample's first
 /// frame arrives is completed with the missing group's last reading, if that
-/// is at most [`MAX_FILL_AGE`] samples old, and handed out flagged
+/// is at most [`MAX_FILL_AGE`] sample periods old (counted by the alive
+/// counter and, for its wraps, the arrival times), and handed out flagged
 /// ([`AssembledSample::filled`]); with two or more groups missing it is
 /// discarded.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SampleAssembler {
     counter: Option<AliveCounter>,
+    /// When the sample in progress's first frame arrived.
+    started_at: Instant,
     counts: [u16; CHANNELS],
     present: [bool; POT_FRAMES],
-    /// Per group: the counter of the sample its last counts came from.
-    last: [Option<AliveCounter>; POT_FRAMES],
+    /// Per group: the counter of the sample its last counts came from, and
+    /// when that frame arrived.
+    last: [Option<(AliveCounter, Instant)>; POT_FRAMES],
     /// Per group: those counts.
     last_counts: [[u16; CHANNELS_PER_POT_FRAME]; POT_FRAMES],
 }
@@ -53,6 +85,7 @@ impl SampleAssembler {
     pub const fn new() -> Self {
         SampleAssembler {
             counter: None,
+            started_at: Instant::ZERO,
             counts: [0; CHANNELS],
             present: [false; POT_FRAMES],
             last: [None; POT_FRAMES],
@@ -60,15 +93,29 @@ impl SampleAssembler {
         }
     }
 
-    /// Adds one frame; returns a sample when this frame completes one, or
-    /// when it starts the next sample and the one before lacked a single
-    /// group that its last reading can fill (then this frame begins the new
-    /// sample). At most one sample per frame.
-    pub fn insert(&mut self, counter: AliveCounter, frame: &PotSamples) -> Option<AssembledSample> {
+    /// The counter and arrival time of `group`'s last frame, if one came
+    /// since the last [`reset`](Self::reset).
+    pub fn last_frame(&self, group: u8) -> Option<(AliveCounter, Instant)> {
+        self.last.get(usize::from(group)).copied().flatten()
+    }
+
+    /// Adds one frame, received at `now` from a sender sampling every
+    /// `period`; returns a sample when this frame completes one, or when it
+    /// starts the next sample and the one before lacked a single group that
+    /// its last reading can fill (then this frame begins the new sample).
+    /// At most one sample per frame.
+    pub fn insert(
+        &mut self,
+        now: Instant,
+        period: Duration,
+        counter: AliveCounter,
+        frame: &PotSamples,
+    ) -> Option<AssembledSample> {
         let mut out = None;
         if self.counter != Some(counter) {
-            out = self.counter.and_then(|c| self.fill(c));
+            out = self.counter.and_then(|c| self.fill(c, period));
             self.counter = Some(counter);
+            self.started_at = now;
             self.present = [false; POT_FRAMES];
         }
         let group = usize::from(frame.group());
@@ -77,7 +124,7 @@ impl SampleAssembler {
             .get_mut(start..start + CHANNELS_PER_POT_FRAME)?
             .copy_from_slice(&frame.counts());
         *self.present.get_mut(group)? = true;
-        *self.last.get_mut(group)? = Some(counter);
+        *self.last.get_mut(group)? = Some((counter, now));
         *self.last_counts.get_mut(group)? = frame.counts();
         if self.present.iter().all(|&p| p) {
             self.counter = None;
@@ -97,15 +144,15 @@ impl SampleAssembler {
     /// The incomplete sample of `counter` completed from the missing
     /// group's last reading, when exactly one group is missing and its
     /// reading is recent enough.
-    fn fill(&mut self, counter: AliveCounter) -> Option<AssembledSample> {
+    fn fill(&mut self, counter: AliveCounter, period: Duration) -> Option<AssembledSample> {
         let mut missing = self.present.iter().enumerate().filter(|(_, p)| !**p);
         let (group, _) = missing.next()?;
         if missing.next().is_some() {
             return None;
         }
-        let last = (*self.last.get(group)?)?;
-        let age = counter.delta_from(last);
-        if age == 0 || age > MAX_FILL_AGE {
+        let (last, at) = (*self.last.get(group)?)?;
+        let age = periods_between(counter.delta_from(last), self.started_at - at, period);
+        if age == 0 || age > u32::from(MAX_FILL_AGE) {
             return None;
         }
         let start = group * CHANNELS_PER_POT_FRAME;
@@ -117,7 +164,7 @@ impl SampleAssembler {
             counts: self.counts,
             filled: Some(FilledGroup {
                 group: u8::try_from(group).ok()?,
-                age,
+                age: u8::try_from(age).ok()?,
             }),
         })
     }
@@ -140,6 +187,21 @@ mod tests {
         AliveCounter::new(v).unwrap()
     }
 
+    const PERIOD: Duration = Duration::from_millis(20);
+
+    /// The frame of `group` of sample `k` (counter `k` modulo 16, sent at
+    /// `20 k` ms).
+    fn put(
+        assembler: &mut SampleAssembler,
+        k: u32,
+        group: u8,
+        value: u16,
+    ) -> Option<AssembledSample> {
+        let counter = c(u8::try_from(k % 16).unwrap());
+        let now = Instant::from_millis(20 * u64::from(k));
+        assembler.insert(now, PERIOD, counter, &frame(group, value))
+    }
+
     fn whole(counter: u8, counts: [u16; CHANNELS]) -> Option<AssembledSample> {
         Some(AssembledSample {
             counter: c(counter),
@@ -151,33 +213,29 @@ mod tests {
     #[test]
     fn completes_with_four_frames_of_one_counter() {
         let mut assembler = SampleAssembler::new();
-        assert_eq!(assembler.insert(c(1), &frame(0, 10)), None);
-        assert_eq!(assembler.insert(c(1), &frame(1, 11)), None);
-        assert_eq!(assembler.insert(c(1), &frame(3, 13)), None);
-        let sample = assembler.insert(c(1), &frame(2, 12)).unwrap();
+        assert_eq!(put(&mut assembler, 1, 0, 10), None);
+        assert_eq!(put(&mut assembler, 1, 1, 11), None);
+        assert_eq!(put(&mut assembler, 1, 3, 13), None);
+        let sample = put(&mut assembler, 1, 2, 12).unwrap();
         assert_eq!(sample.filled, None);
         assert_eq!(sample.counts[0], 10);
         assert_eq!(sample.counts[15], 13);
-        assert_eq!(
-            assembler.insert(c(1), &frame(2, 12)),
-            None,
-            "starts empty again"
-        );
+        assert_eq!(put(&mut assembler, 1, 2, 12), None, "starts empty again");
     }
 
     #[test]
     fn two_missing_groups_discard_the_sample() {
         let mut assembler = SampleAssembler::new();
         for g in 0..4 {
-            assembler.insert(c(1), &frame(g, 10 + u16::from(g)));
+            put(&mut assembler, 1, g, 10 + u16::from(g));
         }
-        assert_eq!(assembler.insert(c(2), &frame(0, 20)), None);
-        assert_eq!(assembler.insert(c(2), &frame(1, 21)), None);
+        assert_eq!(put(&mut assembler, 2, 0, 20), None);
+        assert_eq!(put(&mut assembler, 2, 1, 21), None);
         // Groups 2 and 3 of sample 2 were lost: sample 3 starts over.
-        assert_eq!(assembler.insert(c(3), &frame(3, 33)), None);
-        assert_eq!(assembler.insert(c(3), &frame(0, 30)), None);
-        assert_eq!(assembler.insert(c(3), &frame(1, 31)), None);
-        let counts = assembler.insert(c(3), &frame(2, 32)).unwrap().counts;
+        assert_eq!(put(&mut assembler, 3, 3, 33), None);
+        assert_eq!(put(&mut assembler, 3, 0, 30), None);
+        assert_eq!(put(&mut assembler, 3, 1, 31), None);
+        let counts = put(&mut assembler, 3, 2, 32).unwrap().counts;
         assert_eq!(counts[0], 30);
         assert_eq!(counts[15], 33);
     }
@@ -186,13 +244,13 @@ mod tests {
     fn one_missing_group_is_filled_from_its_last_reading_when_the_next_sample_starts() {
         let mut assembler = SampleAssembler::new();
         for g in 0..4 {
-            assembler.insert(c(1), &frame(g, 10 + u16::from(g)));
+            put(&mut assembler, 1, g, 10 + u16::from(g));
         }
         // Sample 2 loses group 2.
         for g in [0, 1, 3] {
-            assert_eq!(assembler.insert(c(2), &frame(g, 20 + u16::from(g))), None);
+            assert_eq!(put(&mut assembler, 2, g, 20 + u16::from(g)), None);
         }
-        let filled = assembler.insert(c(3), &frame(0, 30)).unwrap();
+        let filled = put(&mut assembler, 3, 0, 30).unwrap();
         assert_eq!(filled.filled, Some(FilledGroup { group: 2, age: 1 }));
         let expected: [u16; CHANNELS] = core::array::from_fn(|ch| {
             if ch / 4 == 2 {
@@ -203,9 +261,9 @@ mod tests {
         });
         assert_eq!(filled.counts, expected);
         // Sample 3 goes on from the frame that completed sample 2.
-        assert_eq!(assembler.insert(c(3), &frame(1, 31)), None);
-        assert_eq!(assembler.insert(c(3), &frame(2, 32)), None);
-        let next = assembler.insert(c(3), &frame(3, 33));
+        assert_eq!(put(&mut assembler, 3, 1, 31), None);
+        assert_eq!(put(&mut assembler, 3, 2, 32), None);
+        let next = put(&mut assembler, 3, 3, 33);
         assert_eq!(
             next,
             whole(3, core::array::from_fn(|ch| 30 + (ch / 4) as u16))
@@ -213,35 +271,76 @@ mod tests {
     }
 
     #[test]
-    fn a_reading_older_than_the_limit_does_not_fill() {
+    fn a_reading_older_than_the_limit_does_not_fill_though_the_counter_wrapped() {
         let mut assembler = SampleAssembler::new();
         for g in 0..4 {
-            assembler.insert(c(1), &frame(g, 10));
+            put(&mut assembler, 1, g, 10);
         }
         // Group 3 is lost from sample 2 on: sample j is completed (or not)
-        // by sample j + 1's first frame, with sample 1's reading, j - 1 old.
-        for k in 2u8..=6 {
-            let completed = assembler.insert(c(k), &frame(0, 10));
+        // by sample j + 1's first frame, with sample 1's reading, j - 1
+        // periods old. From sample 17 on the counter has wrapped: its
+        // difference alone would make the reading look 0, 1, ... old.
+        let mut filled = 0;
+        for k in 2u32..=24 {
+            let completed = put(&mut assembler, k, 0, 10);
             let j = k - 1;
             if j >= 2 {
-                let expected = (j - 1 <= MAX_FILL_AGE).then_some(FilledGroup {
-                    group: 3,
-                    age: j - 1,
-                });
+                let age = u8::try_from(j - 1).unwrap();
+                let expected = (age <= MAX_FILL_AGE).then_some(FilledGroup { group: 3, age });
                 assert_eq!(completed.and_then(|s| s.filled), expected, "sample {j}");
+                filled += usize::from(expected.is_some());
             }
             for g in 1..3 {
-                assert_eq!(assembler.insert(c(k), &frame(g, 10)), None);
+                assert_eq!(put(&mut assembler, k, g, 10), None);
             }
         }
+        assert_eq!(filled, usize::from(MAX_FILL_AGE));
+    }
+
+    #[test]
+    fn periods_come_from_the_counter_and_its_wraps_from_the_clock() {
+        let period = PERIOD;
+        let ms = Duration::from_millis;
+        assert_eq!(periods_between(1, ms(20), period), 1);
+        // Arrival jitter of up to 8 periods does not move the count.
+        assert_eq!(periods_between(3, ms(0), period), 3);
+        assert_eq!(periods_between(3, ms(200), period), 3);
+        assert_eq!(periods_between(3, ms(240), period), 19);
+        assert_eq!(periods_between(0, ms(320), period), 16);
+        assert_eq!(periods_between(1, ms(340), period), 17);
+        assert_eq!(periods_between(15, ms(20 * 47), period), 47);
+        assert_eq!(
+            periods_between(15, Duration::from_micros(u64::MAX), period),
+            u32::MAX
+        );
+        // A zero period is taken for one microsecond, never a division by
+        // zero.
+        assert_eq!(periods_between(2, ms(1), Duration::ZERO), 994);
+    }
+
+    #[test]
+    fn the_clock_tells_a_jump_ahead_from_a_late_frame() {
+        let ms = Duration::from_millis;
+        // Nine periods since the stream's last frame, counter nine ahead:
+        // eight frames were lost.
+        assert!(clock_agrees(9, ms(180), PERIOD));
+        assert!(clock_agrees(9, ms(195), PERIOD));
+        assert!(clock_agrees(9, ms(165), PERIOD));
+        // Twenty-five periods: the counter wrapped once.
+        assert!(clock_agrees(9, ms(500), PERIOD));
+        // Nine ahead modulo 16 but one period later: a frame seven samples
+        // old, arriving late.
+        assert!(!clock_agrees(9, ms(20), PERIOD));
+        assert!(!clock_agrees(9, ms(0), PERIOD));
+        assert!(!clock_agrees(12, ms(180), PERIOD));
     }
 
     #[test]
     fn a_group_never_seen_cannot_fill() {
         let mut assembler = SampleAssembler::new();
         for g in 0..3 {
-            assembler.insert(c(1), &frame(g, 10));
+            put(&mut assembler, 1, g, 10);
         }
-        assert_eq!(assembler.insert(c(2), &frame(0, 20)), None);
+        assert_eq!(put(&mut assembler, 2, 0, 20), None);
     }
 }

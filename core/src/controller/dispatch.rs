@@ -2,12 +2,13 @@
 //! part of the controller it is for; protocol errors counted and reported.
 
 use super::Controller;
+use super::assembler::clock_agrees;
 use super::outbox::Outbox;
 use crate::CanFrame;
 use crate::cost::Stage;
-use crate::e2e::CheckStatus;
+use crate::e2e::{AliveCounter, CheckStatus};
 use crate::time::Instant;
-use crate::wire::{Error, FaultCode, Message, MessageKind, NodeId};
+use crate::wire::{Error, FaultCode, Message, MessageKind, NodeId, PotSamples};
 
 /// The supervision check of a potentiometer frame that failed to decode;
 /// `None` for any other stream's frame.
@@ -32,10 +33,12 @@ fn pot_check(error: &Error, node: NodeId) -> Option<CheckStatus> {
     })
 }
 
-/// The largest counter jump of a potentiometer frame whose data are still
-/// used (while its stream's supervision is valid): half the 4-bit
-/// counter's range, so a jump ahead after lost frames; a larger one may be
-/// an old frame arriving late.
+/// The largest counter jump of a potentiometer frame whose data are used
+/// (while its stream's supervision is valid) on the counter alone: half
+/// the 4-bit counter's range, so a jump ahead after lost frames. A larger
+/// one may be an old frame arriving late: it is used when the clock agrees
+/// that as many periods passed since the group's last frame
+/// ([`clock_agrees`]).
 pub const MAX_USED_JUMP: u8 = 7;
 
 impl Controller {
@@ -93,12 +96,21 @@ impl Controller {
                 // A counter that jumped ahead after lost frames is the
                 // supervision's business: while the stream stays valid the
                 // frame's data are fresh, and used (the jump still reported).
-                let jumped_ahead =
-                    matches!(error, Error::CounterJump { delta, .. } if delta <= MAX_USED_JUMP);
-                pot_frame = match (trusted && jumped_ahead)
-                    .then(|| Message::parse(frame, self.config.node))
+                let jump = match error {
+                    Error::CounterJump { delta, .. } => Some(delta),
+                    _ => None,
+                };
+                pot_frame = match jump
+                    .filter(|_| trusted)
+                    .and_then(|_| Message::parse(frame, self.config.node).ok())
                 {
-                    Some(Ok((Message::PotSamples(samples), counter))) => Some((samples, counter)),
+                    Some((Message::PotSamples(samples), counter))
+                        if jump.is_some_and(|delta| {
+                            self.jumped_ahead(now, delta, &samples, counter)
+                        }) =>
+                    {
+                        Some((samples, counter))
+                    }
                     _ => None,
                 };
                 self.reject(&error, pot_frame.is_none(), outbox);
@@ -107,6 +119,30 @@ impl Controller {
         if let Some((samples, counter)) = pot_frame {
             self.accept_pot_frame(now, counter, &samples, outbox);
         }
+    }
+
+    /// Whether a potentiometer frame whose counter jumped `delta` ahead
+    /// carries fresh data: a jump of at most [`MAX_USED_JUMP`], or one the
+    /// clock confirms, counted from the last frame of its group that the
+    /// assembler took.
+    fn jumped_ahead(
+        &self,
+        now: Instant,
+        delta: u8,
+        samples: &PotSamples,
+        counter: AliveCounter,
+    ) -> bool {
+        delta <= MAX_USED_JUMP
+            || self
+                .assembler
+                .last_frame(samples.group())
+                .is_some_and(|(last, at)| {
+                    clock_agrees(
+                        counter.delta_from(last),
+                        now - at,
+                        self.config.sample_period,
+                    )
+                })
     }
 
     /// Counts a frame that failed to decode (`dropped`: its data are not

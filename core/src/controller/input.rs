@@ -3,6 +3,7 @@
 //! handed to the exoskeleton mode.
 
 use super::Controller;
+use super::assembler::periods_between;
 use super::mode::ModeState;
 use super::outbox::Outbox;
 use crate::CanFrame;
@@ -10,7 +11,7 @@ use crate::acquisition::ChannelFault;
 use crate::cost::Stage;
 use crate::e2e::{AliveCounter, CheckStatus, SupervisionState};
 use crate::posture::Posture;
-use crate::time::Instant;
+use crate::time::{Duration, Instant};
 use crate::wire::{
     CHANNELS, CHANNELS_PER_POT_FRAME, FINGERS, FaultCode, JOINTS_PER_FINGER, JointCommand,
     MessageKind, Mode, PotSamples,
@@ -27,21 +28,13 @@ impl Controller {
         let Some(last) = self.last_sample_counter.replace(counter) else {
             return 1;
         };
-        let steps = i64::from(counter.delta_from(last));
         let elapsed = self
             .mode
             .exoskeleton()
             .and_then(|exoskeleton| exoskeleton.last_sample_at)
-            .map_or(0, |at| (now - at).total_micros());
-        let elapsed = i64::try_from(elapsed).unwrap_or(i64::MAX / 2);
-        let period = i64::try_from(self.config.sample_period.total_micros())
-            .unwrap_or(i64::MAX / 2)
-            .max(1);
-        // Periods by the clock, rounded; the counter's value modulo 16 is
-        // exact, the clock says how many wraps.
-        let by_time = elapsed.saturating_add(period / 2) / period;
-        let wraps = (by_time - steps + 8).div_euclid(16).max(0);
-        u8::try_from((steps + 16 * wraps).clamp(1, 255)).unwrap_or(u8::MAX)
+            .map_or(Duration::ZERO, |at| now - at);
+        let periods = periods_between(counter.delta_from(last), elapsed, self.config.sample_period);
+        u8::try_from(periods.clamp(1, 255)).unwrap_or(u8::MAX)
     }
 
     /// Feeds one check of the potentiometer stream to its E2E state
@@ -94,7 +87,10 @@ impl Controller {
         samples: &PotSamples,
         outbox: &mut Outbox<N>,
     ) {
-        let Some(sample) = self.assembler.insert(counter, samples) else {
+        let Some(sample) = self
+            .assembler
+            .insert(now, self.config.sample_period, counter, samples)
+        else {
             return;
         };
         let counts = sample.counts;

@@ -138,7 +138,9 @@ fn a_sample_that_lost_one_frame_is_commanded_when_the_next_one_starts() {
 #[test]
 fn a_jump_after_lost_frames_is_used_while_the_stream_is_valid() {
     let mut bench = Bench::new();
-    for k in 0..3u64 {
+    let oldest = bench.sample_frames([2100; 16]);
+    assert_eq!(joints(&bench.step(0, &oldest)).count(), 4);
+    for k in 1..3u64 {
         let frames = bench.sample_frames([2100; 16]);
         assert_eq!(joints(&bench.step(20 * k, &frames)).count(), 4);
     }
@@ -151,13 +153,23 @@ fn a_jump_after_lost_frames_is_used_while_the_stream_is_valid() {
     let out = bench.step(140, &frames);
     assert!(faults(&out).any(|f| f.code == FaultCode::SequenceError));
     assert_eq!(joints(&out).filter(|j| !j.held()).count(), 4, "used");
-    // Beyond it: dropped.
+    // Beyond it, eight samples lost: a jump of 9, which the clock confirms
+    // (nine periods since the last frames).
     for _ in 0..8 {
         bench.sample_frames([2100; 16]);
     }
     let frames = bench.sample_frames([2300; 16]);
-    let out = bench.step(340, &frames);
-    assert!(joints(&out).all(|j| j.held()), "not used");
+    let out = bench.step(320, &frames);
+    assert_eq!(joints(&out).filter(|j| !j.held()).count(), 4, "used");
+    let frames = bench.sample_frames([2300; 16]);
+    assert_eq!(joints(&bench.step(340, &frames)).count(), 4);
+    // The first sample's frames again, 17 periods old: a jump of 15 by the
+    // counter, which the clock does not confirm (a few milliseconds since
+    // the last frames): dropped.
+    let rejected = bench.controller.statistics().frames_rejected;
+    let out = bench.step(345, &oldest);
+    assert_eq!(joints(&out).count(), 0, "not used");
+    assert_eq!(bench.controller.statistics().frames_rejected, rejected + 4);
 }
 
 #[test]

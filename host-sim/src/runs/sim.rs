@@ -419,8 +419,6 @@ pub fn run_at(
     let mut exoskeleton = Exoskeleton::for_node(node);
     let mut host = Encoder::new(node);
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
-    let max_counter_delta = handctl_core::controller::ControllerConfig::default().max_counter_delta;
-    let mut lost = 0usize;
     // A sample's latency on the wall clock (a real-time target's figure;
     // nothing is judged by it).
     let mut sent_at: std::collections::VecDeque<Instant> = std::collections::VecDeque::new();
@@ -476,10 +474,9 @@ pub fn run_at(
         // pause the frames are lost on the way.
         let frames = exoskeleton.frames(&counts);
         let paused = scenario.paused(t_s);
-        // The first sample after `lost` lost ones arrives with its counters
-        // `lost + 1` ahead: beyond the tolerated delta the controller drops it.
-        let refused = !paused && lost > 0 && lost + 1 > usize::from(max_counter_delta);
-        lost = if paused { lost + 1 } else { 0 };
+        // The first sample after a pause arrives with its counters as far
+        // ahead as samples were lost, on time: the controller uses it, the
+        // jump confirmed by the clock, and reports the `sequence-error`.
         target.advance(at)?;
         if !paused {
             for frame in &frames {
@@ -490,10 +487,8 @@ pub fn run_at(
                 checker.report.frames_sent += 1;
             }
             checker.report.samples_sent += 1;
-            if !refused {
-                checker.expect(sample, truth);
-                sent_at.push_back(Instant::now());
-            }
+            checker.expect(sample, truth);
+            sent_at.push_back(Instant::now());
         }
         target.advance(at)?;
         drain(

@@ -380,10 +380,23 @@ pub fn run(
     // pose of a filled sample must carry.
     let mut last_delivered: [Option<usize>; 4] = [None; 4];
     let mut expected_age = 0u8;
-    for (k, step) in truth.steps.iter().enumerate() {
+    // After the last step, one more sample of the last posture, not lost
+    // and not scored, when the last one lost a frame: its first frame
+    // completes that one, as the stream's next sample would.
+    for k in 0..=truth.steps.len() {
+        let flush = k == truth.steps.len();
+        if flush && (incomplete.is_none() || !grasped) {
+            break;
+        }
+        let Some(step) = truth.steps.get(k.min(truth.steps.len().saturating_sub(1))) else {
+            break;
+        };
         let counts = sensors.read(&channel_angles(&step.state.q), noise, &mut rng);
         // The answer to the grasp comes with the last averaged sample.
         let result_due = waiting && k + 1 >= usize::from(scenario.grasp_samples);
+        if flush && let Some((p, _)) = s.loss.as_mut() {
+            *p = 0.0;
+        }
         let answer = s.sample(&counts, grasped || result_due)?;
         for (group, slot) in last_delivered.iter_mut().enumerate() {
             if answer.lost_groups & (1 << group) == 0 {
@@ -452,13 +465,18 @@ pub fn run(
                     }
                 }
             }
+            if flush {
+                break;
+            }
             if !whole {
                 incomplete = Some((k, s.samples, answer.lost_groups.count_ones() == 1));
                 // A lost finger of the three tracked ones is reported with
                 // the age of its reading.
                 let lost = answer.lost_groups.trailing_zeros() as usize;
                 expected_age = match last_delivered.get(lost).copied().flatten() {
-                    Some(at) if lost < 3 => u8::try_from(k - at).unwrap_or(u8::MAX),
+                    Some(at) if lost < 3 => u8::try_from(k - at)
+                        .unwrap_or(u8::MAX)
+                        .min(handctl_core::wire::FILLED_AGE_MAX),
                     _ => 0,
                 };
             }
