@@ -3,14 +3,18 @@
 //! A channel maps a 12-bit count `n` to a joint angle in millidegrees:
 //!
 //! ```text
-//! angle = s * round((n - offset) * gain / 2^16)      s = -1 if inverted else +1
+//! angle = s * round((16 n - offset16) * gain / 2^20)      s = -1 if inverted else +1
 //! ```
 //!
-//! where `gain` is the slope in millidegrees per count in Q16.16 and the
-//! rounding is half up (add 2^15, shift right arithmetically). The product is
-//! formed in `i64`, so no count and no `i32` gain can overflow, and the
+//! where `offset16` is the count that reads zero in sixteenths of a count
+//! (the two-pose calibration's mean, which averaging knows better than to a
+//! whole count), `gain` the slope in millidegrees per count in Q16.16, and
+//! the rounding half up (add 2^19, shift right arithmetically). The product
+//! is formed in `i64`, so no count and no `i32` gain can overflow, and the
 //! result is the same on every machine. Quantisation error: at most 0.5
-//! millidegree on top of the one-count resolution of the ADC.
+//! millidegree on top of the one-count resolution of the ADC; the offset's
+//! sixteenth of a count is at most 1/32 count (2.3 millidegrees at the
+//! nominal gain) from the calibrator's mean.
 
 use crate::posture::{JointAngle, Posture};
 use crate::wire::{CHANNELS, COUNTS_MAX};
@@ -51,7 +55,7 @@ impl core::error::Error for CalibrationError {}
 /// Gain, offset and sign of one potentiometer channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ChannelCalibration {
-    offset_counts: u16,
+    offset_sixteenths: u16,
     gain_q16: i32,
     inverted: bool,
 }
@@ -60,12 +64,12 @@ impl ChannelCalibration {
     /// 300 degrees of electrical travel over 4096 counts, centred at 2048:
     /// 73.2421875 millidegrees per count, exactly 4 800 000 in Q16.16.
     pub const NOMINAL: ChannelCalibration = ChannelCalibration {
-        offset_counts: 2048,
+        offset_sixteenths: 2048 * 16,
         gain_q16: 4_800_000,
         inverted: false,
     };
 
-    /// A checked calibration.
+    /// A checked calibration whose offset is a whole count.
     pub const fn new(
         offset_counts: u16,
         gain_q16: i32,
@@ -80,15 +84,43 @@ impl ChannelCalibration {
             return Err(CalibrationError::GainNotPositive { gain_q16 });
         }
         Ok(ChannelCalibration {
-            offset_counts,
+            offset_sixteenths: offset_counts * 16,
             gain_q16,
             inverted,
         })
     }
 
-    /// The count that reads as zero degrees.
+    /// A checked calibration whose offset is in sixteenths of a count
+    /// (every `u16` is one: 0 to 4095 15/16 counts).
+    pub const fn with_fine_offset(
+        offset_sixteenths: u16,
+        gain_q16: i32,
+        inverted: bool,
+    ) -> Result<Self, CalibrationError> {
+        if gain_q16 <= 0 {
+            return Err(CalibrationError::GainNotPositive { gain_q16 });
+        }
+        Ok(ChannelCalibration {
+            offset_sixteenths,
+            gain_q16,
+            inverted,
+        })
+    }
+
+    /// The count that reads as zero degrees, in sixteenths of a count.
+    pub const fn offset_sixteenths(&self) -> u16 {
+        self.offset_sixteenths
+    }
+
+    /// The whole count nearest to the one that reads as zero degrees
+    /// (at most 4095).
     pub const fn offset_counts(&self) -> u16 {
-        self.offset_counts
+        let rounded = (self.offset_sixteenths as u32 + 8) / 16;
+        if rounded > COUNTS_MAX as u32 {
+            COUNTS_MAX
+        } else {
+            rounded as u16
+        }
     }
 
     /// Millidegrees per count, Q16.16.
@@ -103,10 +135,10 @@ impl ChannelCalibration {
 
     /// The calibrated angle of `counts` (any `u16`; 12-bit counts expected).
     pub const fn angle(&self, counts: u16) -> JointAngle {
-        let delta = counts as i64 - self.offset_counts as i64;
-        let scaled = (delta * self.gain_q16 as i64 + (1 << 15)) >> 16;
+        let delta = counts as i64 * 16 - self.offset_sixteenths as i64;
+        let scaled = (delta * self.gain_q16 as i64 + (1 << 19)) >> 20;
         let signed = if self.inverted { -scaled } else { scaled };
-        // |delta| < 2^16 and gain < 2^31, so |scaled| < 2^31: the cast is exact.
+        // |delta| < 2^20 and gain < 2^31, so |scaled| < 2^31: the cast is exact.
         JointAngle::from_millidegrees(signed as i32)
     }
 }
@@ -174,6 +206,24 @@ mod tests {
             let exact = if inverted { -exact } else { exact };
             let got = f64::from(c.angle(n).millidegrees());
             proptest::prop_assert!((got - exact).abs() <= 0.5 + 1e-9, "{got} vs {exact}");
+        }
+
+        /// A fine offset against an f64 reference: within 0.5 millidegree,
+        /// for any input; a whole one is the same calibration as `new`'s.
+        #[test]
+        fn a_fine_offset_matches_real_arithmetic(offset16: u16, gain in 1i32..=i32::MAX, inverted: bool, n: u16) {
+            let c = ChannelCalibration::with_fine_offset(offset16, gain, inverted).unwrap();
+            let exact = (f64::from(n) - f64::from(offset16) / 16.0) * f64::from(gain) / 65536.0;
+            let exact = if inverted { -exact } else { exact };
+            let got = f64::from(c.angle(n).millidegrees());
+            proptest::prop_assert!((got - exact).abs() <= 0.5 + 1e-9, "{got} vs {exact}");
+            let whole = offset16 / 16;
+            proptest::prop_assert_eq!(
+                ChannelCalibration::with_fine_offset(whole * 16, gain, inverted),
+                ChannelCalibration::new(whole, gain, inverted)
+            );
+            proptest::prop_assert!(c.offset_counts() <= COUNTS_MAX);
+            proptest::prop_assert!((f64::from(c.offset_counts()) - f64::from(offset16) / 16.0).abs() <= 0.5 || c.offset_counts() == COUNTS_MAX);
         }
 
         #[test]

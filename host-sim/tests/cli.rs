@@ -485,7 +485,7 @@ fn calibrate_walks_the_two_poses_with_the_operator() {
     let channels = channels.as_array().unwrap();
     assert_eq!(channels.len(), 16);
     for c in channels {
-        assert_eq!(c["offset_counts"], 2100, "{c}");
+        assert_eq!(c["offset_counts"].as_f64(), Some(2100.0), "{c}");
         assert_eq!(c["inverted"], false, "{c}");
         // The jig's 30 degrees over 333 counts: 90.09 millidegrees a count.
         let gain = c["gain_mdeg_per_count"].as_f64().unwrap();

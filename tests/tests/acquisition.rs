@@ -73,9 +73,11 @@ fn two_pose_calibration_by_command_and_survival_across_a_restart() {
             (f64::from(r.gain_q16) / 65536.0 - 90.0).abs() < 0.5,
             "{r:?}"
         );
-        // The +-1 count noise averages to half a count: the offset rounds either way.
-        assert!(
-            r.offset_counts.abs_diff(1200 + 20 * u16::from(r.channel)) <= 1,
+        // The counts alternate between two neighbours: the offset is their
+        // mean, half a count, to the sixteenth.
+        assert_eq!(
+            r.offset_sixteenths,
+            (1200 + 20 * u16::from(r.channel)) * 16 + 8,
             "{r:?}"
         );
     }

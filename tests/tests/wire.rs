@@ -52,13 +52,13 @@ fn any_message() -> impl Strategy<Value = Message> {
             0u32..0x0100_0000
         )
             .prop_map(
-                |(channel, applied, inverted, saturated, offset_counts, gain_q16)| {
+                |(channel, applied, inverted, saturated, offset_sixteenths, gain_q16)| {
                     Message::CalibrationResult(CalibrationResult {
                         channel,
                         applied,
                         inverted,
                         saturated,
-                        offset_counts,
+                        offset_sixteenths,
                         gain_q16,
                     })
                 }

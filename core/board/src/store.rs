@@ -315,7 +315,7 @@ mod tests {
 
     /// A version 1 record, as firmware before the settings stored it (an
     /// item of 122 bytes), reads back as its calibration with the default
-    /// settings; the next save writes version 2 over it.
+    /// settings; the next save writes version 3 over it.
     #[test]
     fn a_version_1_item_is_migrated() {
         let mut flash = Flash::new(WriteCountCheck::Twice, None, true);

@@ -1,13 +1,13 @@
 //! The record a board keeps: the calibration and the settings, what
 //! survives a restart.
 //!
-//! Layout of version 2 (little-endian), [`RECORD_LEN`] bytes:
+//! Layout of version 3 (little-endian), [`RECORD_LEN`] bytes:
 //!
 //! | offset | bytes | content |
 //! |---|---|---|
 //! | 0 | 4 | magic `HCAL` |
-//! | 4 | 2 | format version, 2 |
-//! | 6 | 16 x 7 | per channel: offset (u16), gain Q16.16 (i32), flags (u8: bit 0 inverted) |
+//! | 4 | 2 | format version, 3 |
+//! | 6 | 16 x 7 | per channel: offset (u16, sixteenths of a count), gain Q16.16 (i32), flags (u8: bit 0 inverted) |
 //! | 118 | 1 | `n`, the settings that follow (at most [`settings::COUNT`]) |
 //! | 119 | 5 `n` | per setting: its key (u8) and value (i32) |
 //! | 119 + 5 `n` | 4 | CRC-32 (IEEE 802.3, reflected, init and xorout 0xFFFFFFFF) of every byte before it |
@@ -15,9 +15,12 @@
 //! the rest up to [`RECORD_LEN`] unused (`0xFF`). Every setting is written,
 //! each by its key, so a record carries its own meaning: a firmware that
 //! reads a key it does not know (a newer firmware's) skips it, one that
-//! misses a key it knows (an older firmware's record) uses its default. A version 1 record (the calibration alone, its CRC at 118, as
-//! firmware before the settings wrote it) reads as that calibration with the
-//! default settings, and the next save writes version 2.
+//! misses a key it knows (an older firmware's record) uses its default.
+//! Version 2 is the same layout with each offset in whole counts, as
+//! firmware before the sub-count offset wrote it; a version 1 record (the
+//! calibration alone, offsets in whole counts, its CRC at 118, as firmware
+//! before the settings wrote it) reads as that calibration with the default
+//! settings. The next save of either writes version 3.
 //!
 //! A flash page or an EEPROM holds it as is; [`CalibrationRecord::parse`]
 //! refuses a record with another magic, an unknown version, a bad CRC, a
@@ -33,7 +36,7 @@ const CALIBRATION_END: usize = 6 + CHANNELS * 7;
 /// Length of the byte image: room for every setting.
 pub const RECORD_LEN: usize = CALIBRATION_END + 1 + 5 * settings::COUNT + 4;
 /// The format version written.
-pub const RECORD_VERSION: u16 = 2;
+pub const RECORD_VERSION: u16 = 3;
 const MAGIC: [u8; 4] = *b"HCAL";
 /// Where version 1 kept its CRC.
 const V1_CRC_AT: usize = CALIBRATION_END;
@@ -136,7 +139,7 @@ impl CalibrationRecord {
         }
     }
 
-    /// The byte image (version 2).
+    /// The byte image (version 3).
     #[inline(never)]
     pub fn emit(&self) -> [u8; RECORD_LEN] {
         let mut out = [0xFFu8; RECORD_LEN];
@@ -151,7 +154,7 @@ impl CalibrationRecord {
         };
         put(&mut out, &mut at, &[m0, m1, m2, m3, v0, v1]);
         for channel in &self.calibration.channels {
-            let [o0, o1] = channel.offset_counts().to_le_bytes();
+            let [o0, o1] = channel.offset_sixteenths().to_le_bytes();
             let [g0, g1, g2, g3] = channel.gain_q16().to_le_bytes();
             put(
                 &mut out,
@@ -169,8 +172,8 @@ impl CalibrationRecord {
         out
     }
 
-    /// Checks and decodes a byte image (version 2, or version 1 with the
-    /// default settings).
+    /// Checks and decodes a byte image (version 3; version 2, its offsets
+    /// in whole counts; or version 1 with the default settings).
     pub fn parse(bytes: &[u8; RECORD_LEN]) -> Result<Self, RecordError> {
         let mut record = Self::calibration_only(Calibration::NOMINAL);
         record.parse_into(bytes)?;
@@ -190,7 +193,7 @@ impl CalibrationRecord {
         let version = u16::from_le_bytes([v0, v1]);
         let crc_at = match version {
             1 => V1_CRC_AT,
-            2 => {
+            2 | 3 => {
                 let n = usize::from(bytes.get(CALIBRATION_END).copied().unwrap_or(0));
                 if n > settings::COUNT {
                     return Err(RecordError::InvalidSetting { key: 0xFF });
@@ -214,16 +217,21 @@ impl CalibrationRecord {
             if flags & !1 != 0 {
                 return Err(RecordError::InvalidChannel { channel });
             }
-            *slot = ChannelCalibration::new(
+            let (offset, gain, inverted) = (
                 u16::from_le_bytes([o0, o1]),
                 i32::from_le_bytes([g0, g1, g2, g3]),
                 flags & 1 != 0,
-            )
+            );
+            *slot = if version >= 3 {
+                ChannelCalibration::with_fine_offset(offset, gain, inverted)
+            } else {
+                ChannelCalibration::new(offset, gain, inverted)
+            }
             .map_err(|_| RecordError::InvalidChannel { channel })?;
         }
         let settings = &mut self.settings;
         let entries = bytes.get(CALIBRATION_END + 1..crc_at).unwrap_or(&[]);
-        if version == 2 {
+        if version >= 2 {
             for entry in entries.chunks_exact(5) {
                 let [key, b0, b1, b2, b3] = <[u8; 5]>::try_from(entry)
                     .map_err(|_| RecordError::InvalidSetting { key: 0xFF })?;
@@ -257,6 +265,8 @@ mod tests {
     fn a_record_round_trips_and_corruption_is_caught() {
         let mut calibration = Calibration::NOMINAL;
         calibration.channels[3] = ChannelCalibration::new(1000, 5_000_000, true).unwrap();
+        calibration.channels[9] =
+            ChannelCalibration::with_fine_offset(1234 * 16 + 11, 4_000_000, false).unwrap();
         let mut settings = Settings::defaults();
         settings.set(0x01, 3).unwrap();
         settings.set(0x11, 40).unwrap();
@@ -308,6 +318,33 @@ mod tests {
         let mut corrupted = old;
         corrupted[50] ^= 1;
         assert!(CalibrationRecord::parse(&corrupted).is_err());
+    }
+
+    /// Version 2, as the firmware before the sub-count offset wrote it:
+    /// version 3's layout, each offset in whole counts.
+    #[test]
+    fn a_version_2_record_reads_its_offsets_in_whole_counts() {
+        let mut calibration = Calibration::NOMINAL;
+        calibration.channels[7] = ChannelCalibration::new(1234, 4_000_000, false).unwrap();
+        let mut settings = Settings::defaults();
+        settings.set(0x11, 40).unwrap();
+        let record = CalibrationRecord {
+            calibration,
+            settings,
+        };
+        let mut old = record.emit();
+        old[4..6].copy_from_slice(&2u16.to_le_bytes());
+        for (chunk, channel) in old[6..CALIBRATION_END]
+            .chunks_exact_mut(7)
+            .zip(&calibration.channels)
+        {
+            chunk[..2].copy_from_slice(&channel.offset_counts().to_le_bytes());
+        }
+        let crc_at = CALIBRATION_END + 1 + 5 * settings::COUNT;
+        let crc = crc32(&old[..crc_at]);
+        old[crc_at..crc_at + 4].copy_from_slice(&crc.to_le_bytes());
+        assert_eq!(CalibrationRecord::parse(&old), Ok(record));
+        assert_eq!(record.emit()[4..6], 3u16.to_le_bytes());
     }
 
     /// A joint's range moved wholly above its old one: the lowest angle

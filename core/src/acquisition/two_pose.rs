@@ -3,7 +3,7 @@
 //! host commands a capture of each. Every channel gets
 //!
 //! ```text
-//! offset = mean counts in the zero pose            (rounded to a count)
+//! offset = mean counts in the zero pose            (in 1/16 count)
 //! gain   = angle_B / (mean_B - mean_A)             (millidegrees per count, Q16.16)
 //! sign   = inverted when the counts fall as the joint flexes
 //! ```
@@ -177,9 +177,10 @@ impl TwoPoseCalibrator {
             let inverted = gain < 0;
             let gain = i32::try_from(gain.abs())
                 .map_err(|_| CalibrationFailure::InvalidGain { channel })?;
-            let offset = u16::try_from((a + 128) / 256)
+            // The mean is in 1/256 count, the offset in 1/16.
+            let offset = u16::try_from((a + 8) / 16)
                 .map_err(|_| CalibrationFailure::InvalidGain { channel })?;
-            *slot = ChannelCalibration::new(offset, gain, inverted)
+            *slot = ChannelCalibration::with_fine_offset(offset, gain, inverted)
                 .map_err(|_| CalibrationFailure::InvalidGain { channel })?;
         }
         Ok(calibration)
@@ -219,6 +220,38 @@ mod tests {
                 "{c}"
             );
         }
+    }
+
+    #[test]
+    fn the_offset_keeps_the_mean_to_a_sixteenth_of_a_count() {
+        // Zero pose: counts 1500 and 1501 in turn (and once 1502 in four
+        // for channel 1), a mean of 1500.5 (1500.75); the jig pose 400
+        // counts on.
+        let jig = Jig::DEFAULT;
+        let mut calibrator = TwoPoseCalibrator::new();
+        calibrator.capture_zero(4);
+        for k in 0..4u16 {
+            let mut counts = [1500 + k % 2; CHANNELS];
+            counts[1] = [1500, 1501, 1500, 1502][usize::from(k)];
+            calibrator.feed(&counts, &jig);
+        }
+        calibrator.capture_jig(1);
+        let Some(CaptureDone::Calibrated(Ok(calibration))) =
+            calibrator.feed(&[1900; CHANNELS], &jig)
+        else {
+            panic!("no calibration");
+        };
+        assert_eq!(calibration.channels[0].offset_sixteenths(), 1500 * 16 + 8);
+        assert_eq!(calibration.channels[1].offset_sixteenths(), 1500 * 16 + 12);
+        // Half a count below and above the mean read the same angle, of
+        // opposite signs.
+        let channel = calibration.channels[0];
+        let gain = f64::from(channel.gain_q16()) / 65536.0;
+        assert!((gain - 30_000.0 / 399.5).abs() < 1e-3, "{gain}");
+        assert_eq!(
+            channel.angle(1500).millidegrees(),
+            -channel.angle(1501).millidegrees()
+        );
     }
 
     #[test]

@@ -71,7 +71,7 @@ impl Controller {
                 applied: true,
                 inverted: c.inverted(),
                 saturated: gain > 0x00FF_FFFF,
-                offset_counts: c.offset_counts(),
+                offset_sixteenths: c.offset_sixteenths(),
                 gain_q16: gain.min(0x00FF_FFFF),
             };
             self.send(&result.into(), outbox);

@@ -76,8 +76,8 @@ impl CalibrationCommand {
 ///
 /// Layout: byte 1 high nibble flags (bit 4 applied, bit 5 inverted, bit 6
 /// gain above the 24-bit field, reported saturated); byte 2 channel (0-15);
-/// bytes 3-4 offset (counts, u16 LE); bytes 5-7 gain (Q16.16 millidegrees
-/// per count, u24 LE).
+/// bytes 3-4 offset (sixteenths of a count, u16 LE); bytes 5-7 gain (Q16.16
+/// millidegrees per count, u24 LE).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CalibrationResult {
     /// The channel.
@@ -88,8 +88,8 @@ pub struct CalibrationResult {
     pub inverted: bool,
     /// The gain did not fit in 24 bits.
     pub saturated: bool,
-    /// Offset, counts.
-    pub offset_counts: u16,
+    /// Offset, sixteenths of a count (0 to 4095 15/16 counts).
+    pub offset_sixteenths: u16,
     /// Gain, Q16.16 millidegrees per count (at most 2^24 - 1).
     pub gain_q16: u32,
 }
@@ -112,7 +112,7 @@ impl CalibrationResult {
             applied: flags & 1 != 0,
             inverted: flags & 2 != 0,
             saturated: flags & 4 != 0,
-            offset_counts: u16::from_le_bytes([o0, o1]),
+            offset_sixteenths: u16::from_le_bytes([o0, o1]),
             gain_q16: u32::from_le_bytes([g0, g1, g2, 0]),
         })
     }
@@ -120,7 +120,7 @@ impl CalibrationResult {
     pub(super) fn emit(&self) -> E2ePayload {
         let flags =
             u8::from(self.applied) | u8::from(self.inverted) << 1 | u8::from(self.saturated) << 2;
-        let [o0, o1] = self.offset_counts.to_le_bytes();
+        let [o0, o1] = self.offset_sixteenths.to_le_bytes();
         let [g0, g1, g2, _] = self.gain_q16.min(0x00FF_FFFF).to_le_bytes();
         E2ePayload::with_signals(flags, [self.channel, o0, o1, g0, g1, g2])
     }

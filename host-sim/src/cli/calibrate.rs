@@ -52,7 +52,8 @@ pub struct CalibrateArgs {
 #[derive(Clone, Copy, Debug, Serialize)]
 struct Channel {
     channel: u8,
-    offset_counts: u16,
+    /// In counts, to a sixteenth.
+    offset_counts: f64,
     gain_mdeg_per_count: f64,
     inverted: bool,
     saturated: bool,
@@ -116,10 +117,10 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&channels)?);
     } else {
-        println!("channel  offset  gain (mdeg/count)  inverted");
+        println!("channel     offset  gain (mdeg/count)  inverted");
         for c in &channels {
             println!(
-                "{:>7}  {:>6}  {:>17.3}  {}{}",
+                "{:>7}  {:>9.4}  {:>17.3}  {}{}",
                 c.channel,
                 c.offset_counts,
                 c.gain_mdeg_per_count,
@@ -205,7 +206,7 @@ fn watch(
 fn channel(result: &CalibrationResult) -> Channel {
     Channel {
         channel: result.channel,
-        offset_counts: result.offset_counts,
+        offset_counts: f64::from(result.offset_sixteenths) / 16.0,
         gain_mdeg_per_count: f64::from(result.gain_q16) / 65536.0,
         inverted: result.inverted,
         saturated: result.saturated,
