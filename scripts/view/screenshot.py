@@ -147,6 +147,10 @@ def capture(server, out, timeout=180.0, size=(1400, 800), ready=None):
         browser = p.chromium.launch(executable_path=chromium(), headless=True, args=CHROMIUM_ARGS)
         try:
             page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+            # Every page operation may take the whole capture's time:
+            # Playwright's own 30 s is a wall-clock limit that a loaded
+            # machine's software renderer can exceed on a single frame.
+            page.set_default_timeout(timeout * 1000.0)
             page.goto(server.viewer_url())
             last = None
             while True:
