@@ -28,6 +28,6 @@ pub use record::{CalibrationRecord, RECORD_LEN, RecordError, crc32};
 #[cfg(feature = "models")]
 pub use smoothing::{AlphaBeta, Smoother};
 pub use store::{CalibrationStore, RamStore};
-pub use two_pose::{CalibrationFailure, CaptureDone, Jig, TwoPoseCalibrator};
+pub use two_pose::{CalibrationFailure, CaptureDone, Jig, RECOMMENDED_SAMPLES, TwoPoseCalibrator};
 #[cfg(feature = "models")]
 pub use window_fit::WindowFit;

@@ -20,6 +20,21 @@ use crate::wire::CHANNELS;
 /// Fewest counts a channel must travel between the two poses.
 pub const MIN_TRAVEL_COUNTS: i64 = 16;
 
+/// Samples to average in each pose: 250, five seconds at 50 Hz (the
+/// `CalibrationCommand`'s count is a byte, at most 255).
+///
+/// **Why so many.** The gain is measured over the jig's 30 degrees and
+/// used over the joint's whole travel, so each mean's error reaches a joint
+/// at 90 degrees three times over: with noise `sigma` counts rms and `N`
+/// samples a pose the angle there is off by about `3 sqrt(2) sigma /
+/// sqrt(N)` counts for the whole session, a static error no estimator over
+/// the readings removes. At one count of noise, 50 samples (one second)
+/// leave 0.6 count rms, up to 1.4 counts on a channel, and that, amplified
+/// by the grasp tracker's rolling constraints, was most of its orientation
+/// error on the worst noise seeds; 250 leave 0.27 count rms
+/// (docs/kinematics.md, "The readings' error budget").
+pub const RECOMMENDED_SAMPLES: u8 = 250;
+
 /// The jig: the second pose's angle of every channel (the first is zero).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Jig {

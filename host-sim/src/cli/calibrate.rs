@@ -33,8 +33,9 @@ pub struct CalibrateArgs {
     /// The controller's node ID, 1 to 7.
     #[arg(long, value_parser = args::node_id, default_value = "1")]
     node: NodeId,
-    /// Samples to average in each pose (at 50 Hz: 50 is one second).
-    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u8).range(1..))]
+    /// Samples to average in each pose (at 50 Hz: 250 is five seconds, the
+    /// static error docs/acquisition.md budgets for).
+    #[arg(long, default_value_t = handctl_core::acquisition::RECOMMENDED_SAMPLES, value_parser = clap::value_parser!(u8).range(1..))]
     samples: u8,
     /// Write the result to the controller's store (its flash).
     #[arg(long)]

@@ -96,11 +96,12 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
          fingers rolled in continuous time, docs/kinematics.md), the exoskeleton's own\n\
          potentiometers (offsets within 150 counts of\n\
          nominal, gains within 4 %, three channels wired inverted) read with 12-bit quantisation\n\
-         and Gaussian noise, the two-pose calibration over 50 samples per pose, the initial grasp\n\
-         averaged over 40 samples while the hand holds still, then one tracking step per 50 Hz\n\
-         sample. Errors are the estimate's against the truth: dimension (R or l), position, the\n\
-         angle of the rotation between estimated and true orientation, the six re-solved joints.\n\
-         Targets: 0.1 mm, 0.5 mm, 0.5 degree, 0.5 degree.\n"
+         and Gaussian noise, the two-pose calibration over {calibration} samples per pose, the\n\
+         initial grasp averaged over 40 samples while the hand holds still, then one tracking step\n\
+         per 50 Hz sample. Errors are the estimate's against the truth: dimension (R or l),\n\
+         position, the angle of the rotation between estimated and true orientation, the six\n\
+         re-solved joints. Targets: 0.1 mm, 0.5 mm, 0.5 degree, 0.5 degree.\n",
+        calibration = crate::runs::grasp::run::CALIBRATION_SAMPLES,
     )?;
     writeln!(
         out,

@@ -31,7 +31,9 @@
 //! problem, solved in about four iterations of 20 000 residual evaluations
 //! each (the Jacobian by central differences), under a second.
 
-use super::run::{CALIBRATION_SAMPLES, Sensors, channel_angles, rotation_error_deg};
+use super::run::{
+    CALIBRATION_NOISE_STREAM, CALIBRATION_SAMPLES, Sensors, channel_angles, rotation_error_deg,
+};
 use super::truth::{Truth, ground_truth};
 use crate::exoskeleton::operator::SplitMix64;
 use crate::files::grasp::GraspScenario;
@@ -498,7 +500,18 @@ impl Band {
 /// by the core's own [`TwoPoseCalibrator`], in radians, one per truth
 /// sample (thumb, index, middle).
 pub fn calibrated_readings(scenario: &GraspScenario, truth: &Truth) -> Vec<[[f64; 4]; 3]> {
+    calibrated_readings_after(scenario, truth, CALIBRATION_SAMPLES)
+}
+
+/// [`calibrated_readings`] with `samples` averaged in each calibration pose
+/// (the noise draws after the calibration move with it).
+pub fn calibrated_readings_after(
+    scenario: &GraspScenario,
+    truth: &Truth,
+    samples: u8,
+) -> Vec<[[f64; 4]; 3]> {
     let sensors = Sensors::of(scenario);
+    let mut calibration_rng = SplitMix64::new(scenario.seed ^ CALIBRATION_NOISE_STREAM);
     let mut rng = SplitMix64::new(scenario.seed);
     let noise = scenario.noise_counts_rms;
     let jig = Jig::DEFAULT;
@@ -506,12 +519,12 @@ pub fn calibrated_readings(scenario: &GraspScenario, truth: &Truth) -> Vec<[[f64
     let mut calibration = None;
     for (pose, angle) in [(0, 0.0), (1, 30.0)] {
         if pose == 0 {
-            calibrator.capture_zero(CALIBRATION_SAMPLES);
+            calibrator.capture_zero(samples);
         } else {
-            calibrator.capture_jig(CALIBRATION_SAMPLES);
+            calibrator.capture_jig(samples);
         }
-        for _ in 0..CALIBRATION_SAMPLES {
-            let counts = sensors.read(&[angle; CHANNELS], noise, &mut rng);
+        for _ in 0..samples {
+            let counts = sensors.read(&[angle; CHANNELS], noise, &mut calibration_rng);
             if let Some(CaptureDone::Calibrated(Ok(c))) = calibrator.feed(&counts, &jig) {
                 calibration = Some(c);
             }

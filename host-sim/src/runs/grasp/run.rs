@@ -27,8 +27,16 @@ use handctl_core::wire::{
 use nalgebra::{Matrix3, Vector3};
 use std::time::Duration;
 
-/// Samples averaged for each calibration pose.
-pub const CALIBRATION_SAMPLES: u8 = 50;
+/// Samples averaged for each calibration pose: the operator follows the
+/// recommended procedure ([`handctl_core::acquisition::RECOMMENDED_SAMPLES`],
+/// five seconds a pose, as `handctl calibrate` does by default).
+pub const CALIBRATION_SAMPLES: u8 = handctl_core::acquisition::RECOMMENDED_SAMPLES;
+
+/// The noise of the calibration poses is drawn from its own stream, the
+/// scenario's seed with these bits flipped, so that the run's own noise
+/// (the hold and the motion, from the seed itself) does not depend on how
+/// many samples the calibration took.
+pub const CALIBRATION_NOISE_STREAM: u64 = 0xCA1B_0000_0000_0000;
 
 /// Why a run could not be carried out (as opposed to a run whose errors
 /// miss the targets, which is a [`GraspReport`] with `passed == false`).
@@ -269,6 +277,7 @@ pub fn run(
 ) -> Result<GraspReport, RunError> {
     let wall = std::time::Instant::now();
     let sensors = Sensors::of(scenario);
+    let mut calibration_rng = SplitMix64::new(scenario.seed ^ CALIBRATION_NOISE_STREAM);
     let mut rng = SplitMix64::new(scenario.seed);
     let noise = scenario.noise_counts_rms;
     let period = Duration::from_secs_f64(1.0 / scenario.rate_hz);
@@ -307,7 +316,7 @@ pub fn run(
         )?;
         let mut reported = 0;
         for _ in 0..CALIBRATION_SAMPLES {
-            let counts = sensors.read(&[angle; CHANNELS], noise, &mut rng);
+            let counts = sensors.read(&[angle; CHANNELS], noise, &mut calibration_rng);
             reported += s.sample(&counts, false)?.calibrated;
         }
         if action == CalibrationAction::CaptureJig && reported != CHANNELS {
