@@ -26,7 +26,9 @@
 
 use crate::acquisition::{AlphaBeta, Smoother, WindowFit};
 use crate::cost::{Meter, Stage};
-use crate::grasp::tracking::{CASE_1, CASE_2, TrackState, Tracker, UnknownJoints};
+use crate::grasp::tracking::{
+    CASE_1, CASE_2, MEASUREMENT_PULL, TrackState, Tracker, UnknownJoints, WINDOWED_PULL,
+};
 use crate::grasp::{InitialGraspSolve, ObjectShape, guess_initial_grasp};
 use crate::kinematics::FingerGeometry;
 use crate::solver::LmOptions;
@@ -376,7 +378,14 @@ impl GraspSession {
         };
         let periods = u8::try_from(tracking.since_described - u16::from(lag)).unwrap_or(u8::MAX);
         let step = meter.start();
-        let outcome = tracking.tracker.step_after(smoothed, periods);
+        // The window's readings are pulled weakly in a step of one period
+        // and as they come across a gap (`WINDOWED_PULL`).
+        let pull = if periods > 1 {
+            MEASUREMENT_PULL
+        } else {
+            WINDOWED_PULL
+        };
+        let outcome = tracking.tracker.step_pulled(smoothed, periods, pull as f32);
         let ticks = meter.stop(Stage::Tracking, step);
         meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
         if outcome.held {

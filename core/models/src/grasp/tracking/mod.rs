@@ -99,8 +99,8 @@ pub const CASE_2: UnknownJoints = [(0, 2), (0, 3), (1, 2), (1, 3), (2, 2), (2, 3
 /// and the readings are noisy, so the system has no exact solution: its
 /// least-squares minimum is accepted when its residual is at most 2 (in
 /// millimetres, or [`MEASUREMENT_PULL`] mm per radian of a re-solved joint
-/// away from its reading: 2 is 3.8 degrees); beyond, the step is
-/// `NonConvergence`.
+/// away from its reading: 2 is 3.8 degrees, 23 with [`WINDOWED_PULL`]);
+/// beyond, the step is `NonConvergence`.
 pub const TRACKING_OPTIONS: LmOptions = LmOptions {
     max_iterations: 200,
     residual_tolerance: 1e-9,
@@ -156,8 +156,22 @@ pub const FOLLOW_REGULARISATION: f64 = 1e-3;
 /// of joint is worth about 80 mm of contact equation. 30 mm per radian
 /// (docs/kinematics.md has the sweep) removes the near-null sliding mode
 /// of the bare system and halves the pose noise of the weak pull the first
-/// version used (0.1).
+/// version used (0.1). It is [`track`]'s, for readings as they come, and
+/// the controller's across a gap (below).
 pub const MEASUREMENT_PULL: f64 = 30.0;
+
+/// The pull (mm per rad) for readings smoothed over a window, as the
+/// controller's are (the quadratic over its last 31 samples), in a step one
+/// sample period after the last. Their errors are a slow wander rather
+/// than a sample's noise, and pulling the joints to them drags the pose
+/// along: at one LSB of noise, over the grasp scenarios' noise seeds 1-10,
+/// 30 left 7 of 30 runs above 0.5 degree of orientation and 5 left one;
+/// over seeds 11-30, 13 of 60 against 4 (docs/kinematics.md has the
+/// sweep). Across a gap of several periods the step is larger, and the
+/// weak pull lets it slide (10.9 degrees at 50 % frame loss against 5.5):
+/// there the controller keeps [`MEASUREMENT_PULL`]
+/// ([`Tracker::step_pulled`]).
+pub const WINDOWED_PULL: f64 = 5.0;
 
 /// What one tracking step moved, and how the solve went.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -184,7 +198,14 @@ pub fn track<T: Real>(
     options: &LmOptions,
 ) -> Result<(TrackState<T>, Step<T>), SolveError> {
     track_reaching(
-        fingers, surfaces, previous, measured_q, unknown, predicted, options,
+        fingers,
+        surfaces,
+        previous,
+        measured_q,
+        unknown,
+        predicted,
+        options,
+        T::of(MEASUREMENT_PULL),
     )
     .0
 }
@@ -195,9 +216,10 @@ pub type StepResult<T> = Result<(TrackState<T>, Step<T>), SolveError>;
 /// `(delta O_B, delta theta)`.
 pub type Motion<T> = (Vector3<T>, Vector3<T>);
 
-/// [`track`], and the motion `(delta O_B, delta theta)` its solve reached
-/// (the best point, converged or not): where a step that did not converge
-/// got to, for the next attempt to start from.
+/// [`track`] with the readings' pull `pull` (mm per radian, in place of
+/// [`MEASUREMENT_PULL`]), and the motion `(delta O_B, delta theta)` its
+/// solve reached (the best point, converged or not): where a step that did
+/// not converge got to, for the next attempt to start from.
 #[allow(clippy::too_many_arguments)]
 pub fn track_reaching<T: Real>(
     fingers: &[FingerGeometry<T>; 3],
@@ -207,6 +229,7 @@ pub fn track_reaching<T: Real>(
     unknown: &UnknownJoints,
     predicted: (Vector3<T>, Vector3<T>),
     options: &LmOptions,
+    pull: T,
 ) -> (StepResult<T>, Motion<T>) {
     // x: delta O_B (3), delta theta (3), 3 x (alpha, beta, eta, zeta), 6 joints.
     let mut x0 = SVector::<T, 24>::zeros();
@@ -255,7 +278,6 @@ pub fn track_reaching<T: Real>(
         let (finger, surface) = (fingers.get(i)?, surfaces.get(i)?);
         FingerStep::new(finger, surface, previous, i)
     });
-    let pull = T::of(MEASUREMENT_PULL);
     let f = |x: &SVector<T, 24>| {
         let mut r = SVector::<T, 27>::zeros();
         // The six joints solved for are measured too: a pull towards their
@@ -531,9 +553,16 @@ impl<T: Real> Tracker<T> {
     /// step's (samples were lost in between; `0` is taken as 1): the warm
     /// start is the last step's motion times `periods`, and the motion kept
     /// for the next step's start is this step's divided by `periods`.
+    pub fn step_after(&mut self, readings: [[T; 4]; 3], periods: u8) -> TrackOutcome<T> {
+        self.step_pulled(readings, periods, T::of(MEASUREMENT_PULL))
+    }
+
+    /// [`Tracker::step_after`] with the readings' pull `pull` (mm per
+    /// radian; [`MEASUREMENT_PULL`] there, [`WINDOWED_PULL`] for readings
+    /// smoothed over a window).
     // Not inlined: its solver's frame stays out of its callers'.
     #[inline(never)]
-    pub fn step_after(&mut self, readings: [[T; 4]; 3], periods: u8) -> TrackOutcome<T> {
+    pub fn step_pulled(&mut self, readings: [[T; 4]; 3], periods: u8, pull: T) -> TrackOutcome<T> {
         let finite = readings.iter().flatten().all(|v| v.is_finite());
         let periods = T::of(f64::from(periods.max(1)));
         let options = tracking_options::<T>();
@@ -548,6 +577,7 @@ impl<T: Real> Tracker<T> {
                 &self.unknown,
                 start,
                 &options,
+                pull,
             );
             let (p, t) = reached;
             let finite = p.iter().chain(t.iter()).all(|v| v.is_finite());
