@@ -320,6 +320,15 @@ proptest! {
         let [lo, hi] = RANGES[range];
         let found = search(&case, k, [lo, hi]);
         let features = case.features(lo, hi);
+        // A planted zero of the numerator on a zero of the denominator is
+        // no root of the ratio (its limit there is finite): the draw cannot
+        // be checked (one came within 1e-8 mm at 159 mm).
+        prop_assume!(features.iter().all(|f| {
+            let a = match *f {
+                Planted::Simple(a) | Planted::Double(a) | Planted::Pair(a, _) => a,
+            };
+            found.poles().iter().all(|p| (p - a).abs() > 1e-6 * a.max(1.0))
+        }));
         if let Err(why) = matches(&case, k, found.roots(), &features) {
             return Err(TestCaseError::fail(format!("{why}\nfound {:?}\nplanted {features:?}\npoles {:?}", found.roots(), found.poles())));
         }
