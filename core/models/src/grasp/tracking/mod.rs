@@ -10,7 +10,9 @@
 //! orthogonal to the object surface's two tangents at the contact (the 2
 //! independent components of the normals' equality, smooth in `(eta,
 //! zeta)`); (3') rolling without slipping, linearised about the previous
-//! step as the appendix writes it (A3), its 2 tangential components (the
+//! step as the appendix writes it (A3) (across a gap, with the rotations'
+//! levers the mean of the previous contact's and the new one's,
+//! [`RollingLever::Mean`]), its 2 tangential components (the
 //! normal one restates to first order that contact is kept, which (1')
 //! says exactly; kept, it makes the step inconsistent at second order and
 //! nearly singular). With one weak equation per re-solved joint pulling it
@@ -79,6 +81,27 @@ pub struct TrackState<T: Real> {
     /// Joint angles of the three fingers (measured, or re-solved where
     /// unknown).
     pub q: [[T; 4]; 3],
+}
+
+/// Where the rolling constraint (3') takes the levers of the step's
+/// rotations (from the fingertip's centre and the object's origin to the
+/// contact).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RollingLever {
+    /// At the previous contact, as the appendix's (A3) writes it: exact to
+    /// first order in the step, and stiff against readings that no rolling
+    /// explains. [`track`]'s, and a step of one sample period's.
+    Previous,
+    /// The mean of the previous contact's and the new one's: the no-slip
+    /// condition integrated over the step by the trapezoidal rule, exact to
+    /// second order. The contact moves on both bodies during the step, and
+    /// a step across a gap of several periods needs it (docs/kinematics.md:
+    /// at 50 % frame loss the free cylinder's worst orientation 5.54
+    /// degrees with the previous lever, 4.15 with the mean); in a step of
+    /// one period its second-order term (about 1e-3 mm) is below the
+    /// readings' noise, and it lets a grossly wrong reading fit (a test's
+    /// 30-degree error at a residual of 0.9, held with the previous lever).
+    Mean,
 }
 
 /// Which six joints are unknowns: `(finger, joint)` pairs.
@@ -206,6 +229,7 @@ pub fn track<T: Real>(
         predicted,
         options,
         T::of(MEASUREMENT_PULL),
+        RollingLever::Previous,
     )
     .0
 }
@@ -217,7 +241,8 @@ pub type StepResult<T> = Result<(TrackState<T>, Step<T>), SolveError>;
 pub type Motion<T> = (Vector3<T>, Vector3<T>);
 
 /// [`track`] with the readings' pull `pull` (mm per radian, in place of
-/// [`MEASUREMENT_PULL`]), and the motion `(delta O_B, delta theta)` its
+/// [`MEASUREMENT_PULL`]) and (3')'s levers `lever` (in place of
+/// [`RollingLever::Previous`]), and the motion `(delta O_B, delta theta)` its
 /// solve reached (the best point, converged or not): where a step that did
 /// not converge got to, for the next attempt to start from.
 #[allow(clippy::too_many_arguments)]
@@ -230,6 +255,7 @@ pub fn track_reaching<T: Real>(
     predicted: (Vector3<T>, Vector3<T>),
     options: &LmOptions,
     pull: T,
+    lever: RollingLever,
 ) -> (StepResult<T>, Motion<T>) {
     // x: delta O_B (3), delta theta (3), 3 x (alpha, beta, eta, zeta), 6 joints.
     let mut x0 = SVector::<T, 24>::zeros();
@@ -276,7 +302,7 @@ pub fn track_reaching<T: Real>(
     };
     let steps: [Option<FingerStep<T>>; 3] = core::array::from_fn(|i| {
         let (finger, surface) = (fingers.get(i)?, surfaces.get(i)?);
-        FingerStep::new(finger, surface, previous, i)
+        FingerStep::new(finger, surface, previous, i).map(|step| step.with_lever(lever))
     });
     let f = |x: &SVector<T, 24>| {
         let mut r = SVector::<T, 27>::zeros();
@@ -552,7 +578,9 @@ impl<T: Real> Tracker<T> {
     /// One step with readings `periods` sample periods after the last
     /// step's (samples were lost in between; `0` is taken as 1): the warm
     /// start is the last step's motion times `periods`, and the motion kept
-    /// for the next step's start is this step's divided by `periods`.
+    /// for the next step's start is this step's divided by `periods`. A
+    /// step over more than one period takes (3')'s levers at the mean of
+    /// the previous and the new contact ([`RollingLever::Mean`]).
     pub fn step_after(&mut self, readings: [[T; 4]; 3], periods: u8) -> TrackOutcome<T> {
         self.step_pulled(readings, periods, T::of(MEASUREMENT_PULL))
     }
@@ -564,6 +592,11 @@ impl<T: Real> Tracker<T> {
     #[inline(never)]
     pub fn step_pulled(&mut self, readings: [[T; 4]; 3], periods: u8, pull: T) -> TrackOutcome<T> {
         let finite = readings.iter().flatten().all(|v| v.is_finite());
+        let lever = if periods > 1 {
+            RollingLever::Mean
+        } else {
+            RollingLever::Previous
+        };
         let periods = T::of(f64::from(periods.max(1)));
         let options = tracking_options::<T>();
         let (dp, dt) = self.predicted;
@@ -578,6 +611,7 @@ impl<T: Real> Tracker<T> {
                 start,
                 &options,
                 pull,
+                lever,
             );
             let (p, t) = reached;
             let finite = p.iter().chain(t.iter()).all(|v| v.is_finite());

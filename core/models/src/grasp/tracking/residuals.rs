@@ -1,7 +1,7 @@
 //! One finger's seven residuals (1'), (2'), (3') of a step and their exact
 //! Jacobian, from what the previous step left ([`FingerStep`]).
 
-use super::{Contact, Surface, TrackState, rotation};
+use super::{Contact, RollingLever, Surface, TrackState, rotation};
 use crate::kinematics::{Chain, FingerGeometry};
 use crate::real::Real;
 use nalgebra::{Matrix3, SVector, Vector3};
@@ -20,6 +20,9 @@ pub struct FingerStep<T: Real> {
     jacobian: nalgebra::Matrix3x4<T>,
     lever_t: Vector3<T>,
     lever_b: Vector3<T>,
+    /// The new contact's share of (3')'s levers: 0 or 1/2
+    /// ([`RollingLever`]).
+    new_share: T,
 }
 
 impl<T: Real> FingerStep<T> {
@@ -45,7 +48,24 @@ impl<T: Real> FingerStep<T> {
             jacobian: finger.rotational_jacobian(prev_q),
             lever_t: prev_on_finger - previous_origin,
             lever_b: previous.orientation * prev_c_b,
+            new_share: T::zero(),
         })
+    }
+
+    /// The same step with (3')'s levers taken by `lever` ([`FingerStep::new`]
+    /// takes [`RollingLever::Previous`]).
+    pub fn with_lever(self, lever: RollingLever) -> Self {
+        let new_share = match lever {
+            RollingLever::Previous => T::zero(),
+            RollingLever::Mean => T::of(0.5),
+        };
+        FingerStep { new_share, ..self }
+    }
+
+    /// A lever of (3'): the previous contact's moved towards the new one's
+    /// by the new one's share.
+    fn lever(&self, previous: Vector3<T>, new: Vector3<T>) -> Vector3<T> {
+        previous + (new - previous) * self.new_share
     }
 
     /// The 7 residuals: (1') position (3); (2') the fingertip normal
@@ -118,6 +138,7 @@ impl<T: Real> FingerStep<T> {
             ]
         };
         let zero = Vector3::zeros();
+        let share = self.new_share;
         let mut out = [[T::zero(); 7]; 10];
         for (k, slot) in out.iter_mut().enumerate().take(3) {
             let mut e = Vector3::zeros();
@@ -131,11 +152,13 @@ impl<T: Real> FingerStep<T> {
                 .zip(self.previous_orientation.column_iter()),
         ) {
             let (g, axis): (Vector3<T>, Vector3<T>) = (g.into_owned(), axis.into_owned());
+            let d_point = a_b * g.cross(c_b);
             *slot = rows(
-                a_b * g.cross(c_b),
+                d_point,
                 a_b * g.cross(u),
                 a_b * g.cross(v),
-                axis.cross(&self.lever_b),
+                axis.cross(&self.lever(self.lever_b, object.lever))
+                    + object.omega.cross(&d_point) * share,
             );
         }
         let (sa, ca) = contact.alpha.sine_cosine();
@@ -147,24 +170,26 @@ impl<T: Real> FingerStep<T> {
         ]) {
             let d_normal = frame.1 * d_normal_t;
             let d = d_normal * radius;
+            let d_roll = finger.omega.cross(&d) * share;
             *slot = [
                 d.x,
                 d.y,
                 d.z,
                 d_normal.dot(&object.t1),
                 d_normal.dot(&object.t2),
-                T::zero(),
-                T::zero(),
+                d_roll.dot(&object.t1),
+                d_roll.dot(&object.t2),
             ];
         }
         let derivatives = self.surface.derivatives(contact.eta, contact.zeta);
         for (j, slot) in out.iter_mut().skip(8).enumerate() {
             let pick = |pair: &[Vector3<T>; 2]| pair.get(j).copied().unwrap_or(zero);
+            let d_point = a_b * pick(&derivatives.point);
             *slot = rows(
-                a_b * pick(&derivatives.point),
+                d_point,
                 a_b * pick(&derivatives.first),
                 a_b * pick(&derivatives.second),
-                zero,
+                object.omega.cross(&d_point) * share,
             );
         }
         out
@@ -194,7 +219,9 @@ impl<T: Real> FingerStep<T> {
         });
         let d_point = axis.cross(&(finger.on_finger - pivot));
         let d_normal = axis.cross(&finger.normal);
-        let d_roll = axis.cross(&(chain.origin - pivot)) + previous_axis.cross(&self.lever_t);
+        let d_roll = axis.cross(&(chain.origin - pivot))
+            + previous_axis.cross(&self.lever(self.lever_t, finger.lever))
+            + finger.omega.cross(&axis.cross(&finger.lever)) * self.new_share;
         [
             d_point.x,
             d_point.y,
@@ -228,10 +255,13 @@ impl<T: Real> FingerStep<T> {
                 - self.previous_q.get(k).copied().unwrap_or_else(T::zero)
         });
         let omega_t = self.jacobian * dq;
+        let lever = on_finger - origin;
         FingerSide {
             on_finger,
             normal,
-            roll: (origin - self.previous_origin) + omega_t.cross(&self.lever_t),
+            roll: (origin - self.previous_origin) + omega_t.cross(&self.lever(self.lever_t, lever)),
+            omega: omega_t,
+            lever,
         }
     }
 
@@ -253,11 +283,15 @@ impl<T: Real> FingerStep<T> {
     ) -> ObjectSide<T> {
         let (c_b, u, v) = surface;
         let omega_b = self.previous_orientation * delta_theta;
+        let lever = a_b * c_b;
         ObjectSide {
-            point: position + a_b * c_b,
+            point: position + lever,
             t1: a_b * u,
             t2: a_b * v,
-            roll: (position - self.previous_position) + omega_b.cross(&self.lever_b),
+            roll: (position - self.previous_position)
+                + omega_b.cross(&self.lever(self.lever_b, lever)),
+            omega: omega_b,
+            lever,
         }
     }
 }
@@ -268,6 +302,10 @@ pub(super) struct FingerSide<T: Real> {
     on_finger: Vector3<T>,
     normal: Vector3<T>,
     roll: Vector3<T>,
+    /// The fingertip's rotation over the step, `J_w dq`.
+    omega: Vector3<T>,
+    /// From the fingertip's centre to the contact.
+    lever: Vector3<T>,
 }
 
 /// The object's half of a finger's residuals.
@@ -277,12 +315,16 @@ pub(super) struct ObjectSide<T: Real> {
     t1: Vector3<T>,
     t2: Vector3<T>,
     roll: Vector3<T>,
+    /// The object's rotation over the step, palm frame.
+    omega: Vector3<T>,
+    /// From the object's origin to the contact.
+    lever: Vector3<T>,
 }
 
 /// The 7 residuals from their two halves.
 pub(super) fn combine<T: Real>(finger: &FingerSide<T>, object: &ObjectSide<T>) -> [T; 7] {
     let d = finger.on_finger - object.point;
-    // (3'): the material points at the previous contact move alike.
+    // (3'): the material points at the contact move alike over the step.
     let roll = finger.roll - object.roll;
     [
         d.x,

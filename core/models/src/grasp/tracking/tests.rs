@@ -56,8 +56,13 @@ fn the_exact_jacobian_columns_are_the_residuals_derivatives() {
     };
     let q = [0.15, 0.35, 0.45, 0.55];
     let turn = rotation_right_jacobian(delta_theta);
-    for (i, (finger, surface)) in fingers.iter().zip(&surfaces).enumerate() {
-        let step = FingerStep::new(finger, surface, &previous, i).unwrap();
+    let levers = [RollingLever::Previous, RollingLever::Mean];
+    for (lever, (i, (finger, surface))) in levers.into_iter().flat_map(|lever| {
+        (fingers.iter().zip(&surfaces).enumerate()).map(move |finger| (lever, finger))
+    }) {
+        let step = FingerStep::new(finger, surface, &previous, i)
+            .unwrap()
+            .with_lever(lever);
         let frame = finger.fingertip_frame(q);
         let finger_half = step.finger_side(&frame, q, contact.alpha, contact.beta);
         let surface_half = step.surface_side(contact.eta, contact.zeta);
@@ -95,7 +100,7 @@ fn the_exact_jacobian_columns_are_the_residuals_derivatives() {
                 let difference = (up[row] - down[row]) / (2.0 * h);
                 assert!(
                     (difference - exact[row]).abs() <= 1e-6 * (1.0 + difference.abs()),
-                    "surface {i}, column {column}, row {row}: {difference} against {}",
+                    "{lever:?}, surface {i}, column {column}, row {row}: {difference} against {}",
                     exact[row]
                 );
             }
@@ -113,7 +118,7 @@ fn the_exact_jacobian_columns_are_the_residuals_derivatives() {
                 let difference = (up[row] - down[row]) / (2.0 * h);
                 assert!(
                     (difference - exact[row]).abs() <= 1e-6 * (1.0 + difference.abs()),
-                    "surface {i}, joint {joint}, row {row}: {difference} against {}",
+                    "{lever:?}, surface {i}, joint {joint}, row {row}: {difference} against {}",
                     exact[row]
                 );
             }
