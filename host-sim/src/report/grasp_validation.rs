@@ -9,7 +9,7 @@ use crate::runs::grasp::floor::compare;
 use crate::runs::grasp::run::{GraspReport, rotation_error_deg, run_scenario};
 use crate::runs::grasp::truth::ground_truth;
 use crate::target::inproc::InProcess;
-use handctl_core::controller::ControllerConfig;
+use handctl_core::controller::{ControllerConfig, GraspConfig};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -503,12 +503,24 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
     let (low, high) = ratios
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
+    let lag = GraspConfig::average_adult().lag;
+    let reach = if below == total {
+        "so with the whole run at once the readings allow 0.5 degree\non every run".to_string()
+    } else {
+        format!(
+            "so on the other {} 0.5 degree is below what the readings allow",
+            total - below
+        )
+    };
     writeln!(
         out,
-        "\nThe floor is within 0.5 degree on {below} of the {total} runs, so at 1 LSB the issue's 0.5\n\
-         degree is below what the readings allow on the others; the online tracker's worst\n\
-         orientation is {low:.2}-{high:.2} times the floor's, and within 0.5 degree or 10 % of the\n\
-         floor on {met} of the {total}."
+        "\nThe floor is within 0.5 degree on {below} of the {total} runs,\n\
+         {reach}; the online tracker's worst orientation is {low:.2}-{high:.2} times the\n\
+         floor's, and within 0.5 degree or 10 % of the floor on {met} of the {total}. The floor\n\
+         sees every later sample, the tracker the {lag} its frames' lag allows: the same batch\n\
+         solved at every sample over the samples up to {lag} after it (the fixed-lag floor,\n\
+         docs/kinematics.md, its table over seeds 1-30) is the figure for an answer that lags as\n\
+         little."
     )?;
     Ok(())
 }
