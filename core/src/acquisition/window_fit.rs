@@ -21,8 +21,15 @@
 //! standing in. A fit is only given where it is supported
 //! ([`WindowFit::fit_at`]): at least [`SUPPORT`] readings of every finger
 //! at or before the instant and as many at or after it, and a noise gain
-//! `v` of at most 1; short of that, the line between the nearest readings
-//! on either side when they are at most [`MAX_BRACKET`] periods apart.
+//! `v` of at most 1; for a finger with no reading at or after the instant
+//! (its frames lost since), its own quadratic carried past its newest
+//! reading, when at least [`SUPPORT`] of its readings are within
+//! [`MAX_BRACKET`] periods before the instant and the noise gain is at most
+//! [`MAX_EXTRAPOLATION_GAIN`] (a quadratic over 31 samples carried 4
+//! periods has a gain of 0.68, over the 10 of a finger that lost every
+//! other frame about 3); short of that, the line between the nearest
+//! readings on either side when they are at most [`MAX_BRACKET`] periods
+//! apart.
 //! Across a longer gap each joint's interpolation would be on its own, and
 //! the twelve need not be a posture that holds the object: there is no
 //! fit, and the caller estimates the newest sample instead (the grasp
@@ -47,6 +54,16 @@ pub const MAX_BRACKET: u8 = 12;
 /// The largest noise gain (variance of the fit's value over a reading's)
 /// a fit is taken with.
 const MAX_NOISE_GAIN: f32 = 1.0;
+
+/// The largest noise gain a quadratic carried past a group's newest reading
+/// is taken with: a standard deviation 3.2 times a reading's (0.23 degree
+/// at one LSB). A lost finger's alternative is its stand-in at the newest
+/// sample, as old as the finger's frames have been lost; below 10 some
+/// steps after 9-13 lost frames of one finger fall back to it
+/// (docs/reliability.md), above 10 nothing changes in the grasp scenarios:
+/// the [`SUPPORT`] readings within [`MAX_BRACKET`] periods bound the
+/// carry.
+pub const MAX_EXTRAPOLATION_GAIN: f32 = 10.0;
 
 /// A stored reading's unit: 1e-4 rad (0.0057 degree, an error of 0.0017
 /// degree rms beside the 0.073 degree of a 12-bit count), so that a
@@ -210,7 +227,16 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
         });
         let before = times.iter().flatten().filter(|t| **t <= 0.0).count();
         let after = times.iter().flatten().filter(|t| **t >= 0.0).count();
-        if before < SUPPORT || after < SUPPORT {
+        // A group whose newest reading is before the instant (its frames
+        // lost since) is carried on by its own quadratic, when its recent
+        // readings are dense enough to hold its motion.
+        let recent = times
+            .iter()
+            .flatten()
+            .filter(|t| **t >= -f32::from(MAX_BRACKET) * 0.125)
+            .count();
+        let extrapolated = after == 0 && recent >= SUPPORT;
+        if !extrapolated && (before < SUPPORT || after < SUPPORT) {
             return Self::bracket(&times);
         }
         // Sums of t^0..t^4 over the present samples.
@@ -236,7 +262,12 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
             None => 0.0,
         });
         let gain = weights.iter().fold(0.0, |sum, w| sum + w * w);
-        if gain.is_finite() && gain <= MAX_NOISE_GAIN {
+        let limit = if extrapolated {
+            MAX_EXTRAPOLATION_GAIN
+        } else {
+            MAX_NOISE_GAIN
+        };
+        if gain.is_finite() && gain <= limit {
             Some(weights)
         } else {
             Self::bracket(&times)
@@ -319,6 +350,36 @@ mod tests {
                 assert!((o - w).abs() < TOLERANCE, "{o} {w}");
             }
         }
+    }
+
+    #[test]
+    fn a_finger_lost_for_a_few_samples_is_carried_on_by_its_quadratic() {
+        let mut fit = WindowFit::<2, 2, 31>::new();
+        for k in 0..40 {
+            // The second group's frames are lost for the last 5 samples.
+            let there = k < 35;
+            let v = quadratic(k as f32)[0];
+            fit.push([v, if there { v } else { [2.0, 2.0] }], [true, there], 1);
+        }
+        let out = fit.fit_at(3).expect("carried 3 periods past its reading");
+        let want = quadratic(36.0)[0];
+        for group in out {
+            for (o, w) in group.iter().zip(want) {
+                assert!((o - w).abs() < TOLERANCE, "{o} {w}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_finger_without_recent_readings_is_not_carried_on() {
+        let mut fit = WindowFit::<2, 1, 31>::new();
+        for k in 0..40 {
+            // The second group came every sample up to 25, then once at 37.
+            let there = k < 26 || k == 37;
+            fit.push([[0.1], [0.1]], [true, there], 1);
+        }
+        // At 38 (lag 1) its only reading within 12 periods is the one at 37.
+        assert!(fit.fit_at(1).is_none());
     }
 
     #[test]

@@ -21,6 +21,30 @@ pub struct AssembledSample {
     pub filled: Option<FilledGroup>,
 }
 
+/// A sample that lost two or three of its groups: too little to command
+/// the hand from, but the groups that came are verified readings of their
+/// instant, which the grasp tracker's reading window takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PartialSample {
+    /// The alive counter its frames carried.
+    pub counter: AliveCounter,
+    /// The sixteen counts: the groups that came, and the lost groups' last
+    /// readings (zero for a group never seen).
+    pub counts: [u16; CHANNELS],
+    /// Per group: 0 when its frame came, else the sample periods since its
+    /// last reading (at least 1, saturating; [`u8::MAX`] when none came).
+    pub ages: [u8; POT_FRAMES],
+}
+
+/// What a frame completes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Assembled {
+    /// Every group came, or all but one, filled from its last reading.
+    Sample(AssembledSample),
+    /// Two or three groups were lost.
+    Partial(PartialSample),
+}
+
 /// A lost group of a sample, filled from its own last reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FilledGroup {
@@ -64,8 +88,8 @@ pub fn clock_agrees(steps: u8, elapsed: Duration, period: Duration) -> bool {
 /// frame arrives is completed with the missing group's last reading, if that
 /// is at most [`MAX_FILL_AGE`] sample periods old (counted by the alive
 /// counter and, for its wraps, the arrival times), and handed out flagged
-/// ([`AssembledSample::filled`]); with two or more groups missing it is
-/// discarded.
+/// ([`AssembledSample::filled`]), otherwise discarded; with two or three
+/// groups missing it is handed out as a [`PartialSample`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SampleAssembler {
     counter: Option<AliveCounter>,
@@ -101,16 +125,16 @@ impl SampleAssembler {
 
     /// Adds one frame, received at `now` from a sender sampling every
     /// `period`; returns a sample when this frame completes one, or when it
-    /// starts the next sample and the one before lacked a single group that
-    /// its last reading can fill (then this frame begins the new sample).
-    /// At most one sample per frame.
+    /// starts the next sample and the one before lacked groups that their
+    /// last readings can fill (then this frame begins the new sample). At
+    /// most one sample per frame.
     pub fn insert(
         &mut self,
         now: Instant,
         period: Duration,
         counter: AliveCounter,
         frame: &PotSamples,
-    ) -> Option<AssembledSample> {
+    ) -> Option<Assembled> {
         let mut out = None;
         if self.counter != Some(counter) {
             out = self.counter.and_then(|c| self.fill(c, period));
@@ -132,41 +156,60 @@ impl SampleAssembler {
             // Only the new sample can be complete: the one before, if
             // filled, was handed out as `out` and this frame would have
             // started the new one.
-            return Some(AssembledSample {
+            return Some(Assembled::Sample(AssembledSample {
                 counter,
                 counts: self.counts,
                 filled: None,
-            });
+            }));
         }
         out
     }
 
-    /// The incomplete sample of `counter` completed from the missing
-    /// group's last reading, when exactly one group is missing and its
-    /// reading is recent enough.
-    fn fill(&mut self, counter: AliveCounter, period: Duration) -> Option<AssembledSample> {
-        let mut missing = self.present.iter().enumerate().filter(|(_, p)| !**p);
-        let (group, _) = missing.next()?;
-        if missing.next().is_some() {
+    /// The incomplete sample of `counter`: completed from the missing
+    /// group's last reading when one group is missing and its reading is
+    /// recent enough, a partial sample when two or three are missing.
+    fn fill(&mut self, counter: AliveCounter, period: Duration) -> Option<Assembled> {
+        let mut ages = [0u8; POT_FRAMES];
+        for (group, age) in ages.iter_mut().enumerate() {
+            if *self.present.get(group)? {
+                continue;
+            }
+            let start = group * CHANNELS_PER_POT_FRAME;
+            let counts = self.counts.get_mut(start..start + CHANNELS_PER_POT_FRAME)?;
+            *age = match *self.last.get(group)? {
+                Some((last, at)) => {
+                    counts.copy_from_slice(self.last_counts.get(group)?);
+                    let periods =
+                        periods_between(counter.delta_from(last), self.started_at - at, period);
+                    u8::try_from(periods.max(1)).unwrap_or(u8::MAX)
+                }
+                None => {
+                    counts.fill(0);
+                    u8::MAX
+                }
+            };
+        }
+        let mut lost = (0u8..).zip(ages).filter(|(_, age)| *age > 0);
+        let (group, age) = lost.next()?;
+        if lost.next().is_some() {
+            return Some(Assembled::Partial(PartialSample {
+                counter,
+                counts: self.counts,
+                ages,
+            }));
+        }
+        // A reading of this sample's counter or older than the limit does
+        // not stand in.
+        let (last, at) = (*self.last.get(usize::from(group))?)?;
+        let periods = periods_between(counter.delta_from(last), self.started_at - at, period);
+        if periods == 0 || periods > u32::from(MAX_FILL_AGE) {
             return None;
         }
-        let (last, at) = (*self.last.get(group)?)?;
-        let age = periods_between(counter.delta_from(last), self.started_at - at, period);
-        if age == 0 || age > u32::from(MAX_FILL_AGE) {
-            return None;
-        }
-        let start = group * CHANNELS_PER_POT_FRAME;
-        self.counts
-            .get_mut(start..start + CHANNELS_PER_POT_FRAME)?
-            .copy_from_slice(self.last_counts.get(group)?);
-        Some(AssembledSample {
+        Some(Assembled::Sample(AssembledSample {
             counter,
             counts: self.counts,
-            filled: Some(FilledGroup {
-                group: u8::try_from(group).ok()?,
-                age: u8::try_from(age).ok()?,
-            }),
-        })
+            filled: Some(FilledGroup { group, age }),
+        }))
     }
 
     /// Forgets the sample in progress and every group's last reading.
@@ -197,6 +240,18 @@ mod tests {
         group: u8,
         value: u16,
     ) -> Option<AssembledSample> {
+        match put_any(assembler, k, group, value)? {
+            Assembled::Sample(sample) => Some(sample),
+            Assembled::Partial(partial) => panic!("sample {k}: partial {partial:?}"),
+        }
+    }
+
+    fn put_any(
+        assembler: &mut SampleAssembler,
+        k: u32,
+        group: u8,
+        value: u16,
+    ) -> Option<Assembled> {
         let counter = c(u8::try_from(k % 16).unwrap());
         let now = Instant::from_millis(20 * u64::from(k));
         assembler.insert(now, PERIOD, counter, &frame(group, value))
@@ -224,20 +279,57 @@ mod tests {
     }
 
     #[test]
-    fn two_missing_groups_discard_the_sample() {
+    fn two_missing_groups_make_a_partial_sample() {
         let mut assembler = SampleAssembler::new();
         for g in 0..4 {
             put(&mut assembler, 1, g, 10 + u16::from(g));
         }
         assert_eq!(put(&mut assembler, 2, 0, 20), None);
         assert_eq!(put(&mut assembler, 2, 1, 21), None);
-        // Groups 2 and 3 of sample 2 were lost: sample 3 starts over.
-        assert_eq!(put(&mut assembler, 3, 3, 33), None);
+        // Groups 2 and 3 of sample 2 were lost: sample 3's first frame
+        // hands it out partial, filled from sample 1.
+        let Some(Assembled::Partial(partial)) = put_any(&mut assembler, 3, 3, 33) else {
+            panic!("a partial sample");
+        };
+        assert_eq!(partial.counter, c(2));
+        assert_eq!(partial.ages, [0, 0, 1, 1]);
+        let expected: [u16; CHANNELS] = core::array::from_fn(|ch| {
+            let g = (ch / 4) as u16;
+            if g < 2 { 20 + g } else { 10 + g }
+        });
+        assert_eq!(partial.counts, expected);
         assert_eq!(put(&mut assembler, 3, 0, 30), None);
         assert_eq!(put(&mut assembler, 3, 1, 31), None);
         let counts = put(&mut assembler, 3, 2, 32).unwrap().counts;
         assert_eq!(counts[0], 30);
         assert_eq!(counts[15], 33);
+    }
+
+    #[test]
+    fn a_partial_sample_counts_its_lost_groups_ages() {
+        let mut assembler = SampleAssembler::new();
+        for g in 0..3 {
+            put(&mut assembler, 1, g, 10);
+        }
+        // Group 3 never came, group 2 is lost from sample 2 on: sample 20
+        // lacks both (group 2 last read 19 periods before, past the fill's
+        // limit, which a partial sample does not need).
+        for k in 2u32..=19 {
+            for g in 0..2 {
+                put_any(&mut assembler, k, g, 10);
+            }
+        }
+        put_any(&mut assembler, 20, 0, 20);
+        put_any(&mut assembler, 20, 1, 21);
+        let Some(Assembled::Partial(partial)) = put_any(&mut assembler, 21, 0, 10) else {
+            panic!("a partial sample");
+        };
+        assert_eq!(partial.ages, [0, 0, 19, u8::MAX]);
+        assert_eq!(
+            &partial.counts[..12],
+            &[20, 20, 20, 20, 21, 21, 21, 21, 10, 10, 10, 10]
+        );
+        assert_eq!(&partial.counts[12..], &[0; 4]);
     }
 
     #[test]

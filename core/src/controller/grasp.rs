@@ -24,6 +24,7 @@
 //!
 //! Arithmetic is `f32`, as on the target's FPU.
 
+use crate::acquisition::window_fit::MAX_BRACKET;
 use crate::acquisition::{AlphaBeta, Smoother, WindowFit};
 use crate::cost::{Meter, Stage};
 use crate::grasp::tracking::{
@@ -143,6 +144,9 @@ struct Tracking {
     window: WindowFit<3, 4, TRACKING_WINDOW>,
     /// The newest sample's estimate where the window's is not supported.
     causal: Smoother<f32, 12>,
+    /// Periods since the last sample `causal` took (partial samples and
+    /// faulty ones it does not take), which its next update predicts over.
+    causal_pending: u8,
     /// Periods from the sample the last good step described to the newest.
     since_described: u16,
 }
@@ -308,19 +312,31 @@ impl GraspSession {
 
     /// One sample of the twelve joints (radians) of thumb, index and
     /// middle; `usable` is false when one of their channels is faulty;
-    /// `lost` the finger (0-2) whose frame was lost, its four angles a
-    /// stand-in that the reading window leaves out; `periods` is the sample
-    /// periods since the last sample (more than 1 after lost samples: the
-    /// gap is a gap in the reading window, and the tracking step starts
-    /// from the motion of that many periods).
+    /// `ages` the age in periods of each finger's reading (0 when its frame
+    /// came, else its four angles are a stand-in that old, which the
+    /// reading window leaves out; where the window does not support the
+    /// sample described and a stand-in is older than the window bridges,
+    /// [`MAX_BRACKET`], the pose is held rather than estimated from it);
+    /// `partial` for a sample that lost two or three frames, which the
+    /// window takes but which is answered only where the window supports
+    /// the sample described at the full lag (no estimate of the newest
+    /// sample from its stand-ins, no held pose), and which the initial
+    /// grasp does not take; `periods` is the sample periods since the last
+    /// sample (more than 1 after lost samples: the gap is a gap in the
+    /// reading window, and the tracking step starts from the motion of
+    /// that many periods).
     pub fn sample(
         &mut self,
         angles: [f32; 12],
         usable: bool,
-        lost: Option<u8>,
+        ages: [u8; 3],
+        partial: bool,
         periods: u8,
         meter: &mut Meter,
     ) -> GraspEvent {
+        if partial && !matches!(self.phase, Phase::Tracking(_)) {
+            return GraspEvent::None;
+        }
         if let Phase::Capturing(capture) = &mut self.phase {
             if !usable {
                 self.phase = Phase::Idle;
@@ -357,16 +373,39 @@ impl GraspSession {
             .saturating_add(u16::from(periods.max(1)));
         if !usable {
             tracking.window.skip(periods);
+            tracking.causal_pending = tracking.causal_pending.saturating_add(periods.max(1));
+            if partial {
+                return GraspEvent::None;
+            }
             let since = tracking.since_described;
             return self.held(since);
         }
-        let present = core::array::from_fn(|f| lost != u8::try_from(f).ok());
+        let present = ages.map(|age| age == 0);
         tracking.window.push(as_fingers(angles), present, periods);
-        let causal = tracking.causal.update_after(angles, periods);
+        // The causal estimate is of whole samples (its stand-ins at most
+        // `MAX_FILL_AGE` old); a partial sample's periods count towards the
+        // next one's.
+        let causal_periods = tracking.causal_pending.saturating_add(periods.max(1));
+        if partial {
+            tracking.causal_pending = causal_periods;
+        } else {
+            tracking.causal_pending = 0;
+        }
+        let causal = if partial {
+            tracking.causal.value()
+        } else {
+            tracking.causal.update_after(angles, causal_periods)
+        };
         // The sample `lag` back, at least one period after the last one
         // described; the newest where the fit is not supported there.
         let latest = u8::try_from(tracking.since_described.saturating_sub(1)).unwrap_or(u8::MAX);
         let lag = self.lag.min(latest);
+        // A partial sample answers only at the full lag: staying silent
+        // otherwise lets the lag come back after an estimate of the newest
+        // sample.
+        if partial && lag < self.lag {
+            return GraspEvent::None;
+        }
         let fit = if lag > 0 {
             tracking.window.fit_at(lag)
         } else {
@@ -374,6 +413,13 @@ impl GraspSession {
         };
         let (smoothed, lag) = match fit {
             Some(fit) => (fit, lag),
+            None if partial => return GraspEvent::None,
+            // The newest sample from a stand-in older than the window
+            // bridges would be a guess at where the finger went: held.
+            None if ages.iter().any(|&age| age > MAX_BRACKET) => {
+                let since = tracking.since_described;
+                return self.held(since);
+            }
             None => (as_fingers(causal), 0),
         };
         let periods = u8::try_from(tracking.since_described - u16::from(lag)).unwrap_or(u8::MAX);
@@ -389,6 +435,9 @@ impl GraspSession {
         let ticks = meter.stop(Stage::Tracking, step);
         meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
         if outcome.held {
+            if partial {
+                return GraspEvent::None;
+            }
             let since = tracking.since_described;
             return self.held(since);
         }
@@ -526,6 +575,7 @@ impl GraspSession {
                     set: command.unknown,
                     window,
                     causal,
+                    causal_pending: 0,
                     since_described: u16::from(self.lag),
                 });
                 let dimension = grasp.shape_unknowns.first().copied().unwrap_or(0.0);

@@ -2,16 +2,16 @@
 //! from their four frames, calibrated, checked channel by channel, and
 //! handed to the exoskeleton mode.
 
-use super::Controller;
 use super::assembler::periods_between;
 use super::mode::ModeState;
 use super::outbox::Outbox;
+use super::{Assembled, Controller, PartialSample};
 use crate::CanFrame;
 use crate::acquisition::ChannelFault;
 use crate::cost::Stage;
 use crate::e2e::{AliveCounter, CheckStatus, SupervisionState};
 use crate::posture::Posture;
-use crate::time::{Duration, Instant};
+use crate::time::Instant;
 use crate::wire::{
     CHANNELS, CHANNELS_PER_POT_FRAME, FINGERS, FaultCode, JOINTS_PER_FINGER, JointCommand,
     MessageKind, Mode, PotSamples,
@@ -25,15 +25,14 @@ impl Controller {
     /// the input stale). A sample completed late, by the next one's first
     /// frame, is counted by its counter. At least 1, at most 255.
     fn periods_since_last_sample(&mut self, now: Instant, counter: AliveCounter) -> u8 {
-        let Some(last) = self.last_sample_counter.replace(counter) else {
+        let Some((last, at)) = self.last_sample_counter.replace((counter, now)) else {
             return 1;
         };
-        let elapsed = self
-            .mode
-            .exoskeleton()
-            .and_then(|exoskeleton| exoskeleton.last_sample_at)
-            .map_or(Duration::ZERO, |at| now - at);
-        let periods = periods_between(counter.delta_from(last), elapsed, self.config.sample_period);
+        let periods = periods_between(
+            counter.delta_from(last),
+            now - at,
+            self.config.sample_period,
+        );
         u8::try_from(periods.clamp(1, 255)).unwrap_or(u8::MAX)
     }
 
@@ -87,11 +86,16 @@ impl Controller {
         samples: &PotSamples,
         outbox: &mut Outbox<N>,
     ) {
-        let Some(sample) = self
+        let sample = match self
             .assembler
             .insert(now, self.config.sample_period, counter, samples)
-        else {
-            return;
+        {
+            Some(Assembled::Sample(sample)) => sample,
+            Some(Assembled::Partial(partial)) => {
+                self.accept_partial_sample(now, &partial, outbox);
+                return;
+            }
+            None => return,
         };
         let counts = sample.counts;
         let filled = sample.filled;
@@ -202,6 +206,46 @@ impl Controller {
         // Thumb, index and middle: tracked only when none of their twelve
         // channels is faulty.
         let tracking_usable = faults.iter().take(12).all(Option::is_none);
-        self.grasp_sample(&posture, tracking_usable, filled, periods, outbox);
+        let ages = core::array::from_fn(|finger| {
+            filled
+                .filter(|f| usize::from(f.group) == finger)
+                .map_or(0, |f| f.age)
+        });
+        self.grasp_sample(&posture, tracking_usable, ages, false, periods, outbox);
+    }
+
+    /// A sample that lost two or three frames: nothing is commanded and no
+    /// channel state moves (the stuck test, the faults, the exoskeleton's
+    /// timeout are the whole samples'), but the grasp tracker takes the
+    /// fingers that came into its reading window, and answers when the
+    /// window supports the sample it describes. The channels that came are
+    /// checked as a whole sample's are (on a copy of the monitor), and a
+    /// fault among the tracked ones, theirs now or any standing, leaves the
+    /// sample out.
+    fn accept_partial_sample<const N: usize>(
+        &mut self,
+        now: Instant,
+        partial: &PartialSample,
+        outbox: &mut Outbox<N>,
+    ) {
+        let periods = self.periods_since_last_sample(now, partial.counter);
+        self.statistics.samples_partial = self.statistics.samples_partial.wrapping_add(1);
+        let calibration = self.meter.start();
+        let angles = self.config.calibration.posture(&partial.counts).channels();
+        let fresh: [bool; CHANNELS] = core::array::from_fn(|channel| {
+            partial
+                .ages
+                .get(channel / CHANNELS_PER_POT_FRAME)
+                .is_some_and(|age| *age == 0)
+        });
+        let mut probe = self.plausibility;
+        let faults = probe.check_fresh(&partial.counts, &angles, &self.config.limits, &fresh);
+        self.meter.stop(Stage::Calibration, calibration);
+        let usable = (faults.iter().zip(&fresh).zip(&self.channel_faults))
+            .take(12)
+            .all(|((now, fresh), standing)| (!fresh || now.is_none()) && standing.is_none());
+        let posture = Posture::from_channels(angles);
+        let ages = core::array::from_fn(|finger| partial.ages.get(finger).copied().unwrap_or(0));
+        self.grasp_sample(&posture, usable, ages, true, periods, outbox);
     }
 }

@@ -24,7 +24,9 @@
 //!   supervision, joined into complete 16-channel samples
 //!   ([`SampleAssembler`]; a sample that lost one frame is completed with
 //!   that group's last reading when the next sample starts, its finger
-//!   flagged held), calibrated in fixed point into the measured
+//!   flagged held; one that lost two or three is handed to the grasp
+//!   tracker's reading window only, [`PartialSample`]), calibrated in fixed
+//!   point into the measured
 //!   [`Posture`] and checked channel by channel (`input`). A frame whose
 //!   counter jumped ahead after lost frames is still used while its
 //!   stream's supervision is valid (`dispatch`).
@@ -93,7 +95,9 @@ pub mod recovery;
 mod tracking;
 mod transport;
 
-pub use assembler::{AssembledSample, FilledGroup, MAX_FILL_AGE, SampleAssembler};
+pub use assembler::{
+    Assembled, AssembledSample, FilledGroup, MAX_FILL_AGE, PartialSample, SampleAssembler,
+};
 #[cfg(feature = "planner")]
 pub use config::PlannerConfig;
 pub use config::{Boot, ControllerConfig, SUPERVISION_WINDOW};
@@ -132,6 +136,9 @@ pub struct Statistics {
     /// Samples that lost one frame and were completed with that group's
     /// last reading.
     pub samples_filled: u32,
+    /// Samples that lost two or three frames, handed to the grasp tracker
+    /// only ([`PartialSample`]).
+    pub samples_partial: u32,
     /// Frames produced.
     pub frames_sent: u32,
     /// Frames refused by a full outbox.
@@ -150,8 +157,9 @@ pub struct Controller {
     decoder: Decoder,
     encoder: Encoder,
     assembler: SampleAssembler,
-    /// The alive counter of the last sample accepted.
-    last_sample_counter: Option<AliveCounter>,
+    /// The alive counter of the last sample accepted (a partial one
+    /// included) and when it was handed out.
+    last_sample_counter: Option<(AliveCounter, Instant)>,
     measured: Option<Posture>,
     next_heartbeat_at: Option<Instant>,
     /// Fault flags seen since the last heartbeat.
@@ -254,6 +262,7 @@ macro_rules! fresh_fields {
                 frames_ignored: 0,
                 samples_accepted: 0,
                 samples_filled: 0,
+                samples_partial: 0,
                 frames_sent: 0,
                 frames_dropped: 0,
                 frames_untrusted: 0,

@@ -127,12 +127,20 @@ fn a_sample_that_lost_one_frame_is_commanded_when_the_next_one_starts() {
     let out = bench.step(40, &third[1..]);
     assert!(joints(&out).all(|j| !j.held()));
     assert_eq!(joints(&out).count(), 4);
-    // Two frames lost: the sample is discarded.
+    // Two frames lost: nothing is commanded, and the sample is counted
+    // partial (the grasp tracker's reading window would take its two
+    // groups).
     let fourth = bench.sample_frames([2400; 16]);
     bench.step(60, &fourth[..2]);
     let fifth = bench.sample_frames([2500; 16]);
     assert_eq!(joints(&bench.step(80, &fifth[..1])).count(), 0);
-    assert_eq!(bench.controller.statistics().samples_filled, 1);
+    let statistics = bench.controller.statistics();
+    assert_eq!(statistics.samples_filled, 1);
+    assert_eq!(statistics.samples_partial, 1);
+    assert_eq!(
+        statistics.samples_accepted, 3,
+        "a partial sample is not accepted"
+    );
 }
 
 #[test]

@@ -64,21 +64,22 @@ impl Controller {
     }
 
     /// One sample of the tracked grasp; `usable` is false when a channel of
-    /// thumb, index or middle is faulty (the pose is then held);
-    /// `filled_age` is the age of the reading that stood in for a lost
-    /// finger's frame (0: none), reported with the pose; `periods` the
-    /// sample periods since the last sample (1 unless samples were lost).
+    /// thumb, index or middle is faulty (the pose is then held); `ages` the
+    /// age of the reading that stood in for each tracked finger whose frame
+    /// was lost (0: it came), the oldest reported with the pose; `partial`
+    /// when the sample lost two or three frames (the reading window takes
+    /// it, and only its window answers); `periods` the sample periods since
+    /// the last sample (1 unless samples were lost).
     pub(super) fn grasp_sample<const N: usize>(
         &mut self,
         posture: &Posture,
         usable: bool,
-        filled: Option<super::FilledGroup>,
+        ages: [u8; 3],
+        partial: bool,
         periods: u8,
         outbox: &mut Outbox<N>,
     ) {
-        // The age of a reading that stood in for one of the tracked fingers.
-        let filled = filled.filter(|f| usize::from(f.group) < 3);
-        let filled_age = filled.map_or(0, |f| f.age);
+        let filled_age = ages.iter().copied().max().unwrap_or(0);
         #[cfg(feature = "tracking")]
         {
             let Some(grasp) = self.grasp.as_mut() else {
@@ -92,8 +93,7 @@ impl Controller {
                 // Exact in f32 below 2^24 millidegrees.
                 (millideg as f32) * (core::f32::consts::PI / 180_000.0)
             });
-            let lost = filled.map(|f| f.group);
-            match grasp.sample(angles, usable, lost, periods, &mut self.meter) {
+            match grasp.sample(angles, usable, ages, partial, periods, &mut self.meter) {
                 GraspEvent::None => {}
                 GraspEvent::Result(result) => {
                     if result.outcome == GraspOutcome::Refused {
@@ -108,7 +108,7 @@ impl Controller {
             }
         }
         #[cfg(not(feature = "tracking"))]
-        let _ = (posture, usable, filled, filled_age, periods, outbox);
+        let _ = (posture, usable, ages, partial, filled_age, periods, outbox);
     }
 
     /// The pose frames of one tracked sample; the first held pose of a run

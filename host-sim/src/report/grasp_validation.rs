@@ -368,15 +368,19 @@ fn loss_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
          with the given probability once tracking runs (`handctl sim FILE --loss P`; the loss draws\n\
          follow the seed). A sample that lost one finger's frame is tracked from the other\n\
          fingers' readings, that finger's joints fitted from its readings around the sample\n\
-         described (docs/reliability.md). Worst over the ten runs, over every pose frame and over\n\
-         the fresh ones (not held: a step that did not converge repeats the last good pose,\n\
-         flagged, while the object moves on); the last column counts the samples without a\n\
+         described, or carried on by its own quadratic when its frames have been lost since;\n\
+         a sample that lost two or three frames gives the fingers that came to the reading\n\
+         window, and is answered where the window supports the sample described\n\
+         (docs/reliability.md). Worst over the ten runs, over every pose frame and over\n\
+         the fresh ones (not held: a step that did not converge, or one whose lost finger's\n\
+         reading was too old to stand in, repeats the last good pose, flagged, while the\n\
+         object moves on); the last column counts the samples without a\n\
          step that had three or four of their frames delivered, over the ten runs. The rows\n\
          without loss are the ten-seed table's worst, with the tracking targets.\n"
     )?;
     writeln!(
         out,
-        "| scenario, frame loss | orientation worst (deg) | target | fresh steps' worst (deg) | position worst (mm) | target | tracked steps (of them filled, held) | untracked with three or four frames |\n|---|---|---|---|---|---|---|---|"
+        "| scenario, frame loss | orientation worst (deg) | target | fresh steps' worst (deg) | position worst (mm) | target | tracked steps (of them with a frame lost, held) | untracked with three or four frames |\n|---|---|---|---|---|---|---|---|"
     )?;
     for file in SCENARIOS {
         let mut scenario = GraspScenario::load(&root.join(file))?;

@@ -691,7 +691,7 @@ pub fn online_run(
     let mut run: Option<OnlineRun> = None;
     for (k, r) in readings.iter().enumerate() {
         let angles: [f32; 12] = core::array::from_fn(|c| r[c / 4][c % 4] as f32);
-        let event = session.sample(angles, true, None, 1, &mut meter);
+        let event = session.sample(angles, true, [0; 3], false, 1, &mut meter);
         match (&mut run, session.tracker()) {
             (None, Some(tracker)) => {
                 let (_, surfaces) = tracker.geometry();

@@ -479,15 +479,18 @@ pub fn run(
             }
             if !whole {
                 incomplete = Some((k, s.samples, answer.lost_groups.count_ones() == 1));
-                // A lost finger of the three tracked ones is reported with
-                // the age of its reading.
-                let lost = answer.lost_groups.trailing_zeros() as usize;
-                expected_age = match last_delivered.get(lost).copied().flatten() {
-                    Some(at) if lost < 3 => u8::try_from(k - at)
-                        .unwrap_or(u8::MAX)
-                        .min(handctl_core::wire::FILLED_AGE_MAX),
-                    _ => 0,
-                };
+                // The lost fingers of the three tracked ones are reported
+                // with the age of the oldest of their last readings.
+                expected_age = (0..3)
+                    .filter(|g| answer.lost_groups & (1 << g) != 0)
+                    .filter_map(|g| last_delivered.get(g).copied().flatten())
+                    .map(|at| {
+                        u8::try_from(k - at)
+                            .unwrap_or(u8::MAX)
+                            .min(handctl_core::wire::FILLED_AGE_MAX)
+                    })
+                    .max()
+                    .unwrap_or(0);
             }
         } else {
             // No frame of this sample came: no step, now or later.
