@@ -220,35 +220,36 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
     /// first column of the inverse normal matrix; else the line of
     /// [`WindowFit::bracket`]; `None` when neither is supported there.
     fn weights(&self, g: usize, lag: u8) -> Option<[f32; W]> {
-        let times: [Option<f32>; W] = core::array::from_fn(|k| {
-            let age = *self.ages.get(k)?;
-            let there = self.present.get(k).is_some_and(|p| Self::holds(*p, g));
-            (age != EMPTY && there).then(|| (i32::from(lag) - i32::from(age)) as f32 * 0.125)
-        });
-        let before = times.iter().flatten().filter(|t| **t <= 0.0).count();
-        let after = times.iter().flatten().filter(|t| **t >= 0.0).count();
+        // One pass: each present slot's time, the counts on either side and
+        // near the instant, and the sums of t^0..t^4.
+        let mut times: [Option<f32>; W] = [None; W];
+        let (mut before, mut after, mut recent) = (0usize, 0usize, 0usize);
+        let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0f32, 0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        let nearest = -f32::from(MAX_BRACKET) * 0.125;
+        for ((slot, age), present) in times.iter_mut().zip(&self.ages).zip(&self.present) {
+            if *age == EMPTY || !Self::holds(*present, g) {
+                continue;
+            }
+            let t = (i32::from(lag) - i32::from(*age)) as f32 * 0.125;
+            *slot = Some(t);
+            before += usize::from(t <= 0.0);
+            after += usize::from(t >= 0.0);
+            recent += usize::from(t >= nearest);
+            let t2 = t * t;
+            let t3 = t2 * t;
+            s0 += 1.0;
+            s1 += t;
+            s2 += t2;
+            s3 += t3;
+            s4 += t3 * t;
+        }
         // A group whose newest reading is before the instant (its frames
         // lost since) is carried on by its own quadratic, when its recent
         // readings are dense enough to hold its motion.
-        let recent = times
-            .iter()
-            .flatten()
-            .filter(|t| **t >= -f32::from(MAX_BRACKET) * 0.125)
-            .count();
         let extrapolated = after == 0 && recent >= SUPPORT;
         if !extrapolated && (before < SUPPORT || after < SUPPORT) {
             return Self::bracket(&times);
         }
-        // Sums of t^0..t^4 over the present samples.
-        let mut s = [0.0f32; 5];
-        for t in times.iter().flatten() {
-            let mut power = 1.0;
-            for slot in &mut s {
-                *slot += power;
-                power *= *t;
-            }
-        }
-        let [s0, s1, s2, s3, s4] = s;
         // First column of the inverse of [[s0 s1 s2] [s1 s2 s3] [s2 s3 s4]]
         // by cofactors.
         let cofactors = [s2 * s4 - s3 * s3, s2 * s3 - s1 * s4, s1 * s3 - s2 * s2];
@@ -257,11 +258,14 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
             return Self::bracket(&times);
         }
         let [c0, c1, c2] = cofactors.map(|x| x / det3);
-        let weights: [f32; W] = core::array::from_fn(|k| match times.get(k).copied().flatten() {
-            Some(t) => c0 + c1 * t + c2 * t * t,
-            None => 0.0,
-        });
-        let gain = weights.iter().fold(0.0, |sum, w| sum + w * w);
+        let mut weights = [0.0f32; W];
+        let mut gain = 0.0f32;
+        for (w, t) in weights.iter_mut().zip(&times) {
+            if let Some(t) = t {
+                *w = c0 + c1 * t + c2 * t * t;
+                gain += *w * *w;
+            }
+        }
         let limit = if extrapolated {
             MAX_EXTRAPOLATION_GAIN
         } else {

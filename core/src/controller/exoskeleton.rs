@@ -7,10 +7,7 @@ use super::outbox::Outbox;
 use super::recovery::PostureReturn;
 use crate::posture::Posture;
 use crate::time::Instant;
-use crate::wire::{FINGERS, FaultCode, JointCommand, MessageKind};
-
-#[cfg(doc)]
-use crate::wire::Mode;
+use crate::wire::{FINGERS, FaultCode, JointCommand, MessageKind, Mode};
 
 impl Controller {
     /// Starts the way back from the held posture `from` to the measured
@@ -95,6 +92,11 @@ impl Controller {
                 MessageKind::PotSamples(0).can_id(self.config.node),
                 outbox,
             );
+        }
+        if hold_due {
+            // The hold is the work of a period without a sample: metered as
+            // its step, not added to the next sample's.
+            self.period_ends = Some(Mode::Exoskeleton);
         }
         if hold_due && let Some(posture) = self.commanded_posture() {
             self.command_held(&posture, outbox);

@@ -230,6 +230,9 @@ impl Controller {
     ) {
         let periods = self.periods_since_last_sample(now, partial.counter);
         self.statistics.samples_partial = self.statistics.samples_partial.wrapping_add(1);
+        // A sample's handling, metered as a step of its own as a whole
+        // sample's is.
+        self.period_ends = Some(self.mode()).filter(|&m| m != Mode::Profile);
         let calibration = self.meter.start();
         let angles = self.config.calibration.posture(&partial.counts).channels();
         let fresh: [bool; CHANNELS] = core::array::from_fn(|channel| {

@@ -137,10 +137,16 @@ impl Average {
         };
         let n = len as i64;
         let half = n / 2;
-        let mean = if self.sum >= 0 {
-            (self.sum + half) / n
+        let rounded = if self.sum >= 0 {
+            self.sum + half
         } else {
-            (self.sum - half) / n
+            self.sum - half
+        };
+        // The M4F divides 32 bits in one instruction and 64 in a library
+        // call: a hand's angles (millidegrees, 12 of them) always fit.
+        let mean = match (i32::try_from(rounded), i32::try_from(n)) {
+            (Ok(r), Ok(d)) => i64::from(r / d),
+            _ => rounded / n,
         };
         mean.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32
     }
@@ -323,6 +329,22 @@ mod tests {
             }
         }
         panic!("never closed");
+    }
+
+    #[test]
+    fn the_mean_rounds_half_away_from_zero_in_32_bits_and_beyond() {
+        let mut small = Average::filled(0, 4);
+        for v in [1, 2, 2, 0] {
+            small.push(v, 4);
+        }
+        assert_eq!(small.push(1, 4), 1, "(2 + 2 + 0 + 1) / 4 = 1.25");
+        let mut negative = Average::filled(-3, 2);
+        assert_eq!(negative.push(-4, 2), -4, "-3.5 rounds to -4");
+        // Sums beyond 32 bits take the 64-bit division, with the same result.
+        let mut large = Average::filled(i32::MAX, MAX_AVERAGE);
+        assert_eq!(large.push(i32::MAX, MAX_AVERAGE), i32::MAX);
+        let mut low = Average::filled(i32::MIN, MAX_AVERAGE);
+        assert_eq!(low.push(i32::MIN + 1, MAX_AVERAGE), i32::MIN);
     }
 
     #[test]

@@ -361,6 +361,17 @@ pub fn usage_error(message: impl std::fmt::Display) -> anyhow::Error {
     .into()
 }
 
+/// A probability, 0 to 1 (clap's value parser): anything else, NaN
+/// included, is refused naming the value.
+pub fn probability(text: &str) -> Result<f64, String> {
+    let p: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if (0.0..=1.0).contains(&p) {
+        Ok(p)
+    } else {
+        Err(format!("{p} is not a probability (0 to 1)"))
+    }
+}
+
 /// A number that must be finite (clap's value parser): NaN and the
 /// infinities are refused naming the value.
 pub fn finite(text: &str) -> Result<f64, String> {

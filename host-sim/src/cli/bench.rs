@@ -32,6 +32,14 @@ pub struct BenchArgs {
     /// Only the scenarios whose name contains this (e.g. `plans`), and the probes.
     #[arg(long)]
     only: Option<String>,
+    /// Lose each potentiometer frame of the grasp scenarios with this
+    /// probability (0 to 1) once tracking runs, as `handctl sim --loss`
+    /// does: the steps of a lossy stream, checked against the same budgets.
+    #[arg(long, value_parser = args::probability, allow_hyphen_values = true)]
+    loss: Option<f64>,
+    /// The grasp scenarios' noise (and loss) seed instead of their own.
+    #[arg(long)]
+    seed: Option<u64>,
     /// A real board's release ELF (e.g. firmware/target/thumbv7em-none-eabihf/release/handctl-nucleo-f446re),
     /// sized beside the emulated board's against its budgets; repeatable.
     #[arg(long = "board-elf")]
@@ -48,6 +56,10 @@ pub fn run(args: BenchArgs) -> Result<ExitCode> {
         &args.board_elves,
         &args.firmware.qemu,
         args.only.as_deref(),
+        bench::GraspOverrides {
+            frame_loss: args.loss.unwrap_or(0.0),
+            seed: args.seed,
+        },
         &mut |what| eprintln!("handctl: bench: {what}"),
     )?;
     if args.markdown {

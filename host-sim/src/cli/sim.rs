@@ -56,22 +56,13 @@ struct GraspArgs {
     plot: Option<PathBuf>,
     /// Grasp scenarios: lose each potentiometer frame with this probability
     /// (0 to 1) once tracking runs.
-    #[arg(long, value_parser = probability, allow_hyphen_values = true)]
+    #[arg(long, value_parser = args::probability, allow_hyphen_values = true)]
     loss: Option<f64>,
 }
 
 impl GraspArgs {
     fn given(&self) -> bool {
         self.noise.is_some() || self.unknown.is_some() || self.plot.is_some() || self.loss.is_some()
-    }
-}
-
-fn probability(text: &str) -> Result<f64, String> {
-    let p: f64 = text.parse().map_err(|e| format!("{e}"))?;
-    if (0.0..=1.0).contains(&p) {
-        Ok(p)
-    } else {
-        Err(format!("{p} is not a probability (0 to 1)"))
     }
 }
 

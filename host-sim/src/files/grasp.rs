@@ -207,8 +207,8 @@ pub struct GraspScenario {
     /// Accuracy targets.
     pub targets: Targets,
     /// Probability that each potentiometer frame is lost once tracking has
-    /// begun (0 unless set, e.g. by `handctl sim --loss`): a sample with a
-    /// lost frame gets no tracking step, and the next one bridges the gap.
+    /// begun (0 unless set, e.g. by `handctl sim --loss`; what the
+    /// controller does with a lossy stream is in docs/reliability.md).
     pub frame_loss: f64,
 }
 

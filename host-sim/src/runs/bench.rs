@@ -350,7 +350,30 @@ fn reset(target: &mut Qemu, encoder: &mut Encoder) -> Result<()> {
 
 /// Runs one scenario file (or the built-in simulation with `None`) on a
 /// fresh firmware and reads its costs.
-fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<ScenarioCosts> {
+/// What the bench changes in the grasp scenarios it runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GraspOverrides {
+    /// [`GraspScenario::frame_loss`] (0: as shipped, no loss).
+    pub frame_loss: f64,
+    /// [`GraspScenario::seed`], if not the file's.
+    pub seed: Option<u64>,
+}
+
+/// The faults a lossy stream raises by itself: the counter's jumps, the
+/// input timeout over a long gap and its reset, a held pose.
+const LOSS_FAULTS: [&str; 4] = [
+    "sequence-error",
+    "input-timeout",
+    "error-reset",
+    "tracking-held",
+];
+
+fn run_scenario(
+    elf: &Path,
+    program: &str,
+    file: Option<&Path>,
+    grasp: GraspOverrides,
+) -> Result<ScenarioCosts> {
     let is_plan =
         file.is_some_and(|p| p.parent().and_then(Path::file_name) == Some("plans".as_ref()));
     let mut encoder = Encoder::new(NodeId::DEFAULT);
@@ -367,14 +390,32 @@ fn run_scenario(elf: &Path, program: &str, file: Option<&Path>) -> Result<Scenar
             )
         }
         Some(path) if !is_plan => {
-            let scenario = GraspScenario::load(path)?;
+            let mut scenario = GraspScenario::load(path)?;
+            scenario.frame_loss = grasp.frame_loss;
+            if let Some(seed) = grasp.seed {
+                scenario.seed = seed;
+            }
             let mut target = launch(elf, program)?;
             let report = crate::runs::grasp::run::run_scenario(&scenario, &mut target, None)?;
             // A grasp run passes its own tracking checks separately (the
             // orientation target is a known miss); for the bench it must
-            // have tracked every step.
-            let tracked = report.held_steps == 0 && report.faults.is_empty();
-            (format!("grasp {}", path.display()), tracked, target)
+            // have tracked every step, under loss with at most two held
+            // (the loss test's rule) and no fault but the loss's own.
+            let tracked = if scenario.frame_loss > 0.0 {
+                report.held_steps <= 2
+                    && (report.faults.iter()).all(|f| LOSS_FAULTS.contains(&f.as_str()))
+            } else {
+                report.held_steps == 0 && report.faults.is_empty()
+            };
+            let mut name = format!("grasp {}", path.display());
+            if scenario.frame_loss > 0.0 {
+                name.push_str(&format!(
+                    " at {:.0} % loss, seed {}",
+                    scenario.frame_loss * 100.0,
+                    scenario.seed
+                ));
+            }
+            (name, tracked, target)
         }
         Some(path) => {
             let plan = PlanFile::load(path)?;
@@ -533,6 +574,7 @@ pub fn run(
     board_elves: &[PathBuf],
     program: &str,
     only: Option<&str>,
+    grasp: GraspOverrides,
     progress: &mut dyn FnMut(&str),
 ) -> Result<BenchReport> {
     let mut boards = Vec::new();
@@ -544,7 +586,7 @@ pub fn run(
     let mut scenarios = Vec::new();
     if wanted("sim (built-in)") {
         progress("sim (built-in)");
-        scenarios.push(run_scenario(elf, program, None)?);
+        scenarios.push(run_scenario(elf, program, None, grasp)?);
     }
     if wanted("profile (built-in)") {
         progress("profile (built-in)");
@@ -556,7 +598,7 @@ pub fn run(
             continue;
         }
         progress(&relative.display().to_string());
-        let mut costs = run_scenario(elf, program, Some(&file))?;
+        let mut costs = run_scenario(elf, program, Some(&file), grasp)?;
         costs.scenario = costs
             .scenario
             .replace(&file.display().to_string(), &relative.display().to_string());
