@@ -34,8 +34,8 @@ fn check(report: &GraspReport, orientation_reached_deg: f64) {
     assert!(report.faults.is_empty(), "{}", report.summary());
     assert!(report.steps > 100, "{}", report.summary());
     assert!(report.dimension_error_mm <= 0.1, "{}", report.summary());
-    assert!(report.worst_position_mm <= 0.5, "{}", report.summary());
-    assert!(report.worst_joints_deg <= 0.5, "{}", report.summary());
+    assert!(report.worst_position_mm <= 0.3, "{}", report.summary());
+    assert!(report.worst_joints_deg <= 0.3, "{}", report.summary());
     assert!(
         report.worst_orientation_deg <= orientation_reached_deg,
         "{}",
@@ -395,5 +395,44 @@ fn the_offline_floor_is_below_the_online_tracker_on_the_shipped_scenarios() {
             c.online,
             c.floor
         );
+    }
+}
+
+/// A motion the hand cannot follow within the controller's joint ranges, or
+/// one that rolls a box's contact off its face, is refused with what and
+/// when, rather than run into sensor faults and held steps.
+#[test]
+fn a_motion_beyond_the_hands_reach_is_refused_naming_the_joint() {
+    use handctl_host_sim::runs::grasp::truth::TruthError;
+    let mut s = scenario("cylinder-rotation.toml");
+    s.motion.angle = 130f64.to_radians();
+    match ground_truth(&s) {
+        Err(e @ TruthError::OutOfRange { .. }) => {
+            let message = e.to_string();
+            assert!(
+                message.contains("degrees the controller accepts"),
+                "{message}"
+            );
+        }
+        other => panic!("{:?}", other.map(|t| t.steps.len())),
+    }
+    assert!(run_inproc(&s).is_err());
+    let mut b = scenario("box-translation.toml");
+    if let handctl_host_sim::files::grasp::Object::Parallelepiped { height, .. } = &mut b.object {
+        *height = 2.0;
+    }
+    match ground_truth(&b) {
+        Err(e @ TruthError::OffTheFace { .. }) => {
+            assert!(e.to_string().contains("leaves its face"), "{e}");
+        }
+        other => panic!("{:?}", other.map(|t| t.steps.len())),
+    }
+    // The shipped ones are within reach.
+    for name in [
+        "cylinder-rotation.toml",
+        "free-cylinder.toml",
+        "box-translation.toml",
+    ] {
+        assert!(ground_truth(&scenario(name)).is_ok(), "{name}");
     }
 }

@@ -435,6 +435,10 @@ fn tracking_errors_under_random_frame_loss() {
                 report.untracked_fillable, 0,
                 "{name} at {loss}: samples with three of their four frames left untracked"
             );
+            // The run's own verdict (`handctl sim --loss`) agrees: the loss
+            // targets over every pose frame, the faults a lost frame is
+            // reported as allowed.
+            assert!(report.passed, "{}", report.summary());
             // The loss targets: position within 0.5, 1 and 2 mm at 10, 30
             // and 50 %, orientation within 1, 2 and 5 degrees, over every
             // fresh pose. A held pose (a step that did not converge, after

@@ -69,8 +69,9 @@ pub struct Motion {
     pub duration_s: f64,
 }
 
-/// Accuracy targets of a run (issue: better than the paper's figures).
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+/// Accuracy targets of a run without frame loss (a file's `[targets]`
+/// table, or the tracking issue's: [`Targets::default`]).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Targets {
     /// |estimated - true| dimension, mm.
@@ -84,12 +85,50 @@ pub struct Targets {
 }
 
 impl Default for Targets {
+    /// Dimension within 0.1 mm, re-solved joints within 0.3 degree,
+    /// orientation within 0.5 degree, position within 0.3 mm, worst case
+    /// over the motion.
     fn default() -> Self {
         Targets {
             dimension_mm: 0.1,
-            joints_deg: 0.5,
+            joints_deg: 0.3,
             orientation_deg: 0.5,
-            position_mm: 0.5,
+            position_mm: 0.3,
+        }
+    }
+}
+
+/// Uniform frame loss and the tracking issue's targets at it: the loss (a
+/// probability per frame), orientation (degrees) and position (mm). The
+/// first row, without loss, repeats [`Targets::default`].
+pub const LOSS_TARGETS: [(f64, f64, f64); 4] = [
+    (0.0, 0.5, 0.3),
+    (0.1, 1.0, 0.5),
+    (0.3, 2.0, 1.0),
+    (0.5, 5.0, 2.0),
+];
+
+impl Targets {
+    /// The targets of a run that loses each frame with probability `loss`:
+    /// orientation and position those of the first row of [`LOSS_TARGETS`]
+    /// at `loss` or above (the 50 % row beyond it, where the issue states
+    /// none), or these if they are looser; dimension and re-solved joints
+    /// unchanged (the dimension is estimated before the loss begins, and
+    /// the re-solved joints stay within 0.2 degree at 50 % loss,
+    /// docs/reliability.md).
+    pub fn under_loss(&self, loss: f64) -> Targets {
+        if loss.is_nan() || loss <= 0.0 {
+            return *self;
+        }
+        let (_, orientation, position) = LOSS_TARGETS
+            .iter()
+            .copied()
+            .find(|&(level, _, _)| loss <= level)
+            .unwrap_or(LOSS_TARGETS[LOSS_TARGETS.len() - 1]);
+        Targets {
+            orientation_deg: self.orientation_deg.max(orientation),
+            position_mm: self.position_mm.max(position),
+            ..*self
         }
     }
 }
@@ -430,5 +469,46 @@ impl GraspScenario {
     /// Samples of hold plus motion.
     pub fn samples(&self) -> usize {
         ((self.hold_s + self.motion.duration_s) * self.rate_hz).round() as usize + 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{LOSS_TARGETS, Targets};
+
+    #[test]
+    fn loss_targets_take_the_first_level_at_or_above_the_loss() {
+        let t = Targets::default();
+        assert_eq!(t.under_loss(0.0), t);
+        assert_eq!(t.under_loss(f64::NAN), t);
+        for (loss, orientation, position) in [
+            (0.01, 1.0, 0.5),
+            (0.1, 1.0, 0.5),
+            (0.2, 2.0, 1.0),
+            (0.3, 2.0, 1.0),
+            (0.45, 5.0, 2.0),
+            (0.5, 5.0, 2.0),
+            (0.9, 5.0, 2.0),
+        ] {
+            let at = t.under_loss(loss);
+            assert_eq!(
+                (at.orientation_deg, at.position_mm),
+                (orientation, position)
+            );
+            assert_eq!((at.dimension_mm, at.joints_deg), (0.1, 0.3));
+        }
+        assert_eq!(LOSS_TARGETS[0].1, t.orientation_deg);
+        assert_eq!(LOSS_TARGETS[0].2, t.position_mm);
+    }
+
+    #[test]
+    fn a_files_looser_targets_stay_under_loss() {
+        let loose = Targets {
+            orientation_deg: 3.0,
+            position_mm: 0.4,
+            ..Targets::default()
+        };
+        let at = loose.under_loss(0.3);
+        assert_eq!((at.orientation_deg, at.position_mm), (3.0, 1.0));
     }
 }

@@ -3,7 +3,7 @@
 //! and the error budget (what the tracker reaches from exact joint angles,
 //! from quantised ones, and with noise).
 
-use crate::files::grasp::GraspScenario;
+use crate::files::grasp::{GraspScenario, LOSS_TARGETS};
 use crate::report::svg::{Series, line_chart};
 use crate::runs::grasp::floor::compare;
 use crate::runs::grasp::run::{GraspReport, rotation_error_deg, run_scenario};
@@ -100,7 +100,7 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
          initial grasp averaged over 40 samples while the hand holds still, then one tracking step\n\
          per 50 Hz sample. Errors are the estimate's against the truth: dimension (R or l),\n\
          position, the angle of the rotation between estimated and true orientation, the six\n\
-         re-solved joints. Targets: 0.1 mm, 0.5 mm, 0.5 degree, 0.5 degree.\n",
+         re-solved joints. Targets: 0.1 mm, 0.3 mm, 0.5 degree, 0.3 degree.\n",
         calibration = crate::runs::grasp::run::CALIBRATION_SAMPLES,
     )?;
     writeln!(
@@ -349,15 +349,12 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
     Ok(out)
 }
 
-/// Frame loss levels of the loss table, and the issue's targets there:
-/// orientation (deg) and position (mm).
-/// The first row, without loss, has the no-loss targets.
-pub const LOSS_TARGETS: [(f64, f64, f64); 4] = [
-    (0.0, 0.5, 0.3),
-    (0.1, 1.0, 0.5),
-    (0.3, 2.0, 1.0),
-    (0.5, 5.0, 2.0),
-];
+/// The tracking issue's orientation target against the offline floor: the
+/// online worst within 0.5 degree, or, where 0.5 degree is below the
+/// floor's worst, within 10 % of it.
+pub fn floor_target_met(online_deg: f64, floor_deg: f64) -> bool {
+    online_deg <= 0.5 || (floor_deg > 0.5 && online_deg <= 1.1 * floor_deg)
+}
 
 /// Tracking under uniform frame loss over the ten noise seeds.
 fn loss_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
@@ -447,14 +444,15 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
          samples the session described. The floor minimises the squared errors of the whole\n\
          run, so it bounds the rms from below rather than each run's worst: on a seed the\n\
          online worst can fall below it. The issue's test is the last but one column: the\n\
-         online worst within 0.5 degree, or within 10 % of the floor's. The last column is the\n\
+         online worst within 0.5 degree, or, where the floor is above 0.5 degree, within 10 % of\n\
+         the floor's. The last column is the\n\
          batch without the prior (the maximum-likelihood estimate of each sample from the\n\
          readings and the constraints), for each scenario's shipped seed. Regenerated with this\n\
          document.\n"
     )?;
     writeln!(
         out,
-        "| scenario, noise seed | online tracker, worst (rms) (deg) | floor, worst (rms) (deg) | online / floor, worst | 0.5 degree or within 10 % of the floor | without the prior, worst (deg) |\n|---|---|---|---|---|---|"
+        "| scenario, noise seed | online tracker, worst (rms) (deg) | floor, worst (rms) (deg) | online / floor, worst | 0.5 degree, or 10 % of a floor above it | without the prior, worst (deg) |\n|---|---|---|---|---|---|"
     )?;
     let (mut below, mut total, mut met) = (0, 0, 0);
     let mut ratios: Vec<f64> = Vec::new();
@@ -472,8 +470,10 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
                     ratios.push(ratio);
                     total += 1;
                     below += usize::from(c.floor.worst_orientation_deg <= 0.5);
-                    let target = c.online.worst_orientation_deg <= 0.5
-                        || c.online.worst_orientation_deg <= 1.1 * c.floor.worst_orientation_deg;
+                    let target = floor_target_met(
+                        c.online.worst_orientation_deg,
+                        c.floor.worst_orientation_deg,
+                    );
                     met += usize::from(target);
                     worst[0] = worst[0].max(c.online.worst_orientation_deg);
                     worst[1] = worst[1].max(c.floor.worst_orientation_deg);
@@ -520,11 +520,26 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
         out,
         "\nThe floor is within 0.5 degree on {below} of the {total} runs,\n\
          {reach}; the online tracker's worst orientation is {low:.2}-{high:.2} times the\n\
-         floor's, and within 0.5 degree or 10 % of the floor on {met} of the {total}. The floor\n\
+         floor's, and meets the issue's test on {met} of the {total}. The floor\n\
          sees every later sample, the tracker the {lag} its frames' lag allows: the same batch\n\
          solved at every sample over the samples up to {lag} after it (the fixed-lag floor,\n\
          docs/kinematics.md, its table over seeds 1-30) is the figure for an answer that lags as\n\
          little."
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor_target_met;
+
+    #[test]
+    fn the_floor_loosens_the_target_only_where_it_is_above_half_a_degree() {
+        assert!(floor_target_met(0.5, 0.2));
+        // Below the floor's 0.48 by 10 %, but the floor allows 0.5.
+        assert!(!floor_target_met(0.52, 0.48));
+        assert!(floor_target_met(0.65, 0.6));
+        assert!(!floor_target_met(0.67, 0.6));
+        assert!(!floor_target_met(f64::NAN, 0.6));
+    }
 }

@@ -1,6 +1,7 @@
 //! What a grasp run reports: the errors per step, the trajectories for the
 //! plots, and the whole run's figures against the targets.
 
+use crate::files::grasp::Targets;
 use serde::Serialize;
 
 /// The errors of one tracked step.
@@ -104,6 +105,9 @@ pub struct GraspReport {
     /// How often the controller recognised each grasp class (seed 004)
     /// from the tracked fingertips, by class code name.
     pub recognised: std::collections::BTreeMap<String, usize>,
+    /// The targets the run was held to: the scenario's, loosened for its
+    /// frame loss ([`Targets::under_loss`]).
+    pub targets: Targets,
     /// Every target met.
     pub passed: bool,
     /// What missed, in words.
@@ -174,6 +178,19 @@ impl GraspReport {
                 .collect();
             out += &format!("recognised     {}\n", classes.join(", "));
         }
+        let t = &self.targets;
+        out += &format!(
+            "targets        position {} mm, orientation {} deg, re-solved {} deg, dimension {} mm{}\n",
+            t.position_mm,
+            t.orientation_deg,
+            t.joints_deg,
+            t.dimension_mm,
+            if self.frame_loss > 0.0 {
+                format!(" (at {:.0} % frame loss)", self.frame_loss * 100.0)
+            } else {
+                String::new()
+            }
+        );
         out += &format!("wall time      {:.2} s\n", self.wall_s);
         out += &format!(
             "result         {}\n",

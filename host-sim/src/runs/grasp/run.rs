@@ -540,7 +540,8 @@ pub fn run(
     report.frame_loss = scenario.frame_loss;
     report.frames_lost = s.frames_lost;
     report.faults = s.faults;
-    let t = &scenario.targets;
+    report.targets = scenario.targets.under_loss(scenario.frame_loss);
+    let t = &report.targets;
     let mut misses = Vec::new();
     for (name, value, limit, unit) in [
         ("dimension", report.dimension_error_mm, t.dimension_mm, "mm"),
@@ -562,20 +563,48 @@ pub fn run(
             misses.push(format!("{name} {value:.3} {unit} > {limit} {unit}"));
         }
     }
-    if report.held_steps > 0 {
+    let lossy = scenario.frame_loss > 0.0;
+    if report.held_steps > 0 && !lossy {
         misses.push(format!("{} steps held", report.held_steps));
     }
-    if report
+    if report.untracked_fillable > 0 {
+        misses.push(format!(
+            "{} samples with three or four frames not tracked",
+            report.untracked_fillable
+        ));
+    }
+    let unexpected: Vec<&str> = report
         .faults
         .iter()
-        .any(|f| f != FaultCode::ErrorReset.name())
-    {
-        misses.push(format!("faults: {}", report.faults.join(", ")));
+        .map(String::as_str)
+        .filter(|&f| !expected_fault(f, lossy))
+        .collect();
+    if !unexpected.is_empty() {
+        misses.push(format!("faults: {}", unexpected.join(", ")));
     }
     report.passed = misses.is_empty();
     report.misses = misses;
     report.wall_s = wall.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// Whether fault `name` is what the run's conditions cause rather than a
+/// defect: the reset that clears the faults of the startup, and under frame
+/// loss what a lost frame is reported as (docs/reliability.md): the alive
+/// counter's jump (`sequence-error`), a group silent for longer than the
+/// input timeout (`input-timeout`) and a step across a gap that did not
+/// converge or would stand on a stale reading (`tracking-held`, whose
+/// repeated pose is inside the worst figures).
+fn expected_fault(name: &str, lossy: bool) -> bool {
+    name == FaultCode::ErrorReset.name()
+        || (lossy
+            && [
+                FaultCode::SequenceError,
+                FaultCode::InputTimeout,
+                FaultCode::TrackingHeld,
+            ]
+            .iter()
+            .any(|f| f.name() == name))
 }
 
 /// Compares the pose frames that answer sample `answered` with the truth of

@@ -7,6 +7,7 @@
 //! equations, and is kept as a cross-check.
 
 use crate::files::grasp::{GraspScenario, Object};
+use handctl_core::acquisition::PlausibilityLimits;
 use handctl_core::grasp::tracking::{
     Contact, Surface, TRACKING_OPTIONS, TrackState, follow, orthonormalise, rotation,
 };
@@ -108,6 +109,96 @@ pub enum TruthError {
     /// The nominal fingertips do not define the object's placement.
     #[error("the nominal fingertips are collinear")]
     Degenerate,
+    /// The motion takes a joint outside the range the controller's
+    /// plausibility check accepts: its sensor would be reported out of
+    /// range, and the run would measure that rather than the tracking.
+    #[error(
+        "at t = {t_s:.2} s the motion takes the {}'s joint {joint} (channel {}) to {angle_deg:.1} degrees, outside the {lo_deg:.0} to {hi_deg:.0} degrees the controller accepts for it: a smaller rotation or translation, or another placement",
+        FINGER_NAMES[*finger],
+        4 * finger + joint
+    )]
+    OutOfRange {
+        /// Seconds.
+        t_s: f64,
+        /// Thumb 0, index 1, middle 2.
+        finger: usize,
+        /// Its joint, 0-3.
+        joint: usize,
+        /// Where it goes, degrees.
+        angle_deg: f64,
+        /// The range, degrees.
+        lo_deg: f64,
+        /// See `lo_deg`.
+        hi_deg: f64,
+    },
+    /// A box's contact leaves its face: the fingertip would be on an edge,
+    /// which the tracker's surfaces do not model.
+    #[error(
+        "at t = {t_s:.2} s the {}'s contact leaves its face of the parallelepiped ({along} = {at_mm:.1} mm from the face's centre, beyond its {half_mm:.1} mm): a smaller motion, or another placement",
+        FINGER_NAMES[*finger]
+    )]
+    OffTheFace {
+        /// Seconds.
+        t_s: f64,
+        /// Thumb 0, index 1, middle 2.
+        finger: usize,
+        /// The face's direction the contact left along (`x` or `z`).
+        along: char,
+        /// Where it is, mm.
+        at_mm: f64,
+        /// Half the face's size there, mm.
+        half_mm: f64,
+    },
+}
+
+/// Thumb, index and middle, for messages.
+const FINGER_NAMES: [&str; 3] = ["thumb", "index", "middle"];
+
+/// Refuses a truth the hand and the controller cannot follow as tracking:
+/// a joint outside [`PlausibilityLimits::DEFAULT`]'s range for its channel
+/// (the controller's own, in process and in the firmware's defaults), or a
+/// box's contact off its face.
+pub fn check_feasible(scenario: &GraspScenario, truth: &Truth) -> Result<(), TruthError> {
+    let limits = PlausibilityLimits::DEFAULT;
+    for step in &truth.steps {
+        for (finger, joints) in step.state.q.iter().enumerate() {
+            for (joint, &q) in joints.iter().enumerate() {
+                let Some(&(lo, hi)) = limits.joint_range.get(4 * finger + joint) else {
+                    continue;
+                };
+                let angle_deg = q.to_degrees();
+                if !(lo.degrees()..=hi.degrees()).contains(&angle_deg) {
+                    return Err(TruthError::OutOfRange {
+                        t_s: step.t_s,
+                        finger,
+                        joint,
+                        angle_deg,
+                        lo_deg: lo.degrees(),
+                        hi_deg: hi.degrees(),
+                    });
+                }
+            }
+        }
+        if let Object::Parallelepiped { length, height, .. } = scenario.object {
+            for (finger, contact) in step.state.contacts.iter().enumerate() {
+                for (along, at_mm, half_mm) in [
+                    ('x', contact.eta, length / 2.0),
+                    ('z', contact.zeta, height / 2.0),
+                ] {
+                    if at_mm.abs() > half_mm {
+                        return Err(TruthError::OffTheFace {
+                            t_s: step.t_s,
+                            finger,
+                            along,
+                            at_mm,
+                            half_mm,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Joint angles and fingertip `(alpha, beta)` that put `finger`'s fingertip
@@ -278,7 +369,9 @@ fn placement(
 /// rolled on the object in continuous time, independently of the
 /// tracker's equations ([`super::rolling::rolling_truth`]).
 pub fn ground_truth(scenario: &GraspScenario) -> Result<Truth, TruthError> {
-    super::rolling::rolling_truth(scenario)
+    let truth = super::rolling::rolling_truth(scenario)?;
+    check_feasible(scenario, &truth)?;
+    Ok(truth)
 }
 
 /// The fingers, the surfaces under them, the partial knowledge sent with
