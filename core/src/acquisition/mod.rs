@@ -30,4 +30,4 @@ pub use smoothing::{AlphaBeta, Smoother};
 pub use store::{CalibrationStore, RamStore};
 pub use two_pose::{CalibrationFailure, CaptureDone, Jig, RECOMMENDED_SAMPLES, TwoPoseCalibrator};
 #[cfg(feature = "models")]
-pub use window_fit::WindowFit;
+pub use window_fit::{BiasTest, WindowFit};

@@ -35,9 +35,31 @@
 //! fit, and the caller estimates the newest sample instead (the grasp
 //! tracker, [`crate::controller::GraspSession`], with an alpha-beta filter).
 //!
+//!
+//! **Fast motion.** A quadratic over the whole window lags a motion whose
+//! jerk it cannot follow over its length: for the grasp scenarios' turns
+//! of 3-4 s the bias is 0.017 degree of joint at most, for a turn of half a
+//! radian in under a second it is tens of times more (the error grows with
+//! `1 / T^3`). [`WindowFit::fit_tested`] fits the newest
+//! [`BiasTest::samples`] readings too (15 put the lag of 7 at their middle,
+//! where a quadratic's bias is of the fourth derivative) and moves the
+//! whole posture from the window's fit towards theirs by the positive part
+//! of a James-Stein shrinkage, `max(0, 1 - L / |d|^2)` of the difference
+//! `d` over every group's joints, with `L` the squared difference the
+//! readings' noise alone gives (`sigmas^2` times the noise variance times
+//! the two sets of weights' squared difference, summed over the joints):
+//! nothing while the difference is within what the noise explains, so a
+//! slow motion's fit is the window's bit for bit, then continuously (no
+//! jump where the test starts to take), all of it in the limit. One
+//! posture rather than each joint on its own: a finger's joints taken from
+//! different fits would not hold the object together. The test is made
+//! where every group was read in the same samples; under frame loss each
+//! group's weights are its own, and the short fit's would be too (about 1
+//! 100 instructions each on the M4F), beyond the step's budget.
+//!
 //! Storage: `W x G x C` values, `W` ages and `W x G` flags, held in the
 //! value (no heap); a fit costs about `W (G C + 12 G)` multiply-adds (1 500
-//! for the tracker's 31 x 3 x 4).
+//! for the tracker's 31 x 3 x 4), the test about as much again.
 
 /// Readings of a finger a supported fit needs on each side of its instant
 /// (the instant's own counting on both).
@@ -69,6 +91,25 @@ pub const MAX_EXTRAPOLATION_GAIN: f32 = 10.0;
 /// degree rms beside the 0.073 degree of a 12-bit count), so that a
 /// reading is an `i16` (within +-3.27 rad; beyond, it is taken as absent).
 pub const UNIT_RAD: f32 = 1e-4;
+
+/// The test of [`WindowFit::fit_tested`]: whether the whole window's
+/// quadratic is biased by a motion it cannot follow over its length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BiasTest {
+    /// The short window: the newest `samples` readings (15 centre the
+    /// grasp tracker's lag of 7 in it).
+    pub samples: u8,
+    /// The variance of a reading's noise, rad^2.
+    pub noise_variance: f32,
+    /// How many standard deviations of the two fits' difference, from the
+    /// readings' noise alone, make a bias.
+    pub sigmas: f32,
+}
+
+/// A group's weights over the window's slots, and, where the short fit of
+/// a [`BiasTest`] is supported, the difference of its weights from them
+/// with that difference's noise gain.
+type Weights<const W: usize> = ([f32; W], Option<([f32; W], f32)>);
 
 /// An age no sample has: an empty slot.
 const EMPTY: u8 = u8::MAX;
@@ -180,34 +221,114 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
     /// The fit `lag` periods before the newest sample (radians), when every
     /// group's is supported (module documentation).
     pub fn fit_at(&self, lag: u8) -> Option<[[f32; C]; G]> {
+        self.fit_with(lag, None)
+    }
+
+    /// [`WindowFit::fit_at`], with each group's value taken from the
+    /// quadratic through its newest [`BiasTest::samples`] readings instead
+    /// where the whole window's misses it by more than the readings' noise
+    /// explains (module documentation, "Fast motion"). The group keeps the
+    /// whole window's fit where the short one is not supported.
+    pub fn fit_tested(&self, lag: u8, test: &BiasTest) -> Option<[[f32; C]; G]> {
+        self.fit_with(lag, Some(test))
+    }
+
+    fn fit_with(&self, lag: u8, test: Option<&BiasTest>) -> Option<[[f32; C]; G]> {
         let mut out = [[0.0f32; C]; G];
+        // Per group, the short fit's difference from the whole window's
+        // (in UNIT_RAD), where it is supported.
+        let mut differences: [Option<[f32; C]>; G] = [None; G];
+        let (mut squares, mut limit) = (0.0f32, 0.0f32);
+        // The test where every group was read in the same samples: where
+        // they were not (a finger's frames lost in the window), the weights
+        // are a group's own, and the short fit's would be too, beyond the
+        // step's budget.
+        let every = (1u16 << G.min(8)) - 1;
+        let uniform = (self.present.iter()).all(|p| *p == 0 || u16::from(*p) == every);
+        let test = test.filter(|t| uniform && t.samples > 0);
+        let short = test.map_or(0, |t| t.samples);
         // Groups read in the same samples share their weights (every group,
         // unless a finger's frame was lost in the window).
-        let mut shared: Option<(usize, [f32; W])> = None;
-        for (g, group) in out.iter_mut().enumerate() {
-            let same = |(h, _): &(usize, [f32; W])| {
-                (self.present.iter()).all(|p| Self::holds(*p, g) == Self::holds(*p, *h))
+        let mut shared: Option<usize> = None;
+        let mut current: Weights<W> = ([0.0; W], None);
+        for ((g, group), difference) in out.iter_mut().enumerate().zip(&mut differences) {
+            let same =
+                |h: usize| (self.present.iter()).all(|p| Self::holds(*p, g) == Self::holds(*p, h));
+            if !shared.is_some_and(same) {
+                current = self.weights(g, lag, short)?;
+                shared = Some(g);
+            }
+            let (weights, tested) = &current;
+            let (Some(test), Some((dw, gain))) = (test, tested) else {
+                *group = self.apply(weights, g);
+                continue;
             };
-            let weights = match shared.filter(same) {
-                Some((_, weights)) => weights,
-                None => {
-                    let weights = self.weights(g, lag)?;
-                    shared = Some((g, weights));
-                    weights
-                }
-            };
-            for ((w, v), present) in weights.iter().zip(&self.values).zip(&self.present) {
-                if let (Some(readings), true) = (v.get(g), Self::holds(*present, g)) {
-                    for (o, x) in group.iter_mut().zip(readings) {
-                        *o += *w * f32::from(*x);
+            let (value, delta) = self.apply_both(weights, dw, g);
+            *group = value;
+            squares += delta.iter().map(|d| d * d).sum::<f32>();
+            // What the readings' noise alone gives the difference, squared,
+            // summed over the group's channels, times the test's sigmas
+            // squared.
+            let unit_variance = test.noise_variance / (UNIT_RAD * UNIT_RAD);
+            limit += test.sigmas * test.sigmas * unit_variance * gain * C as f32;
+            *difference = Some(delta);
+        }
+        // The whole posture moves towards the short fit by the positive
+        // part of a James-Stein shrinkage: not at all while the difference
+        // is within what the noise explains, then continuously, all of it
+        // in the limit.
+        if squares > limit {
+            let lambda = 1.0 - limit / squares;
+            for (group, difference) in out.iter_mut().zip(&differences) {
+                if let Some(delta) = difference {
+                    for (o, d) in group.iter_mut().zip(delta) {
+                        *o += lambda * d;
                     }
                 }
             }
-            for o in group.iter_mut() {
-                *o *= UNIT_RAD;
-            }
+        }
+        for o in out.iter_mut().flatten() {
+            *o *= UNIT_RAD;
         }
         Some(out)
+    }
+
+    /// Group `g`'s readings weighted by `weights`, in [`UNIT_RAD`].
+    fn apply(&self, weights: &[f32; W], g: usize) -> [f32; C] {
+        let mut value = [0.0f32; C];
+        for ((w, v), present) in weights.iter().zip(&self.values).zip(&self.present) {
+            if let (Some(readings), true) = (v.get(g), Self::holds(*present, g)) {
+                for (o, x) in value.iter_mut().zip(readings) {
+                    *o += *w * f32::from(*x);
+                }
+            }
+        }
+        value
+    }
+
+    /// [`WindowFit::apply`] with `weights`, and with `difference`, in one
+    /// pass.
+    fn apply_both(
+        &self,
+        weights: &[f32; W],
+        difference: &[f32; W],
+        g: usize,
+    ) -> ([f32; C], [f32; C]) {
+        let mut value = [0.0f32; C];
+        let mut delta = [0.0f32; C];
+        for (((w, dw), v), present) in (weights.iter().zip(difference))
+            .zip(&self.values)
+            .zip(&self.present)
+        {
+            if let (Some(readings), true) = (v.get(g), Self::holds(*present, g)) {
+                for ((o, d), x) in value.iter_mut().zip(&mut delta).zip(readings) {
+                    let x = f32::from(*x);
+                    *o += *w * x;
+                    *d += *dw * x;
+                }
+            }
+        }
+        (value, delta)
     }
 
     fn holds(present: u8, g: usize) -> bool {
@@ -219,13 +340,22 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
     /// there (in units of 8 periods, for a well-scaled system) and `c` the
     /// first column of the inverse normal matrix; else the line of
     /// [`WindowFit::bracket`]; `None` when neither is supported there.
-    fn weights(&self, g: usize, lag: u8) -> Option<[f32; W]> {
+    /// With `short` above 0, also the difference of the quadratic through
+    /// the readings younger than `short` periods from those weights, and
+    /// its noise gain (the sum of its squares), where that quadratic is
+    /// supported: the same pass's sums over fewer slots.
+    fn weights(&self, g: usize, lag: u8, short: u8) -> Option<Weights<W>> {
         // One pass: each present slot's time, the counts on either side and
-        // near the instant, and the sums of t^0..t^4.
+        // near the instant, and the sums of t^0..t^4, over the window and
+        // over its newest `short` slots.
         let mut times: [Option<f32>; W] = [None; W];
         let (mut before, mut after, mut recent) = (0usize, 0usize, 0usize);
         let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0f32, 0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        let mut short_sums = [0.0f32; 5];
+        let (mut short_before, mut short_after) = (0usize, 0usize);
         let nearest = -f32::from(MAX_BRACKET) * 0.125;
+        // A slot is among the newest `short` when its time is after this.
+        let oldest_short = (i32::from(lag) - i32::from(short)) as f32 * 0.125;
         for ((slot, age), present) in times.iter_mut().zip(&self.ages).zip(&self.present) {
             if *age == EMPTY || !Self::holds(*present, g) {
                 continue;
@@ -237,30 +367,77 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
             recent += usize::from(t >= nearest);
             let t2 = t * t;
             let t3 = t2 * t;
+            let t4 = t3 * t;
             s0 += 1.0;
             s1 += t;
             s2 += t2;
             s3 += t3;
-            s4 += t3 * t;
+            s4 += t4;
+            if short > 0 && t > oldest_short {
+                short_before += usize::from(t <= 0.0);
+                short_after += usize::from(t >= 0.0);
+                for (sum, power) in short_sums.iter_mut().zip([1.0, t, t2, t3, t4]) {
+                    *sum += power;
+                }
+            }
         }
+        let full = Self::quadratic(&times, [s0, s1, s2, s3, s4], before, after, recent)?;
+        let supported = short > 0 && short_before >= SUPPORT && short_after >= SUPPORT;
+        let difference = if supported {
+            Self::first_column(short_sums).map(|[c0, c1, c2]| {
+                let mut dw = [0.0f32; W];
+                let mut gain = 0.0f32;
+                for ((d, t), w) in dw.iter_mut().zip(&times).zip(&full) {
+                    if let Some(t) = *t {
+                        let s = if t > oldest_short {
+                            c0 + c1 * t + c2 * t * t
+                        } else {
+                            0.0
+                        };
+                        *d = s - w;
+                        gain += *d * *d;
+                    }
+                }
+                (dw, gain)
+            })
+        } else {
+            None
+        };
+        Some((full, difference))
+    }
+
+    /// The first column of the inverse of `[[s0 s1 s2] [s1 s2 s3] [s2 s3
+    /// s4]]` by cofactors, when it is positive definite.
+    fn first_column([s0, s1, s2, s3, s4]: [f32; 5]) -> Option<[f32; 3]> {
+        let cofactors = [s2 * s4 - s3 * s3, s2 * s3 - s1 * s4, s1 * s3 - s2 * s2];
+        let det3 = s0 * cofactors[0] + s1 * cofactors[1] + s2 * cofactors[2];
+        if det3.is_nan() || det3 <= 0.0 {
+            return None;
+        }
+        Some(cofactors.map(|x| x / det3))
+    }
+
+    /// The window's weights from the pass of [`WindowFit::weights`].
+    fn quadratic(
+        times: &[Option<f32>; W],
+        sums: [f32; 5],
+        before: usize,
+        after: usize,
+        recent: usize,
+    ) -> Option<[f32; W]> {
         // A group whose newest reading is before the instant (its frames
         // lost since) is carried on by its own quadratic, when its recent
         // readings are dense enough to hold its motion.
         let extrapolated = after == 0 && recent >= SUPPORT;
         if !extrapolated && (before < SUPPORT || after < SUPPORT) {
-            return Self::bracket(&times);
+            return Self::bracket(times);
         }
-        // First column of the inverse of [[s0 s1 s2] [s1 s2 s3] [s2 s3 s4]]
-        // by cofactors.
-        let cofactors = [s2 * s4 - s3 * s3, s2 * s3 - s1 * s4, s1 * s3 - s2 * s2];
-        let det3 = s0 * cofactors[0] + s1 * cofactors[1] + s2 * cofactors[2];
-        if det3.is_nan() || det3 <= 0.0 {
-            return Self::bracket(&times);
-        }
-        let [c0, c1, c2] = cofactors.map(|x| x / det3);
+        let Some([c0, c1, c2]) = Self::first_column(sums) else {
+            return Self::bracket(times);
+        };
         let mut weights = [0.0f32; W];
         let mut gain = 0.0f32;
-        for (w, t) in weights.iter_mut().zip(&times) {
+        for (w, t) in weights.iter_mut().zip(times) {
             if let Some(t) = t {
                 *w = c0 + c1 * t + c2 * t * t;
                 gain += *w * *w;
@@ -274,7 +451,7 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
         if gain.is_finite() && gain <= limit {
             Some(weights)
         } else {
-            Self::bracket(&times)
+            Self::bracket(times)
         }
     }
 
@@ -391,7 +568,7 @@ mod tests {
         let gain = |lag: u8| {
             let mut fit = WindowFit::<1, 1, 31>::new();
             fit.hold([[0.0]]);
-            let weights = fit.weights(0, lag).expect("supported");
+            let weights = fit.weights(0, lag, 0).expect("supported").0;
             weights.iter().map(|w| w * w).sum::<f32>()
         };
         assert!((gain(7) - 0.0597).abs() < 1e-3, "{}", gain(7));
@@ -427,5 +604,109 @@ mod tests {
         fit.push([[3.0], [4.0]], [true, true], 1);
         let fit = fit.fit_at(5).expect("supported");
         assert!((fit[1][0] + 1.5).abs() < TOLERANCE, "{fit:?}");
+    }
+
+    /// A minimum-jerk turn of half a radian in `samples` periods, at
+    /// sample `k` (the grasp scenarios' time law).
+    fn minimum_jerk(k: f32, samples: f32) -> f32 {
+        let s = (k / samples).clamp(0.0, 1.0);
+        0.5 * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+    }
+
+    const TEST: BiasTest = BiasTest {
+        samples: 15,
+        noise_variance: 1.3e-3 * 1.3e-3,
+        sigmas: 3.0,
+    };
+
+    #[test]
+    fn the_bias_test_leaves_a_slow_motion_to_the_whole_window() {
+        // The grasp scenarios' pace: half a radian in 150 samples. The
+        // whole window's quadratic misses it by far less than the noise,
+        // so the test takes nothing from the short fit: bit for bit.
+        let mut fit = WindowFit::<3, 4, 31>::new();
+        for k in 0..120 {
+            let q = minimum_jerk(k as f32, 150.0);
+            fit.push([[q; 4]; 3], [true; 3], 1);
+            let (Some(whole), Some(tested)) = (fit.fit_at(7), fit.fit_tested(7, &TEST)) else {
+                continue;
+            };
+            assert_eq!(whole, tested, "sample {k}");
+        }
+    }
+
+    #[test]
+    fn the_bias_test_follows_a_fast_motion_with_the_newest_samples() {
+        // Half a radian in 45 samples (0.9 s at 50 Hz): the whole window's
+        // quadratic lags the turn's jerk by several milliradians, the
+        // short one's by less, and the test takes it.
+        let mut fit = WindowFit::<3, 4, 31>::new();
+        let (mut worst_whole, mut worst_tested) = (0.0f32, 0.0f32);
+        for k in 0..80 {
+            let q = minimum_jerk(k as f32, 45.0);
+            fit.push([[q; 4]; 3], [true; 3], 1);
+            let (Some(whole), Some(tested)) = (fit.fit_at(7), fit.fit_tested(7, &TEST)) else {
+                continue;
+            };
+            let truth = minimum_jerk((k - 7) as f32, 45.0);
+            worst_whole = worst_whole.max((whole[1][2] - truth).abs());
+            worst_tested = worst_tested.max((tested[1][2] - truth).abs());
+        }
+        assert!(worst_whole > 3e-3, "{worst_whole}");
+        assert!(
+            worst_tested < 0.5 * worst_whole,
+            "{worst_tested} {worst_whole}"
+        );
+    }
+
+    #[test]
+    fn the_bias_test_is_not_made_when_the_fingers_were_read_apart() {
+        // One finger's frame lost in the window: the weights are each
+        // finger's own, and the test is left out (the step's budget).
+        let mut fit = WindowFit::<3, 4, 31>::new();
+        for k in 0..60 {
+            let q = minimum_jerk(k as f32, 45.0);
+            fit.push([[q; 4]; 3], [true, k != 50, true], 1);
+        }
+        assert_eq!(fit.fit_at(7), fit.fit_tested(7, &TEST));
+        assert!(fit.fit_at(7).is_some());
+    }
+
+    #[test]
+    fn the_bias_test_survives_hostile_settings() {
+        let mut fit = WindowFit::<3, 4, 31>::new();
+        for k in 0..40 {
+            fit.push([[minimum_jerk(k as f32, 45.0); 4]; 3], [true; 3], 1);
+        }
+        for test in [
+            BiasTest {
+                noise_variance: f32::NAN,
+                ..TEST
+            },
+            BiasTest {
+                noise_variance: f32::INFINITY,
+                ..TEST
+            },
+            BiasTest {
+                noise_variance: 0.0,
+                ..TEST
+            },
+            BiasTest { samples: 0, ..TEST },
+            BiasTest { samples: 2, ..TEST },
+            BiasTest {
+                samples: 255,
+                ..TEST
+            },
+            BiasTest {
+                sigmas: -1.0,
+                ..TEST
+            },
+        ] {
+            let out = fit.fit_tested(7, &test).expect("supported");
+            assert!(
+                out.iter().flatten().all(|v| v.is_finite()),
+                "{test:?}: {out:?}"
+            );
+        }
     }
 }

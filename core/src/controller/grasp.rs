@@ -25,7 +25,7 @@
 //! Arithmetic is `f32`, as on the target's FPU.
 
 use crate::acquisition::window_fit::MAX_BRACKET;
-use crate::acquisition::{AlphaBeta, Smoother, WindowFit};
+use crate::acquisition::{AlphaBeta, BiasTest, Smoother, WindowFit};
 use crate::cost::{Meter, Stage};
 use crate::grasp::tracking::{
     CASE_1, CASE_2, MEASUREMENT_PULL, TrackState, Tracker, UnknownJoints, WINDOWED_PULL,
@@ -53,6 +53,13 @@ pub struct GraspConfig {
     /// the lag comes back as samples are lost) and 0 makes the tracker
     /// causal; more lag, less noise (docs/kinematics.md has the sweep).
     pub lag: u8,
+    /// The reading window's bias test against fast motion
+    /// ([`WindowFit::fit_tested`]): the newest samples of its short fit,
+    /// 0 for none (the whole window's quadratic alone).
+    pub short_window: u8,
+    /// Standard deviations of the two fits' difference, from the readings'
+    /// noise, within which the whole window's fit stands.
+    pub bias_sigmas: f32,
     /// The initial grasp's solver.
     pub initial: LmOptions,
 }
@@ -64,6 +71,8 @@ impl GraspConfig {
         GraspConfig {
             fingers: crate::kinematics::LmsHand::average_adult().tracking_fingers(),
             lag: TRACKING_LAG,
+            short_window: SHORT_WINDOW,
+            bias_sigmas: BIAS_SIGMAS,
             initial: LmOptions {
                 max_iterations: 60,
                 residual_tolerance: 1e-4,
@@ -108,7 +117,65 @@ struct Capture {
     command: GraspCommand,
     sum: [f32; 12],
     count: u8,
+    /// The first sample, and the sums of the later ones' differences from
+    /// it and of their squares: the readings' noise while the hand holds
+    /// still, without the cancellation of squares of whole angles.
+    first: [f32; 12],
+    deviations: [f32; 12],
+    squares: [f32; 12],
 }
+
+impl Capture {
+    /// Takes a sample of the hold.
+    fn add(&mut self, angles: [f32; 12]) {
+        for (s, a) in self.sum.iter_mut().zip(angles) {
+            *s += a;
+        }
+        if self.count == 0 {
+            self.first = angles;
+        }
+        for (((d, q), a), f) in (self.deviations.iter_mut())
+            .zip(&mut self.squares)
+            .zip(angles)
+            .zip(self.first)
+        {
+            *d += a - f;
+            *q += (a - f) * (a - f);
+        }
+        self.count = self.count.saturating_add(1);
+    }
+
+    /// The readings' variance (rad^2) over the samples captured, pooled
+    /// over the twelve channels, at least [`NOISE_FLOOR_VARIANCE`].
+    fn noise_variance(&self) -> f32 {
+        let n = f32::from(self.count);
+        if n < 2.0 {
+            return NOISE_FLOOR_VARIANCE;
+        }
+        let pooled: f32 = (self.deviations.iter().zip(&self.squares))
+            .map(|(d, q)| (q - d * d / n) / (n - 1.0))
+            .sum::<f32>()
+            / 12.0;
+        if pooled.is_finite() {
+            pooled.max(NOISE_FLOOR_VARIANCE)
+        } else {
+            NOISE_FLOOR_VARIANCE
+        }
+    }
+}
+
+/// The least noise variance the bias test assumes (rad^2): the
+/// quantisation of a count of the exoskeleton's nominal potentiometer (300
+/// degrees over 4096 counts), `LSB^2 / 12`.
+pub const NOISE_FLOOR_VARIANCE: f32 = 1.278e-3 * 1.278e-3 / 12.0;
+
+/// The default [`GraspConfig::short_window`] (docs/kinematics.md, "Fast
+/// motion"): the newest 15 samples, the lag of 7 at their middle.
+pub const SHORT_WINDOW: u8 = 15;
+
+/// The default [`GraspConfig::bias_sigmas`] (docs/kinematics.md, "Fast
+/// motion", has the sweep).
+pub const BIAS_SIGMAS: f32 = 3.0;
 
 /// An initial grasp being solved, one iteration per sample.
 #[derive(Clone, Copy, Debug)]
@@ -117,6 +184,8 @@ struct Solving {
     command: GraspCommand,
     shape: ObjectShape<f32>,
     mean: [f32; 12],
+    /// [`Capture::noise_variance`].
+    noise_variance: f32,
 }
 
 /// Where a grasp is: one at a time, so they share their storage.
@@ -142,6 +211,9 @@ struct Tracking {
     tracker: Tracker<f32>,
     set: UnknownSet,
     window: WindowFit<3, 4, TRACKING_WINDOW>,
+    /// Where the window's quadratic is biased by a fast motion, the newest
+    /// samples' is taken ([`WindowFit::fit_tested`]).
+    bias_test: BiasTest,
     /// The newest sample's estimate where the window's is not supported.
     causal: Smoother<f32, 12>,
     /// Periods since the last sample `causal` took (partial samples and
@@ -285,6 +357,9 @@ impl GraspSession {
                     command: *command,
                     sum: [0.0; 12],
                     count: 0,
+                    first: [0.0; 12],
+                    deviations: [0.0; 12],
+                    squares: [0.0; 12],
                 });
                 None
             }
@@ -342,19 +417,17 @@ impl GraspSession {
                 self.phase = Phase::Idle;
                 return GraspEvent::Result(result(GraspOutcome::Refused, 0, 0.0, 0.0));
             }
-            for (s, a) in capture.sum.iter_mut().zip(angles) {
-                *s += a;
-            }
-            capture.count = capture.count.saturating_add(1);
+            capture.add(angles);
             if capture.count < capture.command.samples {
                 return GraspEvent::None;
             }
             let n = f32::from(capture.count);
             let mean = capture.sum.map(|s| s / n);
             let command = capture.command;
+            let noise_variance = capture.noise_variance();
             self.phase = Phase::Idle;
             let initial = meter.start();
-            let result = self.start_initial_grasp(&command, mean);
+            let result = self.start_initial_grasp(&command, mean, noise_variance);
             meter.stop(Stage::InitialGrasp, initial);
             return GraspEvent::Result(result);
         }
@@ -407,7 +480,7 @@ impl GraspSession {
             return GraspEvent::None;
         }
         let fit = if lag > 0 {
-            tracking.window.fit_at(lag)
+            tracking.window.fit_tested(lag, &tracking.bias_test)
         } else {
             None
         };
@@ -519,7 +592,12 @@ impl GraspSession {
     // Not inlined into `sample`: its solver's frame and the tracker's would
     // otherwise be on the stack together.
     #[inline(never)]
-    fn start_initial_grasp(&mut self, command: &GraspCommand, mean: [f32; 12]) -> GraspResult {
+    fn start_initial_grasp(
+        &mut self,
+        command: &GraspCommand,
+        mean: [f32; 12],
+        noise_variance: f32,
+    ) -> GraspResult {
         let Some(shape) = self.shape(command.shape) else {
             return result(GraspOutcome::Refused, 0, 0.0, 0.0);
         };
@@ -537,6 +615,7 @@ impl GraspSession {
                     command: *command,
                     shape,
                     mean,
+                    noise_variance,
                 });
                 result(GraspOutcome::Solving, 0, 0.0, residual)
             }
@@ -556,6 +635,11 @@ impl GraspSession {
             return result(GraspOutcome::Solving, iterations, 0.0, residual as f32);
         };
         let (command, shape, mean) = (solving.command, solving.shape, solving.mean);
+        let bias_test = BiasTest {
+            samples: self.config.short_window,
+            noise_variance: solving.noise_variance,
+            sigmas: self.config.bias_sigmas,
+        };
         self.phase = Phase::Idle;
         match done {
             Ok(grasp) => {
@@ -574,6 +658,7 @@ impl GraspSession {
                     ),
                     set: command.unknown,
                     window,
+                    bias_test,
                     causal,
                     causal_pending: 0,
                     since_described: u16::from(self.lag),
@@ -683,5 +768,58 @@ fn result(outcome: GraspOutcome, iterations: u32, dimension: f32, residual: f32)
         iterations: u8::try_from(iterations).unwrap_or(u8::MAX),
         dimension_centimm: saturate(dimension, CENTIMM),
         residual_um: saturate(residual, 0.001),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Capture, NOISE_FLOOR_VARIANCE};
+    use crate::wire::GraspCommand;
+
+    /// The capture's sums after `samples`, as the session adds them.
+    fn captured(samples: impl Iterator<Item = [f32; 12]>) -> Capture {
+        let mut capture = Capture {
+            command: GraspCommand::RELEASE,
+            sum: [0.0; 12],
+            count: 0,
+            first: [0.0; 12],
+            deviations: [0.0; 12],
+            squares: [0.0; 12],
+        };
+        for angles in samples {
+            capture.add(angles);
+        }
+        capture
+    }
+
+    #[test]
+    fn the_holds_noise_is_its_sample_variance_without_the_angles_cancellation() {
+        // Alternating +-sigma about 1.5 rad on every channel: the sample
+        // variance is sigma^2 n / (n - 1), which the squares of whole
+        // angles (2.25 against 1.7e-6) would lose in f32.
+        let sigma = 1.3e-3f32;
+        let n = 40;
+        let capture = captured((0..n).map(|k| [1.5 + if k % 2 == 0 { sigma } else { -sigma }; 12]));
+        let want = sigma * sigma * n as f32 / (n - 1) as f32;
+        let got = capture.noise_variance();
+        assert!((got - want).abs() < 0.01 * want, "{got} {want}");
+    }
+
+    #[test]
+    fn a_still_or_single_sample_has_the_quantisation_floor() {
+        assert_eq!(
+            captured(core::iter::repeat_n([0.7; 12], 40)).noise_variance(),
+            NOISE_FLOOR_VARIANCE
+        );
+        assert_eq!(
+            captured(core::iter::once([0.7; 12])).noise_variance(),
+            NOISE_FLOOR_VARIANCE
+        );
+        assert_eq!(
+            captured(core::iter::empty()).noise_variance(),
+            NOISE_FLOOR_VARIANCE
+        );
+        let hostile = captured([[f32::NAN; 12], [1.0; 12]].into_iter());
+        assert_eq!(hostile.noise_variance(), NOISE_FLOOR_VARIANCE);
     }
 }
