@@ -17,6 +17,7 @@
 //! | `0x22`-`0x24` | the way back: velocity, acceleration, jerk | deg/s, deg/s², deg/s³ | 1-10⁴, 1-10⁶, 1-10⁸ | now |
 //! | `0x30 + c` | channel c's lowest plausible angle | mdeg | -180000-180000, below the highest | now |
 //! | `0x40 + c` | channel c's highest plausible angle | mdeg | -180000-180000, above the lowest | now |
+//! | `0x50 + c` | channel c's angle in the calibration jig's second pose (default: `Jig::GRASP`) | mdeg | -180000-180000 | now (the next calibration computed) |
 //! | `0x80 + 8f + i` | tracking hand, finger f (thumb, index, middle): base x, y, z (µm, ±300000), base rotation γ (mdeg, ±180000), phalanx lengths 1-3 (µm, 1000-150000), fingertip radius (µm, 1000-30000) | | | after the grasp |
 //! | `0xC0 + 8f + i` | the wrap-model hand of profile mode, finger f (thumb, index, middle, ring): `t0`-`t3` (µm, 0-50000), `L1`-`L3` (µm, 1000-150000), each finger one eq. 8/9 can close | | | next boot |
 //! | `0xE0`-`0xE3` | the wrap-model hand's rest radius (µm, 10000-2000000) and MCP, PIP, DIP onset delays (ms, 0-5000) | | | next boot |
@@ -52,7 +53,7 @@ const WRAP_HAND_FIELDS: usize = 4;
 
 /// Number of settings.
 pub const COUNT: usize = 11
-    + 2 * CHANNELS
+    + 3 * CHANNELS
     + HAND_FINGERS * PER_FINGER
     + PLANNER_FIELDS
     + WRAP_FINGERS * WRAP_PER_FINGER
@@ -113,7 +114,8 @@ pub const TABLE: [SettingInfo; COUNT] = {
     while channel < CHANNELS {
         table[i] = info(0x30 + channel as u8, -180_000, 180_000, Now);
         table[i + 1] = info(0x40 + channel as u8, -180_000, 180_000, Now);
-        i += 2;
+        table[i + 2] = info(0x50 + channel as u8, -180_000, 180_000, Now);
+        i += 3;
         channel += 1;
     }
     let mut finger = 0;
@@ -409,6 +411,11 @@ fn held(config: &ControllerConfig, key: u8) -> i32 {
             .joint_range
             .get(usize::from(key - 0x40))
             .map_or(0, |range| range.1.millidegrees()),
+        0x50..=0x5F => config
+            .jig
+            .pose_b
+            .get(usize::from(key - 0x50))
+            .map_or(0, |angle| angle.millidegrees()),
         #[cfg(feature = "tracking")]
         0x80..=0x97 => match &config.grasp {
             Some(grasp) => held_tracking(grasp, key),
@@ -535,6 +542,11 @@ fn apply_one(config: &mut ControllerConfig, key: u8, value: i32) {
                 range.1 = JointAngle::from_millidegrees(value);
             }
         }
+        0x50..=0x5F => {
+            if let Some(angle) = config.jig.pose_b.get_mut(usize::from(key - 0x50)) {
+                *angle = JointAngle::from_millidegrees(value);
+            }
+        }
         #[cfg(feature = "tracking")]
         0x80..=0x97 => {
             let offset = usize::from(key - 0x80);
@@ -614,6 +626,7 @@ pub fn describe(key: u8) -> Option<(&'static str, Option<u8>, &'static str)> {
         0x24 => ("return-jerk", None, "deg/s3"),
         0x30..=0x3F => ("joint-min", Some(key - 0x30), "mdeg"),
         0x40..=0x4F => ("joint-max", Some(key - 0x40), "mdeg"),
+        0x50..=0x5F => ("jig-angle", Some(key - 0x50), "mdeg"),
         0x80..=0x97 => {
             let offset = usize::from(key - 0x80);
             let (name, unit) = FINGER_FIELDS.get(offset % PER_FINGER)?;

@@ -13,14 +13,21 @@
 //! the pose that needs `H` more samples of look-ahead than the frames'
 //! lag, a probe of what more lag would buy (docs/kinematics.md).
 //!
+//! `--jig-deg A` calibrates on a jig with every channel at `A` degrees in
+//! its second pose instead of the controller's default grasping pose
+//! (docs/acquisition.md: 30 was the default before).
+//!
 //! ```sh
 //! cargo run --release -p handctl-host-sim --example online_sweep -- 1 30
 //! cargo run --release -p handctl-host-sim --example online_sweep -- 1 30 --average 3
+//! cargo run --release -p handctl-host-sim --example online_sweep -- 1 30 --jig-deg 30
 //! ```
 
+use handctl_core::acquisition::{Jig, RECOMMENDED_SAMPLES};
 use handctl_core::grasp::tracking::{TrackState, orthonormalise};
+use handctl_core::posture::JointAngle;
 use handctl_host_sim::files::grasp::GraspScenario;
-use handctl_host_sim::runs::grasp::floor::{calibrated_readings, online_run};
+use handctl_host_sim::runs::grasp::floor::{calibrated_readings_on, online_run};
 use handctl_host_sim::runs::grasp::run::rotation_error_deg;
 use handctl_host_sim::runs::grasp::truth::{Truth, ground_truth};
 use nalgebra::Matrix3;
@@ -72,6 +79,14 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .and_then(|s| s.parse::<usize>().ok())
         .unwrap_or(0);
+    let jig = args
+        .iter()
+        .position(|a| a == "--jig-deg")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse::<f64>().ok())
+        .map_or(Jig::DEFAULT, |deg| {
+            Jig::uniform(JointAngle::from_millidegrees((deg * 1000.0).round() as i32))
+        });
     let mut total_over = 0;
     for file in SCENARIOS {
         let mut scenario = GraspScenario::load(std::path::Path::new(file)).unwrap_or_else(|e| {
@@ -87,7 +102,7 @@ fn main() {
                 eprintln!("{file} seed {seed}: no ground truth");
                 continue;
             };
-            let readings = calibrated_readings(&scenario, &truth);
+            let readings = calibrated_readings_on(&scenario, &truth, RECOMMENDED_SAMPLES, &jig);
             let Ok(online) = online_run(&scenario, &truth, &readings) else {
                 eprintln!("{file} seed {seed}: the initial grasp did not end");
                 continue;

@@ -484,12 +484,19 @@ fn calibrate_walks_the_two_poses_with_the_operator() {
     let channels: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let channels = channels.as_array().unwrap();
     assert_eq!(channels.len(), 16);
-    for c in channels {
+    for (c, jig) in channels
+        .iter()
+        .zip(handctl_core::acquisition::Jig::DEFAULT.pose_b)
+    {
         assert_eq!(c["offset_counts"].as_f64(), Some(2100.0), "{c}");
-        assert_eq!(c["inverted"], false, "{c}");
-        // The jig's 30 degrees over 333 counts: 90.09 millidegrees a count.
+        // Every count rose by 333: the thumb's abduction, at -60 degrees on
+        // the jig, reads its counts falling as it abducts.
+        let angle = f64::from(jig.millidegrees());
+        assert_eq!(c["inverted"], angle < 0.0, "{c}");
+        // The jig's 60 degrees of a flexion over 333 counts: 180.18
+        // millidegrees a count.
         let gain = c["gain_mdeg_per_count"].as_f64().unwrap();
-        assert!((gain - 30_000.0 / 333.0).abs() < 0.01, "{c}");
+        assert!((gain - angle.abs() / 333.0).abs() < 0.01, "{c}");
     }
 }
 

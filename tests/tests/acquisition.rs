@@ -3,7 +3,7 @@
 //! plausibility fault reported in the same step and never used.
 
 use handctl_core::acquisition::{
-    CalibrationRecord, CalibrationStore, PlausibilityLimits, RECORD_LEN, RamStore,
+    CalibrationRecord, CalibrationStore, Jig, PlausibilityLimits, RECORD_LEN, RamStore,
 };
 use handctl_core::calibration::Calibration;
 use handctl_core::controller::{Controller, ControllerConfig};
@@ -37,6 +37,11 @@ fn status_flags(messages: &[Message]) -> Option<FaultFlags> {
 /// A sensor with offset 1200 + 20 c counts and 90 mdeg/count, channel 7
 /// inverted; `noise` alternates +-1 count.
 fn counts_for(angle_mdeg: f64, k: u32) -> [u16; 16] {
+    counts_at(&[angle_mdeg; 16], k)
+}
+
+/// [`counts_for`] with each channel at its own angle.
+fn counts_at(angles_mdeg: &[f64; 16], k: u32) -> [u16; 16] {
     core::array::from_fn(|c| {
         let sign = if c == 7 { -1.0 } else { 1.0 };
         let noise = if (k + c as u32).is_multiple_of(2) {
@@ -44,8 +49,15 @@ fn counts_for(angle_mdeg: f64, k: u32) -> [u16; 16] {
         } else {
             -0.5
         };
-        (1200.0 + 20.0 * c as f64 + sign * angle_mdeg / 90.0 + noise).round() as u16
+        (1200.0 + 20.0 * c as f64 + sign * angles_mdeg[c] / 90.0 + noise).round() as u16
     })
+}
+
+/// The default jig's second pose, millidegrees per channel.
+fn jig_pose() -> [f64; 16] {
+    Jig::DEFAULT
+        .pose_b
+        .map(|angle| f64::from(angle.millidegrees()))
 }
 
 #[test]
@@ -55,18 +67,30 @@ fn two_pose_calibration_by_command_and_survival_across_a_restart() {
     for k in 0..8 {
         rig.sample(counts_for(0.0, k));
     }
+    // The operator moves to the jig before the command: under the nominal
+    // calibration the inverted channel 7 reads its 60 degrees as -60, out
+    // of a flexion's range, and no fault is raised for it while the
+    // calibration is in progress.
+    let mut during = Vec::new();
+    for k in 0..3 {
+        during.extend(rig.sample(counts_at(&jig_pose(), k)));
+    }
     command(&mut rig, CalibrationAction::CaptureJig, 8);
     let mut results = Vec::new();
     for k in 0..8 {
-        let out = rig.sample(counts_for(30_000.0, k));
+        let out = rig.sample(counts_at(&jig_pose(), k));
         results.extend(out.iter().filter_map(|m| match m {
             Message::CalibrationResult(r) => Some(*r),
             _ => None,
         }));
+        during.extend(out);
     }
+    assert!(faults(&during).is_empty(), "{:?}", faults(&during));
     assert_eq!(results.len(), 16, "one result per channel");
     assert!(results.iter().all(|r| r.applied));
-    assert!(results[7].inverted && !results[6].inverted);
+    // The thumb's abduction, at -60 degrees on the jig, is not inverted:
+    // its counts fall with its angle.
+    assert!(results[7].inverted && !results[6].inverted && !results[0].inverted);
     // 90 mdeg/count is 5 898 240 in Q16.16; the noise averages out.
     for r in &results {
         assert!(
@@ -81,7 +105,7 @@ fn two_pose_calibration_by_command_and_survival_across_a_restart() {
             "{r:?}"
         );
     }
-    // The new calibration reads the jig pose as 30 degrees.
+    // The new calibration reads a pose at 30 degrees as 30 degrees.
     let out = rig.sample(counts_for(30_000.0, 0));
     for m in &out {
         if let Message::JointCommand(j) = m {
@@ -119,6 +143,13 @@ fn two_pose_calibration_by_command_and_survival_across_a_restart() {
         16
     );
     assert_eq!(*rig.controller.calibration(), Calibration::NOMINAL);
+    // Outside a calibration the range test is back: under the nominal
+    // calibration channel 7 at 60 degrees is out of range.
+    let out = rig.sample(counts_at(&jig_pose(), 0));
+    assert!(
+        faults(&out).contains(&(FaultCode::SensorOutOfRange, 7)),
+        "{out:?}"
+    );
 }
 
 #[test]
@@ -231,7 +262,11 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
     let mut host = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     let mut exoskeleton = Encoder::new(handctl_core::wire::NodeId::DEFAULT);
     // Sensors 10 % steeper than nominal and offset by 100 counts.
-    let counts = |millideg: f64| [(2148.0 + millideg / 73.242_187_5 * 1.1).round() as u16; 16];
+    let count = |millideg: f64| (2148.0 + millideg / 73.242_187_5 * 1.1).round() as u16;
+    let counts = |millideg: f64| [count(millideg); 16];
+    let jig = Jig::DEFAULT
+        .pose_b
+        .map(|angle| count(f64::from(angle.millidegrees())));
     // One step of virtual time, 20 ms after the last: what it answered.
     let step = |qemu: &mut Qemu| -> Vec<Message> {
         qemu.advance(qemu.last_step() + Duration::from_millis(20))
@@ -255,13 +290,13 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
         step(qemu)
     };
     for (action, pose) in [
-        (CalibrationAction::CaptureZero, 0.0),
-        (CalibrationAction::CaptureJig, 30_000.0),
+        (CalibrationAction::CaptureZero, counts(0.0)),
+        (CalibrationAction::CaptureJig, jig),
     ] {
         qemu.send(&host.encode(&CalibrationCommand { action, samples: 2 }.into()))
             .unwrap();
         for _ in 0..2 {
-            sample(&mut qemu, counts(pose), &mut exoskeleton);
+            sample(&mut qemu, pose, &mut exoskeleton);
         }
     }
     qemu.send(
@@ -311,5 +346,48 @@ fn the_firmware_keeps_its_calibration_across_a_reset() {
         for d in j {
             assert!((i32::from(d) - 150).abs() <= 1, "{d}");
         }
+    }
+}
+
+/// A jig of other angles is a setting (`jig-angle`, `0x50 + c`): written
+/// over the bus before the second capture, the calibration's gain is that
+/// angle over the counts travelled.
+#[test]
+fn the_jig_angle_written_over_the_bus_is_the_one_calibrated_against() {
+    use handctl_core::wire::{SettingOp, SettingRequest, SettingStatus};
+    let mut rig = Rig::new(ControllerConfig::default());
+    let index_mcp = 4u8;
+    let answers = rig.send(
+        SettingRequest {
+            op: SettingOp::Write,
+            key: 0x50 + index_mcp,
+            value: 90_000,
+        }
+        .into(),
+    );
+    assert!(
+        answers.iter().any(|m| matches!(
+            m,
+            Message::SettingResponse(r) if r.status == SettingStatus::Ok && r.value == 90_000
+        )),
+        "{answers:?}"
+    );
+    let mut pose = jig_pose();
+    pose[usize::from(index_mcp)] = 90_000.0;
+    command(&mut rig, CalibrationAction::CaptureZero, 2);
+    for k in 0..2 {
+        rig.sample(counts_for(0.0, k));
+    }
+    command(&mut rig, CalibrationAction::CaptureJig, 2);
+    rig.sample(counts_at(&pose, 0));
+    let out = rig.sample(counts_at(&pose, 1));
+    assert!(faults(&out).is_empty(), "{out:?}");
+    // Every channel's sensor is 90 mdeg a count: each gain is, whatever
+    // its jig angle (the index MCP's would be 60 against the default's 60
+    // degrees).
+    let calibration = rig.controller.calibration();
+    for (c, channel) in calibration.channels.iter().enumerate() {
+        let gain = f64::from(channel.gain_q16()) / 65536.0;
+        assert!((gain - 90.0).abs() < 0.5, "channel {c}: {gain}");
     }
 }

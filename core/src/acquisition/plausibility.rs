@@ -71,6 +71,7 @@ pub struct PlausibilityMonitor {
     last_counts: [u16; CHANNELS],
     unchanged: [u16; CHANNELS],
     seen: bool,
+    range_test: bool,
 }
 
 impl Default for PlausibilityMonitor {
@@ -86,7 +87,15 @@ impl PlausibilityMonitor {
             last_counts: [0; CHANNELS],
             unchanged: [0; CHANNELS],
             seen: false,
+            range_test: true,
         }
+    }
+
+    /// Turns the out-of-range test on or off (on from the start): off while
+    /// a calibration is in progress, whose poses the calibration in use does
+    /// not read. The rails and the stuck test stay on.
+    pub fn set_range_test(&mut self, on: bool) {
+        self.range_test = on;
     }
 
     /// Checks one sample: its counts and their calibrated angles. Returns
@@ -134,7 +143,7 @@ impl PlausibilityMonitor {
             *last = n;
             *fault = if n <= limits.rail_margin || n >= COUNTS_MAX - limits.rail_margin {
                 Some(ChannelFault::WiperOpenOrShorted)
-            } else if angle < lo || angle > hi {
+            } else if self.range_test && (angle < lo || angle > hi) {
                 Some(ChannelFault::OutOfRange)
             } else if *unchanged >= limits.stuck_samples {
                 Some(ChannelFault::Stuck)
@@ -212,5 +221,33 @@ mod tests {
         railed[1] = 2;
         let faults = monitor.check_fresh(&railed, &angles, &limits, &fresh);
         assert_eq!(faults[1], Some(ChannelFault::WiperOpenOrShorted));
+    }
+
+    #[test]
+    fn the_range_test_off_leaves_the_rails_and_the_stuck_test() {
+        let limits = PlausibilityLimits {
+            stuck_samples: 2,
+            ..PlausibilityLimits::DEFAULT
+        };
+        let mut far = [JointAngle::from_millidegrees(-60_000); CHANNELS];
+        far[3] = JointAngle::from_millidegrees(170_000);
+        let mut counts = [2048u16; CHANNELS];
+        counts[1] = 4090;
+        let mut monitor = PlausibilityMonitor::new();
+        monitor.set_range_test(false);
+        let faults = monitor.check(&counts, &far, &limits);
+        assert_eq!(faults[0], None);
+        assert_eq!(faults[3], None);
+        assert_eq!(faults[1], Some(ChannelFault::WiperOpenOrShorted));
+        monitor.check(&counts, &far, &limits);
+        let faults = monitor.check(&counts, &far, &limits);
+        assert_eq!(faults[0], Some(ChannelFault::Stuck));
+        // On again: a flexion at -60 degrees is out of its range (the
+        // thumb's abduction, channel 0, is not).
+        monitor.set_range_test(true);
+        counts[2] = 2000;
+        let faults = monitor.check(&counts, &far, &limits);
+        assert_eq!(faults[2], Some(ChannelFault::OutOfRange));
+        assert_eq!(faults[0], Some(ChannelFault::Stuck));
     }
 }

@@ -23,16 +23,18 @@ pub const MIN_TRAVEL_COUNTS: i64 = 16;
 /// Samples to average in each pose: 250, five seconds at 50 Hz (the
 /// `CalibrationCommand`'s count is a byte, at most 255).
 ///
-/// **Why so many.** The gain is measured over the jig's 30 degrees and
-/// used over the joint's whole travel, so each mean's error reaches a joint
-/// at 90 degrees three times over: with noise `sigma` counts rms and `N`
-/// samples a pose the angle there is off by about `3 sqrt(2) sigma /
-/// sqrt(N)` counts for the whole session, a static error no estimator over
-/// the readings removes. At one count of noise, 50 samples (one second)
-/// leave 0.6 count rms, up to 1.4 counts on a channel, and that, amplified
-/// by the grasp tracker's rolling constraints, was most of its orientation
-/// error on the worst noise seeds; 250 leave 0.27 count rms
-/// (docs/kinematics.md, "The readings' error budget").
+/// **Why so many.** The gain is measured over the jig's angle and used
+/// over the joint's whole travel, so each mean's error reaches a joint at
+/// `u` times the jig's angle `sqrt((1 - u)^2 + u^2)` times over: with noise
+/// `sigma` counts rms and `N` samples a pose that joint is off by about
+/// that times `sigma / sqrt(N)` counts for the whole session, a static
+/// error no estimator over the readings removes. At one count of noise, a
+/// jig at 30 degrees and joints at 90 (`u` = 3, 3.6 times), 50 samples (one
+/// second) leave 0.5 count rms, and that, amplified by the grasp tracker's
+/// rolling constraints, was most of its orientation error on the worst
+/// noise seeds; 250 leave 0.23 count rms, and the [`Jig::GRASP`] pose
+/// (`u` 0.7-1.5) 0.05-0.10 (docs/acquisition.md, "How long to hold each
+/// pose, and where").
 pub const RECOMMENDED_SAMPLES: u8 = 250;
 
 /// The jig: the second pose's angle of every channel (the first is zero).
@@ -43,10 +45,34 @@ pub struct Jig {
 }
 
 impl Jig {
-    /// Every joint at 30 degrees in the second pose.
-    pub const DEFAULT: Jig = Jig {
-        pose_b: [JointAngle::from_millidegrees(30_000); CHANNELS],
+    /// Every channel at `angle` in the second pose.
+    pub const fn uniform(angle: JointAngle) -> Jig {
+        Jig {
+            pose_b: [angle; CHANNELS],
+        }
+    }
+
+    /// A grasping pose, the recommended jig: every flexion at 60 degrees,
+    /// each finger's abduction (channels 5, 9, 13) at 20, the thumb's
+    /// abduction (channel 0) at -60, its opposition. Each joint's second
+    /// pose is then inside the angles it takes in a grasp, where the gain
+    /// is used: the two poses' errors reach it about once, where a jig at
+    /// 30 degrees extrapolates them two to four times over (the index MCP
+    /// at 90 degrees, the thumb's abduction at -70).
+    pub const GRASP: Jig = {
+        const FLEXION: JointAngle = JointAngle::from_millidegrees(60_000);
+        const SPREAD: JointAngle = JointAngle::from_millidegrees(20_000);
+        let mut pose_b = [FLEXION; CHANNELS];
+        pose_b[0] = JointAngle::from_millidegrees(-60_000);
+        pose_b[5] = SPREAD;
+        pose_b[9] = SPREAD;
+        pose_b[13] = SPREAD;
+        Jig { pose_b }
     };
+
+    /// The controller's jig until a host sets another (settings `0x50 +
+    /// c`): [`Jig::GRASP`].
+    pub const DEFAULT: Jig = Jig::GRASP;
 }
 
 /// Why a calibration was not computed.
@@ -82,6 +108,9 @@ pub struct TwoPoseCalibrator {
     sums: [u32; CHANNELS],
     zero: Option<[i64; CHANNELS]>,
     jig_pose: Option<[i64; CHANNELS]>,
+    /// A zero pose was captured and the jig's capture after it has not
+    /// ended yet: the operator is between the two poses.
+    awaiting_jig: bool,
 }
 
 impl Default for TwoPoseCalibrator {
@@ -109,6 +138,7 @@ impl TwoPoseCalibrator {
             sums: [0; CHANNELS],
             zero: None,
             jig_pose: None,
+            awaiting_jig: false,
         }
     }
 
@@ -117,10 +147,27 @@ impl TwoPoseCalibrator {
         self.phase != Phase::Idle
     }
 
+    /// True from a zero pose's capture until the jig's capture after it
+    /// ends (computed or failed), or [`TwoPoseCalibrator::cancel`]: the
+    /// joints are on their way to, or held in, poses that the calibration
+    /// in use does not read (an inverted channel reads its jig angle
+    /// negated), so its angles are no test of the sensors.
+    pub fn in_progress(&self) -> bool {
+        self.capturing() || self.awaiting_jig
+    }
+
+    /// Ends a calibration in progress without a result (the nominal
+    /// calibration restored); the zero pose already captured is kept.
+    pub fn cancel(&mut self) {
+        self.phase = Phase::Idle;
+        self.awaiting_jig = false;
+    }
+
     /// Starts averaging `samples` samples (at least 1) of the zero pose.
     pub fn capture_zero(&mut self, samples: u8) {
         self.start(Phase::Zero, samples);
         self.zero = None;
+        self.awaiting_jig = true;
     }
 
     /// Starts averaging `samples` samples of the jig's second pose.
@@ -160,6 +207,7 @@ impl TwoPoseCalibrator {
             }
             Phase::Jig => {
                 self.jig_pose = Some(means);
+                self.awaiting_jig = false;
                 Some(CaptureDone::Calibrated(self.compute(jig)))
             }
             Phase::Idle => None,
@@ -213,11 +261,13 @@ mod tests {
             let sign = if c % 2 == 1 { -1.0 } else { 1.0 };
             (1500.0 + 10.0 * c as f64 + sign * angle_mdeg / 80.0).round() as u16
         };
+        // The default jig: the thumb's abduction at a negative angle.
         let jig = Jig::DEFAULT;
+        let jig_angle = |c: usize| jig.pose_b[c].millidegrees();
         let mut calibrator = TwoPoseCalibrator::new();
         calibrator.capture_zero(4);
         let zero: [u16; CHANNELS] = core::array::from_fn(|c| truth(c, 0.0));
-        let pose: [u16; CHANNELS] = core::array::from_fn(|c| truth(c, 30_000.0));
+        let pose: [u16; CHANNELS] = core::array::from_fn(|c| truth(c, f64::from(jig_angle(c))));
         for _ in 0..3 {
             assert_eq!(calibrator.feed(&zero, &jig), None);
         }
@@ -231,7 +281,14 @@ mod tests {
             assert_eq!(channel.inverted(), c % 2 == 1);
             assert_eq!(channel.angle(zero[c]).millidegrees(), 0);
             assert!(
-                (channel.angle(pose[c]).millidegrees() - 30_000).abs() <= 1,
+                (channel.angle(pose[c]).millidegrees() - jig_angle(c)).abs() <= 1,
+                "{c}"
+            );
+            // Halfway to the jig reads half its angle, within the count's
+            // rounding (80 millidegrees a count).
+            let half = truth(c, f64::from(jig_angle(c)) / 2.0);
+            assert!(
+                (channel.angle(half).millidegrees() - jig_angle(c) / 2).abs() <= 41,
                 "{c}"
             );
         }
@@ -241,8 +298,8 @@ mod tests {
     fn the_offset_keeps_the_mean_to_a_sixteenth_of_a_count() {
         // Zero pose: counts 1500 and 1501 in turn (and once 1502 in four
         // for channel 1), a mean of 1500.5 (1500.75); the jig pose 400
-        // counts on.
-        let jig = Jig::DEFAULT;
+        // counts on, every channel's jig angle 30 degrees.
+        let jig = Jig::uniform(JointAngle::from_millidegrees(30_000));
         let mut calibrator = TwoPoseCalibrator::new();
         calibrator.capture_zero(4);
         for k in 0..4u16 {
@@ -267,6 +324,41 @@ mod tests {
             channel.angle(1500).millidegrees(),
             -channel.angle(1501).millidegrees()
         );
+    }
+
+    #[test]
+    fn a_calibration_is_in_progress_from_the_zero_pose_to_the_jigs_result() {
+        let jig = Jig::uniform(JointAngle::from_millidegrees(30_000));
+        let mut calibrator = TwoPoseCalibrator::new();
+        assert!(!calibrator.in_progress());
+        calibrator.capture_zero(2);
+        assert!(calibrator.in_progress());
+        calibrator.feed(&[2000; CHANNELS], &jig);
+        assert_eq!(
+            calibrator.feed(&[2000; CHANNELS], &jig),
+            Some(CaptureDone::Zero)
+        );
+        // Between the poses: not capturing, still in progress.
+        assert!(!calibrator.capturing() && calibrator.in_progress());
+        calibrator.capture_jig(1);
+        assert!(calibrator.in_progress());
+        assert!(matches!(
+            calibrator.feed(&[2400; CHANNELS], &jig),
+            Some(CaptureDone::Calibrated(Ok(_)))
+        ));
+        assert!(!calibrator.in_progress());
+        // A failed jig capture ends it too, and so does a cancel.
+        calibrator.capture_zero(1);
+        calibrator.feed(&[2000; CHANNELS], &jig);
+        calibrator.capture_jig(1);
+        assert!(matches!(
+            calibrator.feed(&[2001; CHANNELS], &jig),
+            Some(CaptureDone::Calibrated(Err(_)))
+        ));
+        assert!(!calibrator.in_progress());
+        calibrator.capture_zero(1);
+        calibrator.cancel();
+        assert!(!calibrator.in_progress());
     }
 
     #[test]

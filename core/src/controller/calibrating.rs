@@ -26,6 +26,7 @@ impl Controller {
                 });
             }
             CalibrationAction::RestoreNominal => {
+                self.calibrator.cancel();
                 self.config.calibration = Calibration::NOMINAL;
                 self.report_calibration(outbox);
             }

@@ -111,6 +111,8 @@ impl Controller {
             self.finish_capture(done, outbox);
         }
         let calibration = self.meter.start();
+        self.plausibility
+            .set_range_test(!self.calibrator.in_progress());
         let angles = self.config.calibration.posture(&counts).channels();
         let faults = self
             .plausibility

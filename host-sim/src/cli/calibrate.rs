@@ -103,7 +103,9 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
         }
         eprintln!("handctl: zero pose captured ({} samples)", args.samples);
         prompt(
-            "Hold the exoskeleton on the jig (every joint at its jig angle), then press Enter.",
+            "Hold the exoskeleton on the jig (every joint at its jig angle, the controller's \
+             jig-angle settings: by default every flexion at 60 degrees, each finger spread \
+             by 20, the thumb's abduction at -60), then press Enter.",
         )?;
         send(CalibrationAction::CaptureJig, target.as_mut())?;
         collect(target.as_mut(), args.node, capture)?

@@ -36,12 +36,18 @@ struct WorstRun {
 /// and 5) among ten.
 pub const NOISE_SEEDS: std::ops::RangeInclusive<u64> = 1..=10;
 
+/// Below this noise (counts rms) the validation's runs turn the
+/// plausibility check's stuck test off: a still joint's quantised reading
+/// then keeps one code for a second or more (at 0.25 count, in one run of
+/// ten on a channel whose angle sits mid-code; at 0.5, in one of about
+/// 10^8), which the check rightly reports as a dead channel.
+pub const STUCK_TEST_NOISE: f64 = 0.5;
+
 /// Runs `scenario` in process; the plausibility check's stuck test is off
-/// when `noise` is 0 (quantised readings of a still joint never change,
-/// which the check rightly reports).
+/// below [`STUCK_TEST_NOISE`].
 pub fn run_inproc(scenario: &GraspScenario) -> Result<GraspReport, String> {
     let mut config = ControllerConfig::default();
-    if scenario.noise_counts_rms == 0.0 {
+    if scenario.noise_counts_rms < STUCK_TEST_NOISE {
         config.limits.stuck_samples = u16::MAX;
     }
     let mut target = InProcess::new(config);
@@ -134,9 +140,11 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
     )?;
     writeln!(
         out,
-        "At 0 counts the plausibility check's stuck test is off (a still joint's quantised\n\
-         reading never changes); everything else is as above. The plot is\n\
-         `docs/figures/tracking-noise.svg`.\n"
+        "Below half a count of noise (0 and 0.25 counts) the plausibility check's stuck\n\
+         test is off: a still joint's quantised reading keeps one code for a second or\n\
+         more, which the test rightly reports as a dead channel (a real potentiometer\n\
+         shows at least a count of noise, docs/acquisition.md); everything else is as\n\
+         above. The plot is `docs/figures/tracking-noise.svg`.\n"
     )?;
     writeln!(
         out,

@@ -32,7 +32,8 @@
 //! each (the Jacobian by central differences), under a second.
 
 use super::run::{
-    CALIBRATION_NOISE_STREAM, CALIBRATION_SAMPLES, Sensors, channel_angles, rotation_error_deg,
+    CALIBRATION_NOISE_STREAM, CALIBRATION_SAMPLES, Sensors, channel_angles, jig_angles_deg,
+    rotation_error_deg,
 };
 use super::truth::{Truth, ground_truth};
 use crate::exoskeleton::operator::SplitMix64;
@@ -510,22 +511,32 @@ pub fn calibrated_readings_after(
     truth: &Truth,
     samples: u8,
 ) -> Vec<[[f64; 4]; 3]> {
+    calibrated_readings_on(scenario, truth, samples, &Jig::DEFAULT)
+}
+
+/// [`calibrated_readings_after`] with the calibration's second pose on
+/// `jig` (the controller's is [`Jig::DEFAULT`]).
+pub fn calibrated_readings_on(
+    scenario: &GraspScenario,
+    truth: &Truth,
+    samples: u8,
+    jig: &Jig,
+) -> Vec<[[f64; 4]; 3]> {
     let sensors = Sensors::of(scenario);
     let mut calibration_rng = SplitMix64::new(scenario.seed ^ CALIBRATION_NOISE_STREAM);
     let mut rng = SplitMix64::new(scenario.seed);
     let noise = scenario.noise_counts_rms;
-    let jig = Jig::DEFAULT;
     let mut calibrator = TwoPoseCalibrator::new();
     let mut calibration = None;
-    for (pose, angle) in [(0, 0.0), (1, 30.0)] {
+    for (pose, angles) in [(0, [0.0; CHANNELS]), (1, jig_angles_deg(jig))] {
         if pose == 0 {
             calibrator.capture_zero(samples);
         } else {
             calibrator.capture_jig(samples);
         }
         for _ in 0..samples {
-            let counts = sensors.read(&[angle; CHANNELS], noise, &mut calibration_rng);
-            if let Some(CaptureDone::Calibrated(Ok(c))) = calibrator.feed(&counts, &jig) {
+            let counts = sensors.read(&angles, noise, &mut calibration_rng);
+            if let Some(CaptureDone::Calibrated(Ok(c))) = calibrator.feed(&counts, jig) {
                 calibration = Some(c);
             }
         }

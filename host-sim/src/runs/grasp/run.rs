@@ -17,6 +17,7 @@ use crate::files::grasp::GraspScenario;
 use crate::target::Target;
 use crate::transport::TransportError;
 use handctl_core::CanFrame;
+use handctl_core::acquisition::Jig;
 use handctl_core::grasp::pitch_yaw_roll;
 use handctl_core::wire::NodeId;
 use handctl_core::wire::{
@@ -107,6 +108,13 @@ pub(crate) fn channel_angles(q: &[[f64; 4]; 3]) -> [f64; CHANNELS] {
         let (f, j) = (c / 4, c % 4);
         if f < 3 { q[f][j].to_degrees() } else { ring[j] }
     })
+}
+
+/// The second pose of `jig`, degrees per channel: where the simulated
+/// operator holds the exoskeleton for the calibration's second capture.
+pub(crate) fn jig_angles_deg(jig: &Jig) -> [f64; CHANNELS] {
+    jig.pose_b
+        .map(|angle| f64::from(angle.millidegrees()) / 1000.0)
 }
 
 /// The rotation angle between two orientations, degrees.
@@ -302,10 +310,10 @@ pub fn run(
         }
         .into(),
     )?;
-    // Two-pose calibration: all joints at zero, then the jig's 30 degrees.
-    for (action, angle) in [
-        (CalibrationAction::CaptureZero, 0.0),
-        (CalibrationAction::CaptureJig, 30.0),
+    // Two-pose calibration: all joints at zero, then the controller's jig.
+    for (action, angles) in [
+        (CalibrationAction::CaptureZero, [0.0; CHANNELS]),
+        (CalibrationAction::CaptureJig, jig_angles_deg(&Jig::DEFAULT)),
     ] {
         s.send(
             &CalibrationCommand {
@@ -316,7 +324,7 @@ pub fn run(
         )?;
         let mut reported = 0;
         for _ in 0..CALIBRATION_SAMPLES {
-            let counts = sensors.read(&[angle; CHANNELS], noise, &mut calibration_rng);
+            let counts = sensors.read(&angles, noise, &mut calibration_rng);
             reported += s.sample(&counts, false)?.calibrated;
         }
         if action == CalibrationAction::CaptureJig && reported != CHANNELS {
