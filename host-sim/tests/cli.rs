@@ -467,7 +467,11 @@ fn calibrate_walks_the_two_poses_with_the_operator() {
     };
     wait_for("every joint at zero");
     stdin.write_all(b"\n").unwrap();
-    wait_for("on the jig");
+    // The prompt names the pose, as the controller's settings hold it.
+    wait_for(
+        "on the jig: thumb -60 60 60 60, index 60 20 60 60, middle 60 20 60 60, \
+         ring 60 20 60 60 degrees",
+    );
     counts.store(2433, Ordering::Relaxed);
     // The operator moves the exoskeleton before pressing Enter: the samples
     // at the zero pose already sent reach the controller before the jig

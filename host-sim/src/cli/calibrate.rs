@@ -4,15 +4,17 @@
 //! The exoskeleton on the bus streams its samples; this sends the
 //! `CalibrationCommand`s (one process, so one alive counter for the
 //! stream): the zero pose when the operator says it is held, the jig pose
+//! (named from the controller's `jig-angle` settings)
 //! likewise, then the sixteen channels the controller computed, and `Save`
 //! (flash) when asked. `--nominal` restores the nominal calibration
 //! instead. A `calibration-failed` fault ends it naming the channel.
 
 use super::args::{self, FirmwareArgs, TargetKind};
+use crate::runs::config::SettingsClient;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use handctl_core::calibration::Calibration;
-use handctl_core::wire::NodeId;
+use handctl_core::wire::{CHANNELS, NodeId, SettingOp, SettingStatus};
 use handctl_core::wire::{
     CalibrationAction, CalibrationCommand, CalibrationResult, Encoder, FaultCode, Message,
 };
@@ -92,6 +94,7 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
         send(CalibrationAction::RestoreNominal, target.as_mut())?;
         collect(target.as_mut(), args.node, MARGIN)?
     } else {
+        let jig = jig_pose(target.as_mut(), args.node);
         prompt("Hold the exoskeleton with every joint at zero, then press Enter.")?;
         send(CalibrationAction::CaptureZero, target.as_mut())?;
         // No answer to a zero capture but a failure: wait out its samples.
@@ -102,11 +105,7 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode> {
             );
         }
         eprintln!("handctl: zero pose captured ({} samples)", args.samples);
-        prompt(
-            "Hold the exoskeleton on the jig (every joint at its jig angle, the controller's \
-             jig-angle settings: by default every flexion at 60 degrees, each finger spread \
-             by 20, the thumb's abduction at -60), then press Enter.",
-        )?;
+        prompt(&jig)?;
         send(CalibrationAction::CaptureJig, target.as_mut())?;
         collect(target.as_mut(), args.node, capture)?
     };
@@ -146,6 +145,41 @@ fn prompt(text: &str) -> Result<()> {
         bail!("no operator: standard input ended");
     }
     Ok(())
+}
+
+/// The jig's second pose as the controller holds it (its `jig-angle`
+/// settings, `0x50 + c`), in the words of the operator's prompt; the
+/// default jig's words when the controller does not answer them (a
+/// firmware before the setting).
+fn jig_pose(target: &mut dyn crate::target::Target, node: NodeId) -> String {
+    let mut client = SettingsClient::new(target, node, Duration::ZERO);
+    let mut degrees = Vec::with_capacity(CHANNELS);
+    for channel in 0..CHANNELS as u8 {
+        match client.request(SettingOp::Read, 0x50 + channel, 0) {
+            Ok(answer) if answer.status == SettingStatus::Ok => {
+                degrees.push(f64::from(answer.value) / 1000.0);
+            }
+            _ => {
+                return "Hold the exoskeleton on the jig (every joint at its jig angle: by \
+                        default every flexion at 60 degrees, each finger spread by 20, the \
+                        thumb's abduction at -60), then press Enter."
+                    .to_string();
+            }
+        }
+    }
+    let fingers: Vec<String> = ["thumb", "index", "middle", "ring"]
+        .iter()
+        .zip(degrees.chunks(4))
+        .map(|(name, angles)| {
+            let angles: Vec<String> = angles.iter().map(|a| format!("{a}")).collect();
+            format!("{name} {}", angles.join(" "))
+        })
+        .collect();
+    format!(
+        "Hold the exoskeleton on the jig: {} degrees (channels 0-15, the controller's \
+         jig-angle settings), then press Enter.",
+        fingers.join(", ")
+    )
 }
 
 /// The sixteen channels, within `wait`.
