@@ -391,3 +391,42 @@ fn the_jig_angle_written_over_the_bus_is_the_one_calibrated_against() {
         assert!((gain - 90.0).abs() < 0.5, "channel {c}: {gain}");
     }
 }
+
+/// A calibration left between its poses ends when the host moves on (a
+/// grasp command, a mode change): the range test is back, so a channel
+/// out of its range is reported again.
+#[test]
+fn a_calibration_left_between_its_poses_ends_with_the_next_command() {
+    use handctl_core::wire::{
+        GraspAction, GraspCommand, GraspShape, Mode, ModeCommand, UnknownSet,
+    };
+    let grasp: Message = GraspCommand {
+        action: GraspAction::Grasp,
+        shape: GraspShape::Cylinder,
+        unknown: UnknownSet::Case1,
+        nominal_centimm: 2400,
+        samples: 10,
+    }
+    .into();
+    let idle: Message = ModeCommand { mode: Mode::Idle }.into();
+    let exoskeleton: Message = ModeCommand {
+        mode: Mode::Exoskeleton,
+    }
+    .into();
+    for moves_on in [vec![grasp], vec![idle, exoskeleton]] {
+        let mut rig = Rig::new(ControllerConfig::default());
+        command(&mut rig, CalibrationAction::CaptureZero, 1);
+        rig.sample(counts_for(0.0, 0));
+        // On the jig, between the poses: no range fault for channel 7.
+        let out = rig.sample(counts_at(&jig_pose(), 1));
+        assert!(faults(&out).is_empty(), "{out:?}");
+        for message in moves_on.clone() {
+            rig.send(message);
+        }
+        let out = rig.sample(counts_at(&jig_pose(), 2));
+        assert!(
+            faults(&out).contains(&(FaultCode::SensorOutOfRange, 7)),
+            "{moves_on:?}: {out:?}"
+        );
+    }
+}

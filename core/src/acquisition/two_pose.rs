@@ -148,7 +148,9 @@ impl TwoPoseCalibrator {
     }
 
     /// True from a zero pose's capture until the jig's capture after it
-    /// ends (computed or failed), or [`TwoPoseCalibrator::cancel`]: the
+    /// ends (computed or failed), or [`TwoPoseCalibrator::cancel`] (the
+    /// controller cancels on restoring the nominal calibration, a mode
+    /// change and a grasp command): the
     /// joints are on their way to, or held in, poses that the calibration
     /// in use does not read (an inverted channel reads its jig angle
     /// negated), so its angles are no test of the sensors.
@@ -156,8 +158,8 @@ impl TwoPoseCalibrator {
         self.capturing() || self.awaiting_jig
     }
 
-    /// Ends a calibration in progress without a result (the nominal
-    /// calibration restored); the zero pose already captured is kept.
+    /// Ends a calibration in progress, and a capture under way, without a
+    /// result; the zero pose already captured is kept.
     pub fn cancel(&mut self) {
         self.phase = Phase::Idle;
         self.awaiting_jig = false;

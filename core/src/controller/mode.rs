@@ -134,6 +134,9 @@ impl Controller {
         if mode == self.mode() {
             return;
         }
+        // A calibration in progress, between its poses or capturing, ends
+        // with the mode it was made in.
+        self.calibrator.cancel();
         let left = core::mem::replace(&mut self.mode, ModeState::start(mode, now));
         if let ModeState::Exoskeleton(exoskeleton) = left {
             #[cfg(feature = "tracking")]

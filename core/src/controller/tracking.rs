@@ -41,6 +41,11 @@ impl Controller {
         command: &GraspCommand,
         outbox: &mut Outbox<N>,
     ) {
+        // The host moved on: a calibration left between its poses ends
+        // (its range test back on).
+        if command.action == crate::wire::GraspAction::Grasp {
+            self.calibrator.cancel();
+        }
         #[cfg(feature = "tracking")]
         {
             let exoskeleton = self.mode() == Mode::Exoskeleton;
