@@ -120,8 +120,13 @@ fn main() {
             sum.1 += report.worst_orientation_deg;
             sum.2 += usize::from(report.passed);
         }
+        let missed = if tested.passed {
+            String::new()
+        } else {
+            format!(": {}", tested.misses.join("; "))
+        };
         println!(
-            "plan {plan:>2} {name}: {rotation:.0} deg in {duration:.2} s, seed {}: orientation worst {:.3} deg (bias test off {:.3}), targets {} ({})",
+            "plan {plan:>2} {name}: {rotation:.0} deg in {duration:.2} s, seed {}: orientation worst {:.3} deg (bias test off {:.3}), targets {} ({}){missed}",
             scenario.seed,
             tested.worst_orientation_deg,
             whole.worst_orientation_deg,

@@ -52,14 +52,17 @@
 //! slow motion's fit is the window's bit for bit, then continuously (no
 //! jump where the test starts to take), all of it in the limit. One
 //! posture rather than each joint on its own: a finger's joints taken from
-//! different fits would not hold the object together. The test is made
-//! where every group was read in the same samples; under frame loss each
-//! group's weights are its own, and the short fit's would be too (about 1
-//! 100 instructions each on the M4F), beyond the step's budget.
+//! different fits would not hold the object together. Under frame loss
+//! each group's weights are its own, and so are its short fit's. The noise
+//! gain of a group's difference needs no pass over the slots: both fits
+//! are least squares at the same instant over nested slots, so `sum (s -
+//! w)^2 = sum s^2 - sum w^2`, the difference of the inverse normal
+//! matrices' first elements; what the test adds is the short fit's
+//! weights and one more multiply-add a reading.
 //!
 //! Storage: `W x G x C` values, `W` ages and `W x G` flags, held in the
 //! value (no heap); a fit costs about `W (G C + 12 G)` multiply-adds (1 500
-//! for the tracker's 31 x 3 x 4), the test about as much again.
+//! for the tracker's 31 x 3 x 4), the test about half as much again.
 
 /// Readings of a finger a supported fit needs on each side of its instant
 /// (the instant's own counting on both).
@@ -106,10 +109,19 @@ pub struct BiasTest {
     pub sigmas: f32,
 }
 
-/// A group's weights over the window's slots, and, where the short fit of
-/// a [`BiasTest`] is supported, the difference of its weights from them
-/// with that difference's noise gain.
-type Weights<const W: usize> = ([f32; W], Option<([f32; W], f32)>);
+/// A group's weights over the window's slots, written in place (a fit
+/// keeps one and copies none).
+#[derive(Clone, Copy, Debug)]
+struct Weights<const W: usize> {
+    /// The whole window's.
+    full: [f32; W],
+    /// Where the short fit of a [`BiasTest`] is supported, its weights
+    /// (zero outside its slots); else unused.
+    short: [f32; W],
+    /// The noise gain of the two fits' difference, where the short fit is
+    /// supported.
+    short_gain: Option<f32>,
+}
 
 /// An age no sample has: an empty slot.
 const EMPTY: u8 = u8::MAX;
@@ -239,32 +251,35 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
         // (in UNIT_RAD), where it is supported.
         let mut differences: [Option<[f32; C]>; G] = [None; G];
         let (mut squares, mut limit) = (0.0f32, 0.0f32);
-        // The test where every group was read in the same samples: where
-        // they were not (a finger's frames lost in the window), the weights
-        // are a group's own, and the short fit's would be too, beyond the
-        // step's budget.
-        let every = (1u16 << G.min(8)) - 1;
-        let uniform = (self.present.iter()).all(|p| *p == 0 || u16::from(*p) == every);
-        let test = test.filter(|t| uniform && t.samples > 0);
+        let test = test.filter(|t| t.samples > 0);
         let short = test.map_or(0, |t| t.samples);
         // Groups read in the same samples share their weights (every group,
         // unless a finger's frame was lost in the window).
         let mut shared: Option<usize> = None;
-        let mut current: Weights<W> = ([0.0; W], None);
+        let every = u8::try_from((1u16 << G.min(8)) - 1).unwrap_or(u8::MAX);
+        let uniform = self.present.iter().all(|p| *p == 0 || *p == every);
+        let mut current = Weights {
+            full: [0.0; W],
+            short: [0.0; W],
+            short_gain: None,
+        };
         for ((g, group), difference) in out.iter_mut().enumerate().zip(&mut differences) {
             let same =
                 |h: usize| (self.present.iter()).all(|p| Self::holds(*p, g) == Self::holds(*p, h));
-            if !shared.is_some_and(same) {
-                current = self.weights(g, lag, short)?;
+            let reused = shared.is_some() && (uniform || shared.is_some_and(same));
+            if !reused {
+                self.weights(g, lag, short, &mut current)?;
                 shared = Some(g);
             }
-            let (weights, tested) = &current;
-            let (Some(test), Some((dw, gain))) = (test, tested) else {
-                *group = self.apply(weights, g);
+            let (Some(test), Some(gain)) = (test, current.short_gain) else {
+                *group = self.apply(&current.full, g);
                 continue;
             };
-            let (value, delta) = self.apply_both(weights, dw, g);
+            let (value, short_value) = self.apply_both(&current.full, &current.short, g);
             *group = value;
+            let delta: [f32; C] = core::array::from_fn(|c| {
+                short_value.get(c).copied().unwrap_or(0.0) - value.get(c).copied().unwrap_or(0.0)
+            });
             squares += delta.iter().map(|d| d * d).sum::<f32>();
             // What the readings' noise alone gives the difference, squared,
             // summed over the group's channels, times the test's sigmas
@@ -306,29 +321,24 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
         value
     }
 
-    /// [`WindowFit::apply`] with `weights`, and with `difference`, in one
-    /// pass.
-    fn apply_both(
-        &self,
-        weights: &[f32; W],
-        difference: &[f32; W],
-        g: usize,
-    ) -> ([f32; C], [f32; C]) {
+    /// [`WindowFit::apply`] with `weights`, and with `short`, in one pass
+    /// (the first bit for bit [`WindowFit::apply`]'s).
+    fn apply_both(&self, weights: &[f32; W], short: &[f32; W], g: usize) -> ([f32; C], [f32; C]) {
         let mut value = [0.0f32; C];
-        let mut delta = [0.0f32; C];
-        for (((w, dw), v), present) in (weights.iter().zip(difference))
+        let mut short_value = [0.0f32; C];
+        for (((w, s), v), present) in (weights.iter().zip(short))
             .zip(&self.values)
             .zip(&self.present)
         {
             if let (Some(readings), true) = (v.get(g), Self::holds(*present, g)) {
-                for ((o, d), x) in value.iter_mut().zip(&mut delta).zip(readings) {
+                for ((o, d), x) in value.iter_mut().zip(&mut short_value).zip(readings) {
                     let x = f32::from(*x);
                     *o += *w * x;
-                    *d += *dw * x;
+                    *d += *s * x;
                 }
             }
         }
-        (value, delta)
+        (value, short_value)
     }
 
     fn holds(present: u8, g: usize) -> bool {
@@ -336,15 +346,15 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
     }
 
     /// Each slot's weight in group `g`'s value `lag` periods before the
-    /// newest sample: `c0 + c1 t + c2 t^2` with `t` the slot's time from
-    /// there (in units of 8 periods, for a well-scaled system) and `c` the
-    /// first column of the inverse normal matrix; else the line of
-    /// [`WindowFit::bracket`]; `None` when neither is supported there.
-    /// With `short` above 0, also the difference of the quadratic through
-    /// the readings younger than `short` periods from those weights, and
-    /// its noise gain (the sum of its squares), where that quadratic is
-    /// supported: the same pass's sums over fewer slots.
-    fn weights(&self, g: usize, lag: u8, short: u8) -> Option<Weights<W>> {
+    /// newest sample, into `out.full`: `c0 + c1 t + c2 t^2` with `t` the
+    /// slot's time from there (in units of 8 periods, for a well-scaled
+    /// system) and `c` the first column of the inverse normal matrix; else
+    /// the line of [`WindowFit::bracket`]; `None` when neither is supported
+    /// there. With `short` above 0, also the weights of the quadratic
+    /// through the readings younger than `short` periods and the noise gain
+    /// of the two fits' difference, where that quadratic is supported (else
+    /// `out.short_gain` is `None`): the same pass's sums over fewer slots.
+    fn weights(&self, g: usize, lag: u8, short: u8, out: &mut Weights<W>) -> Option<()> {
         // One pass: each present slot's time, the counts on either side and
         // near the instant, and the sums of t^0..t^4, over the window and
         // over its newest `short` slots.
@@ -381,29 +391,35 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
                 }
             }
         }
-        let full = Self::quadratic(&times, [s0, s1, s2, s3, s4], before, after, recent)?;
+        let full_gain = Self::quadratic(
+            &times,
+            [s0, s1, s2, s3, s4],
+            (before, after, recent),
+            &mut out.full,
+        )?;
+        out.short_gain = None;
+        // Both fits are least squares at `t = 0` over nested slots, so the
+        // noise gain of their difference is the difference of their gains:
+        // `sum (s - w)^2 = sum s^2 - 2 sum s w + sum w^2 = c0_short - c0`
+        // (`sum s w` over the short slots is `c_short^T M_short c = c0`),
+        // without a pass over the slots. Not where the window's value is
+        // the line of a bracket.
         let supported = short > 0 && short_before >= SUPPORT && short_after >= SUPPORT;
-        let difference = if supported {
-            Self::first_column(short_sums).map(|[c0, c1, c2]| {
-                let mut dw = [0.0f32; W];
-                let mut gain = 0.0f32;
-                for ((d, t), w) in dw.iter_mut().zip(&times).zip(&full) {
-                    if let Some(t) = *t {
-                        let s = if t > oldest_short {
-                            c0 + c1 * t + c2 * t * t
-                        } else {
-                            0.0
-                        };
-                        *d = s - w;
-                        gain += *d * *d;
-                    }
+        if let (true, Some(full_gain), Some([c0, c1, c2])) =
+            (supported, full_gain, Self::first_column(short_sums))
+        {
+            let gain = c0 - full_gain;
+            if gain.is_finite() && gain > 0.0 {
+                for (w, t) in out.short.iter_mut().zip(&times) {
+                    *w = match *t {
+                        Some(t) if t > oldest_short => c0 + c1 * t + c2 * t * t,
+                        _ => 0.0,
+                    };
                 }
-                (dw, gain)
-            })
-        } else {
-            None
-        };
-        Some((full, difference))
+                out.short_gain = Some(gain);
+            }
+        }
+        Some(())
     }
 
     /// The first column of the inverse of `[[s0 s1 s2] [s1 s2 s3] [s2 s3
@@ -417,31 +433,33 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
         Some(cofactors.map(|x| x / det3))
     }
 
-    /// The window's weights from the pass of [`WindowFit::weights`].
+    /// The window's weights from the pass of [`WindowFit::weights`] into
+    /// `weights`, with their noise gain where they are the quadratic's (its
+    /// inverse normal matrix's first element), none where they are a
+    /// bracket's line; `None` when neither is supported.
     fn quadratic(
         times: &[Option<f32>; W],
         sums: [f32; 5],
-        before: usize,
-        after: usize,
-        recent: usize,
-    ) -> Option<[f32; W]> {
+        (before, after, recent): (usize, usize, usize),
+        weights: &mut [f32; W],
+    ) -> Option<Option<f32>> {
         // A group whose newest reading is before the instant (its frames
         // lost since) is carried on by its own quadratic, when its recent
         // readings are dense enough to hold its motion.
         let extrapolated = after == 0 && recent >= SUPPORT;
         if !extrapolated && (before < SUPPORT || after < SUPPORT) {
-            return Self::bracket(times);
+            return Self::bracket(times, weights).map(|()| None);
         }
         let Some([c0, c1, c2]) = Self::first_column(sums) else {
-            return Self::bracket(times);
+            return Self::bracket(times, weights).map(|()| None);
         };
-        let mut weights = [0.0f32; W];
         let mut gain = 0.0f32;
         for (w, t) in weights.iter_mut().zip(times) {
-            if let Some(t) = t {
-                *w = c0 + c1 * t + c2 * t * t;
-                gain += *w * *w;
-            }
+            *w = match t {
+                Some(t) => c0 + c1 * t + c2 * t * t,
+                None => 0.0,
+            };
+            gain += *w * *w;
         }
         let limit = if extrapolated {
             MAX_EXTRAPOLATION_GAIN
@@ -449,15 +467,16 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
             MAX_NOISE_GAIN
         };
         if gain.is_finite() && gain <= limit {
-            Some(weights)
+            Some(Some(c0))
         } else {
-            Self::bracket(times)
+            Self::bracket(times, weights).map(|()| None)
         }
     }
 
     /// The line between the nearest readings at or before the instant and
-    /// at or after it, when they are at most [`MAX_BRACKET`] periods apart.
-    fn bracket(times: &[Option<f32>; W]) -> Option<[f32; W]> {
+    /// at or after it, when they are at most [`MAX_BRACKET`] periods apart,
+    /// into `weights`.
+    fn bracket(times: &[Option<f32>; W], weights: &mut [f32; W]) -> Option<()> {
         let mut before: Option<(usize, f32)> = None;
         let mut after: Option<(usize, f32)> = None;
         for (k, t) in times.iter().enumerate() {
@@ -474,14 +493,14 @@ impl<const G: usize, const C: usize, const W: usize> WindowFit<G, C, W> {
         if span > f32::from(MAX_BRACKET) * 0.125 {
             return None;
         }
-        let mut weights = [0.0f32; W];
+        *weights = [0.0f32; W];
         if span > 0.0 {
             *weights.get_mut(b)? = ta / span;
             *weights.get_mut(a)? = -tb / span;
         } else {
             *weights.get_mut(b)? = 1.0;
         }
-        Some(weights)
+        Some(())
     }
 }
 
@@ -568,8 +587,13 @@ mod tests {
         let gain = |lag: u8| {
             let mut fit = WindowFit::<1, 1, 31>::new();
             fit.hold([[0.0]]);
-            let weights = fit.weights(0, lag, 0).expect("supported").0;
-            weights.iter().map(|w| w * w).sum::<f32>()
+            let mut weights = Weights {
+                full: [0.0; 31],
+                short: [0.0; 31],
+                short_gain: None,
+            };
+            fit.weights(0, lag, 0, &mut weights).expect("supported");
+            weights.full.iter().map(|w| w * w).sum::<f32>()
         };
         assert!((gain(7) - 0.0597).abs() < 1e-3, "{}", gain(7));
         // At the end the quadratic has one reading after it, so it is not
@@ -660,16 +684,68 @@ mod tests {
     }
 
     #[test]
-    fn the_bias_test_is_not_made_when_the_fingers_were_read_apart() {
-        // One finger's frame lost in the window: the weights are each
-        // finger's own, and the test is left out (the step's budget).
+    fn the_bias_test_follows_a_fast_motion_when_the_fingers_were_read_apart() {
+        // The fast turn of the test above with frames lost: the index's
+        // every fourth, the middle's every fifth, each finger's weights its
+        // own. The test is made on each and still takes the short fits.
         let mut fit = WindowFit::<3, 4, 31>::new();
-        for k in 0..60 {
+        let (mut worst_whole, mut worst_tested) = (0.0f32, 0.0f32);
+        for k in 0..80 {
             let q = minimum_jerk(k as f32, 45.0);
-            fit.push([[q; 4]; 3], [true, k != 50, true], 1);
+            fit.push([[q; 4]; 3], [true, k % 4 != 1, k % 5 != 2], 1);
+            let (Some(whole), Some(tested)) = (fit.fit_at(7), fit.fit_tested(7, &TEST)) else {
+                continue;
+            };
+            let truth = minimum_jerk((k - 7) as f32, 45.0);
+            for (w, t) in whole.iter().zip(&tested) {
+                worst_whole = worst_whole.max((w[2] - truth).abs());
+                worst_tested = worst_tested.max((t[2] - truth).abs());
+            }
         }
-        assert_eq!(fit.fit_at(7), fit.fit_tested(7, &TEST));
-        assert!(fit.fit_at(7).is_some());
+        assert!(worst_whole > 3e-3, "{worst_whole}");
+        assert!(
+            worst_tested < 0.5 * worst_whole,
+            "{worst_tested} {worst_whole}"
+        );
+    }
+
+    #[test]
+    fn the_difference_gain_is_the_difference_of_the_fits_gains() {
+        // `sum (s - w)^2 = c0_short - c0` (WindowFit::weights) over windows
+        // with lost samples and lost frames, against the sum itself.
+        let mut fit = WindowFit::<2, 1, 31>::new();
+        let mut state = 0x2545_f491_u32;
+        let mut draw = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        let mut checked = 0;
+        for _ in 0..400 {
+            let there = [draw() % 10 < 8, draw() % 10 < 6];
+            let periods = if draw() % 6 == 0 { 2 } else { 1 };
+            fit.push([[0.0], [0.0]], there, periods);
+            for (g, lag) in [(0, 7), (1, 7), (0, 5), (1, 4)] {
+                let mut weights = Weights {
+                    full: [0.0; 31],
+                    short: [0.0; 31],
+                    short_gain: None,
+                };
+                let (Some(()), Some(gain)) =
+                    (fit.weights(g, lag, 15, &mut weights), weights.short_gain)
+                else {
+                    continue;
+                };
+                let sum: f32 = (weights.full.iter().zip(&weights.short))
+                    .map(|(w, s)| (s - w) * (s - w))
+                    .sum();
+                assert!(gain > 0.0, "{gain}");
+                assert!((gain - sum).abs() <= 1e-4 * sum.abs(), "{gain} {sum}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 500, "{checked}");
     }
 
     #[test]

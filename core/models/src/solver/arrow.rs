@@ -47,6 +47,9 @@ pub struct ArrowJacobian<
     own_used: [usize; B],
     /// `shared_b^T own_b`.
     coupling: [SMatrix<T, S, Q>; B],
+    /// Whether the blocks have been filled (and must be zeroed before the
+    /// next fill).
+    formed: bool,
 }
 
 impl<T: Real, const B: usize, const R: usize, const S: usize, const Q: usize, const D: usize>
@@ -79,9 +82,18 @@ impl<T: Real, const B: usize, const R: usize, const S: usize, const Q: usize, co
     pub fn from_blocks(
         own_index: [[Option<usize>; Q]; B],
         diagonal: [(usize, usize, T); D],
-        mut fill: impl FnMut(usize, &mut SMatrix<T, R, S>, &mut SMatrix<T, R, Q>),
+        fill: impl FnMut(usize, &mut SMatrix<T, R, S>, &mut SMatrix<T, R, Q>),
     ) -> Self {
-        let mut jacobian = ArrowJacobian {
+        let mut jacobian = Self::zeroed(own_index, diagonal);
+        jacobian.refill(fill);
+        jacobian
+    }
+
+    /// A Jacobian of this structure with every block zero, for
+    /// [`ArrowJacobian::refill`] to fill in place (an iterative solve
+    /// keeps one: [`super::LmSolve::iterate_in`]).
+    pub fn zeroed(own_index: [[Option<usize>; Q]; B], diagonal: [(usize, usize, T); D]) -> Self {
+        ArrowJacobian {
             shared: [SMatrix::zeros(); B],
             own: [SMatrix::zeros(); B],
             own_index,
@@ -90,37 +102,44 @@ impl<T: Real, const B: usize, const R: usize, const S: usize, const Q: usize, co
             own_normal: [SMatrix::zeros(); B],
             own_used: own_index.map(|index| index.iter().take_while(|k| k.is_some()).count()),
             coupling: [SMatrix::zeros(); B],
-        };
-        for (b, (shared, own)) in jacobian
-            .shared
-            .iter_mut()
-            .zip(jacobian.own.iter_mut())
-            .enumerate()
-        {
+            formed: false,
+        }
+    }
+
+    /// The blocks written again by `fill(b, shared_b, own_b)` (both zero
+    /// on entry) and the normal equations formed from them, in place: the
+    /// Jacobian of [`ArrowJacobian::from_blocks`] without its copy (about
+    /// 2 KiB for the tracker's, 1 900 instructions on the M4F).
+    pub fn refill(
+        &mut self,
+        mut fill: impl FnMut(usize, &mut SMatrix<T, R, S>, &mut SMatrix<T, R, Q>),
+    ) {
+        if self.formed {
+            self.shared = [SMatrix::zeros(); B];
+            self.own = [SMatrix::zeros(); B];
+            self.shared_normal = SMatrix::zeros();
+            self.own_normal = [SMatrix::zeros(); B];
+            self.coupling = [SMatrix::zeros(); B];
+        }
+        self.formed = true;
+        for (b, (shared, own)) in self.shared.iter_mut().zip(self.own.iter_mut()).enumerate() {
             fill(b, shared, own);
         }
-        let normals = jacobian
-            .own_normal
-            .iter_mut()
-            .zip(jacobian.coupling.iter_mut());
+        let normals = self.own_normal.iter_mut().zip(self.coupling.iter_mut());
         for ((shared, own), (own_normal, coupling)) in
-            jacobian.shared.iter().zip(&jacobian.own).zip(normals)
+            self.shared.iter().zip(&self.own).zip(normals)
         {
-            add_upper_gram(shared, &mut jacobian.shared_normal, T::one());
+            add_upper_gram(shared, &mut self.shared_normal, T::one());
             add_upper_gram(own, own_normal, T::one());
             add_product(shared, own, coupling);
         }
-        for &(_, unknown, weight) in &jacobian.diagonal {
-            if let Some((b, c)) = locate(&jacobian.own_index, unknown)
-                && let Some(entry) = jacobian
-                    .own_normal
-                    .get_mut(b)
-                    .and_then(|n| n.get_mut((c, c)))
+        for &(_, unknown, weight) in &self.diagonal {
+            if let Some((b, c)) = locate(&self.own_index, unknown)
+                && let Some(entry) = self.own_normal.get_mut(b).and_then(|n| n.get_mut((c, c)))
             {
                 *entry += weight * weight;
             }
         }
-        jacobian
     }
 }
 
@@ -347,6 +366,31 @@ mod tests {
                 "{lambda}: {a} {b}"
             );
         }
+    }
+
+    #[test]
+    fn a_jacobian_refilled_in_place_is_the_one_built_anew() {
+        // Filled once with other blocks (every entry 3), then refilled
+        // with the example's: the same normal equations as the example.
+        let (arrow, _) = example();
+        let mut reused: ArrowJacobian<f64, 2, 4, 3, 3, 2> =
+            ArrowJacobian::zeroed(arrow.own_index, arrow.diagonal);
+        reused.refill(|_, shared, own| {
+            shared.fill(3.0);
+            own.fill(3.0);
+        });
+        reused.refill(|b, shared, own| {
+            *shared = arrow.shared[b];
+            *own = arrow.own[b];
+        });
+        assert_eq!(reused.shared_normal, arrow.shared_normal);
+        assert_eq!(reused.own_normal, arrow.own_normal);
+        assert_eq!(reused.coupling, arrow.coupling);
+        let g = SVector::<f64, 8>::from_fn(|r, _| (r as f64 * 0.3).cos());
+        assert_eq!(
+            NormalEquations::<f64, 10, 8>::damped_step(&reused, 1e-3, &g),
+            NormalEquations::<f64, 10, 8>::damped_step(&arrow, 1e-3, &g)
+        );
     }
 
     #[test]

@@ -312,6 +312,36 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
         jacobian_of: &dyn Fn(&SVector<T, N>) -> J,
         options: &LmOptions,
     ) -> Option<Result<(SVector<T, N>, LmReport), SolveError>> {
+        self.iterate_with::<J, J>(f, |x| jacobian_of(x), options)
+    }
+
+    /// [`LmSolve::iterate`] with the Jacobian written by `jacobian_into`
+    /// into the caller's `jacobian`, in place: for a large structured one
+    /// ([`super::arrow::ArrowJacobian::refill`]), whose return by value
+    /// would be a copy of it every iteration.
+    pub fn iterate_in<J: NormalEquations<T, M, N>>(
+        &mut self,
+        f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+        jacobian_into: &dyn Fn(&SVector<T, N>, &mut J),
+        jacobian: &mut J,
+        options: &LmOptions,
+    ) -> Option<Result<(SVector<T, N>, LmReport), SolveError>> {
+        self.iterate_with::<J, &J>(
+            f,
+            move |x| {
+                jacobian_into(x, jacobian);
+                &*jacobian
+            },
+            options,
+        )
+    }
+
+    fn iterate_with<J: NormalEquations<T, M, N>, B: core::borrow::Borrow<J>>(
+        &mut self,
+        f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+        jacobian_of: impl FnOnce(&SVector<T, N>) -> B,
+        options: &LmOptions,
+    ) -> Option<Result<(SVector<T, N>, LmReport), SolveError>> {
         let tolerance = T::of(options.residual_tolerance);
         let acceptable = T::of(options.acceptable_residual);
         let iteration = self.iteration;
@@ -322,6 +352,7 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
             return Some(Ok((self.x, self.report(iteration))));
         }
         let jacobian = jacobian_of(&self.x);
+        let jacobian: &J = jacobian.borrow();
         let gradient = jacobian.gradient(&self.r);
         if gradient.norm_squared().square_root()
             <= T::of(options.gradient_tolerance) * (T::one() + self.cost)

@@ -111,6 +111,10 @@ pub type UnknownJoints = [(usize, usize); 6];
 /// zeta)` and up to four re-solved joints.
 const OWN_COLUMNS: usize = 6;
 
+/// The step's Jacobian: three fingers of 7 rows, the pose's 6 shared
+/// columns, each finger's [`OWN_COLUMNS`], the 6 pull rows.
+type StepJacobian<T> = ArrowJacobian<T, 3, 7, 6, OWN_COLUMNS, 6>;
+
 /// The paper's case 1: `q0` and `q1` of every finger (the thumb's
 /// abduction and first flexion; the fingers' first flexion and abduction).
 pub const CASE_1: UnknownJoints = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)];
@@ -355,13 +359,11 @@ pub fn track_reaching<T: Real>(
         index
     });
     let diagonal: [(usize, usize, T); 6] = core::array::from_fn(|k| (21 + k, 18 + k, pull));
-    let jacobian = |x: &SVector<T, 24>| {
+    let jacobian_into = |x: &SVector<T, 24>, jacobian: &mut StepJacobian<T>| {
         let (position, delta_theta, contacts, q) = decode(x);
         let turn = rotation_right_jacobian(delta_theta);
         let a_b = previous.orientation * rotation(delta_theta);
-        ArrowJacobian::from_blocks(
-            own_index,
-            diagonal,
+        jacobian.refill(
             |i, shared: &mut SMatrix<T, 7, 6>, own: &mut SMatrix<T, 7, OWN_COLUMNS>| {
                 let (Some(Some(step)), Some(contact), Some(&qi)) =
                     (steps.get(i), contacts.get(i), q.get(i))
@@ -405,8 +407,10 @@ pub fn track_reaching<T: Real>(
         Ok(solve) => solve,
         Err(error) => return (Err(error), predicted),
     };
+    // One Jacobian for every iteration, filled in place.
+    let mut jacobian = StepJacobian::zeroed(own_index, diagonal);
     let done = loop {
-        if let Some(done) = solve.iterate(&f, &jacobian, options) {
+        if let Some(done) = solve.iterate_in(&f, &jacobian_into, &mut jacobian, options) {
             break done;
         }
     };
