@@ -198,6 +198,22 @@ fn the_bench_reads_the_firmware_sections() {
     );
     assert_eq!(size.static_ram, size.data + size.bss + size.uninit);
     assert!(size.uninit >= handctl_core::acquisition::RECORD_LEN as u64);
+    // No software f64 arithmetic; the symbol table is read (the f32 <-> f64
+    // conversions of the solvers' options and error reports are there).
+    use handctl_host_sim::runs::bench::{SOFT_DOUBLE_ROUTINES, linked_routines};
+    assert_eq!(
+        linked_routines(&elf, &SOFT_DOUBLE_ROUTINES).unwrap(),
+        Vec::<String>::new()
+    );
+    assert_eq!(size.soft_double_routines, 0);
+    assert_eq!(
+        linked_routines(
+            &elf,
+            &["__aeabi_f2d", "__aeabi_d2f", "__aeabi_not_a_routine"]
+        )
+        .unwrap(),
+        ["__aeabi_d2f", "__aeabi_f2d"]
+    );
     // Where binutils' `size` is installed, it reads the same sections.
     if let Ok(out) = std::process::Command::new("size")
         .arg("-A")

@@ -45,6 +45,16 @@ pub trait Real: nalgebra::RealField + Copy {
     fn squared(self) -> Self {
         self * self
     }
+    /// `numerator / denominator` (a time into a duration, in microseconds),
+    /// computed in `Self`: no software `f64` on the M4F. Relative error at
+    /// most `3 EPSILON / 2` (each operand rounded, then the quotient; half of
+    /// that where both are below `2^24` for `f32`, `2^53` for `f64`).
+    fn ratio(numerator: u64, denominator: u64) -> Self;
+    /// `self` rounded toward zero into an `i32`, saturating at its bounds,
+    /// NaN to 0 (Rust's `as`, without a round trip through `f64`).
+    fn to_i32_saturating(self) -> i32;
+    /// The same into a `u32` (negative values to 0).
+    fn to_u32_saturating(self) -> u32;
 }
 
 impl Real for f32 {
@@ -53,6 +63,15 @@ impl Real for f32 {
     }
     fn to_f64(self) -> f64 {
         f64::from(self)
+    }
+    fn ratio(numerator: u64, denominator: u64) -> f32 {
+        numerator as f32 / denominator as f32
+    }
+    fn to_i32_saturating(self) -> i32 {
+        self as i32
+    }
+    fn to_u32_saturating(self) -> u32 {
+        self as u32
     }
     const EPSILON: f32 = f32::EPSILON;
     fn sine_cosine(self) -> (f32, f32) {
@@ -99,6 +118,15 @@ impl Real for f64 {
     }
     fn to_f64(self) -> f64 {
         self
+    }
+    fn ratio(numerator: u64, denominator: u64) -> f64 {
+        numerator as f64 / denominator as f64
+    }
+    fn to_i32_saturating(self) -> i32 {
+        self as i32
+    }
+    fn to_u32_saturating(self) -> u32 {
+        self as u32
     }
     const EPSILON: f64 = f64::EPSILON;
     fn sine_cosine(self) -> (f64, f64) {
@@ -162,4 +190,62 @@ impl<T: Real> Point<T> {
 pub fn try_unit<T: Real>(v: &nalgebra::Vector3<T>, min_norm: T) -> Option<nalgebra::Vector3<T>> {
     let n = v.norm_squared().square_root();
     if n <= min_norm { None } else { Some(v / n) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Real;
+
+    /// The conversions that replaced a round trip through `f64` (the old
+    /// expressions are the references).
+    fn old_saturating_i32(x: f32) -> i32 {
+        f64::from(x).clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32
+    }
+
+    #[test]
+    fn the_saturating_conversions_keep_the_bounds_and_nan() {
+        for x in [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            3e9,
+            -3e9,
+            -0.7,
+            0.7,
+            -1.5,
+            2.5e9,
+        ] {
+            assert_eq!(x.to_i32_saturating(), old_saturating_i32(x), "{x}");
+            assert_eq!(
+                f64::from(x).to_i32_saturating(),
+                old_saturating_i32(x),
+                "{x}"
+            );
+        }
+        assert_eq!((-2.0f32).to_u32_saturating(), 0);
+        assert_eq!(f32::NAN.to_u32_saturating(), 0);
+        assert_eq!(5e9f32.to_u32_saturating(), u32::MAX);
+        assert_eq!(7.9f32.to_u32_saturating(), 7);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn a_saturating_conversion_is_the_clamped_one(x in proptest::num::f32::ANY) {
+            proptest::prop_assert_eq!(x.to_i32_saturating(), old_saturating_i32(x));
+        }
+
+        #[test]
+        fn a_ratio_is_within_its_stated_error(
+            numerator in 0u64..=u64::MAX / 2,
+            denominator in 1u64..=u64::MAX / 2,
+            small in proptest::bool::ANY,
+        ) {
+            let (n, d) = if small { (numerator >> 40, (denominator >> 40).max(1)) } else { (numerator, denominator) };
+            let exact = n as f64 / d as f64;
+            let bound = if small { 0.5 } else { 1.5 } * f64::from(f32::EPSILON);
+            let got = f64::from(f32::ratio(n, d));
+            proptest::prop_assert!((got - exact).abs() <= bound * exact.abs(), "{n} / {d}: {got} against {exact}");
+            proptest::prop_assert_eq!(f64::ratio(n, d), exact);
+        }
+    }
 }

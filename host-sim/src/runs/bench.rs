@@ -194,7 +194,56 @@ pub struct SizeReport {
     pub flash: u64,
     /// Everything statically in RAM, bytes.
     pub static_ram: u64,
+    /// Software double-precision routines linked ([`SOFT_DOUBLE_ROUTINES`]):
+    /// the M4F's FPU is single precision, each of them costs flash (the
+    /// division alone 0.9 KiB) and tens to hundreds of instructions a call,
+    /// and the models promise none (`handctl_models::real`). Budget 0.
+    pub soft_double_routines: u64,
 }
+
+/// The compiler's software `f64` arithmetic, comparisons and integer
+/// conversions (the Arm run-time ABI's names and the generic ones). The
+/// conversions between `f32` and `f64` (`__aeabi_f2d`, `__aeabi_d2f`) are
+/// not among them: solver options and error reports are `f64` values read
+/// or written once, not computed in.
+pub const SOFT_DOUBLE_ROUTINES: [&str; 36] = [
+    "__aeabi_dadd",
+    "__aeabi_dsub",
+    "__aeabi_drsub",
+    "__aeabi_dmul",
+    "__aeabi_ddiv",
+    "__aeabi_dneg",
+    "__aeabi_dcmpeq",
+    "__aeabi_dcmplt",
+    "__aeabi_dcmple",
+    "__aeabi_dcmpge",
+    "__aeabi_dcmpgt",
+    "__aeabi_dcmpun",
+    "__aeabi_cdcmpeq",
+    "__aeabi_cdcmple",
+    "__aeabi_cdrcmple",
+    "__aeabi_d2iz",
+    "__aeabi_d2uiz",
+    "__aeabi_d2lz",
+    "__aeabi_d2ulz",
+    "__aeabi_i2d",
+    "__aeabi_ui2d",
+    "__aeabi_l2d",
+    "__aeabi_ul2d",
+    "__adddf3",
+    "__subdf3",
+    "__muldf3",
+    "__divdf3",
+    "__unorddf2",
+    "__gedf2",
+    "__ledf2",
+    "__fixdfsi",
+    "__fixunsdfsi",
+    "__floatsidf",
+    "__floatunsidf",
+    "__floatdidf",
+    "__floatundidf",
+];
 
 /// One budget and whether it holds.
 #[derive(Clone, Debug, Serialize)]
@@ -512,7 +561,7 @@ fn run_probes(
 /// The sizes of `elf`'s allocated sections, read with `object`: what is in
 /// flash (every allocated section with contents outside RAM, and `.data`'s
 /// load image) and what is statically in RAM (every allocated section at a
-/// RAM address).
+/// RAM address); and the software `f64` routines its symbol table defines.
 pub fn elf_sizes(elf: &Path) -> Result<SizeReport> {
     use object::{Object, ObjectSection, SectionFlags, SectionKind};
     let bytes = std::fs::read(elf).with_context(|| format!("reading {}", elf.display()))?;
@@ -553,7 +602,30 @@ pub fn elf_sizes(elf: &Path) -> Result<SizeReport> {
             size.static_ram += len;
         }
     }
+    size.soft_double_routines = defined(&file, &SOFT_DOUBLE_ROUTINES).len() as u64;
     Ok(size)
+}
+
+/// Which of `names` the ELF at `elf` defines (its symbol table), sorted.
+pub fn linked_routines(elf: &Path, names: &[&str]) -> Result<Vec<String>> {
+    let bytes = std::fs::read(elf).with_context(|| format!("reading {}", elf.display()))?;
+    let file = object::File::parse(&*bytes)
+        .with_context(|| format!("{} is not an ELF object", elf.display()))?;
+    Ok(defined(&file, names))
+}
+
+fn defined(file: &object::File<'_>, names: &[&str]) -> Vec<String> {
+    use object::{Object, ObjectSymbol};
+    let mut found: Vec<String> = file
+        .symbols()
+        .filter(|symbol| symbol.is_definition())
+        .filter_map(|symbol| symbol.name().ok())
+        .filter(|name| names.contains(name))
+        .map(String::from)
+        .collect();
+    found.sort_unstable();
+    found.dedup();
+    found
 }
 
 fn check(what: &str, worst: u64, at: &str, budget: u64) -> BudgetCheck {
@@ -664,6 +736,12 @@ pub fn run(
         "ELF",
         budget::STATIC_RAM,
     ));
+    budgets.push(check(
+        "software f64 routines linked",
+        size.soft_double_routines,
+        "ELF",
+        0,
+    ));
     for (board, _, size) in &boards {
         let what = |figure: &str| format!("{} {figure} (bytes)", board.name);
         budgets.push(check(&what("flash"), size.flash, "ELF", board.flash));
@@ -672,6 +750,12 @@ pub fn run(
             size.static_ram,
             "ELF",
             board.static_ram,
+        ));
+        budgets.push(check(
+            &format!("{} software f64 routines linked", board.name),
+            size.soft_double_routines,
+            "ELF",
+            0,
         ));
     }
     let stack = scenarios

@@ -118,7 +118,7 @@ impl<T: Real> RProfile<T> {
                 let tau = if duration.total_micros() == 0 {
                     T::one()
                 } else {
-                    T::of(elapsed.total_micros() as f64 / duration.total_micros() as f64)
+                    T::ratio(elapsed.total_micros(), duration.total_micros())
                 };
                 r_start + (r_end - r_start) * shape.progress(tau)
             }
@@ -131,10 +131,10 @@ impl<T: Real> RProfile<T> {
                 };
                 for &point in used.iter().skip(1) {
                     if elapsed <= point.0 {
-                        let span = (point.0.total_micros() - previous.0.total_micros()) as f64;
-                        let into = (elapsed.total_micros() - previous.0.total_micros()) as f64;
-                        let w = if span > 0.0 {
-                            T::of(into / span)
+                        let span = point.0.total_micros() - previous.0.total_micros();
+                        let into = elapsed.total_micros() - previous.0.total_micros();
+                        let w = if span > 0 {
+                            T::ratio(into, span)
                         } else {
                             T::one()
                         };
@@ -205,8 +205,11 @@ impl<T: Real> WrapHandModel<T> {
             *out = angles.get(j).copied().unwrap_or_else(T::zero);
         }
         let mdeg = |rad: T| {
-            let v = (rad * T::of(180_000.0) / T::pi()).round().to_f64();
-            JointAngle::from_millidegrees(v.clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32)
+            JointAngle::from_millidegrees(
+                (rad * T::of(180_000.0) / T::pi())
+                    .round()
+                    .to_i32_saturating(),
+            )
         };
         let [a, b, c] = theta.map(mdeg);
         Ok(if finger == 0 {

@@ -480,10 +480,10 @@ fn check_spirals<T: Real>(
         check.clear = [false; 4];
         return true;
     };
-    let ticks = (plan.duration / period).to_f64();
+    let ticks = plan.duration / period;
     let last = if period > T::zero() && ticks.is_finite() {
-        let whole = ticks as u32;
-        whole.saturating_add(u32::from(f64::from(whole) < ticks))
+        let whole = ticks.to_u32_saturating();
+        whole.saturating_add(u32::from(T::of(f64::from(whole)) < ticks))
     } else {
         0
     };
