@@ -25,6 +25,7 @@ pub mod capabilities;
 pub mod stack;
 
 use capabilities::{BusEvents, CycleCount, Monotonic, Sleep, Watchdog};
+use core::mem::MaybeUninit;
 use embedded_can::nb::Can;
 use handctl_core::CanFrame;
 use handctl_core::acquisition::{CalibrationRecord, CalibrationStore, RECORD_LEN};
@@ -108,10 +109,17 @@ macro_rules! singletons {
         use $crate::capabilities::CycleCount as _;
         let board = ::cortex_m::singleton!(: $board_type = $board)?;
         let counter = board.clock.cycle_counter();
-        let controller = ::cortex_m::singleton!(
-            : ::handctl_core::controller::Controller =
-                $crate::fresh_controller(&mut board.store, counter, $watchdog_reset)
-        )?;
+        // The controller is built in its static memory, not on the stack
+        // and then moved there: its singleton is uninitialised memory.
+        let controller = $crate::fresh_controller(
+            ::cortex_m::singleton!(
+                : ::core::mem::MaybeUninit<::handctl_core::controller::Controller> =
+                    ::core::mem::MaybeUninit::uninit()
+            )?,
+            &mut board.store,
+            counter,
+            $watchdog_reset,
+        );
         let outbox = ::cortex_m::singleton!(
             : ::handctl_core::controller::Outbox<{ ::handctl_core::controller::RECOMMENDED_OUTBOX }> =
                 ::handctl_core::controller::Outbox::new()
@@ -261,13 +269,18 @@ fn restart<S: CalibrationStore>(
 /// then, and heartbeats that say `UNCALIBRATED` until a calibration is
 /// applied. After a reset by the watchdog (`watchdog_reset`, from the
 /// board's reset flags) they say `WATCHDOG_RESET` for a second.
+///
+/// Built in `slot`, the controller's static memory: built on the stack and
+/// moved there, it took its whole size (8.5 KiB) of the stack at the start,
+/// beside the configuration's construction.
 #[inline(never)]
-pub fn fresh_controller<S: CalibrationStore>(
+pub fn fresh_controller<'s, S: CalibrationStore>(
+    slot: &'s mut MaybeUninit<Controller>,
     store: &mut S,
     counter: handctl_core::cost::CycleCounter,
     watchdog_reset: bool,
-) -> Controller {
-    let mut controller = Controller::new(boot_config(store, watchdog_reset));
+) -> &'s mut Controller {
+    let controller = slot.write(Controller::new(boot_config(store, watchdog_reset)));
     controller.set_cycle_counter(counter);
     controller
 }
