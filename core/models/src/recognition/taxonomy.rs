@@ -64,26 +64,6 @@ pub struct Classification<T> {
     pub tau: [T; 3],
 }
 
-/// Spreads of points: eigenvalues ascending and the eigenvectors.
-fn spread<T: Real>(points: &[Vector3<T>]) -> Option<([T; 3], Matrix3<T>, Vector3<T>)> {
-    if points.is_empty() {
-        return None;
-    }
-    let n = T::of(points.len() as f64);
-    let centroid = points
-        .iter()
-        .fold(Vector3::zeros(), |s: Vector3<T>, p| s + p)
-        / n;
-    let mut covariance = Matrix3::zeros();
-    for p in points {
-        let d = p - centroid;
-        covariance += d * d.transpose();
-    }
-    let (values, vectors) = crate::solver::symmetric_eigen3(&(covariance / n));
-    let values = [values.x, values.y, values.z];
-    Some((values, vectors, centroid))
-}
-
 /// Relative residuals of the circle and the line (rectangle) fits of the
 /// contacts `(point, outward normal)`: a disc or a sphere has its normals
 /// meeting at its centre, a prism its normals along one axis.
@@ -110,8 +90,10 @@ fn fits<T: Real>(contacts: &[(Vector3<T>, Vector3<T>)]) -> [T; 2] {
     }
     let largest = crate::solver::symmetric_eigen3(&normals).0.z;
     let line = (T::one() - largest / count).max(T::zero());
-    // Parallel lines: a singular (or nearly) system.
-    let lo = crate::solver::symmetric_eigen3(&a).0.x;
+    // Parallel lines: a singular (or nearly) system. `a` is `count I -
+    // normals`, so its smallest eigenvalue is `count - largest` (to the
+    // sums' rounding): no second decomposition.
+    let lo = count - largest;
     let circle = match crate::solver::solve_linear(a, b) {
         Some(centre) if lo > T::of(1e-3) * count => {
             let mut sum = T::zero();
@@ -141,18 +123,16 @@ pub fn classify<T: Real>(
     c_eff: T,
     thumb_abduction_deg: T,
 ) -> Classification<T> {
-    let mut points = [Vector3::zeros(); super::web::MAX_WEB_CONTACTS];
     let mut pairs = [(Vector3::zeros(), Vector3::zeros()); super::web::MAX_WEB_CONTACTS];
     let mut n = 0;
-    for ((slot, pair), c) in points.iter_mut().zip(pairs.iter_mut()).zip(web.contacts()) {
-        *slot = c.point;
+    for (pair, c) in pairs.iter_mut().zip(web.contacts()) {
         *pair = (c.point, c.normal);
         n += 1;
     }
-    let points = points.get(..n).unwrap_or(&[]);
     let pairs = pairs.get(..n).unwrap_or(&[]);
-    let planar = spread(points)
-        .is_some_and(|([lo, _, hi], _, _)| hi <= T::zero() || lo / hi < T::of(PLANAR_SPREAD));
+    let planar = web
+        .spread
+        .is_some_and(|[lo, _, hi]| hi <= T::zero() || lo / hi < T::of(PLANAR_SPREAD));
     if web.volar() {
         let (power, tau) = classify_power(c_eff, thumb_abduction_deg);
         return Classification {
@@ -192,5 +172,40 @@ pub fn classify<T: Real>(
         planar,
         fit,
         tau: [T::zero(); 3],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::real::Real;
+    use nalgebra::{Matrix3, Vector3};
+
+    proptest::proptest! {
+        /// The circle fit's singularity test reads the smallest eigenvalue
+        /// of `sum (I - n n^T)` as `count - lambda_max(sum n n^T)`.
+        #[test]
+        fn the_projectors_smallest_eigenvalue_is_the_count_less_the_normals_largest(
+            normals in proptest::collection::vec(
+                (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+                1..12,
+            ),
+        ) {
+            let units = normals
+                .iter()
+                .map(|&(x, y, z)| Vector3::new(x, y, z))
+                .filter(|n| n.norm_squared() > 1e-6)
+                .map(|n| n / n.norm_squared().square_root());
+            let mut projectors = Matrix3::zeros();
+            let mut outer = Matrix3::zeros();
+            let mut count = 0.0;
+            for n in units {
+                projectors += Matrix3::identity() - n * n.transpose();
+                outer += n * n.transpose();
+                count += 1.0;
+            }
+            let lo = crate::solver::symmetric_eigen3(&projectors).0.x;
+            let largest = crate::solver::symmetric_eigen3(&outer).0.z;
+            proptest::prop_assert!((lo - (count - largest)).abs() <= 1e-9 * count.max(1.0));
+        }
     }
 }

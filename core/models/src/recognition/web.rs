@@ -87,6 +87,10 @@ pub struct ContactWeb<T: Real> {
     count: usize,
     /// The contact polygon plane's unit normal, when there is a plane.
     pub plane_normal: Option<Vector3<T>>,
+    /// The contact points' spread: the eigenvalues, ascending, of the
+    /// covariance of their points (`None` without a contact), computed once
+    /// for the plane and the taxonomy's planarity.
+    pub spread: Option<[T; 3]>,
     /// Every contact, as given.
     contacts: [Option<Contact<T>>; MAX_WEB_CONTACTS],
 }
@@ -117,7 +121,7 @@ impl<T: Real> ContactWeb<T> {
                 return Err(WebError::NotFinite(k));
             }
         }
-        let plane_normal = contact_plane(contacts);
+        let (plane_normal, spread) = contact_plane(contacts);
         let zero = RealFinger {
             id: 0,
             forces: [Vector3::zeros(); MAX_CONTACTS],
@@ -159,6 +163,7 @@ impl<T: Real> ContactWeb<T> {
             fingers,
             count,
             plane_normal,
+            spread,
             contacts: kept,
         })
     }
@@ -180,10 +185,11 @@ impl<T: Real> ContactWeb<T> {
 }
 
 /// The least-squares plane's unit normal of the contact points, `None`
-/// with fewer than three or collinear points.
-fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> Option<Vector3<T>> {
-    if contacts.len() < 3 {
-        return None;
+/// with fewer than three or collinear points; and their spread (the
+/// covariance's eigenvalues ascending, `None` without a point).
+fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> (Option<Vector3<T>>, Option<[T; 3]>) {
+    if contacts.is_empty() {
+        return (None, None);
     }
     let n = T::of(contacts.len() as f64);
     let centroid = contacts
@@ -196,16 +202,16 @@ fn contact_plane<T: Real>(contacts: &[Contact<T>]) -> Option<Vector3<T>> {
         covariance += d * d.transpose();
     }
     let (values, vectors) = crate::solver::symmetric_eigen3(&covariance);
-    let v = |i: usize| values.get(i).copied().unwrap_or_else(T::zero);
-    let (lo, mid, hi) = (0usize, 1usize, 2usize);
+    let spread = Some([values.x, values.y, values.z]);
     // Collinear: two vanishing spreads; not planar: no plane to project on.
-    if v(mid) <= T::EPSILON * T::of(1e3) * v(hi).max(T::one())
-        || v(lo) > T::of(super::taxonomy::PLANAR_SPREAD) * v(hi)
+    if contacts.len() < 3
+        || values.y <= T::EPSILON * T::of(1e3) * values.z.max(T::one())
+        || values.x > T::of(super::taxonomy::PLANAR_SPREAD) * values.z
     {
-        return None;
+        return (None, spread);
     }
-    let normal: Vector3<T> = vectors.column(lo).into_owned();
-    crate::real::try_unit(&normal, T::EPSILON)
+    let normal: Vector3<T> = vectors.column(0).into_owned();
+    (crate::real::try_unit(&normal, T::EPSILON), spread)
 }
 
 /// The web's forces times a power of two while their largest component is
