@@ -430,3 +430,39 @@ fn a_calibration_left_between_its_poses_ends_with_the_next_command() {
         );
     }
 }
+
+/// A calibration left between its poses with no command after it is
+/// abandoned after `TwoPoseCalibrator::ABANDONED_AFTER` samples (a minute
+/// at 50 Hz): `calibration-failed` with detail 0xFE, and the range test is
+/// back on.
+#[test]
+fn a_calibration_left_between_its_poses_without_a_command_is_abandoned() {
+    use handctl_core::acquisition::TwoPoseCalibrator;
+    use handctl_core::controller::CALIBRATION_ABANDONED;
+    let mut rig = Rig::new(ControllerConfig::default());
+    command(&mut rig, CalibrationAction::CaptureZero, 1);
+    rig.sample(counts_for(0.0, 0));
+    // On the jig, the operator gone: one sample short of the limit, no
+    // fault; the stuck test is kept quiet by a count that alternates.
+    let mut pose = counts_at(&jig_pose(), 1);
+    for k in 1..TwoPoseCalibrator::ABANDONED_AFTER {
+        for c in pose.iter_mut() {
+            *c ^= 1;
+        }
+        let out = rig.sample(pose);
+        assert!(faults(&out).is_empty(), "sample {k}: {out:?}");
+    }
+    for c in pose.iter_mut() {
+        *c ^= 1;
+    }
+    let out = rig.sample(pose);
+    let faults = faults(&out);
+    assert!(
+        faults.contains(&(FaultCode::CalibrationFailed, CALIBRATION_ABANDONED)),
+        "{out:?}"
+    );
+    assert!(
+        faults.contains(&(FaultCode::SensorOutOfRange, 7)),
+        "{out:?}"
+    );
+}

@@ -111,6 +111,8 @@ pub struct TwoPoseCalibrator {
     /// A zero pose was captured and the jig's capture after it has not
     /// ended yet: the operator is between the two poses.
     awaiting_jig: bool,
+    /// Samples fed between the poses, no capture under way.
+    waited: u16,
 }
 
 impl Default for TwoPoseCalibrator {
@@ -126,9 +128,19 @@ pub enum CaptureDone {
     Zero,
     /// The second pose is captured: here is the result.
     Calibrated(Result<Calibration, CalibrationFailure>),
+    /// No jig capture came within [`TwoPoseCalibrator::ABANDONED_AFTER`]
+    /// samples of the zero pose: the calibration is no longer in progress
+    /// (the range test is back on); the zero pose is kept.
+    Abandoned,
 }
 
 impl TwoPoseCalibrator {
+    /// Samples between the poses, no capture under way, after which a
+    /// calibration is abandoned: a minute at 50 Hz. Moving the hand from
+    /// its zero pose onto the jig takes seconds; a host that never sends
+    /// the jig's capture does not leave the out-of-range test off.
+    pub const ABANDONED_AFTER: u16 = 3000;
+
     /// No capture in progress.
     pub const fn new() -> Self {
         TwoPoseCalibrator {
@@ -139,6 +151,7 @@ impl TwoPoseCalibrator {
             zero: None,
             jig_pose: None,
             awaiting_jig: false,
+            waited: 0,
         }
     }
 
@@ -148,7 +161,8 @@ impl TwoPoseCalibrator {
     }
 
     /// True from a zero pose's capture until the jig's capture after it
-    /// ends (computed or failed), or [`TwoPoseCalibrator::cancel`] (the
+    /// ends (computed or failed), [`TwoPoseCalibrator::ABANDONED_AFTER`]
+    /// samples without one, or [`TwoPoseCalibrator::cancel`] (the
     /// controller cancels on restoring the nominal calibration, a mode
     /// change and a grasp command): the
     /// joints are on their way to, or held in, poses that the calibration
@@ -170,6 +184,7 @@ impl TwoPoseCalibrator {
         self.start(Phase::Zero, samples);
         self.zero = None;
         self.awaiting_jig = true;
+        self.waited = 0;
     }
 
     /// Starts averaging `samples` samples of the jig's second pose.
@@ -184,10 +199,19 @@ impl TwoPoseCalibrator {
         self.sums = [0; CHANNELS];
     }
 
-    /// Feeds one complete sample; says when a capture completes.
+    /// Feeds one sample; says when a capture completes, or when the
+    /// calibration is abandoned between its poses.
     pub fn feed(&mut self, counts: &[u16; CHANNELS], jig: &Jig) -> Option<CaptureDone> {
         if self.phase == Phase::Idle {
-            return None;
+            if !self.awaiting_jig {
+                return None;
+            }
+            self.waited = self.waited.saturating_add(1);
+            if self.waited < Self::ABANDONED_AFTER {
+                return None;
+            }
+            self.awaiting_jig = false;
+            return Some(CaptureDone::Abandoned);
         }
         for (sum, &c) in self.sums.iter_mut().zip(counts) {
             *sum += u32::from(c);
@@ -361,6 +385,47 @@ mod tests {
         calibrator.capture_zero(1);
         calibrator.cancel();
         assert!(!calibrator.in_progress());
+    }
+
+    #[test]
+    fn a_calibration_left_between_its_poses_is_abandoned_after_a_minute() {
+        let jig = Jig::uniform(JointAngle::from_millidegrees(30_000));
+        let mut calibrator = TwoPoseCalibrator::new();
+        calibrator.capture_zero(1);
+        assert_eq!(
+            calibrator.feed(&[2000; CHANNELS], &jig),
+            Some(CaptureDone::Zero)
+        );
+        for _ in 1..TwoPoseCalibrator::ABANDONED_AFTER {
+            assert_eq!(calibrator.feed(&[2000; CHANNELS], &jig), None);
+            assert!(calibrator.in_progress());
+        }
+        assert_eq!(
+            calibrator.feed(&[2000; CHANNELS], &jig),
+            Some(CaptureDone::Abandoned)
+        );
+        assert!(!calibrator.in_progress());
+        assert_eq!(calibrator.feed(&[2000; CHANNELS], &jig), None);
+        // The zero pose is kept: a jig capture still computes from it.
+        calibrator.capture_jig(1);
+        assert!(matches!(
+            calibrator.feed(&[2400; CHANNELS], &jig),
+            Some(CaptureDone::Calibrated(Ok(_)))
+        ));
+        // A jig capture under way is not waiting: a long one is not abandoned.
+        calibrator.capture_zero(1);
+        calibrator.feed(&[2000; CHANNELS], &jig);
+        for _ in 1..TwoPoseCalibrator::ABANDONED_AFTER - 1 {
+            calibrator.feed(&[2000; CHANNELS], &jig);
+        }
+        calibrator.capture_jig(255);
+        for _ in 0..254 {
+            assert_eq!(calibrator.feed(&[2400; CHANNELS], &jig), None);
+        }
+        assert!(matches!(
+            calibrator.feed(&[2400; CHANNELS], &jig),
+            Some(CaptureDone::Calibrated(Ok(_)))
+        ));
     }
 
     #[test]

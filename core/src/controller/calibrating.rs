@@ -10,6 +10,10 @@ use crate::wire::{
     CalibrationAction, CalibrationCommand, CalibrationResult, FaultCode, FaultFlags, MessageKind,
 };
 
+/// The detail of `calibration-failed` for a calibration abandoned between
+/// its poses ([`crate::acquisition::TwoPoseCalibrator::ABANDONED_AFTER`]).
+pub const CALIBRATION_ABANDONED: u8 = 0xFE;
+
 impl Controller {
     pub(super) fn calibration_step<const N: usize>(
         &mut self,
@@ -38,27 +42,29 @@ impl Controller {
         done: CaptureDone,
         outbox: &mut Outbox<N>,
     ) {
-        match done {
-            CaptureDone::Zero => {}
+        let failed = match done {
+            CaptureDone::Zero => None,
+            CaptureDone::Abandoned => Some(CALIBRATION_ABANDONED),
             CaptureDone::Calibrated(Ok(calibration)) => {
                 self.config.calibration = calibration;
                 self.uncalibrated = false;
                 self.report_calibration(outbox);
+                None
             }
-            CaptureDone::Calibrated(Err(failure)) => {
-                let detail = match failure {
-                    CalibrationFailure::NoZeroPose => 0xFF,
-                    CalibrationFailure::NoTravel { channel }
-                    | CalibrationFailure::InvalidGain { channel } => channel,
-                };
-                self.reported = self.reported.union(FaultFlags::CALIBRATION);
-                self.send_fault(
-                    FaultCode::CalibrationFailed,
-                    detail,
-                    MessageKind::CalibrationCommand.can_id(self.config.node),
-                    outbox,
-                );
-            }
+            CaptureDone::Calibrated(Err(failure)) => Some(match failure {
+                CalibrationFailure::NoZeroPose => 0xFF,
+                CalibrationFailure::NoTravel { channel }
+                | CalibrationFailure::InvalidGain { channel } => channel,
+            }),
+        };
+        if let Some(detail) = failed {
+            self.reported = self.reported.union(FaultFlags::CALIBRATION);
+            self.send_fault(
+                FaultCode::CalibrationFailed,
+                detail,
+                MessageKind::CalibrationCommand.can_id(self.config.node),
+                outbox,
+            );
         }
     }
 

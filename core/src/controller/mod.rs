@@ -98,6 +98,7 @@ mod transport;
 pub use assembler::{
     Assembled, AssembledSample, FilledGroup, MAX_FILL_AGE, PartialSample, SampleAssembler,
 };
+pub use calibrating::CALIBRATION_ABANDONED;
 #[cfg(feature = "planner")]
 pub use config::PlannerConfig;
 pub use config::{Boot, ControllerConfig, SUPERVISION_WINDOW};

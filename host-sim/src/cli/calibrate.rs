@@ -228,6 +228,10 @@ fn watch(
                     "calibration failed: {}",
                     match fault.detail {
                         0xFF => "the jig pose came before a zero pose".to_string(),
+                        handctl_core::controller::CALIBRATION_ABANDONED => format!(
+                            "no jig pose came within {} samples of the zero pose",
+                            handctl_core::acquisition::TwoPoseCalibrator::ABANDONED_AFTER
+                        ),
                         channel => format!(
                             "channel {channel} travelled fewer than 16 counts between the poses"
                         ),
