@@ -588,7 +588,16 @@ pub fn run(
         .filter(|&f| !expected_fault(f, lossy))
         .collect();
     if !unexpected.is_empty() {
-        misses.push(format!("faults: {}", unexpected.join(", ")));
+        let mut miss = format!("faults: {}", unexpected.join(", "));
+        if unexpected.contains(&"sensor-stuck") && scenario.noise_counts_rms < 0.5 {
+            miss.push_str(&format!(
+                " (noise {} counts rms: a joint held still reads one code, and the \
+                 controller's stuck test, setting 0x21 stuck-samples, expects at least \
+                 half a count of noise)",
+                scenario.noise_counts_rms
+            ));
+        }
+        misses.push(miss);
     }
     report.passed = misses.is_empty();
     report.misses = misses;
