@@ -57,6 +57,22 @@ pub trait Real: nalgebra::RealField + Copy {
     fn to_u32_saturating(self) -> u32;
 }
 
+/// [`Real::ratio`], [`Real::to_i32_saturating`] and
+/// [`Real::to_u32_saturating`]: Rust's `as`, in the type itself.
+macro_rules! integer_conversions {
+    ($float:ty) => {
+        fn ratio(numerator: u64, denominator: u64) -> $float {
+            numerator as $float / denominator as $float
+        }
+        fn to_i32_saturating(self) -> i32 {
+            self as i32
+        }
+        fn to_u32_saturating(self) -> u32 {
+            self as u32
+        }
+    };
+}
+
 impl Real for f32 {
     fn of(x: f64) -> Self {
         x as f32
@@ -64,15 +80,7 @@ impl Real for f32 {
     fn to_f64(self) -> f64 {
         f64::from(self)
     }
-    fn ratio(numerator: u64, denominator: u64) -> f32 {
-        numerator as f32 / denominator as f32
-    }
-    fn to_i32_saturating(self) -> i32 {
-        self as i32
-    }
-    fn to_u32_saturating(self) -> u32 {
-        self as u32
-    }
+    integer_conversions!(f32);
     const EPSILON: f32 = f32::EPSILON;
     fn sine_cosine(self) -> (f32, f32) {
         crate::math::sin_cos(self)
@@ -119,15 +127,7 @@ impl Real for f64 {
     fn to_f64(self) -> f64 {
         self
     }
-    fn ratio(numerator: u64, denominator: u64) -> f64 {
-        numerator as f64 / denominator as f64
-    }
-    fn to_i32_saturating(self) -> i32 {
-        self as i32
-    }
-    fn to_u32_saturating(self) -> u32 {
-        self as u32
-    }
+    integer_conversions!(f64);
     const EPSILON: f64 = f64::EPSILON;
     fn sine_cosine(self) -> (f64, f64) {
         (libm::sin(self), libm::cos(self))
