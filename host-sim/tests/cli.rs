@@ -1,6 +1,7 @@
 //! The `handctl` binary against inputs a hostile or careless user gives it:
 //! each ends with a clear error (exit status 2) naming what is wrong, never
-//! a panic, a hang, a silent success or an overwritten input.
+//! a panic, a hang, a silent success or an overwritten input; and what a
+//! flag adds to a report reaches its JSON and its verdict.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -98,6 +99,20 @@ fn flags_that_do_not_apply_are_usage_errors() {
             "faults/all.toml",
         ]),
         "--faults applies to the joint scenarios",
+    );
+    fails_with(
+        &handctl(&["sim", "--floor"]),
+        "--loss and --floor apply to grasp scenarios",
+    );
+    fails_with(
+        &handctl(&[
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--floor",
+            "--loss",
+            "0.1",
+        ]),
+        "cannot be used with",
     );
     fails_with(
         &handctl(&["sim", "--clock", "realtime"]),
@@ -646,4 +661,47 @@ fn circles_json_gives_each_root_its_kind_and_bound_at_any_range() {
             "{roots:?}"
         );
     }
+}
+
+/// `handctl sim GRASP --floor --json`: the report and its exit status.
+fn floor_report(scenario: &str, seed: &str) -> (Option<i32>, serde_json::Value) {
+    let output = handctl(&["sim", scenario, "--seed", seed, "--floor", "--json"]);
+    let report = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!("{e}: {}", String::from_utf8_lossy(&output.stderr));
+    });
+    (output.status.code(), report)
+}
+
+#[test]
+fn the_offline_floor_is_reported_beside_the_run_and_judges_its_orientation() {
+    let figure = |report: &serde_json::Value, path: &[&str]| {
+        path.iter()
+            .fold(report, |v, key| &v[*key])
+            .as_f64()
+            .unwrap_or_else(|| panic!("{path:?} in {report}"))
+    };
+    // The shipped box: within every target, the floor below the run.
+    let (status, report) = floor_report("scenarios/grasp/box-translation.toml", "3");
+    assert_eq!(status, Some(0), "{report}");
+    let (online, floor) = (
+        figure(&report, &["worst_orientation_deg"]),
+        figure(&report, &["floor", "worst_orientation_deg"]),
+    );
+    assert!(floor > 0.05 && floor < 0.5, "{report}");
+    assert!((figure(&report, &["floor", "ratio"]) - online / floor).abs() < 1e-12);
+    assert!(figure(&report, &["floor", "rms_orientation_deg"]) <= floor);
+    assert!(figure(&report, &["floor", "worst_position_mm"]) < 0.3);
+    // Without the flag the report has no floor.
+    let plain = handctl(&["sim", "scenarios/grasp/box-translation.toml", "--json"]);
+    let plain: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
+    assert!(plain.get("floor").is_none(), "{plain}");
+    // The free cylinder's seed 9 misses 0.5 degree while its floor is
+    // below it (docs/kinematics.md): it fails, and says by how much.
+    let (status, report) = floor_report("scenarios/grasp/free-cylinder.toml", "9");
+    assert_eq!(status, Some(1), "{report}");
+    let floor = figure(&report, &["floor", "worst_orientation_deg"]);
+    assert!(floor < 0.5, "{report}");
+    let misses = report["misses"].to_string();
+    assert!(misses.contains("the offline floor's"), "{misses}");
+    assert!(misses.contains(&format!("{floor:.3} deg")), "{misses}");
 }

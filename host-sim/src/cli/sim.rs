@@ -58,11 +58,22 @@ struct GraspArgs {
     /// (0 to 1) once tracking runs.
     #[arg(long, value_parser = args::probability, allow_hyphen_values = true)]
     loss: Option<f64>,
+    /// Grasp scenarios: also compute the offline floor on the same readings
+    /// (a batch estimator over the whole run, in f64; seconds to a minute)
+    /// and judge the orientation by the tracking targets' rule: within the
+    /// target, or within 10 % of the floor where the target is below it
+    /// (docs/validation.md). Lossless runs only.
+    #[arg(long, conflicts_with = "loss")]
+    floor: bool,
 }
 
 impl GraspArgs {
     fn given(&self) -> bool {
-        self.noise.is_some() || self.unknown.is_some() || self.plot.is_some() || self.loss.is_some()
+        self.noise.is_some()
+            || self.unknown.is_some()
+            || self.plot.is_some()
+            || self.loss.is_some()
+            || self.floor
     }
 }
 
@@ -108,6 +119,11 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
     if let Some(loss) = args.grasp.loss {
         scenario.frame_loss = loss;
     }
+    if args.grasp.floor && scenario.frame_loss > 0.0 {
+        return Err(args::usage_error(
+            "--floor needs a lossless run: the floor is of every sample's readings (the scenario's frame_loss is not 0)",
+        ));
+    }
     let mut log = args::open_log(args.log.as_ref())?;
     let mut recording = recording::open(&args.view, "handctl sim", args.target.node)?;
     let mut target = args.target.open(args.output.json, Calibration::NOMINAL)?;
@@ -115,8 +131,20 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
         grasp::run::run_scenario(&scenario, target, log.as_mut())
     })?;
     drop(target);
-    let report = report?;
+    let mut report = report?;
     args::close_log(log, args.log.as_ref())?;
+    if args.grasp.floor {
+        let comparison =
+            grasp::floor::compare(&scenario, false, false).map_err(anyhow::Error::msg)?;
+        let floor = comparison.floor;
+        report.floor = Some(grasp::run::FloorFigures {
+            worst_orientation_deg: floor.worst_orientation_deg,
+            rms_orientation_deg: floor.rms_orientation_deg,
+            worst_position_mm: floor.worst_position_mm,
+            ratio: report.worst_orientation_deg / floor.worst_orientation_deg,
+        });
+        grasp::run::judge(&mut report, scenario.noise_counts_rms);
+    }
     #[cfg(feature = "rerun")]
     if let Some(view) = recording.0.as_mut() {
         crate::view::truth::grasp(view, &scenario, &report)?;
@@ -132,7 +160,7 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
 fn joint_scenario(args: &SimArgs) -> Result<Scenario> {
     if args.grasp.given() {
         return Err(args::usage_error(
-            "--noise, --unknown, --plot and --loss apply to grasp scenarios (files with an [object] table)",
+            "--noise, --unknown, --plot, --loss and --floor apply to grasp scenarios (files with an [object] table)",
         ));
     }
     let mut scenario = match &args.scenario {

@@ -361,7 +361,7 @@ pub fn markdown(root: &Path, figure: Option<&Path>) -> anyhow::Result<String> {
 /// online worst within 0.5 degree, or, where 0.5 degree is below the
 /// floor's worst, within 10 % of it.
 pub fn floor_target_met(online_deg: f64, floor_deg: f64) -> bool {
-    online_deg <= 0.5 || (floor_deg > 0.5 && online_deg <= 1.1 * floor_deg)
+    crate::runs::grasp::run::within_target_or_floor(online_deg, floor_deg, 0.5)
 }
 
 /// Tracking under uniform frame loss over the ten noise seeds.

@@ -45,6 +45,22 @@ pub struct TrajectorySample {
     pub true_contacts: [[f64; 2]; 3],
 }
 
+/// The offline floor's figures for a run: the batch estimator that sees
+/// the whole run at once (`super::floor`), from the controller's own
+/// initial grasp, over the samples its session described.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct FloorFigures {
+    /// Worst orientation error, degrees.
+    pub worst_orientation_deg: f64,
+    /// Rms orientation error, degrees.
+    pub rms_orientation_deg: f64,
+    /// Worst position error, mm.
+    pub worst_position_mm: f64,
+    /// The run's worst orientation over the floor's: the tracker's figure
+    /// of merit.
+    pub ratio: f64,
+}
+
 /// The outcome of a run.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct GraspReport {
@@ -108,6 +124,11 @@ pub struct GraspReport {
     /// The targets the run was held to: the scenario's, loosened for its
     /// frame loss ([`Targets::under_loss`]).
     pub targets: Targets,
+    /// The offline floor on the same readings (`handctl sim --floor`),
+    /// when it was computed: the orientation is then judged against it too
+    /// ([`super::run::judge`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub floor: Option<FloorFigures>,
     /// Every target met.
     pub passed: bool,
     /// What missed, in words.
@@ -167,6 +188,15 @@ impl GraspReport {
             self.worst_orientation_deg, self.rms_orientation_deg
         );
         out += &format!("re-solved      worst {:.3} deg\n", self.worst_joints_deg);
+        if let Some(floor) = &self.floor {
+            out += &format!(
+                "offline floor  orientation worst {:.3} deg, rms {:.3} deg; position worst {:.3} mm (the whole run at once, f64); the run's worst {:.2} times the floor's\n",
+                floor.worst_orientation_deg,
+                floor.rms_orientation_deg,
+                floor.worst_position_mm,
+                floor.ratio
+            );
+        }
         if !self.faults.is_empty() {
             out += &format!("faults         {}\n", self.faults.join(", "));
         }
@@ -187,6 +217,11 @@ impl GraspReport {
             t.dimension_mm,
             if self.frame_loss > 0.0 {
                 format!(" (at {:.0} % frame loss)", self.frame_loss * 100.0)
+            } else if self.floor.is_some() {
+                format!(
+                    " (orientation: or within 1.1 times the offline floor where the floor is above {} deg)",
+                    t.orientation_deg
+                )
             } else {
                 String::new()
             }

@@ -8,7 +8,7 @@
 //! controller's answer to it (the joint commands, and the pose frames once
 //! tracking), so a slow emulated target is measured, not raced.
 
-pub use super::report::{GraspReport, StepError, TrajectorySample};
+pub use super::report::{FloorFigures, GraspReport, StepError, TrajectorySample};
 use super::truth::{Truth, TruthError, ground_truth};
 use crate::exoskeleton::Exoskeleton;
 use crate::exoskeleton::operator::SplitMix64;
@@ -549,17 +549,22 @@ pub fn run(
     report.frames_lost = s.frames_lost;
     report.faults = s.faults;
     report.targets = scenario.targets.under_loss(scenario.frame_loss);
+    judge(&mut report, scenario.noise_counts_rms);
+    report.wall_s = wall.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Sets `report.passed` and `report.misses` from its figures, its targets
+/// and, where it has one, its offline floor ([`GraspReport::floor`]: the
+/// orientation then passes within its target or, where the target is below
+/// the floor, within 10 % of the floor, [`within_target_or_floor`]).
+/// `noise_counts_rms` only words a `sensor-stuck` fault's miss.
+pub fn judge(report: &mut GraspReport, noise_counts_rms: f64) {
     let t = &report.targets;
     let mut misses = Vec::new();
     for (name, value, limit, unit) in [
         ("dimension", report.dimension_error_mm, t.dimension_mm, "mm"),
         ("position", report.worst_position_mm, t.position_mm, "mm"),
-        (
-            "orientation",
-            report.worst_orientation_deg,
-            t.orientation_deg,
-            "deg",
-        ),
         (
             "re-solved joints",
             report.worst_joints_deg,
@@ -571,7 +576,29 @@ pub fn run(
             misses.push(format!("{name} {value:.3} {unit} > {limit} {unit}"));
         }
     }
-    let lossy = scenario.frame_loss > 0.0;
+    let (orientation, limit) = (report.worst_orientation_deg, t.orientation_deg);
+    match &report.floor {
+        None if orientation.is_nan() || orientation > limit => {
+            misses.push(format!("orientation {orientation:.3} deg > {limit} deg"));
+        }
+        Some(floor) if !within_target_or_floor(orientation, floor.worst_orientation_deg, limit) => {
+            let floor_deg = floor.worst_orientation_deg;
+            misses.push(if floor_deg > limit {
+                format!(
+                    "orientation {orientation:.3} deg > {limit} deg and above 1.1 times the \
+                     offline floor's {floor_deg:.3} deg"
+                )
+            } else {
+                format!(
+                    "orientation {orientation:.3} deg > {limit} deg (the offline floor's \
+                     {floor_deg:.3} deg is below the target: {:.2} times it)",
+                    orientation / floor_deg
+                )
+            });
+        }
+        _ => {}
+    }
+    let lossy = report.frame_loss > 0.0;
     if report.held_steps > 0 && !lossy {
         misses.push(format!("{} steps held", report.held_steps));
     }
@@ -589,20 +616,25 @@ pub fn run(
         .collect();
     if !unexpected.is_empty() {
         let mut miss = format!("faults: {}", unexpected.join(", "));
-        if unexpected.contains(&"sensor-stuck") && scenario.noise_counts_rms < 0.5 {
+        if unexpected.contains(&"sensor-stuck") && noise_counts_rms < 0.5 {
             miss.push_str(&format!(
-                " (noise {} counts rms: a joint held still reads one code, and the \
+                " (noise {noise_counts_rms} counts rms: a joint held still reads one code, and the \
                  controller's stuck test, setting 0x21 stuck-samples, expects at least \
-                 half a count of noise)",
-                scenario.noise_counts_rms
+                 half a count of noise)"
             ));
         }
         misses.push(miss);
     }
     report.passed = misses.is_empty();
     report.misses = misses;
-    report.wall_s = wall.elapsed().as_secs_f64();
-    Ok(report)
+}
+
+/// The tracking targets' rule for the orientation against the offline
+/// floor (docs/validation.md, "The offline floor"): the online worst
+/// within `target_deg`, or, where the target is below the floor's worst,
+/// within 10 % of the floor. NaN meets nothing.
+pub fn within_target_or_floor(online_deg: f64, floor_deg: f64, target_deg: f64) -> bool {
+    online_deg <= target_deg || (floor_deg > target_deg && online_deg <= 1.1 * floor_deg)
 }
 
 /// Whether fault `name` is what the run's conditions cause rather than a
@@ -726,4 +758,75 @@ pub fn run_scenario(
 ) -> Result<GraspReport, RunError> {
     let truth = ground_truth(scenario)?;
     run(scenario, &truth, target, log)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{FloorFigures, GraspReport, judge, within_target_or_floor};
+
+    /// A run within every target of [`crate::files::grasp::Targets::default`]
+    /// but the orientation's, which is `orientation_deg`.
+    fn report(orientation_deg: f64, floor_deg: Option<f64>) -> GraspReport {
+        GraspReport {
+            dimension_error_mm: 0.02,
+            worst_position_mm: 0.1,
+            worst_joints_deg: 0.07,
+            worst_orientation_deg: orientation_deg,
+            floor: floor_deg.map(|floor| FloorFigures {
+                worst_orientation_deg: floor,
+                rms_orientation_deg: floor / 2.0,
+                worst_position_mm: 0.1,
+                ratio: orientation_deg / floor,
+            }),
+            ..GraspReport::default()
+        }
+    }
+
+    fn misses(orientation_deg: f64, floor_deg: Option<f64>) -> Vec<String> {
+        let mut report = report(orientation_deg, floor_deg);
+        report.targets = Default::default();
+        judge(&mut report, 1.0);
+        assert_eq!(report.passed, report.misses.is_empty());
+        report.misses
+    }
+
+    #[test]
+    fn the_floor_loosens_the_orientation_only_where_the_target_is_below_it() {
+        assert!(misses(0.45, None).is_empty());
+        assert_eq!(misses(0.55, None), ["orientation 0.550 deg > 0.5 deg"]);
+        // The floor above the target: within 10 % of it passes.
+        assert!(misses(0.55, Some(0.52)).is_empty());
+        assert_eq!(
+            misses(0.58, Some(0.52)),
+            ["orientation 0.580 deg > 0.5 deg and above 1.1 times the offline floor's 0.520 deg"]
+        );
+        // The floor below the target: the target stands, the ratio is said.
+        assert_eq!(
+            misses(0.586, Some(0.387)),
+            [
+                "orientation 0.586 deg > 0.5 deg (the offline floor's 0.387 deg is below the \
+                 target: 1.51 times it)"
+            ]
+        );
+        assert!(misses(0.4, Some(0.387)).is_empty());
+        assert_eq!(misses(f64::NAN, None).len(), 1);
+        assert_eq!(misses(f64::NAN, Some(0.6)).len(), 1);
+        assert!(!within_target_or_floor(0.6, f64::NAN, 0.5));
+    }
+
+    #[test]
+    fn the_other_targets_are_judged_with_or_without_a_floor() {
+        for floor in [None, Some(0.6)] {
+            let mut report = report(0.3, floor);
+            report.targets = Default::default();
+            report.worst_position_mm = 0.4;
+            report.held_steps = 2;
+            report.faults = vec!["sensor-stuck".into()];
+            judge(&mut report, 0.2);
+            assert!(!report.passed);
+            assert_eq!(report.misses.len(), 3, "{:?}", report.misses);
+            assert!(report.misses[0].starts_with("position 0.400 mm > 0.3 mm"));
+            assert!(report.misses[2].contains("expects at least half a count of noise"));
+        }
+    }
 }
