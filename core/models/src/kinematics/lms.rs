@@ -133,7 +133,8 @@ impl<T: Real> FingerGeometry<T> {
                 [e_x, flexion, flexion, flexion]
             }
         };
-        let [c0, c1, c2, c3] = columns.map(|c| self.base_rotation() * c);
+        let base = self.base_rotation();
+        let [c0, c1, c2, c3] = columns.map(|c| base * c);
         Matrix3x4::from_columns(&[c0, c1, c2, c3])
     }
 

@@ -35,9 +35,18 @@ impl<T: Real> FingerStep<T> {
     ) -> Option<Self> {
         let prev_contact = previous.contacts.get(index)?;
         let prev_q = *previous.q.get(index)?;
-        let previous_origin = finger.fingertip_origin(prev_q);
-        let (prev_on_finger, _) = finger.contact(prev_q, prev_contact.alpha, prev_contact.beta);
+        // One forward kinematics for the origin, the contact and `J_w`:
+        // the chain's frame and axes are the bits of `fingertip_frame` and
+        // `rotational_jacobian`.
+        let chain = finger.chain(prev_q);
+        let previous_origin = chain.origin;
+        let (prev_on_finger, _) = finger.contact_in(
+            &(chain.origin, chain.orientation),
+            prev_contact.alpha,
+            prev_contact.beta,
+        );
         let (prev_c_b, _) = surface.at(prev_contact.eta, prev_contact.zeta);
+        let [a0, a1, a2, a3] = chain.axes;
         Some(FingerStep {
             finger: *finger,
             surface: *surface,
@@ -45,7 +54,7 @@ impl<T: Real> FingerStep<T> {
             previous_position: previous.position,
             previous_q: prev_q,
             previous_origin,
-            jacobian: finger.rotational_jacobian(prev_q),
+            jacobian: nalgebra::Matrix3x4::from_columns(&[a0, a1, a2, a3]),
             lever_t: prev_on_finger - previous_origin,
             lever_b: previous.orientation * prev_c_b,
             new_share: T::zero(),
