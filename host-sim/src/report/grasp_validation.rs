@@ -456,7 +456,8 @@ fn floor_section(out: &mut String, root: &Path) -> anyhow::Result<()> {
          the floor's. The last column is the\n\
          batch without the prior (the maximum-likelihood estimate of each sample from the\n\
          readings and the constraints), for each scenario's shipped seed. Regenerated with this\n\
-         document.\n"
+         document; one row for one run: `handctl sim FILE --seed S --floor` (the run's own\n\
+         figures beside its floor, judged by the same rule).\n"
     )?;
     writeln!(
         out,
