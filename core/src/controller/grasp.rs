@@ -238,6 +238,16 @@ pub struct GraspSession {
 /// Samples in the tracker's reading window (0.62 s at 50 Hz; the window is
 /// 816 bytes, in the tracking phase only).
 pub const TRACKING_WINDOW: usize = 31;
+/// Damped solves of the initial grasp a sample at most
+/// ([`InitialGraspSolve::advance_within`]): a sample while the initial
+/// grasp is solved costs one Jacobian and at most this many damped 15 x 15
+/// solves and residuals, whatever the damping needs; an iteration that
+/// needs more goes on in the next sample (up to `max_trials`, 16, in all).
+/// The shipped scenarios need 1 in every iteration; their objects placed
+/// anew (each nominal joint moved by up to 0.2 rad, the nominal dimension
+/// by up to 30 %) needed 1 in nearly every iteration, 5 at most.
+pub const INITIAL_GRASP_TRIALS: u32 = 2;
+
 /// The default [`GraspConfig::lag`]: 7 periods, 0.14 s at 50 Hz.
 pub const TRACKING_LAG: u8 = 7;
 
@@ -630,7 +640,10 @@ impl GraspSession {
         let Phase::Solving(solving) = &mut self.phase else {
             return refused();
         };
-        let Some(done) = solving.solve.advance(&self.config.initial) else {
+        let Some(done) = solving
+            .solve
+            .advance_within(&self.config.initial, INITIAL_GRASP_TRIALS)
+        else {
             let (iterations, residual) = (solving.solve.iterations(), solving.solve.residual());
             return result(GraspOutcome::Solving, iterations, 0.0, residual as f32);
         };

@@ -245,6 +245,9 @@ pub struct LmSolve<T: Real, const M: usize, const N: usize> {
     cost: T,
     lambda: T,
     iteration: u32,
+    /// Damping trials of the current iteration refused so far (by earlier
+    /// calls of [`LmSolve::iterate_bounded`]).
+    refused: u32,
 }
 
 impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
@@ -266,6 +269,7 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
             cost,
             lambda: T::of(options.initial_lambda),
             iteration: 0,
+            refused: 0,
         })
     }
 
@@ -312,7 +316,25 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
         jacobian_of: &dyn Fn(&SVector<T, N>) -> J,
         options: &LmOptions,
     ) -> Option<Result<(SVector<T, N>, LmReport), SolveError>> {
-        self.iterate_with::<J, J>(f, |x| jacobian_of(x), options)
+        self.iterate_with::<J, J>(f, |x| jacobian_of(x), options, u32::MAX)
+    }
+
+    /// [`LmSolve::iterate`] with at most `trials` damping trials in this
+    /// call. An iteration all of whose trials so far were refused, fewer
+    /// than `max_trials`, is not a stall yet: the next call goes on with it
+    /// (the same point, its Jacobian computed again, the damping as raised),
+    /// so the solve visits the points [`LmSolve::iterate`] visits, in more
+    /// calls. A controller that spreads a solve over its samples bounds each
+    /// sample's cost by it, at one Jacobian and `trials` trials
+    /// (`trials` 0 counts as 1).
+    pub fn iterate_bounded<J: NormalEquations<T, M, N>>(
+        &mut self,
+        f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
+        jacobian_of: &dyn Fn(&SVector<T, N>) -> J,
+        options: &LmOptions,
+        trials: u32,
+    ) -> Option<Result<(SVector<T, N>, LmReport), SolveError>> {
+        self.iterate_with::<J, J>(f, |x| jacobian_of(x), options, trials.max(1))
     }
 
     /// [`LmSolve::iterate`] with the Jacobian written by `jacobian_into`
@@ -333,14 +355,17 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
                 &*jacobian
             },
             options,
+            u32::MAX,
         )
     }
 
+    /// One iteration, or `trials_per_call` more of its damping trials.
     fn iterate_with<J: NormalEquations<T, M, N>, B: core::borrow::Borrow<J>>(
         &mut self,
         f: &dyn Fn(&SVector<T, N>) -> SVector<T, M>,
         jacobian_of: impl FnOnce(&SVector<T, N>) -> B,
         options: &LmOptions,
+        trials_per_call: u32,
     ) -> Option<Result<(SVector<T, N>, LmReport), SolveError>> {
         let tolerance = T::of(options.residual_tolerance);
         let acceptable = T::of(options.acceptable_residual);
@@ -360,9 +385,14 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
             return Some(self.finish(iteration, acceptable));
         }
         let mut accepted = false;
-        for _ in 0..options.max_trials {
+        let trials = options
+            .max_trials
+            .saturating_sub(self.refused)
+            .min(trials_per_call);
+        for _ in 0..trials {
             let Some(step) = jacobian.damped_step(self.lambda, &gradient) else {
                 self.lambda *= T::of(4.0);
+                self.refused += 1;
                 continue;
             };
             let candidate = self.x - step;
@@ -377,6 +407,7 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
                 self.r = r_new;
                 self.cost = cost_new;
                 self.lambda = (self.lambda / T::of(3.0)).max(T::of(1e-12));
+                self.refused = 0;
                 accepted = true;
                 if small {
                     // Stalled on a tiny step: done, converged or not.
@@ -385,9 +416,15 @@ impl<T: Real, const M: usize, const N: usize> LmSolve<T, M, N> {
                 break;
             }
             self.lambda *= T::of(4.0);
+            self.refused += 1;
         }
         if !accepted {
+            if self.refused < options.max_trials {
+                // This call's trials are spent, not the iteration's.
+                return None;
+            }
             // Stalled: no damped step lowers the residual.
+            self.refused = 0;
             return Some(self.finish(iteration + 1, acceptable.max(tolerance)));
         }
         self.iteration = iteration + 1;
@@ -408,6 +445,88 @@ mod tests {
             (x[0] - 1.0).abs() < 1e-8 && (x[1] - 1.0).abs() < 1e-8,
             "{x} {report:?}"
         );
+    }
+
+    /// Rosenbrock from far, with almost no damping at first: many of its
+    /// first steps overshoot and are refused.
+    fn overshooting() -> (impl Fn(&Vector2<f64>) -> Vector2<f64>, LmOptions) {
+        let f = |x: &Vector2<f64>| Vector2::new(10.0 * (x[1] - x[0] * x[0]), 1.0 - x[0]);
+        let options = LmOptions {
+            initial_lambda: 1e-12,
+            ..LmOptions::default()
+        };
+        (f, options)
+    }
+
+    #[test]
+    fn a_bounded_call_makes_at_most_its_trials_and_the_solve_reaches_the_same_point() {
+        let (f, options) = overshooting();
+        let calls = core::cell::Cell::new(0u32);
+        let counted = |x: &Vector2<f64>| {
+            calls.set(calls.get() + 1);
+            f(x)
+        };
+        let jacobian = |x: &Vector2<f64>| central_differences(&f, x);
+        let x0 = Vector2::new(-1.2, 1.0);
+        let mut whole = LmSolve::start(&f, x0, &options).unwrap();
+        let unbounded = loop {
+            if let Some(done) = whole.iterate(&f, &jacobian, &options) {
+                break done;
+            }
+        };
+        for trials in [1, 2, 3] {
+            let mut solve = LmSolve::start(&f, x0, &options).unwrap();
+            let (mut most, mut spread_over) = (0, 0);
+            let bounded = loop {
+                calls.set(0);
+                let done = solve.iterate_bounded(&counted, &jacobian, &options, trials);
+                most = most.max(calls.get());
+                spread_over += 1;
+                if let Some(done) = done {
+                    break done;
+                }
+            };
+            assert!(
+                most <= trials,
+                "{most} evaluations in a call of {trials} trials"
+            );
+            assert_eq!(bounded, unbounded, "{trials} trials a call");
+            // Some iteration needed more trials than a call makes: the
+            // solve took more calls than iterations (and its last).
+            if trials == 1 {
+                assert!(spread_over > whole.iterations() + 1, "{spread_over} calls");
+            }
+        }
+    }
+
+    #[test]
+    fn a_bounded_stall_still_ends_after_max_trials() {
+        // A Jacobian of the wrong sign: every step goes uphill and is
+        // refused, and the iteration stalls after its 16 trials.
+        let f = |x: &nalgebra::Vector1<f64>| nalgebra::Vector1::new(x[0] - 1.0);
+        let uphill = |_: &nalgebra::Vector1<f64>| nalgebra::Matrix1::new(-1.0);
+        let options = LmOptions::default();
+        let x0 = nalgebra::Vector1::new(3.0);
+        let mut whole = LmSolve::start(&f, x0, &options).unwrap();
+        let unbounded = whole.iterate(&f, &uphill, &options);
+        assert!(
+            matches!(
+                unbounded,
+                Some(Err(SolveError::NonConvergence { iterations: 1, .. }))
+            ),
+            "{unbounded:?}"
+        );
+        let mut solve = LmSolve::start(&f, x0, &options).unwrap();
+        let mut calls = 0;
+        let done = loop {
+            calls += 1;
+            if let Some(done) = solve.iterate_bounded(&f, &uphill, &options, 3) {
+                break Some(done);
+            }
+        };
+        assert_eq!(done, unbounded);
+        // 16 trials, three a call.
+        assert_eq!(calls, 6);
     }
 
     #[test]

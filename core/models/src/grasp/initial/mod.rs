@@ -367,6 +367,30 @@ impl<T: Real> InitialGraspSolve<T> {
         }))
     }
 
+    /// [`InitialGraspSolve::advance`] with at most `trials` damped solves
+    /// in this call ([`LmSolve::iterate_bounded`]): an iteration whose
+    /// trials are refused goes on in the next call rather than ending the
+    /// solve, so each call costs at most one Jacobian and `trials` damped
+    /// solves and residuals, and the solve reaches the point
+    /// [`InitialGraspSolve::advance`] reaches.
+    pub fn advance_within(
+        &mut self,
+        options: &LmOptions,
+        trials: u32,
+    ) -> Option<Result<InitialGrasp<T>, SolveError>> {
+        let equations = self.equations;
+        let done = self.solve.iterate_bounded(
+            &|x| equations.residuals(x),
+            &|x| equations.jacobian(x),
+            options,
+            trials,
+        )?;
+        Some(done.map(|(x, report)| InitialGrasp {
+            report,
+            ..unpack(&x)
+        }))
+    }
+
     /// Iterations so far.
     pub fn iterations(&self) -> u32 {
         self.solve.iterations()
