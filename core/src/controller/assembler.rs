@@ -82,7 +82,11 @@ pub fn clock_agrees(steps: u8, elapsed: Duration, period: Duration) -> bool {
 
 /// Joins the four frames of a sample. The sender gives the four frames of one
 /// sample the same alive counter; a frame with another counter starts a new
-/// sample, so counts of different instants are never mixed within a group.
+/// sample, and so does a frame of the same counter that arrives half a
+/// period or more after the sample's first frame: the counter has four bits,
+/// so after 16 (or 32, ...) lost periods a sample's counter is that of the
+/// one in progress, and its frames would otherwise complete a sample of
+/// another instant. Counts of different instants are never mixed.
 ///
 /// A sample that has three of its four groups when the next sample's first
 /// frame arrives is completed with the missing group's last reading, if that
@@ -136,7 +140,17 @@ impl SampleAssembler {
         frame: &PotSamples,
     ) -> Option<Assembled> {
         let mut out = None;
-        if self.counter != Some(counter) {
+        let new_sample = match self.counter {
+            // A frame of the same counter half a period or more after the
+            // sample's first is of a sample 16 periods (or a multiple)
+            // later.
+            Some(current) if current == counter => {
+                let since_first = now.saturating_duration_since(self.started_at);
+                since_first.total_micros() >= period.total_micros().div_ceil(2).max(1)
+            }
+            _ => true,
+        };
+        if new_sample {
             out = self.counter.and_then(|c| self.fill(c, period));
             self.counter = Some(counter);
             self.started_at = now;
@@ -303,6 +317,42 @@ mod tests {
         let counts = put(&mut assembler, 3, 2, 32).unwrap().counts;
         assert_eq!(counts[0], 30);
         assert_eq!(counts[15], 33);
+    }
+
+    #[test]
+    fn a_sample_sixteen_periods_later_is_not_mixed_with_the_one_in_progress() {
+        let mut assembler = SampleAssembler::new();
+        for g in 0..4 {
+            put(&mut assembler, 1, g, 10 + u16::from(g));
+        }
+        // Sample 2 keeps only group 0; samples 3-17 are lost; sample 18 has
+        // sample 2's counter and keeps groups 1-3.
+        assert_eq!(put(&mut assembler, 2, 0, 20), None);
+        let Some(Assembled::Partial(two)) = put_any(&mut assembler, 18, 1, 181) else {
+            panic!("sample 2 handed out partial when sample 18 begins");
+        };
+        assert_eq!(two.counter, c(2));
+        assert_eq!(two.ages, [0, 1, 1, 1]);
+        assert_eq!(two.counts[0], 20);
+        assert_eq!(two.counts[4], 11, "group 1 from sample 1, not 18");
+        assert_eq!(put(&mut assembler, 18, 2, 182), None);
+        assert_eq!(put(&mut assembler, 18, 3, 183), None);
+        // Sample 19's first frame completes 18 with group 0 of sample 2,
+        // 16 periods old: within the fill's limit, and said so.
+        let eighteen = put(&mut assembler, 19, 0, 190).unwrap();
+        assert_eq!(eighteen.filled, Some(FilledGroup { group: 0, age: 16 }));
+        assert_eq!(eighteen.counts[0], 20);
+        assert_eq!(
+            &eighteen.counts[4..],
+            &[181, 181, 181, 181, 182, 182, 182, 182, 183, 183, 183, 183]
+        );
+        // Within a sample, frames a few milliseconds apart are one sample.
+        let mut assembler = SampleAssembler::new();
+        let at = |ms| Instant::from_millis(ms);
+        for (g, ms) in [(0, 40), (1, 41), (2, 45), (3, 49)] {
+            let out = assembler.insert(at(ms), PERIOD, c(2), &frame(g, 5));
+            assert_eq!(out.is_some(), g == 3);
+        }
     }
 
     #[test]
