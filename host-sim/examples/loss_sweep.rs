@@ -11,6 +11,7 @@
 //!
 //! ```sh
 //! cargo run --release -p handctl-host-sim --example loss_sweep -- 1 30
+//! cargo run --release -p handctl-host-sim --example loss_sweep -- 1 30 8   # in bursts of 8 frames
 //! ```
 
 use handctl_core::controller::ControllerConfig;
@@ -39,14 +40,16 @@ struct Run {
     held: usize,
     held_orientation_deg: f64,
     untracked_fillable: usize,
+    rms_orientation_deg: f64,
 }
 
-fn run(scenario: usize, loss: usize, seed: u64) -> Result<Run, String> {
+fn run(scenario: usize, loss: usize, seed: u64, burst: Option<f64>) -> Result<Run, String> {
     let file = SCENARIOS[scenario];
     let mut grasp =
         GraspScenario::load(std::path::Path::new(file)).map_err(|e| format!("{file}: {e}"))?;
     grasp.seed = seed;
     grasp.frame_loss = LOSSES[loss].0;
+    grasp.frame_loss_burst = burst;
     let mut target = InProcess::new(ControllerConfig::default());
     let report: GraspReport =
         run_scenario(&grasp, &mut target, None).map_err(|e| format!("{file} {seed}: {e}"))?;
@@ -65,6 +68,7 @@ fn run(scenario: usize, loss: usize, seed: u64) -> Result<Run, String> {
         held: report.held_steps,
         held_orientation_deg: worst(true, |e| e.orientation_deg),
         untracked_fillable: report.untracked_fillable,
+        rms_orientation_deg: report.rms_orientation_deg,
     })
 }
 
@@ -92,6 +96,7 @@ fn main() {
         args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default)
     };
     let (from, to) = (number(0, 1), number(1, 10));
+    let burst: Option<f64> = args.get(2).and_then(|s| s.parse().ok());
     let jobs: Vec<(usize, usize, u64)> = (0..SCENARIOS.len())
         .flat_map(|s| {
             (0..LOSSES.len()).flat_map(move |l| (from..=to).map(move |seed| (s, l, seed)))
@@ -106,7 +111,7 @@ fn main() {
                 loop {
                     let next = queue.lock().map(|mut q| q.next()).ok().flatten();
                     let Some((s, l, seed)) = next else { break };
-                    let outcome = run(s, l, seed);
+                    let outcome = run(s, l, seed, burst);
                     if let Ok(mut r) = results.lock() {
                         r.push(outcome);
                     }
@@ -126,9 +131,9 @@ fn main() {
     }
     runs.sort_by_key(|r| (r.scenario, r.loss, r.seed));
     println!(
-        "| scenario, seeds {from}-{to} | loss | orientation worst (deg) | position worst (mm) | runs missing |"
+        "| scenario, seeds {from}-{to} | loss | orientation worst (deg) | orientation rms, mean (deg) | position worst (mm) | runs missing |"
     );
-    println!("|---|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|");
     for (s, file) in SCENARIOS.iter().enumerate() {
         for (l, (loss, _, _)) in LOSSES.iter().enumerate() {
             let these: Vec<&Run> = runs
@@ -137,9 +142,11 @@ fn main() {
                 .collect();
             let worst = |f: fn(&Run) -> f64| these.iter().map(|r| f(r)).fold(0.0, f64::max);
             println!(
-                "| {file} | {:.0} % | {:.3} | {:.3} | {} |",
+                "| {file} | {:.0} % | {:.3} | {:.3} | {:.3} | {} |",
                 loss * 100.0,
                 worst(|r| r.orientation_deg),
+                these.iter().map(|r| r.rms_orientation_deg).sum::<f64>()
+                    / these.len().max(1) as f64,
                 worst(|r| r.position_mm),
                 these.iter().filter(|r| missed(r)).count()
             );

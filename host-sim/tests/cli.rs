@@ -102,7 +102,7 @@ fn flags_that_do_not_apply_are_usage_errors() {
     );
     fails_with(
         &handctl(&["sim", "--floor"]),
-        "--loss and --floor apply to grasp scenarios",
+        "--loss, --burst and --floor apply to grasp scenarios",
     );
     fails_with(
         &handctl(&[
@@ -125,6 +125,41 @@ fn flags_that_do_not_apply_are_usage_errors() {
     fails_with(
         &handctl(&["sim", "scenarios/grasp/box-translation.toml", "--loss", "2"]),
         "not a probability",
+    );
+    fails_with(
+        &handctl(&[
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--burst",
+            "4",
+        ]),
+        "--loss",
+    );
+    fails_with(
+        &handctl(&[
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--loss",
+            "0.1",
+            "--burst",
+            "0.5",
+        ]),
+        "0.5 is not a mean burst length",
+    );
+    fails_with(
+        &handctl(&[
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--loss",
+            "0.7",
+            "--burst",
+            "2",
+        ]),
+        "bursts of 2 frames on average lose at most 0.667 of the frames",
+    );
+    fails_with(
+        &handctl(&["bench", "target", "--loss", "0.7", "--burst", "2"]),
+        "lose at most 0.667",
     );
     fails_with(
         &handctl(&[
@@ -704,4 +739,60 @@ fn the_offline_floor_is_reported_beside_the_run_and_judges_its_orientation() {
     let misses = report["misses"].to_string();
     assert!(misses.contains("the offline floor's"), "{misses}");
     assert!(misses.contains(&format!("{floor:.3} deg")), "{misses}");
+}
+
+/// `--burst`: the same long-run loss in runs of frames, said in the report;
+/// a burst loses whole samples where independent losses lose single frames.
+#[test]
+fn losses_in_bursts_lose_whole_samples_and_say_so() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "sim",
+            "scenarios/grasp/box-translation.toml",
+            "--loss",
+            "0.3",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let out = handctl(&args);
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stderr)));
+        report
+    };
+    let count = |r: &serde_json::Value, key: &str| {
+        r[key].as_u64().unwrap_or_else(|| panic!("{key} in {r}"))
+    };
+    let single = run(&[]);
+    let bursts = run(&["--burst", "8"]);
+    assert!(single["frame_loss_burst"].is_null(), "{single}");
+    assert_eq!(bursts["frame_loss_burst"].as_f64(), Some(8.0), "{bursts}");
+    // About 30 % of the frames either way (over about 700 frames of
+    // tracking: a few hundred lost).
+    for r in [&single, &bursts] {
+        assert!(count(r, "frames_lost") > 100, "{r}");
+    }
+    // Runs of 8 frames take whole samples: more samples without a step,
+    // fewer with one frame lost and filled.
+    assert!(
+        count(&bursts, "untracked_samples") > 2 * count(&single, "untracked_samples").max(1),
+        "{single}\n{bursts}"
+    );
+    assert!(
+        count(&bursts, "filled_samples") < count(&single, "filled_samples"),
+        "{single}\n{bursts}"
+    );
+    assert_eq!(count(&bursts, "untracked_fillable"), 0, "{bursts}");
+    let text = handctl(&[
+        "sim",
+        "scenarios/grasp/box-translation.toml",
+        "--loss",
+        "0.3",
+        "--burst",
+        "8",
+    ]);
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains("frame loss     30 %, in bursts of 8 frames on average:"),
+        "{text}"
+    );
 }

@@ -372,6 +372,19 @@ pub fn probability(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A mean burst length of lost frames (clap's value parser): a finite
+/// number of at least one frame.
+pub fn burst_length(text: &str) -> Result<f64, String> {
+    let l: f64 = text.trim().parse().map_err(|e| format!("{e}"))?;
+    if l.is_finite() && l >= 1.0 {
+        Ok(l)
+    } else {
+        Err(format!(
+            "{l} is not a mean burst length (a finite number of frames, at least 1)"
+        ))
+    }
+}
+
 /// A number that must be finite (clap's value parser): NaN and the
 /// infinities are refused naming the value.
 pub fn finite(text: &str) -> Result<f64, String> {

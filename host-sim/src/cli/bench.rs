@@ -2,6 +2,7 @@
 
 use super::args::{self, FirmwareArgs, OutputArgs};
 use crate::runs::bench;
+use crate::runs::grasp::loss::FrameLoss;
 use crate::target::qemu;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
@@ -37,6 +38,11 @@ pub struct BenchArgs {
     /// does: the steps of a lossy stream, checked against the same budgets.
     #[arg(long, value_parser = args::probability, allow_hyphen_values = true)]
     loss: Option<f64>,
+    /// With `--loss`: the frames lost in bursts of this many frames on
+    /// average, as `handctl sim --burst` loses them (each on its own
+    /// without it).
+    #[arg(long, requires = "loss", value_parser = args::burst_length)]
+    burst: Option<f64>,
     /// The grasp scenarios' noise (and loss) seed instead of their own.
     #[arg(long)]
     seed: Option<u64>,
@@ -48,6 +54,9 @@ pub struct BenchArgs {
 
 pub fn run(args: BenchArgs) -> Result<ExitCode> {
     let BenchWhat::Target = args.what;
+    if let (Some(loss), Some(burst)) = (args.loss, args.burst) {
+        FrameLoss::new(loss, Some(burst), 0).map_err(args::usage_error)?;
+    }
     let elf = args.firmware.elf(false)?;
     let root = qemu::repository_root();
     let report = bench::run(
@@ -58,6 +67,7 @@ pub fn run(args: BenchArgs) -> Result<ExitCode> {
         args.only.as_deref(),
         bench::GraspOverrides {
             frame_loss: args.loss.unwrap_or(0.0),
+            frame_loss_burst: args.burst,
             seed: args.seed,
         },
         &mut |what| eprintln!("handctl: bench: {what}"),

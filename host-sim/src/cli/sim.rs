@@ -8,6 +8,7 @@ use crate::files::faults::FaultPlan;
 use crate::files::grasp::GraspScenario;
 use crate::files::scenario::Scenario;
 use crate::report::grasp_plots;
+use crate::runs::grasp::loss::FrameLoss;
 use crate::runs::{faults, grasp, sim};
 use anyhow::Result;
 use clap::Args;
@@ -35,7 +36,7 @@ pub struct SimArgs {
     grasp: GraspArgs,
     /// Joint scenarios: inject the faults of this file (e.g. faults/all.toml)
     /// and check every reaction (in process).
-    #[arg(long, conflicts_with_all = ["noise", "unknown", "plot", "loss"])]
+    #[arg(long, conflicts_with_all = ["noise", "unknown", "plot", "loss", "burst"])]
     faults: Option<PathBuf>,
     #[command(flatten)]
     view: ViewArgs,
@@ -58,6 +59,12 @@ struct GraspArgs {
     /// (0 to 1) once tracking runs.
     #[arg(long, value_parser = args::probability, allow_hyphen_values = true)]
     loss: Option<f64>,
+    /// Grasp scenarios, with `--loss`: lose the frames in bursts of this
+    /// many frames on average (a two-state Gilbert-Elliott stream of the
+    /// same long-run loss, at most `L / (L + 1)`) rather than each on its
+    /// own (whose runs are `1 / (1 - P)` frames on average).
+    #[arg(long, requires = "loss", value_parser = args::burst_length)]
+    burst: Option<f64>,
     /// Grasp scenarios: also compute the offline floor on the same readings
     /// (a batch estimator over the whole run, in f64; seconds to a minute)
     /// and judge the orientation by the tracking targets' rule: within the
@@ -73,6 +80,7 @@ impl GraspArgs {
             || self.unknown.is_some()
             || self.plot.is_some()
             || self.loss.is_some()
+            || self.burst.is_some()
             || self.floor
     }
 }
@@ -119,6 +127,11 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
     if let Some(loss) = args.grasp.loss {
         scenario.frame_loss = loss;
     }
+    if let Some(burst) = args.grasp.burst {
+        scenario.frame_loss_burst = Some(burst);
+        FrameLoss::new(scenario.frame_loss, Some(burst), scenario.seed)
+            .map_err(args::usage_error)?;
+    }
     if args.grasp.floor && scenario.frame_loss > 0.0 {
         return Err(args::usage_error(
             "--floor needs a lossless run: the floor is of every sample's readings (the scenario's frame_loss is not 0)",
@@ -160,7 +173,7 @@ fn run_grasp(path: &Path, args: &SimArgs) -> Result<ExitCode> {
 fn joint_scenario(args: &SimArgs) -> Result<Scenario> {
     if args.grasp.given() {
         return Err(args::usage_error(
-            "--noise, --unknown, --plot, --loss and --floor apply to grasp scenarios (files with an [object] table)",
+            "--noise, --unknown, --plot, --loss, --burst and --floor apply to grasp scenarios (files with an [object] table)",
         ));
     }
     let mut scenario = match &args.scenario {

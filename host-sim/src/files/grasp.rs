@@ -249,6 +249,10 @@ pub struct GraspScenario {
     /// begun (0 unless set, e.g. by `handctl sim --loss`; what the
     /// controller does with a lossy stream is in docs/reliability.md).
     pub frame_loss: f64,
+    /// The mean length, in frames, of the runs in which frames are lost
+    /// (`None`: each frame on its own; `handctl sim --burst`, the model in
+    /// [`crate::runs::grasp::loss`]).
+    pub frame_loss_burst: Option<f64>,
 }
 
 impl GraspScenario {
@@ -463,6 +467,7 @@ impl GraspScenario {
             inverted_channels: file.sensors.inverted_channels,
             targets: file.targets.unwrap_or_default(),
             frame_loss: 0.0,
+            frame_loss_burst: None,
         })
     }
 

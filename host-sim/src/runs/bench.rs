@@ -404,6 +404,8 @@ fn reset(target: &mut Qemu, encoder: &mut Encoder) -> Result<()> {
 pub struct GraspOverrides {
     /// [`GraspScenario::frame_loss`] (0: as shipped, no loss).
     pub frame_loss: f64,
+    /// [`GraspScenario::frame_loss_burst`] (`None`: each frame on its own).
+    pub frame_loss_burst: Option<f64>,
     /// [`GraspScenario::seed`], if not the file's.
     pub seed: Option<u64>,
 }
@@ -441,6 +443,7 @@ fn run_scenario(
         Some(path) if !is_plan => {
             let mut scenario = GraspScenario::load(path)?;
             scenario.frame_loss = grasp.frame_loss;
+            scenario.frame_loss_burst = grasp.frame_loss_burst;
             if let Some(seed) = grasp.seed {
                 scenario.seed = seed;
             }
@@ -458,11 +461,11 @@ fn run_scenario(
             };
             let mut name = format!("grasp {}", path.display());
             if scenario.frame_loss > 0.0 {
-                name.push_str(&format!(
-                    " at {:.0} % loss, seed {}",
-                    scenario.frame_loss * 100.0,
-                    scenario.seed
-                ));
+                name.push_str(&format!(" at {:.0} % loss", scenario.frame_loss * 100.0));
+                if let Some(burst) = scenario.frame_loss_burst {
+                    name.push_str(&format!(" in bursts of {burst} frames"));
+                }
+                name.push_str(&format!(", seed {}", scenario.seed));
             }
             (name, tracked, target)
         }

@@ -7,11 +7,13 @@
 //! * [`truth`]: the fingers put on the object; [`rolling`]: their rolling
 //!   along the motion in continuous time (the truth the runs measure
 //!   against), and the Kerr-Roth step as its cross-check.
-//! * [`run`]: the lockstep run; [`report`]: its report.
+//! * [`run`]: the lockstep run; [`report`]: its report; [`loss`]: which
+//!   frames a lossy stream loses, alone or in bursts.
 //! * [`floor`]: the offline floor, a batch estimate of the whole run from
 //!   the same readings, beside the online tracker.
 
 pub mod floor;
+pub mod loss;
 pub mod report;
 pub mod rolling;
 pub mod run;

@@ -90,6 +90,9 @@ pub struct GraspReport {
     pub held_steps: usize,
     /// Frame loss applied once tracking ran (`frame_loss`).
     pub frame_loss: f64,
+    /// The mean length of its bursts, frames (`None`: each frame on its
+    /// own).
+    pub frame_loss_burst: Option<f64>,
     /// Potentiometer frames lost.
     pub frames_lost: usize,
     /// Samples without a tracking step (two or more of their frames lost,
@@ -98,9 +101,11 @@ pub struct GraspReport {
     /// Samples that lost one frame, tracked with that group's last reading
     /// (counted in `steps`).
     pub filled_samples: usize,
-    /// Of `untracked_samples`, those that had three or four of their
-    /// frames delivered (refused by the controller, or their lost group's
-    /// last reading too old).
+    /// Of `untracked_samples`, those due a step: four of their frames
+    /// delivered, or three and the lost group's last reading at most
+    /// `MAX_FILL_AGE` (16) samples old, which the controller fills from (a
+    /// group lost for longer is a stream that is gone, its samples
+    /// discarded by design).
     pub untracked_fillable: usize,
     /// Worst position error, mm.
     pub worst_position_mm: f64,
@@ -148,6 +153,14 @@ pub struct GraspReport {
 }
 
 impl GraspReport {
+    /// ", in bursts of L frames on average" where the losses came in bursts.
+    fn burst_words(&self) -> String {
+        match self.frame_loss_burst {
+            Some(burst) => format!(", in bursts of {burst} frames on average"),
+            None => String::new(),
+        }
+    }
+
     /// A few lines for a terminal.
     pub fn summary(&self) -> String {
         let mut out = format!(
@@ -171,8 +184,9 @@ impl GraspReport {
         );
         if self.frame_loss > 0.0 {
             out += &format!(
-                "frame loss     {:.0} %: {} frames lost, {} samples filled from a last reading, {} without a step ({} of them with three or four frames delivered)\n",
+                "frame loss     {:.0} %{}: {} frames lost, {} samples filled from a last reading, {} without a step ({} of them with three or four frames delivered)\n",
                 self.frame_loss * 100.0,
+                self.burst_words(),
                 self.frames_lost,
                 self.filled_samples,
                 self.untracked_samples,
@@ -216,7 +230,11 @@ impl GraspReport {
             t.joints_deg,
             t.dimension_mm,
             if self.frame_loss > 0.0 {
-                format!(" (at {:.0} % frame loss)", self.frame_loss * 100.0)
+                format!(
+                    " (at {:.0} % frame loss{})",
+                    self.frame_loss * 100.0,
+                    self.burst_words()
+                )
             } else if self.floor.is_some() {
                 format!(
                     " (orientation: or within 1.1 times the offline floor where the floor is above {} deg)",

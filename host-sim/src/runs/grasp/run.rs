@@ -8,6 +8,7 @@
 //! controller's answer to it (the joint commands, and the pose frames once
 //! tracking), so a slow emulated target is measured, not raced.
 
+use super::loss::{FrameLoss, LossError};
 pub use super::report::{FloorFigures, GraspReport, StepError, TrajectorySample};
 use super::truth::{Truth, TruthError, ground_truth};
 use crate::exoskeleton::Exoskeleton;
@@ -52,6 +53,9 @@ pub enum RunError {
     /// The controller did not answer as the protocol says.
     #[error("{0}")]
     Protocol(String),
+    /// The scenario's frame loss is not one a stream can have.
+    #[error(transparent)]
+    Loss(#[from] LossError),
 }
 
 /// The exoskeleton's potentiometers: each channel's own offset (counts),
@@ -138,8 +142,8 @@ struct Session<'a> {
     digest: crate::check::FrameDigest,
     samples: usize,
     faults: Vec<String>,
-    /// Frame loss once tracking runs: probability and the draws.
-    loss: Option<(f64, SplitMix64)>,
+    /// Frame loss once tracking runs.
+    loss: Option<FrameLoss>,
     frames_lost: usize,
 }
 
@@ -188,9 +192,7 @@ impl Session<'_> {
     fn sample(&mut self, counts: &[u16; CHANNELS], want_pose: bool) -> Result<Answer, RunError> {
         let mut lost_groups = 0u8;
         for (group, frame) in self.exoskeleton.frames(counts).into_iter().enumerate() {
-            if let Some((p, draws)) = self.loss.as_mut()
-                && draws.next_unit() < *p
-            {
+            if self.loss.as_mut().is_some_and(FrameLoss::lose) {
                 self.frames_lost += 1;
                 lost_groups |= 1 << group;
                 continue;
@@ -284,6 +286,16 @@ pub fn run(
     log: Option<&mut FrameLog>,
 ) -> Result<GraspReport, RunError> {
     let wall = std::time::Instant::now();
+    // Checked before the run, applied once tracking begins.
+    let lossy = if scenario.frame_loss > 0.0 {
+        Some(FrameLoss::new(
+            scenario.frame_loss,
+            scenario.frame_loss_burst,
+            scenario.seed ^ 0x1055,
+        )?)
+    } else {
+        None
+    };
     let sensors = Sensors::of(scenario);
     let mut calibration_rng = SplitMix64::new(scenario.seed ^ CALIBRATION_NOISE_STREAM);
     let mut rng = SplitMix64::new(scenario.seed);
@@ -411,8 +423,8 @@ pub fn run(
         let counts = sensors.read(&channel_angles(&step.state.q), noise, &mut rng);
         // The answer to the grasp comes with the last averaged sample.
         let result_due = waiting && k + 1 >= usize::from(scenario.grasp_samples);
-        if flush && let Some((p, _)) = s.loss.as_mut() {
-            *p = 0.0;
+        if flush && let Some(loss) = s.loss.as_mut() {
+            loss.stop();
         }
         let answer = s.sample(&counts, grasped || result_due)?;
         for (group, slot) in last_delivered.iter_mut().enumerate() {
@@ -429,10 +441,7 @@ pub fn run(
             match result.outcome {
                 GraspOutcome::Grasped => {
                     grasped = true;
-                    if scenario.frame_loss > 0.0 {
-                        s.loss =
-                            Some((scenario.frame_loss, SplitMix64::new(scenario.seed ^ 0x1055)));
-                    }
+                    s.loss = lossy.clone();
                     report.dimension_mm = f64::from(result.dimension_centimm) / 100.0;
                     report.grasp_iterations = result.iterations;
                     report.dimension_error_mm =
@@ -486,7 +495,18 @@ pub fn run(
                 break;
             }
             if !whole {
-                incomplete = Some((k, s.samples, answer.lost_groups.count_ones() == 1));
+                // One frame lost, and its group's last reading recent
+                // enough to stand in (`MAX_FILL_AGE`): the sample is due a
+                // step.
+                let fillable = answer.lost_groups.count_ones() == 1
+                    && (0..4)
+                        .filter(|g| answer.lost_groups & (1 << g) != 0)
+                        .all(|g| {
+                            last_delivered.get(g).copied().flatten().is_some_and(|at| {
+                                k - at <= usize::from(handctl_core::controller::MAX_FILL_AGE)
+                            })
+                        });
+                incomplete = Some((k, s.samples, fillable));
                 // The lost fingers of the three tracked ones are reported
                 // with the age of the oldest of their last readings.
                 expected_age = (0..3)
@@ -546,6 +566,7 @@ pub fn run(
     report.frames_received = s.frames_received;
     report.frames_digest = s.digest.hex();
     report.frame_loss = scenario.frame_loss;
+    report.frame_loss_burst = scenario.frame_loss_burst;
     report.frames_lost = s.frames_lost;
     report.faults = s.faults;
     report.targets = scenario.targets.under_loss(scenario.frame_loss);
