@@ -436,3 +436,68 @@ fn a_motion_beyond_the_hands_reach_is_refused_naming_the_joint() {
         assert!(ground_truth(&scenario(name)).is_ok(), "{name}");
     }
 }
+
+/// After a gap the reading window does not bridge, the newest sample is
+/// described (`Lag` 0) by a step across the gap, one Newton iteration from
+/// far away; the next samples describe that sample again, its step solved
+/// again from the state before the gap (`Tracker::refine_pulled`), so the
+/// lag comes back one period a sample and the estimate of that sample
+/// converges; then the steps go on at the full lag.
+#[test]
+fn after_a_gap_the_lag_comes_back_one_period_a_sample_as_its_step_converges() {
+    use handctl_core::grasp::pitch_yaw_roll;
+    use handctl_host_sim::runs::grasp::run::rotation_error_deg;
+    let (truth, mut rig) = cylinder_rig();
+    rig.send(grasp_command(4));
+    // A count of dither, so that no channel reads stuck.
+    let dithered = |k: usize, q: &[[f64; 4]; 3]| -> [u16; 16] {
+        let mut counts = counts_of(q);
+        for (c, v) in counts.iter_mut().enumerate() {
+            *v = (*v + ((k * 7 + c * 3) % 3) as u16).saturating_sub(1);
+        }
+        counts
+    };
+    let still = counts_of(&truth.steps[0].state.q);
+    assert_eq!(grasp_while_still(&mut rig, still), GraspOutcome::Grasped);
+    let orientation = |out: &[Message]| {
+        out.iter().find_map(|m| match m {
+            Message::ObjectOrientation(o) => Some(*o),
+            _ => None,
+        })
+    };
+    // Into the motion's fastest part, the middle of the steps.
+    let middle = truth.steps.len() / 2;
+    for (k, step) in truth.steps.iter().enumerate().take(middle) {
+        let o = orientation(&rig.sample(dithered(k, &step.state.q))).expect("a pose a sample");
+        assert!(!o.held && o.lag == 7, "sample {k}: {o:?}");
+    }
+    // 20 samples lost: no frame at all.
+    for _ in 0..20 {
+        rig.step(&[]);
+    }
+    let mut lags = Vec::new();
+    let mut errors = Vec::new();
+    for (k, step) in truth.steps.iter().enumerate().skip(middle + 20).take(12) {
+        let o = orientation(&rig.sample(dithered(k, &step.state.q))).expect("a pose a sample");
+        assert!(!o.held, "sample {k}");
+        let described = &truth.steps[k - usize::from(o.lag)];
+        let angles = o
+            .angles_centideg
+            .map(|v| (f64::from(v) / 100.0).to_radians());
+        errors.push(rotation_error_deg(
+            &pitch_yaw_roll(angles),
+            &described.state.orientation,
+        ));
+        lags.push(o.lag);
+    }
+    assert_eq!(lags, [0, 1, 2, 3, 4, 5, 6, 7, 7, 7, 7, 7], "{errors:?}");
+    // The gap's sample, described eight times: one iteration from the
+    // start of the step across the gap, then its step solved again, first
+    // with the same readings (a second iteration: 0.36 to 0.21 degree
+    // here), then with the window's fit once it supports the sample,
+    // which across the hole's edge the fit reads with a bias (0.27 to 0.84
+    // degree over ages 2-7; the steps without the catching up, describing
+    // the newest sample from the alpha-beta estimate, went 0.33 to 0.62).
+    assert!(errors[1] < errors[0], "{errors:?}");
+    assert!(errors.iter().all(|&e| e < 1.0), "{errors:?}");
+}

@@ -382,3 +382,63 @@ fn a_gap_is_bridged_from_the_last_motion_times_the_gap() {
         "{worst_gapped} vs {worst_every}"
     );
 }
+
+/// `Tracker::refine_pulled`: the last step solved again from the state
+/// before it, with the same readings, goes on converging where the step's
+/// one iteration stopped (a gap of 12 periods while the object turns six
+/// times as fast as before it: 1.05 degrees off after one iteration, 0.38
+/// after two, 0.35 from the third on, what the linearised rolling across 18
+/// degrees leaves); a solve that fails keeps the state and the motion.
+#[test]
+fn a_step_solved_again_goes_on_converging_from_where_it_stopped() {
+    use handctl_core::grasp::tracking::{MEASUREMENT_PULL, Tracker};
+    use handctl_core::solver::SolveError;
+    let (f, surfaces) = f32_parts();
+    let (start, surfaces64) = planted_cylinder();
+    let slow = Vector3::new(0.0, 0.0, 0.25f64.to_radians());
+    let mut truth = start;
+    let mut tracker = Tracker::new(f, surfaces, CASE_1, to_f32(&start));
+    let reading = |s: &TrackState<f64>| s.q.map(|q| q.map(|x| x as f32));
+    for _ in 0..10 {
+        truth = rolled(&truth, &surfaces64, slow);
+        assert!(!tracker.step(reading(&truth)).held);
+    }
+    for _ in 0..12 {
+        truth = rolled(&truth, &surfaces64, slow * 6.0);
+    }
+    let pull = MEASUREMENT_PULL as f32;
+    let before = *tracker.state();
+    let after_one = tracker.step_pulled(reading(&truth), 12, pull);
+    assert!(!after_one.held);
+    let mut errors = vec![orientation_error(&tracker, &truth)];
+    for _ in 0..6 {
+        let again = tracker.refine_pulled(&before, 12, reading(&truth), pull);
+        assert!(!again.held, "{again:?}");
+        assert_eq!(again.iterations, 1);
+        errors.push(orientation_error(&tracker, &truth));
+    }
+    println!("orientation error after 1..7 iterations: {errors:?}");
+    assert!(errors[1] < errors[0], "{errors:?}");
+    let last = errors[errors.len() - 1];
+    assert!(last <= errors[0], "{errors:?}");
+    // Solved again, the step stays where the solve converged: the last two
+    // agree within f32's reach of the solution.
+    let settled = (errors[errors.len() - 2] - last).abs();
+    assert!(settled < 0.01, "{errors:?}");
+    // Readings that are not finite: held, the state and the motion kept,
+    // so the next step goes on as it would have.
+    let (kept, mut twin) = (*tracker.state(), tracker);
+    let mut nan = reading(&truth);
+    nan[1][2] = f32::NAN;
+    let failed = tracker.refine_pulled(&before, 12, nan, pull);
+    assert!(failed.held);
+    assert_eq!(failed.error, Some(SolveError::NotFinite));
+    assert_eq!(failed.failures_in_a_row, 0);
+    assert_eq!(tracker.state(), &kept);
+    truth = rolled(&truth, &surfaces64, slow * 6.0);
+    assert_eq!(
+        tracker.step(reading(&truth)),
+        twin.step(reading(&truth)),
+        "a failed solve again leaves nothing behind"
+    );
+}

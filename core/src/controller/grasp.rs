@@ -14,7 +14,11 @@
 //!    joint angles of the sample [`GraspConfig::lag`] periods before it,
 //!    smoothed by the quadratic through the last [`TRACKING_WINDOW`]
 //!    samples ([`WindowFit`]), or on the newest sample's where the fit
-//!    there is not supported (after a long gap); the controller sends
+//!    there is not supported (after a long gap); then, until the lag is
+//!    back, each sample describes that sample again, its step solved again
+//!    from the state before it ([`Tracker::refine_pulled`]: the lag comes
+//!    back one period a sample, and the step across the gap gets the
+//!    samples' iterations); the controller sends
 //!    [`ObjectPosition`], [`ObjectOrientation`] (which carries the lag of
 //!    the sample described) and the two [`SolvedJoints`] frames. A step
 //!    that does not converge, or a sample with a faulty channel among the
@@ -221,6 +225,24 @@ struct Tracking {
     causal_pending: u8,
     /// Periods from the sample the last good step described to the newest.
     since_described: u16,
+    /// After a step that described the newest sample (the window not
+    /// supporting one further back): what the steps catching up solve
+    /// again.
+    refinable: Option<Refinable>,
+}
+
+/// A step to the newest sample, which the samples after it solve again
+/// ([`Tracker::refine_pulled`]).
+#[derive(Clone, Copy, Debug)]
+struct Refinable {
+    /// The state before the step.
+    before: TrackState<f32>,
+    /// The periods it spanned.
+    periods: u8,
+    /// Its readings and their pull, for the samples where the window does
+    /// not support its sample.
+    readings: [[f32; 4]; 3],
+    pull: f32,
 }
 
 /// The grasp state of the controller.
@@ -479,44 +501,84 @@ impl GraspSession {
         } else {
             tracking.causal.update_after(angles, causal_periods)
         };
-        // The sample `lag` back, at least one period after the last one
-        // described; the newest where the fit is not supported there.
-        let latest = u8::try_from(tracking.since_described.saturating_sub(1)).unwrap_or(u8::MAX);
-        let lag = self.lag.min(latest);
-        // A partial sample answers only at the full lag: staying silent
-        // otherwise lets the lag come back after an estimate of the newest
-        // sample.
-        if partial && lag < self.lag {
-            return GraspEvent::None;
-        }
-        let fit = if lag > 0 {
-            tracking.window.fit_tested(lag, &tracking.bias_test)
-        } else {
-            None
-        };
-        let (smoothed, lag) = match fit {
-            Some(fit) => (fit, lag),
-            None if partial => return GraspEvent::None,
-            // The newest sample from a stand-in older than the window
-            // bridges would be a guess at where the finger went: held.
-            None if ages.iter().any(|&age| age > MAX_BRACKET) => {
-                let since = tracking.since_described;
-                return self.held(since);
+        // Catching up: the sample described last is within the lag of the
+        // newest (a step described the newest sample, the window not
+        // supporting one further back), so it is described again, its step
+        // solved again from the state before it with the window's fit at it
+        // once the window supports it: the lag comes back one period a
+        // sample, and the step across a gap gets the iterations of the
+        // samples after it.
+        let catching_up = tracking.since_described <= u16::from(self.lag);
+        let (outcome, lag) = if let Some(again) =
+            tracking.refinable.as_ref().filter(|_| catching_up)
+        {
+            // A partial sample answers only at the full lag.
+            if partial {
+                return GraspEvent::None;
             }
-            None => (as_fingers(causal), 0),
-        };
-        let periods = u8::try_from(tracking.since_described - u16::from(lag)).unwrap_or(u8::MAX);
-        let step = meter.start();
-        // The window's readings are pulled weakly in a step of one period
-        // and as they come across a gap (`WINDOWED_PULL`).
-        let pull = if periods > 1 {
-            MEASUREMENT_PULL
+            let age = u8::try_from(tracking.since_described).unwrap_or(u8::MAX);
+            let readings = tracking
+                .window
+                .fit_tested(age, &tracking.bias_test)
+                .unwrap_or(again.readings);
+            let step = meter.start();
+            let outcome =
+                tracking
+                    .tracker
+                    .refine_pulled(&again.before, again.periods, readings, again.pull);
+            let ticks = meter.stop(Stage::Tracking, step);
+            meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
+            (outcome, age)
         } else {
-            WINDOWED_PULL
+            // The sample `lag` back, at least one period after the last
+            // one described; the newest where the fit is not supported
+            // there.
+            let latest =
+                u8::try_from(tracking.since_described.saturating_sub(1)).unwrap_or(u8::MAX);
+            let lag = self.lag.min(latest);
+            // A partial sample answers only at the full lag.
+            if partial && lag < self.lag {
+                return GraspEvent::None;
+            }
+            let fit = if lag > 0 {
+                tracking.window.fit_tested(lag, &tracking.bias_test)
+            } else {
+                None
+            };
+            let (smoothed, lag) = match fit {
+                Some(fit) => (fit, lag),
+                None if partial => return GraspEvent::None,
+                // The newest sample from a stand-in older than the window
+                // bridges would be a guess at where the finger went: held.
+                None if ages.iter().any(|&age| age > MAX_BRACKET) => {
+                    let since = tracking.since_described;
+                    return self.held(since);
+                }
+                None => (as_fingers(causal), 0),
+            };
+            let periods =
+                u8::try_from(tracking.since_described - u16::from(lag)).unwrap_or(u8::MAX);
+            let step = meter.start();
+            // The window's readings are pulled weakly in a step of one
+            // period and as they come across a gap (`WINDOWED_PULL`).
+            let pull = if periods > 1 {
+                MEASUREMENT_PULL
+            } else {
+                WINDOWED_PULL
+            } as f32;
+            // Only a step to the newest sample is solved again.
+            let before = (lag == 0).then(|| *tracking.tracker.state());
+            let outcome = tracking.tracker.step_pulled(smoothed, periods, pull);
+            let ticks = meter.stop(Stage::Tracking, step);
+            meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
+            tracking.refinable = before.filter(|_| !outcome.held).map(|before| Refinable {
+                before,
+                periods,
+                readings: smoothed,
+                pull,
+            });
+            (outcome, lag)
         };
-        let outcome = tracking.tracker.step_pulled(smoothed, periods, pull as f32);
-        let ticks = meter.stop(Stage::Tracking, step);
-        meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
         if outcome.held {
             if partial {
                 return GraspEvent::None;
@@ -675,6 +737,7 @@ impl GraspSession {
                     causal,
                     causal_pending: 0,
                     since_described: u16::from(self.lag),
+                    refinable: None,
                 });
                 let dimension = grasp.shape_unknowns.first().copied().unwrap_or(0.0);
                 result(

@@ -230,12 +230,31 @@ pub fn track<T: Real>(
         previous,
         measured_q,
         unknown,
-        predicted,
+        StepStart::predicted(predicted),
         options,
         T::of(MEASUREMENT_PULL),
         RollingLever::Previous,
     )
     .0
+}
+
+/// Where a step's solve starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepStart<T: Real> {
+    /// `(delta O_B, delta theta)`.
+    pub motion: Motion<T>,
+    /// The contacts' coordinates; `None`: the previous state's.
+    pub contacts: Option<[Contact<T>; 3]>,
+}
+
+impl<T: Real> StepStart<T> {
+    /// From the predicted motion and the previous state's contacts.
+    pub fn predicted(motion: Motion<T>) -> Self {
+        StepStart {
+            motion,
+            contacts: None,
+        }
+    }
 }
 
 /// A step's state and motion, or why it failed.
@@ -244,7 +263,8 @@ pub type StepResult<T> = Result<(TrackState<T>, Step<T>), SolveError>;
 /// `(delta O_B, delta theta)`.
 pub type Motion<T> = (Vector3<T>, Vector3<T>);
 
-/// [`track`] with the readings' pull `pull` (mm per radian, in place of
+/// [`track`] from `start` (its motion, and the contacts where given), with
+/// the readings' pull `pull` (mm per radian, in place of
 /// [`MEASUREMENT_PULL`]) and (3')'s levers `lever` (in place of
 /// [`RollingLever::Previous`]), and the motion `(delta O_B, delta theta)` its
 /// solve reached (the best point, converged or not): where a step that did
@@ -256,11 +276,12 @@ pub fn track_reaching<T: Real>(
     previous: &TrackState<T>,
     measured_q: [[T; 4]; 3],
     unknown: &UnknownJoints,
-    predicted: (Vector3<T>, Vector3<T>),
+    start: StepStart<T>,
     options: &LmOptions,
     pull: T,
     lever: RollingLever,
 ) -> (StepResult<T>, Motion<T>) {
+    let predicted = start.motion;
     // x: delta O_B (3), delta theta (3), 3 x (alpha, beta, eta, zeta), 6 joints.
     let mut x0 = SVector::<T, 24>::zeros();
     let (dp, dt) = predicted;
@@ -269,7 +290,8 @@ pub fn track_reaching<T: Real>(
             *slot = v;
         }
     }
-    for (i, c) in previous.contacts.iter().enumerate() {
+    let contacts = start.contacts.unwrap_or(previous.contacts);
+    for (i, c) in contacts.iter().enumerate() {
         for (k, v) in [c.alpha, c.beta, c.eta, c.zeta].into_iter().enumerate() {
             if let Some(slot) = x0.get_mut(6 + 4 * i + k) {
                 *slot = v;
@@ -592,9 +614,56 @@ impl<T: Real> Tracker<T> {
     /// [`Tracker::step_after`] with the readings' pull `pull` (mm per
     /// radian; [`MEASUREMENT_PULL`] there, [`WINDOWED_PULL`] for readings
     /// smoothed over a window).
+    pub fn step_pulled(&mut self, readings: [[T; 4]; 3], periods: u8, pull: T) -> TrackOutcome<T> {
+        let over = T::of(f64::from(periods.max(1)));
+        let (dp, dt) = self.predicted;
+        let start = StepStart::predicted(self.reached.unwrap_or((dp * over, dt * over)));
+        self.solve(None, readings, periods, start, pull)
+    }
+
+    /// The last step solved again: it started from `before` (the state
+    /// before it, which the caller kept) and spanned `periods`; now with
+    /// `readings` of the same sample (better ones: the reading window's
+    /// fit once later samples came) and the readings' pull `pull`, its
+    /// solve starting where that step ended (its motion, `periods` times
+    /// the motion kept for the next step's start, and its contacts):
+    /// another iteration of the same step, which a step across a gap, one
+    /// iteration a sample, ends short of. The motion kept for the next
+    /// step's start is the refined step's per period.
+    ///
+    /// Call it only after a good step (the motion kept is then that
+    /// step's). When the refined solve does not converge the state, the
+    /// motion and the count of failures are kept, and the outcome is held
+    /// with the error.
+    pub fn refine_pulled(
+        &mut self,
+        before: &TrackState<T>,
+        periods: u8,
+        readings: [[T; 4]; 3],
+        pull: T,
+    ) -> TrackOutcome<T> {
+        let over = T::of(f64::from(periods.max(1)));
+        let (dp, dt) = self.predicted;
+        let start = StepStart {
+            motion: (dp * over, dt * over),
+            contacts: Some(self.state.contacts),
+        };
+        self.solve(Some(before), readings, periods, start, pull)
+    }
+
+    /// A step from `from` (`None`: the current state, a new step; else the
+    /// state before the last step, which is solved again) over `periods`.
     // Not inlined: its solver's frame stays out of its callers'.
     #[inline(never)]
-    pub fn step_pulled(&mut self, readings: [[T; 4]; 3], periods: u8, pull: T) -> TrackOutcome<T> {
+    fn solve(
+        &mut self,
+        from: Option<&TrackState<T>>,
+        readings: [[T; 4]; 3],
+        periods: u8,
+        start: StepStart<T>,
+        pull: T,
+    ) -> TrackOutcome<T> {
+        let new_step = from.is_none();
         let finite = readings.iter().flatten().all(|v| v.is_finite());
         let lever = if periods > 1 {
             RollingLever::Mean
@@ -603,13 +672,12 @@ impl<T: Real> Tracker<T> {
         };
         let periods = T::of(f64::from(periods.max(1)));
         let options = tracking_options::<T>();
-        let (dp, dt) = self.predicted;
-        let start = self.reached.unwrap_or((dp * periods, dt * periods));
         let result = if finite {
+            let previous = from.unwrap_or(&self.state);
             let (result, reached) = track_reaching(
                 &self.fingers,
                 &self.surfaces,
-                &self.state,
+                previous,
                 readings,
                 &self.unknown,
                 start,
@@ -617,9 +685,11 @@ impl<T: Real> Tracker<T> {
                 pull,
                 lever,
             );
-            let (p, t) = reached;
-            let finite = p.iter().chain(t.iter()).all(|v| v.is_finite());
-            self.reached = (result.is_err() && finite).then_some(reached);
+            if new_step {
+                let (p, t) = reached;
+                let finite = p.iter().chain(t.iter()).all(|v| v.is_finite());
+                self.reached = (result.is_err() && finite).then_some(reached);
+            }
             result
         } else {
             Err(SolveError::NotFinite)
@@ -634,8 +704,10 @@ impl<T: Real> Tracker<T> {
                 None
             }
             Err(error) => {
-                self.predicted = (Vector3::zeros(), Vector3::zeros());
-                self.failures_in_a_row = self.failures_in_a_row.saturating_add(1);
+                if new_step {
+                    self.predicted = (Vector3::zeros(), Vector3::zeros());
+                    self.failures_in_a_row = self.failures_in_a_row.saturating_add(1);
+                }
                 Some(error)
             }
         };
