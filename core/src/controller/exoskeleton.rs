@@ -21,11 +21,10 @@ impl Controller {
             .return_limits
             .per_sample(self.config.sample_period);
         if let Some(exoskeleton) = self.mode.exoskeleton() {
-            exoskeleton.returning = Some(PostureReturn::between(
-                from.channels(),
-                to.channels(),
-                limits,
-            ));
+            exoskeleton
+                .returning
+                .get_or_insert(PostureReturn::AT_REST)
+                .begin(&from.channels(), &to.channels(), limits);
         }
     }
 
@@ -38,14 +37,11 @@ impl Controller {
             return (*posture, false);
         };
         let (commanded, limited) = match exoskeleton.returning.as_mut() {
-            Some(way) => {
+            Some(way) if way.underway() => {
                 let (angles, arrived) = way.step(&posture.channels());
-                if arrived {
-                    exoskeleton.returning = None;
-                }
                 (Posture::from_channels(angles), !arrived)
             }
-            None => (*posture, false),
+            _ => (*posture, false),
         };
         exoskeleton.last_commanded = limited.then_some(commanded);
         (commanded, limited)

@@ -39,7 +39,10 @@ pub(super) struct Exoskeleton {
     pub(super) stale: bool,
     /// The next re-sending of the held posture.
     pub(super) next_hold_at: Instant,
-    /// The limited way back from a hold to the measured posture.
+    /// The limited way back from a hold to the measured posture: `None`
+    /// until the mode's first hold ends (the mode's state is built on every
+    /// change, and this part of it is two kilobytes), then begun in place
+    /// at each.
     pub(super) returning: Option<PostureReturn>,
     /// The last commanded posture while it is not the measured one (on the
     /// way back from a hold): what a new hold repeats.
@@ -138,6 +141,7 @@ impl Controller {
         // with the mode it was made in.
         self.calibrator.cancel();
         let left = core::mem::replace(&mut self.mode, ModeState::start(mode, now));
+
         if let ModeState::Exoskeleton(exoskeleton) = left {
             #[cfg(feature = "tracking")]
             if let Some(grasp) = self.grasp.as_mut() {

@@ -115,12 +115,19 @@ struct Average {
 }
 
 impl Average {
-    fn filled(value: i32, len: usize) -> Self {
+    const fn filled(value: i32, len: usize) -> Self {
         Average {
             values: [value; MAX_AVERAGE],
             next: 0,
-            sum: i64::from(value) * len as i64,
+            sum: value as i64 * len as i64,
         }
+    }
+
+    /// [`Average::filled`] in place.
+    fn refill(&mut self, value: i32, len: usize) {
+        self.values = [value; MAX_AVERAGE];
+        self.next = 0;
+        self.sum = i64::from(value) * len as i64;
     }
 
     /// Adds `value`, drops the oldest of `len`; the mean, rounded.
@@ -173,6 +180,14 @@ impl JointReturn {
         }
     }
 
+    /// [`JointReturn::at`] in place.
+    fn restart(&mut self, from: i32, smoothing: &Smoothing) {
+        self.reference = from;
+        self.first.refill(from, smoothing.first);
+        self.second.refill(from, smoothing.second);
+        self.output = from;
+    }
+
     /// The commanded angle.
     pub const fn angle(&self) -> JointAngle {
         JointAngle::from_millidegrees(self.output)
@@ -199,13 +214,43 @@ impl JointReturn {
 /// passes unchanged; what the controller adds on the way back is bounded in
 /// velocity, acceleration and jerk, and it ends, exactly, when the
 /// difference has closed (at most `|difference| / v_max + n + m` samples).
+///
+/// Its state is over two kilobytes (two averages of [`MAX_AVERAGE`] per
+/// joint), so a return begins in place ([`PostureReturn::begin`]) over the
+/// one before rather than being built and moved there: the first sample
+/// after a hold also carries a tracking step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PostureReturn {
     smoothing: Smoothing,
     offsets: [JointReturn; CHANNELS],
+    underway: bool,
 }
 
 impl PostureReturn {
+    /// No return under way: [`PostureReturn::step`] passes the measured
+    /// posture.
+    /// Every byte zero, so that starting a mode clears it rather than
+    /// copying two kilobytes of flash; its smoothing is unused until
+    /// [`PostureReturn::begin`] sets it.
+    pub const AT_REST: PostureReturn = {
+        let smoothing = Smoothing {
+            rate: 0,
+            first: 0,
+            second: 0,
+        };
+        let joint = JointReturn {
+            reference: 0,
+            first: Average::filled(0, 0),
+            second: Average::filled(0, 0),
+            output: 0,
+        };
+        PostureReturn {
+            smoothing,
+            offsets: [joint; CHANNELS],
+            underway: false,
+        }
+    };
+
     /// From the held posture `from` to the measured `to` (the first sample
     /// after the hold), within `limits` per sample.
     pub fn between(
@@ -213,19 +258,39 @@ impl PostureReturn {
         to: [JointAngle; CHANNELS],
         limits: (i32, i32, i32),
     ) -> Self {
-        let smoothing = Smoothing::for_limits(limits);
-        let mut offsets = [JointReturn::at(JointAngle::ZERO, &smoothing); CHANNELS];
-        for ((offset, held), measured) in offsets.iter_mut().zip(from).zip(to) {
+        let mut way = PostureReturn::AT_REST;
+        way.begin(&from, &to, limits);
+        way
+    }
+
+    /// [`PostureReturn::between`] in place, whatever this return was doing.
+    pub fn begin(
+        &mut self,
+        from: &[JointAngle; CHANNELS],
+        to: &[JointAngle; CHANNELS],
+        limits: (i32, i32, i32),
+    ) {
+        self.smoothing = Smoothing::for_limits(limits);
+        for ((offset, held), measured) in self.offsets.iter_mut().zip(from).zip(to) {
             let difference = held.millidegrees().saturating_sub(measured.millidegrees());
-            *offset = JointReturn::at(JointAngle::from_millidegrees(difference), &smoothing);
+            offset.restart(difference, &self.smoothing);
         }
-        PostureReturn { smoothing, offsets }
+        self.underway = true;
+    }
+
+    /// True from [`PostureReturn::begin`] until [`PostureReturn::step`]
+    /// arrives.
+    pub const fn underway(&self) -> bool {
+        self.underway
     }
 
     /// One sample with the measured posture `measured`: the commanded
     /// angles, and true when the difference has closed (the command is
-    /// then `measured`).
+    /// then `measured`, as it is at once when no return is under way).
     pub fn step(&mut self, measured: &[JointAngle; CHANNELS]) -> ([JointAngle; CHANNELS], bool) {
+        if !self.underway {
+            return (*measured, true);
+        }
         let mut arrived = true;
         let mut commanded = *measured;
         for ((offset, angle), out) in self.offsets.iter_mut().zip(measured).zip(&mut commanded) {
@@ -236,6 +301,7 @@ impl PostureReturn {
                     .saturating_add(offset.angle().millidegrees()),
             );
         }
+        self.underway = !arrived;
         (commanded, arrived)
     }
 }
@@ -329,6 +395,31 @@ mod tests {
             }
         }
         panic!("never closed");
+    }
+
+    #[test]
+    fn a_return_begun_in_place_is_the_one_built_and_ends_at_rest() {
+        let limits = ReturnLimits::DEFAULT.per_sample(Duration::from_millis(20));
+        let held = [JointAngle::from_millidegrees(-40_000); CHANNELS];
+        let measured = [JointAngle::from_millidegrees(25_000); CHANNELS];
+        let mut rest = PostureReturn::AT_REST;
+        assert!(!rest.underway());
+        assert_eq!(rest.step(&measured), (measured, true));
+        // Begun over a return half way there, as a second hold does.
+        let mut way = PostureReturn::between(measured, held, limits);
+        for _ in 0..3 {
+            way.step(&held);
+        }
+        way.begin(&held, &measured, limits);
+        assert_eq!(way, PostureReturn::between(held, measured, limits));
+        let mut samples = 0;
+        while way.underway() {
+            let (commanded, arrived) = way.step(&measured);
+            samples += 1;
+            assert_eq!(arrived, commanded == measured && !way.underway());
+            assert!(samples < 100, "never arrived");
+        }
+        assert_eq!(way.step(&measured), (measured, true));
     }
 
     #[test]
