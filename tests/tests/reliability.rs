@@ -224,12 +224,10 @@ fn under_random_loss_every_fresh_command_is_its_finger_s_verified_frame() {
                 fillable += 1;
             }
             // The samples this step may answer: one still pending, completed
-            // by this step's first frame, then this one whole.
-            let mut candidates = if delivered.iter().any(|&d| d) {
-                pending.clone()
-            } else {
-                Vec::new()
-            };
+            // by this step's first frame or closed at this step's instant
+            // (half a period after its own first frame), then this one
+            // whole.
+            let mut candidates = pending.clone();
             if whole {
                 candidates.push((counts, delivered));
             }
@@ -283,18 +281,13 @@ fn under_random_loss_every_fresh_command_is_its_finger_s_verified_frame() {
                     *slot = Some(k);
                 }
             }
-            // A frame that came completes or discards the sample pending
-            // (unless the controller refused every frame of this step);
-            // this sample is pending when the controller may hold it with
-            // three of its groups.
-            if delivered.iter().any(|&d| d) {
-                if !dropped {
-                    pending.clear();
-                }
-                let three = delivered.iter().filter(|&&d| d).count() >= 3;
-                if three && (!whole || dropped) {
-                    pending.push((counts, delivered));
-                }
+            // The sample pending was completed or discarded at this step,
+            // by a frame or by its closing; this sample is pending when the
+            // controller may hold it with three of its groups.
+            pending.clear();
+            let three = delivered.iter().filter(|&&d| d).count() >= 3;
+            if three && (!whole || dropped) {
+                pending.push((counts, delivered));
             }
         }
         println!(

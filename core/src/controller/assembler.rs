@@ -80,6 +80,13 @@ pub fn clock_agrees(steps: u8, elapsed: Duration, period: Duration) -> bool {
     by_clock.abs_diff(periods) <= 1
 }
 
+/// Half of `period`, rounded up, at least a microsecond: a sample's frames
+/// come together, so a frame this late after the sample's first is of
+/// another sample.
+fn half_period(period: Duration) -> Duration {
+    Duration::from_micros(period.total_micros().div_ceil(2).max(1))
+}
+
 /// Joins the four frames of a sample. The sender gives the four frames of one
 /// sample the same alive counter; a frame with another counter starts a new
 /// sample, and so does a frame of the same counter that arrives half a
@@ -89,7 +96,10 @@ pub fn clock_agrees(steps: u8, elapsed: Duration, period: Duration) -> bool {
 /// another instant. Counts of different instants are never mixed.
 ///
 /// A sample that has three of its four groups when the next sample's first
-/// frame arrives is completed with the missing group's last reading, if that
+/// frame arrives, or half a period after its own first frame
+/// ([`SampleAssembler::close`], the caller's deadline
+/// [`SampleAssembler::closes_at`]), whichever comes first,
+/// is completed with the missing group's last reading, if that
 /// is at most [`MAX_FILL_AGE`] sample periods old (counted by the alive
 /// counter and, for its wraps, the arrival times), and handed out flagged
 /// ([`AssembledSample::filled`]), otherwise discarded; with two or three
@@ -145,8 +155,7 @@ impl SampleAssembler {
             // sample's first is of a sample 16 periods (or a multiple)
             // later.
             Some(current) if current == counter => {
-                let since_first = now.saturating_duration_since(self.started_at);
-                since_first.total_micros() >= period.total_micros().div_ceil(2).max(1)
+                now.saturating_duration_since(self.started_at) >= half_period(period)
             }
             _ => true,
         };
@@ -176,6 +185,32 @@ impl SampleAssembler {
                 filled: None,
             }));
         }
+        out
+    }
+
+    /// When the sample in progress is closed if its last frames have not
+    /// come ([`SampleAssembler::close`]): half a period after its first
+    /// frame, when a frame of its counter would begin another sample.
+    /// `None` while no sample is in progress.
+    pub fn closes_at(&self, period: Duration) -> Option<Instant> {
+        self.counter?;
+        Some(self.started_at + half_period(period))
+    }
+
+    /// Closes the sample in progress when `now` is at or past
+    /// [`SampleAssembler::closes_at`]: what the next sample's first frame
+    /// would hand out (the sample filled from the missing group's last
+    /// reading, or the partial sample), without waiting for that frame,
+    /// which after lost samples may come many periods later. A frame of
+    /// its counter arriving after it begins another sample, as it would
+    /// half a period after the first frame anyway.
+    pub fn close(&mut self, now: Instant, period: Duration) -> Option<Assembled> {
+        if self.closes_at(period).is_none_or(|at| now < at) {
+            return None;
+        }
+        let counter = self.counter.take()?;
+        let out = self.fill(counter, period);
+        self.present = [false; POT_FRAMES];
         out
     }
 
@@ -277,6 +312,46 @@ mod tests {
             counts,
             filled: None,
         })
+    }
+
+    #[test]
+    fn a_sample_that_lost_a_frame_is_closed_half_a_period_after_its_first() {
+        let mut assembler = SampleAssembler::new();
+        assert_eq!(assembler.closes_at(PERIOD), None, "nothing in progress");
+        for g in 0..4 {
+            put(&mut assembler, 0, g, 100 + u16::from(g));
+        }
+        assert_eq!(assembler.closes_at(PERIOD), None, "a whole sample is out");
+        // Sample 1 loses group 2; nothing follows it.
+        for g in [0, 1, 3] {
+            assert_eq!(put(&mut assembler, 1, g, 200), None);
+        }
+        let due = Instant::from_millis(30);
+        assert_eq!(assembler.closes_at(PERIOD), Some(due));
+        let early = Instant::from_micros(29_999);
+        assert_eq!(assembler.close(early, PERIOD), None, "not yet");
+        let Some(Assembled::Sample(sample)) = assembler.close(due, PERIOD) else {
+            panic!("closed at its deadline, filled");
+        };
+        assert_eq!(sample.counter, c(1));
+        assert_eq!(sample.filled, Some(FilledGroup { group: 2, age: 1 }));
+        assert_eq!(sample.counts[8..12], [102; 4], "group 2's last reading");
+        assert_eq!(sample.counts[0..4], [200; 4]);
+        assert_eq!(assembler.closes_at(PERIOD), None);
+        assert_eq!(
+            assembler.close(Instant::from_millis(50), PERIOD),
+            None,
+            "once"
+        );
+        // Sample 2 with two groups: closed as a partial sample.
+        put_any(&mut assembler, 2, 0, 300);
+        put_any(&mut assembler, 2, 1, 300);
+        let Some(Assembled::Partial(partial)) = assembler.close(Instant::from_millis(60), PERIOD)
+        else {
+            panic!("two groups lost: partial");
+        };
+        assert_eq!(partial.ages, [0, 0, 2, 1]);
+        assert_eq!(assembler.closes_at(PERIOD), None);
     }
 
     #[test]

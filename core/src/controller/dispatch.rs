@@ -2,7 +2,7 @@
 //! part of the controller it is for; protocol errors counted and reported.
 
 use super::Controller;
-use super::assembler::clock_agrees;
+use super::assembler::{clock_agrees, periods_between};
 use super::outbox::Outbox;
 use crate::CanFrame;
 use crate::cost::Stage;
@@ -42,19 +42,23 @@ fn pot_check(error: &Error, node: NodeId) -> Option<CheckStatus> {
 pub const MAX_USED_JUMP: u8 = 7;
 
 impl Controller {
+    /// One received frame, decoded and dispatched; a potentiometer frame
+    /// whose data are to be used is handed back, for the caller to give to
+    /// the sample assembler once this frame (every other message's
+    /// handling) is off the stack: the sample's handling, and the tracking
+    /// step under it, then sit on the caller's frame alone.
+    #[inline(never)]
     pub(super) fn handle<const N: usize>(
         &mut self,
         now: Instant,
         frame: &CanFrame,
         outbox: &mut Outbox<N>,
-    ) {
+    ) -> Option<(PotSamples, AliveCounter)> {
         self.statistics.frames_received = self.statistics.frames_received.wrapping_add(1);
         let decode = self.meter.start();
         let decoded = self.decoder.decode(frame);
         self.meter.stop(Stage::Decode, decode);
-        // The potentiometer frame to use, if any: one call site below, so
-        // that its sample's frame (the tracking step's under it) is on the
-        // stack once.
+        // The potentiometer frame to use, if any.
         let mut pot_frame = None;
         match decoded {
             Ok(decoded) => match decoded.message {
@@ -96,8 +100,12 @@ impl Controller {
                 // A counter that jumped ahead after lost frames is the
                 // supervision's business: while the stream stays valid the
                 // frame's data are fresh, and used (the jump still reported).
+                // So is a repeated counter 16 periods (or a multiple) after
+                // its group's last frame, by the clock: the four bits came
+                // round over the lost frames.
                 let jump = match error {
                     Error::CounterJump { delta, .. } => Some(delta),
+                    Error::CounterRepeated { .. } => Some(0),
                     _ => None,
                 };
                 pot_frame = match jump
@@ -116,15 +124,15 @@ impl Controller {
                 self.reject(&error, pot_frame.is_none(), outbox);
             }
         }
-        if let Some((samples, counter)) = pot_frame {
-            self.accept_pot_frame(now, counter, &samples, outbox);
-        }
+        pot_frame
     }
 
     /// Whether a potentiometer frame whose counter jumped `delta` ahead
-    /// carries fresh data: a jump of at most [`MAX_USED_JUMP`], or one the
-    /// clock confirms, counted from the last frame of its group that the
-    /// assembler took.
+    /// (0: repeated) carries fresh data: a jump of 1 to [`MAX_USED_JUMP`],
+    /// or one the clock confirms, counted from the last frame of its group
+    /// that the assembler took; a repeated counter only when the clock
+    /// says 16 periods or a multiple (a duplicate arrives within a period
+    /// of the frame it repeats, and is dropped).
     fn jumped_ahead(
         &self,
         now: Instant,
@@ -132,16 +140,15 @@ impl Controller {
         samples: &PotSamples,
         counter: AliveCounter,
     ) -> bool {
-        delta <= MAX_USED_JUMP
+        (1..=MAX_USED_JUMP).contains(&delta)
             || self
                 .assembler
                 .last_frame(samples.group())
                 .is_some_and(|(last, at)| {
-                    clock_agrees(
-                        counter.delta_from(last),
-                        now - at,
-                        self.config.sample_period,
-                    )
+                    let steps = counter.delta_from(last);
+                    let period = self.config.sample_period;
+                    periods_between(steps, now - at, period) > 0
+                        && clock_agrees(steps, now - at, period)
                 })
     }
 

@@ -23,7 +23,8 @@ impl Controller {
     /// samples were lost), plus the counter's 16 as often as the time
     /// since the last sample says it wrapped (a gap of 16 periods or more,
     /// the input stale). A sample completed late, by the next one's first
-    /// frame, is counted by its counter. At least 1, at most 255.
+    /// frame or its closing, is counted by its counter. At least 1, at most
+    /// 255.
     fn periods_since_last_sample(&mut self, now: Instant, counter: AliveCounter) -> u8 {
         let Some((last, at)) = self.last_sample_counter.replace((counter, now)) else {
             return 1;
@@ -86,18 +87,44 @@ impl Controller {
         samples: &PotSamples,
         outbox: &mut Outbox<N>,
     ) {
-        let sample = match self
-            .assembler
-            .insert(now, self.config.sample_period, counter, samples)
+        if let Some(assembled) =
+            self.assembler
+                .insert(now, self.config.sample_period, counter, samples)
         {
-            Some(Assembled::Sample(sample)) => sample,
-            Some(Assembled::Partial(partial)) => {
-                self.accept_partial_sample(now, &partial, outbox);
+            self.accept_assembled(now, &assembled, outbox);
+        }
+    }
+
+    /// The sample in progress, closed at `now` if its deadline has passed
+    /// ([`SampleAssembler::close`](super::SampleAssembler::close)): a
+    /// sample that lost a frame is answered half a period after its first
+    /// frame at the latest, not when the next sample's first frame comes
+    /// (after a burst of losses, many periods later, or never).
+    pub(super) fn close_sample<const N: usize>(&mut self, now: Instant, outbox: &mut Outbox<N>) {
+        if let Some(closed) = self.assembler.close(now, self.config.sample_period) {
+            self.accept_assembled(now, &closed, outbox);
+        }
+    }
+
+    /// What the assembler handed out at `now`: a sample (whole or filled)
+    /// or a partial one. Out of line: its two callers, a frame and a
+    /// closing deadline, share one copy (inlined in both it would cost
+    /// 3.7 KB of flash).
+    #[inline(never)]
+    fn accept_assembled<const N: usize>(
+        &mut self,
+        now: Instant,
+        assembled: &Assembled,
+        outbox: &mut Outbox<N>,
+    ) {
+        let sample = match assembled {
+            Assembled::Sample(sample) => sample,
+            Assembled::Partial(partial) => {
+                self.accept_partial_sample(now, partial, outbox);
                 return;
             }
-            None => return,
         };
-        let counts = sample.counts;
+        let counts = &sample.counts;
         let filled = sample.filled;
         let periods = self.periods_since_last_sample(now, sample.counter);
         if filled.is_some() {
@@ -107,16 +134,16 @@ impl Controller {
             filled.is_none_or(|f| usize::from(f.group) != channel / CHANNELS_PER_POT_FRAME)
         });
         self.period_ends = Some(self.mode()).filter(|&m| m != Mode::Profile);
-        if let Some(done) = self.calibrator.feed(&counts, &self.config.jig) {
+        if let Some(done) = self.calibrator.feed(counts, &self.config.jig) {
             self.finish_capture(done, outbox);
         }
         let calibration = self.meter.start();
         self.plausibility
             .set_range_test(!self.calibrator.in_progress());
-        let angles = self.config.calibration.posture(&counts).channels();
+        let angles = self.config.calibration.posture(counts).channels();
         let faults = self
             .plausibility
-            .check_fresh(&counts, &angles, &self.config.limits, &fresh);
+            .check_fresh(counts, &angles, &self.config.limits, &fresh);
         self.meter.stop(Stage::Calibration, calibration);
         let mut used = angles;
         // A filled group is its finger's last reading: held, as a faulty

@@ -363,7 +363,9 @@ impl Controller {
     ) {
         let call = self.meter.start();
         self.report_overflow(outbox);
-        self.handle(now, frame, outbox);
+        if let Some((samples, counter)) = self.handle(now, frame, outbox) {
+            self.accept_pot_frame(now, counter, &samples, outbox);
+        }
         let ticks = self.meter.elapsed(call);
         self.close_call(ticks);
     }

@@ -144,6 +144,67 @@ fn a_sample_that_lost_one_frame_is_commanded_when_the_next_one_starts() {
 }
 
 #[test]
+fn a_sample_that_lost_a_frame_is_answered_without_waiting_for_the_next() {
+    let mut bench = Bench::new();
+    for k in 0..3u64 {
+        let frames = bench.sample_frames([2100; 16]);
+        assert_eq!(joints(&bench.step(20 * k, &frames)).count(), 4);
+    }
+    // Sample 3 loses finger 1's frame, and the samples after it are lost
+    // whole: half a period after its first frame it is answered, that
+    // finger held at its last reading.
+    let frames = bench.sample_frames([2200; 16]);
+    assert_eq!(
+        joints(&bench.step(60, &[frames[0], frames[2], frames[3]])).count(),
+        0
+    );
+    assert_eq!(
+        joints(&bench.step(69, &[])).count(),
+        0,
+        "before its deadline"
+    );
+    let out = bench.step(70, &[]);
+    let mut commands = joints(&out);
+    let answer: [Option<(u8, bool)>; 5] =
+        core::array::from_fn(|_| commands.next().map(|c| (c.finger(), c.held())));
+    assert_eq!(
+        answer,
+        [
+            Some((0, false)),
+            Some((1, true)),
+            Some((2, false)),
+            Some((3, false)),
+            None
+        ]
+    );
+    assert_eq!(bench.controller.statistics().samples_filled, 1);
+}
+
+#[test]
+fn a_repeated_counter_sixteen_periods_later_is_used() {
+    let mut bench = Bench::new();
+    for k in 0..3u64 {
+        let frames = bench.sample_frames([2100; 16]);
+        assert_eq!(joints(&bench.step(20 * k, &frames)).count(), 4);
+    }
+    // Fifteen samples lost whole: the next one's counter is the last
+    // one's again, sixteen periods later by the clock.
+    for _ in 0..15 {
+        bench.sample_frames([2100; 16]);
+    }
+    let frames = bench.sample_frames([2300; 16]);
+    let rejected = bench.controller.statistics().frames_rejected;
+    let out = bench.step(360, &frames);
+    assert!(faults(&out).any(|f| f.code == FaultCode::SequenceError));
+    assert_eq!(joints(&out).filter(|j| !j.held()).count(), 4, "used");
+    assert_eq!(bench.controller.statistics().frames_rejected, rejected);
+    // The same frames again a few milliseconds later are duplicates.
+    let out = bench.step(365, &frames);
+    assert_eq!(joints(&out).count(), 0, "not used");
+    assert_eq!(bench.controller.statistics().frames_rejected, rejected + 4);
+}
+
+#[test]
 fn a_jump_after_lost_frames_is_used_while_the_stream_is_valid() {
     let mut bench = Bench::new();
     let oldest = bench.sample_frames([2100; 16]);

@@ -262,10 +262,20 @@ pub fn run(
         }
         bus.advance(at)?;
         // Which samples this step completes: four frames intact and in
-        // order, or three and, when the next sample's first frame comes,
-        // the fourth group's last reading (at most `MAX_FILL_AGE` old), as
-        // the controller's assembler joins them.
+        // order, or three and, when the next sample's first frame comes or
+        // half a period after the sample's own first frame, whichever is
+        // first, the fourth group's last reading (at most `MAX_FILL_AGE`
+        // old), as the controller's assembler joins them.
         let mut completed: Vec<usize> = Vec::new();
+        // The sample being joined since the last step is closed at this
+        // step's instant, before its frames (`SampleAssembler::close`).
+        if let Some((joining, present)) = assembling.take()
+            && let Some(fill) = filling(joining, &present, &last_intact)
+            && let Some(flight) = flights.iter_mut().find(|f| f.sample == joining)
+        {
+            flight.filled = Some(fill);
+            completed.push(joining);
+        }
         for delivery in bus.deliveries() {
             let (sample, group) = (delivery.sample, delivery.group);
             if let Some(log) = log.as_deref_mut() {
@@ -290,14 +300,10 @@ pub fn run(
                 // group whose last reading is recent enough.
                 if let Some((joining, present)) = assembling
                     && joining != sample
-                    && present.iter().filter(|&&p| p).count() == POT_FRAMES - 1
-                    && let Some(missing) = present.iter().position(|&p| !p)
-                    && let Some((from, truth)) = last_intact[missing]
-                    && (1..=usize::from(MAX_FILL_AGE)).contains(&(joining - from.min(joining)))
-                    && from < joining
+                    && let Some(fill) = filling(joining, &present, &last_intact)
                     && let Some(flight) = flights.iter_mut().find(|f| f.sample == joining)
                 {
-                    flight.filled = Some((missing, truth));
+                    flight.filled = Some(fill);
                     completed.push(joining);
                 }
                 let flight = &mut flights[index];
@@ -409,4 +415,24 @@ pub fn run(
         && report.reactions.iter().all(|r| r.ok)
         && report.fresh_commands > 0;
     Ok(report)
+}
+
+/// The group the sample `joining` lacks and the truth of the reading that
+/// fills it, when `present` lacks exactly one group whose last intact frame
+/// (`last_intact`: per group, its sample and truth) is of an earlier sample
+/// at most `MAX_FILL_AGE` before, as the controller's assembler fills it.
+fn filling(
+    joining: usize,
+    present: &[bool; POT_FRAMES],
+    last_intact: &[Option<(usize, [f64; 16])>; POT_FRAMES],
+) -> Option<(usize, [f64; 16])> {
+    if present.iter().filter(|&&p| p).count() != POT_FRAMES - 1 {
+        return None;
+    }
+    let missing = present.iter().position(|&p| !p)?;
+    let (from, truth) = (*last_intact.get(missing)?)?;
+    let age = joining.checked_sub(from)?;
+    (1..=usize::from(MAX_FILL_AGE))
+        .contains(&age)
+        .then_some((missing, truth))
 }

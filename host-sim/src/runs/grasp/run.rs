@@ -462,38 +462,40 @@ pub fn run(
         let delivered = answer.lost_groups != 0b1111;
         let whole = answer.lost_groups == 0;
         let mut poses = answer.poses.into_iter();
-        if delivered {
-            // The sample before, if it lost a frame, was completed by this
-            // one's first frame, or never will be.
-            if let Some((j, sample, single)) = incomplete.take() {
-                let extra = poses.len().saturating_sub(usize::from(whole));
-                let first = if extra > 0 { poses.next() } else { None };
-                match (extra, first) {
-                    (1, Some(pose)) => {
-                        let age = pose.position.map_or(0, |p| p.filled_age);
-                        if age != expected_age {
-                            return Err(RunError::Protocol(format!(
-                                "sample {sample}: filled with a reading {age} samples old, {expected_age} expected"
-                            )));
-                        }
-                        record(&mut report, scenario, &truth.steps, j, &pose, sample);
-                        report.filled_samples += 1;
-                    }
-                    (0, _) => {
-                        report.untracked_samples += 1;
-                        report.untracked_fillable += usize::from(single);
-                    }
-                    _ => {
+        // The sample before, if it lost a frame, was completed by this
+        // one's first frame or closed at this instant (half a period after
+        // its own first frame, without waiting for a frame), or never will
+        // be.
+        if let Some((j, sample, single)) = incomplete.take() {
+            let extra = poses.len().saturating_sub(usize::from(whole));
+            let first = if extra > 0 { poses.next() } else { None };
+            match (extra, first) {
+                (1, Some(pose)) => {
+                    let age = pose.position.map_or(0, |p| p.filled_age);
+                    if age != expected_age {
                         return Err(RunError::Protocol(format!(
-                            "sample {}: {} pose sets for one incomplete sample",
-                            s.samples, extra
+                            "sample {sample}: filled with a reading {age} samples old, {expected_age} expected"
                         )));
                     }
+                    record(&mut report, scenario, &truth.steps, j, &pose, sample);
+                    report.filled_samples += 1;
+                }
+                (0, _) => {
+                    report.untracked_samples += 1;
+                    report.untracked_fillable += usize::from(single);
+                }
+                _ => {
+                    return Err(RunError::Protocol(format!(
+                        "sample {}: {} pose sets for one incomplete sample",
+                        s.samples, extra
+                    )));
                 }
             }
-            if flush {
-                break;
-            }
+        }
+        if flush {
+            break;
+        }
+        if delivered {
             if !whole {
                 // One frame lost, and its group's last reading recent
                 // enough to stand in (`MAX_FILL_AGE`): the sample is due a
