@@ -28,8 +28,9 @@ def device(handctl):
         process.kill()
 
 
-def receive_until(bus, predicate, timeout=5.0):
-    """Messages until `predicate` holds for the list, or fail after `timeout`."""
+def receive_until(bus, predicate, timeout=30.0):
+    """Messages until `predicate` holds for the list, or fail after `timeout`
+    (a guard against a hang, far above any answer's time on a busy machine)."""
     received = []
     deadline = time.monotonic() + timeout
     while not predicate(received):
@@ -121,6 +122,13 @@ def test_two_python_can_clients_share_the_bus_and_sigterm_ends_the_server(db, ha
         sender = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{port}", bitrate=500000)
         watcher = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{port}", bitrate=500000)
         try:
+            # Each bus opens its channel with its own SLCAN commands, which
+            # the server reads when it gets to them: a frame from the
+            # watcher that reaches the sender says both channels are open.
+            # (Identifier 0x7F0 is no message of the DBC; the controller
+            # ignores it.)
+            watcher.send(can.Message(arbitration_id=0x7F0, data=b"ready", is_extended_id=False))
+            receive_until(sender, lambda ms: any(m.arbitration_id == 0x7F0 for m in ms))
             frame_id, data = encode(db, "ModeCommand", 0, ModeCommand_Mode=1)
             sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
             for frame_id, data in pot_frames(db, 0, [2048] * 16):
