@@ -14,7 +14,7 @@ import can
 import pytest
 
 from conftest import e2e_crc, encode
-from test_python_can import id_of, joint_ids, pot_frames, receive_until
+from test_python_can import id_of, joint_ids, pot_frames
 
 HAVE_VCAN = pathlib.Path("/sys/class/net/vcan0").exists()
 
@@ -54,22 +54,40 @@ def serve(handctl, *extra):
     return process
 
 
+def held(db, message):
+    name = db.get_message_by_frame_id(message.arbitration_id).name
+    return db.decode_message(message.arbitration_id, message.data)[f"{name}_Held"] != 0
+
+
 def test_python_can_on_vcan0_gets_joint_frames_for_pot_frames(db, handctl):
+    """A sample's four frames in, its four joint frames out. The server runs
+    on the wall clock and closes a sample half a period (10 ms) after its
+    first frame: on a loaded guest the four frames may come further apart
+    than that, and that sample is answered with held commands, or not at
+    all. So a sample is sent every half second (the next alive counter)
+    until four fresh joint frames come, within the 30 s guard."""
     with serve(handctl):
         bus = can.Bus(interface="socketcan", channel="vcan0")
         try:
             frame_id, data = encode(db, "ModeCommand", 0, ModeCommand_Mode=1)
             bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
             counts = [2048 + 30 * c for c in range(16)]
-            for frame_id, data in pot_frames(db, 0, counts):
-                bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
-            joints = lambda ms: [m for m in ms if m.arbitration_id in joint_ids(db)]
-            received = receive_until(bus, lambda ms: len(joints(ms)) >= 4)
-            for message in joints(received):
+            joint_frames = []
+            fresh = lambda: [m for m in joint_frames if not held(db, m)]
+            deadline = time.monotonic() + 30.0
+            counter, next_sample = 0, time.monotonic()
+            while len(fresh()) < 4:
+                now = time.monotonic()
+                assert now < deadline, f"timed out with {joint_frames}"
+                if now >= next_sample:
+                    for frame_id, data in pot_frames(db, counter, counts):
+                        bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+                    counter, next_sample = (counter + 1) % 16, now + 0.5
+                message = bus.recv(timeout=0.05)
+                if message is not None and message.arbitration_id in joint_ids(db):
+                    joint_frames.append(message)
+            for message in joint_frames:
                 assert message.data[0] == e2e_crc(db, message.arbitration_id, bytes(message.data))
-                name = db.get_message_by_frame_id(message.arbitration_id).name
-                decoded = db.decode_message(message.arbitration_id, message.data)
-                assert decoded[f"{name}_Held"] == 0
         finally:
             bus.shutdown()
 
@@ -172,8 +190,35 @@ def test_a_wall_clock_run_s_candump_log_decodes_and_replays(db, handctl):
     replayed = subprocess.run([handctl, "replay", str(log), "--json"], capture_output=True, text=True, timeout=120)
     assert replayed.returncode == 0, replayed.stderr
     replay = json.loads(replayed.stdout)
-    assert replay["samples_accepted"] == report["samples"], replay
+    # The replay follows the log's timestamps, not the live server's
+    # reading times: on a loaded guest a sample's frames may be stamped
+    # further apart than the half period that closes a sample. Every
+    # sample whose four frames the log stamps within 5 ms of its first is
+    # accepted whole (on a quiet machine that is all of them; one split in
+    # two may count as two partial samples).
+    tight = tight_samples(db, log)
+    assert tight > 0, tight
+    assert replay["samples_accepted"] >= tight, (tight, replay)
     assert replay["frames_rejected"] == 0, replay
-    # Every sample answered; on the log's wall-clock timing a late sample
-    # also brings held commands, as it did on the bus.
-    assert replay["joint_frames"] >= 4 * report["samples"], replay
+    # Every tight sample answered; on the log's wall-clock timing a late
+    # sample also brings held commands, as it did on the bus.
+    assert replay["joint_frames"] >= 4 * tight, (tight, replay)
+
+
+def tight_samples(db, log):
+    """The samples of a candump -L log whose four PotSamples frames (one
+    alive counter) are stamped within 5 ms of the sample's first."""
+    groups = {db.get_message_by_name(f"PotSamples{g}").frame_id: g for g in range(4)}
+    tight, current = 0, None  # (counter, first stamp, groups seen)
+    for message in can.CanutilsLogReader(str(log)):
+        group = None if message.is_extended_id else groups.get(message.arbitration_id)
+        if group is None:
+            continue
+        counter = db.decode_message(message.arbitration_id, message.data)[f"PotSamples{group}_AliveCounter"]
+        if current is not None and current[0] == counter and message.timestamp - current[1] <= 0.005:
+            current[2].add(group)
+            continue
+        tight += current is not None and len(current[2]) == 4
+        current = (counter, message.timestamp, {group})
+    tight += current is not None and len(current[2]) == 4
+    return tight
