@@ -475,9 +475,14 @@ fn after_a_gap_the_lag_comes_back_one_period_a_sample_as_its_step_converges() {
     for _ in 0..20 {
         rig.step(&[]);
     }
+    // The step across the gap, one Newton iteration from that far, is not
+    // answered: its sample is described first by the next one.
+    let across = middle + 20;
+    let first = rig.sample(dithered(across, &truth.steps[across].state.q));
+    assert_eq!(orientation(&first), None, "{first:?}");
     let mut lags = Vec::new();
     let mut errors = Vec::new();
-    for (k, step) in truth.steps.iter().enumerate().skip(middle + 20).take(12) {
+    for (k, step) in truth.steps.iter().enumerate().skip(across + 1).take(11) {
         let o = orientation(&rig.sample(dithered(k, &step.state.q))).expect("a pose a sample");
         assert!(!o.held, "sample {k}");
         let described = &truth.steps[k - usize::from(o.lag)];
@@ -490,14 +495,14 @@ fn after_a_gap_the_lag_comes_back_one_period_a_sample_as_its_step_converges() {
         ));
         lags.push(o.lag);
     }
-    assert_eq!(lags, [0, 1, 2, 3, 4, 5, 6, 7, 7, 7, 7, 7], "{errors:?}");
-    // The gap's sample, described eight times: one iteration from the
-    // start of the step across the gap, then its step solved again, first
-    // with the same readings (a second iteration: 0.36 to 0.21 degree
-    // here), then with the window's fit once it supports the sample,
-    // which across the hole's edge the fit reads with a bias (0.27 to 0.84
-    // degree over ages 2-7; the steps without the catching up, describing
-    // the newest sample from the alpha-beta estimate, went 0.33 to 0.62).
-    assert!(errors[1] < errors[0], "{errors:?}");
+    assert_eq!(lags, [1, 2, 3, 4, 5, 6, 7, 7, 7, 7, 7], "{errors:?}");
+    // The gap's sample, described seven times: after its step's second
+    // iteration, with the same readings as the first (the first alone was
+    // 0.36 degree off here, the second 0.21), then with the window's fit
+    // once it supports the sample, which across the hole's edge the fit
+    // reads with a bias (0.27 to 0.84 degree over ages 2-7; the steps
+    // without the catching up, describing the newest sample from the
+    // alpha-beta estimate, went 0.33 to 0.62).
+    assert!(errors[0] < 0.3, "{errors:?}");
     assert!(errors.iter().all(|&e| e < 1.0), "{errors:?}");
 }

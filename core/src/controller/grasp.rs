@@ -18,7 +18,10 @@
 //!    back, each sample describes that sample again, its step solved again
 //!    from the state before it ([`Tracker::refine_pulled`]: the lag comes
 //!    back one period a sample, and the step across the gap gets the
-//!    samples' iterations); the controller sends
+//!    samples' iterations). The step across a gap to the newest sample is
+//!    not answered: one Newton iteration from that far is degrees off
+//!    (docs/reliability.md), so its sample is first described by the next
+//!    sample, at lag 1, after its second iteration; the controller sends
 //!    [`ObjectPosition`], [`ObjectOrientation`] (which carries the lag of
 //!    the sample described) and the two [`SolvedJoints`] frames. A step
 //!    that does not converge, or a sample with a faulty channel among the
@@ -243,6 +246,9 @@ struct Refinable {
     /// not support its sample.
     readings: [[f32; 4]; 3],
     pull: f32,
+    /// A step across a gap, not answered yet: the next sample that solves
+    /// it again describes its sample, even a partial one.
+    unanswered: bool,
 }
 
 /// The grasp state of the controller.
@@ -509,11 +515,12 @@ impl GraspSession {
         // sample, and the step across a gap gets the iterations of the
         // samples after it.
         let catching_up = tracking.since_described <= u16::from(self.lag);
-        let (outcome, lag) = if let Some(again) =
+        let (outcome, lag, across_gap) = if let Some(again) =
             tracking.refinable.as_ref().filter(|_| catching_up)
         {
-            // A partial sample answers only at the full lag.
-            if partial {
+            // A partial sample answers only at the full lag, or a step
+            // across a gap that was not answered.
+            if partial && !again.unanswered {
                 return GraspEvent::None;
             }
             let age = u8::try_from(tracking.since_described).unwrap_or(u8::MAX);
@@ -528,7 +535,13 @@ impl GraspSession {
                     .refine_pulled(&again.before, again.periods, readings, again.pull);
             let ticks = meter.stop(Stage::Tracking, step);
             meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
-            (outcome, age)
+            // Answered now, held or not, unless a partial sample holds.
+            if let Some(again) = tracking.refinable.as_mut()
+                && !(partial && outcome.held)
+            {
+                again.unanswered = false;
+            }
+            (outcome, age, false)
         } else {
             // The sample `lag` back, at least one period after the last
             // one described; the newest where the fit is not supported
@@ -571,13 +584,15 @@ impl GraspSession {
             let outcome = tracking.tracker.step_pulled(smoothed, periods, pull);
             let ticks = meter.stop(Stage::Tracking, step);
             meter.record_many(Stage::TrackingIteration, outcome.iterations, ticks);
+            let across_gap = lag == 0 && periods > 1;
             tracking.refinable = before.filter(|_| !outcome.held).map(|before| Refinable {
                 before,
                 periods,
                 readings: smoothed,
                 pull,
+                unanswered: across_gap,
             });
-            (outcome, lag)
+            (outcome, lag, across_gap)
         };
         if outcome.held {
             if partial {
@@ -587,6 +602,11 @@ impl GraspSession {
             return self.held(since);
         }
         tracking.since_described = u16::from(lag);
+        if across_gap {
+            // Described by the next sample, at lag 1, after the step's
+            // second iteration.
+            return GraspEvent::None;
+        }
         let tracker = &tracking.tracker;
         let state = *tracker.state();
         let angles = crate::grasp::tracking::pitch_yaw_roll_of(&state.orientation);

@@ -409,12 +409,17 @@ pub fn run(
     // pose of a filled sample must carry.
     let mut last_delivered: [Option<usize>; 4] = [None; 4];
     let mut expected_age = 0u8;
+    // The samples since the last pose that came with frames and were not
+    // answered: the step across a gap to the newest sample is answered by
+    // the next sample, at a lag below the full one (`late`).
+    let mut unanswered = LateAnswers::default();
     // After the last step, one more sample of the last posture, not lost
     // and not scored, when the last one lost a frame: its first frame
-    // completes that one, as the stream's next sample would.
+    // completes that one, as the stream's next sample would; or when the
+    // last one's step crossed a gap: its answer is the next sample's.
     for k in 0..=truth.steps.len() {
         let flush = k == truth.steps.len();
-        if flush && (incomplete.is_none() || !grasped) {
+        if flush && ((incomplete.is_none() && !unanswered.due()) || !grasped) {
             break;
         }
         let Some(step) = truth.steps.get(k.min(truth.steps.len().saturating_sub(1))) else {
@@ -467,7 +472,19 @@ pub fn run(
         // its own first frame, without waiting for a frame), or never will
         // be.
         if let Some((j, sample, single)) = incomplete.take() {
-            let extra = poses.len().saturating_sub(usize::from(whole));
+            // One pose after a whole sample is that sample's, unless it
+            // carries the stand-in's age of the one before: then it is
+            // that one's, and this one's step crossed a gap and is
+            // answered by the next sample (`LateAnswers`).
+            let theirs = whole
+                && poses.len() == 1
+                && expected_age > 0
+                && poses
+                    .as_slice()
+                    .first()
+                    .and_then(|pose| pose.position)
+                    .is_some_and(|p| p.filled_age == expected_age);
+            let extra = poses.len().saturating_sub(usize::from(whole && !theirs));
             let first = if extra > 0 { poses.next() } else { None };
             match (extra, first) {
                 (1, Some(pose)) => {
@@ -477,12 +494,14 @@ pub fn run(
                             "sample {sample}: filled with a reading {age} samples old, {expected_age} expected"
                         )));
                     }
+                    unanswered.answered(&mut report, j, &pose);
                     record(&mut report, scenario, &truth.steps, j, &pose, sample);
                     report.filled_samples += 1;
                 }
                 (0, _) => {
                     report.untracked_samples += 1;
                     report.untracked_fillable += usize::from(single);
+                    unanswered.push(j, single, single);
                 }
                 _ => {
                     return Err(RunError::Protocol(format!(
@@ -493,6 +512,11 @@ pub fn run(
             }
         }
         if flush {
+            if let Some(pose) = poses.next()
+                && unanswered.answered(&mut report, k, &pose)
+            {
+                record(&mut report, scenario, &truth.steps, k, &pose, s.samples);
+            }
             break;
         }
         if delivered {
@@ -533,9 +557,11 @@ pub fn run(
             if s.loss.is_some() {
                 // Every frame came, but one was refused (its counter jumped
                 // further than the controller uses after many losses on its
-                // stream, or the stream's supervision was not valid).
+                // stream, or the stream's supervision was not valid), or
+                // its step crossed a gap and is answered by the next.
                 report.untracked_samples += 1;
                 report.untracked_fillable += 1;
+                unanswered.push(k, true, false);
                 continue;
             }
             return Err(RunError::Protocol(format!(
@@ -543,6 +569,7 @@ pub fn run(
                 s.samples
             )));
         };
+        unanswered.answered(&mut report, k, &pose);
         record(&mut report, scenario, &truth.steps, k, &pose, s.samples);
     }
     if let Some((_, _, single)) = incomplete {
@@ -677,6 +704,51 @@ fn expected_fault(name: &str, lossy: bool) -> bool {
             ]
             .iter()
             .any(|f| f.name() == name))
+}
+
+/// The samples since the last pose that came with frames and got no pose
+/// of their own, counted untracked until a pose shows that their step was
+/// made: the controller does not answer the step across a gap to the
+/// newest sample (one Newton iteration from that far, docs/reliability.md)
+/// and describes that sample in the next answer instead, at a lag below
+/// the session's full lag. A sample described later at the full lag is
+/// not one of them: that is the window's estimate of a sample whose frames
+/// were not used, and it stays untracked.
+#[derive(Default)]
+struct LateAnswers {
+    /// Each sample's truth index, whether it was due a step (four frames,
+    /// or three and a recent stand-in) and whether it lost one frame.
+    samples: Vec<(usize, bool, bool)>,
+}
+
+impl LateAnswers {
+    fn push(&mut self, sample: usize, due: bool, filled: bool) {
+        self.samples.push((sample, due, filled));
+    }
+
+    /// Whether one of them was due a step.
+    fn due(&self) -> bool {
+        self.samples.iter().any(|&(_, due, _)| due)
+    }
+
+    /// The pose that answers sample `answered`: the unanswered sample it
+    /// describes, if any, was tracked after all (true).
+    fn answered(&mut self, report: &mut GraspReport, answered: usize, pose: &PoseSet) -> bool {
+        let late = pose.orientation.and_then(|o| {
+            (o.lag < handctl_core::controller::grasp::TRACKING_LAG)
+                .then(|| answered.checked_sub(usize::from(o.lag)))
+                .flatten()
+        });
+        if let Some(&(_, due, filled)) = self.samples.iter().find(|(k, _, _)| Some(*k) == late) {
+            report.untracked_samples -= 1;
+            report.untracked_fillable -= usize::from(due);
+            report.filled_samples += usize::from(filled);
+            self.samples.clear();
+            return true;
+        }
+        self.samples.clear();
+        false
+    }
 }
 
 /// Compares the pose frames that answer sample `answered` with the truth of
